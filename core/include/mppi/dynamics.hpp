@@ -1,0 +1,64 @@
+// mppi/dynamics.hpp - the prediction model.
+//
+// A dynamics plugin declares the meaning of its state and control vectors,
+// integrates a block of rollouts one step at a time (SoA, see types.hpp),
+// projects sampled controls onto its feasible set, and converts between its
+// vectors and the neutral message structures that transports use.
+#pragma once
+
+#include <string>
+
+#include "mppi/cuda.hpp"
+#include "mppi/plugin.hpp"
+#include "mppi/types.hpp"
+
+namespace mppi {
+
+class Dynamics : public Plugin {
+ public:
+  PluginKind kind() const final { return PluginKind::kDynamics; }
+
+  virtual const VectorSpec& state_spec() const = 0;
+  virtual const VectorSpec& control_spec() const = 0;
+  int nx() const { return state_spec().size(); }
+  int nu() const { return control_spec().size(); }
+
+  /// Hot path. For every lane: x_next = x + f(x, u) * dt (explicit Euler in
+  /// the paper; a plugin may integrate differently). Views hold one step
+  /// (steps == 1). Must not allocate, lock or log.
+  virtual void step(const BatchView<const float>& x, const BatchView<const float>& u, float dt,
+                    const BatchView<float>& x_next) const = 0;
+
+  /// Hot path. Project the applied controls of a block (any number of steps)
+  /// onto the feasible set in place (a box by default; the quadrotor clamps in
+  /// rotor-speed space). The cost and the update see the projected controls.
+  virtual void project_controls(const BatchView<float>& u) const;
+
+  /// Element-wise bounds used by the default projection (+-inf if none).
+  virtual void control_bounds(float* lo, float* hi) const;
+
+  /// Nominal input (e.g. hover thrust); zeros by default.
+  virtual void nominal_control(float* u) const;
+
+  /// Wrap or normalise a state in place (e.g. angles); identity by default.
+  virtual void normalize_state(float* x) const { (void)x; }
+
+  // ---- conversions for transports (not hot path) ----
+  /// Odometry (ENU world pose, FLU body twist) -> state. False + reason if
+  /// the model cannot use it.
+  virtual bool state_from_odometry(const OdometryData& odom, float* x, std::string* error) const;
+  /// State -> odometry (simulators, trajectories).
+  virtual bool odometry_from_state(const float* x, OdometryData* odom, std::string* error) const;
+  /// Control -> command message of the requested type.
+  virtual bool command_to_actuators(const float* u, ActuatorsData* out, std::string* error) const;
+  virtual bool command_to_wrench(const float* u, WrenchData* out, std::string* error) const;
+  /// Position of the vehicle in the world (for maps and missions); the first
+  /// three state elements by default.
+  virtual void position(const float* x, double* p3) const;
+
+  /// The GPU implementation, or null.
+  virtual DynamicsCuda* cuda() { return nullptr; }
+  bool has_cuda() const override { return const_cast<Dynamics*>(this)->cuda() != nullptr; }
+};
+
+}  // namespace mppi

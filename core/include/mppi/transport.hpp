@@ -1,0 +1,85 @@
+// mppi/transport.hpp - how the controller meets the world.
+//
+// A transport delivers state estimates (and optionally goals) and takes
+// commands. It is either a simulator that the executive steps in lock-step
+// simulated time, or a connection to the outside (DDS) that runs against the
+// wall clock or a received clock. Conversions between vectors and messages
+// come from the dynamics plugin (InitContext::dynamics): a transport knows no
+// vehicle model. InitContext gives transports: dynamics, mission, map, world,
+// geometry, output_dir, seed.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mppi/plugin.hpp"
+#include "mppi/types.hpp"
+
+namespace mppi {
+
+enum class ClockMode {
+  kSimulated,  ///< the executive calls advance_to(); time is the transport's
+  kWall,       ///< the executive paces itself on the steady clock
+};
+
+struct StateSample {
+  double time = 0.0;           ///< stamp on the transport's clock [s]
+  const float* x = nullptr;    ///< nx values, owned by the transport until the next call
+  bool fresh = false;          ///< a new sample since the last call
+};
+
+struct CommandOut {
+  double time = 0.0;              ///< time of the state it was computed from [s]
+  double computation_time = 0.0;  ///< measured seconds from state to command
+  const float* u = nullptr;       ///< nu values (u_0)
+  bool failsafe = false;          ///< this is a failsafe command
+};
+
+/// Diagnostics of one iteration; pointers are valid during the call only.
+struct IterationReport {
+  std::uint64_t iteration = 0;
+  double time = 0.0;
+  double iteration_ms = 0.0;
+  double effective_sample_size = 0.0;
+  double min_cost = 0.0;
+  double mean_cost = 0.0;
+  int failsafe_state = 0;            ///< 0 nominal, 1 failsafe
+  const float* nominal_states = nullptr;  ///< (T+1) x nx, contiguous per step
+  int horizon = 0;
+  int nx = 0;
+  const Reference* reference = nullptr;
+};
+
+struct Metric {
+  std::string key;
+  double value = 0.0;
+};
+
+class Transport : public Plugin {
+ public:
+  PluginKind kind() const final { return PluginKind::kTransport; }
+
+  virtual ClockMode clock_mode() const = 0;
+  /// Open connections or set up the plant. Throw PluginError on failure.
+  virtual void start() {}
+  /// Current time on the transport's clock [s].
+  virtual double now() const = 0;
+  /// Latest state estimate (x == nullptr if none yet).
+  virtual StateSample latest_state() = 0;
+  /// A new goal received from outside, if any (replaces the mission's goal).
+  virtual bool poll_goal(std::array<double, 3>* goal) { (void)goal; return false; }
+  /// Deliver the command (a simulator applies it after computation_time).
+  virtual void send_command(const CommandOut& cmd) = 0;
+  /// Lock-step only: run the world until time t.
+  virtual void advance_to(double t) { (void)t; }
+  /// Diagnostics after each iteration; copy what you need, publish elsewhere.
+  virtual void report(const IterationReport& r) { (void)r; }
+  /// True when the world says the run is over (collision, landed, ...).
+  virtual bool finished(std::string* reason) const { (void)reason; return false; }
+  /// Flush outputs (called on normal end, SIGINT and errors).
+  virtual void stop() {}
+  /// Per-run figures for summary.json (e.g. n_collisions, distance_m).
+  virtual std::vector<Metric> metrics() const { return {}; }
+};
+
+}  // namespace mppi

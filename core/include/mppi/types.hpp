@@ -1,0 +1,93 @@
+// mppi/types.hpp - value types shared by all plugin kinds.
+//
+// Batch layout (structure of arrays). The optimizer works on blocks of
+// `lanes` rollouts at a time (a fixed block size that does not depend on the
+// number of threads, so results are bit-identical for any thread count).
+// Within a block, element i of the state at step t for lane l lives at
+//     data[(t * dim + i) * stride + l]
+// so that the innermost loop over lanes is contiguous and vectorises.
+// The same layout is used on the GPU with stride = padded K.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mppi {
+
+/// A strided SoA view of a batch of vectors over time:
+/// element (t, i, lane) at data[(t * dim + i) * stride + lane].
+template <class T>
+struct BatchView {
+  T* data = nullptr;
+  int steps = 0;    ///< number of time steps held
+  int dim = 0;      ///< vector size (nx or nu)
+  int lanes = 0;    ///< active lanes (rollouts) in this block
+  int stride = 0;   ///< distance between consecutive elements, >= lanes
+  T* at(int t, int i) const { return data + (static_cast<std::ptrdiff_t>(t) * dim + i) * stride; }
+  T& operator()(int t, int i, int lane) const { return at(t, i)[lane]; }
+};
+
+/// Meaning of one element of a state or control vector.
+struct Element {
+  std::string name;   ///< e.g. "x", "phi", "F"
+  std::string unit;   ///< e.g. "m", "rad", "N"
+  std::string frame;  ///< e.g. "world ENU", "body FLU", "ZXY Euler"
+};
+struct VectorSpec {
+  std::vector<Element> elements;
+  int size() const { return static_cast<int>(elements.size()); }
+};
+
+/// The reference a cost tracks, refreshed by the executive every cycle
+/// (goal switching and desired yaw belong to the mission logic in the core).
+struct Reference {
+  std::array<double, 3> position{0, 0, 0};   ///< current goal, world frame [m]
+  double yaw = 0.0;                          ///< desired heading [rad]
+  std::array<double, 3> next_position{0, 0, 0};  ///< the goal after this one (== position at the end)
+  double max_speed = 1.5;                    ///< mission v_max [m/s]
+  int goal_index = 0;
+  bool landing = false;                      ///< the final landing leg
+};
+
+// ---- Neutral message structures -------------------------------------------
+// Transports convert between their wire types and these; dynamics plugins
+// convert between these and their state/command vectors. No transport knows a
+// vehicle model, no dynamics knows a wire format.
+
+struct Stamp {
+  std::int32_t sec = 0;
+  std::uint32_t nanosec = 0;
+  double seconds() const { return sec + nanosec * 1e-9; }
+  static Stamp from_seconds(double s);
+};
+
+/// nav_msgs/Odometry semantics: pose in `frame_id` (world, ENU), twist in
+/// `child_frame_id` (body, FLU).
+struct OdometryData {
+  Stamp stamp;
+  std::string frame_id = "world";
+  std::string child_frame_id = "base_link";
+  std::array<double, 3> position{0, 0, 0};
+  std::array<double, 4> orientation{0, 0, 0, 1};  ///< quaternion x, y, z, w
+  std::array<double, 3> linear_velocity{0, 0, 0};   ///< body frame
+  std::array<double, 3> angular_velocity{0, 0, 0};  ///< body frame
+};
+
+/// What a vehicle command becomes on the wire.
+enum class CommandType { kActuators, kWrench };
+struct ActuatorsData {  ///< actuator_msgs/Actuators
+  Stamp stamp;
+  std::vector<double> velocity;  ///< rotor speeds [rad/s]
+  std::vector<double> normalized;
+};
+struct WrenchData {  ///< geometry_msgs/WrenchStamped
+  Stamp stamp;
+  std::string frame_id = "base_link";
+  std::array<double, 3> force{0, 0, 0};
+  std::array<double, 3> torque{0, 0, 0};
+};
+
+}  // namespace mppi

@@ -1,0 +1,126 @@
+// mppi/voxel_grid.hpp - the 3D occupancy grid shared by map sources and costs.
+//
+// Cells: free 0, occupied 1, unknown -1 (the paper's labels). Resolution is
+// per axis (the paper: 1 m in x and y, 0.2 m layers in z). Storage is layer
+// by layer along z: index = (iz * ny + iy) * nx + ix. Lookups outside the grid
+// return the configured out-of-map value. Writers record what they changed so
+// that a GPU copy can be refreshed incrementally.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mppi {
+
+enum class Cell : std::int8_t { kUnknown = -1, kFree = 0, kOccupied = 1 };
+
+struct GridGeometry {
+  std::array<int, 3> size{0, 0, 0};              ///< cells along x, y, z
+  std::array<double, 3> resolution{1, 1, 1};     ///< cell edge per axis [m]
+  std::array<double, 3> origin{0, 0, 0};         ///< world position of the min corner [m]
+  /// Checks sizes > 0, resolutions > 0 and finite; one-line reason on failure.
+  bool IsValid(std::string* error) const;
+  bool operator==(const GridGeometry& o) const {
+    return size == o.size && resolution == o.resolution && origin == o.origin;
+  }
+};
+
+class VoxelGrid {
+ public:
+  VoxelGrid() = default;
+  VoxelGrid(const GridGeometry& g, Cell fill);
+  void reset(const GridGeometry& g, Cell fill);
+
+  const GridGeometry& geometry() const { return geom_; }
+  int nx() const { return geom_.size[0]; }
+  int ny() const { return geom_.size[1]; }
+  int nz() const { return geom_.size[2]; }
+  std::size_t cell_count() const { return cells_.size(); }
+
+  /// Value returned for points outside the grid.
+  Cell outside() const { return outside_; }
+  void set_outside(Cell c) { outside_ = c; }
+
+  std::size_t index(int ix, int iy, int iz) const {
+    return (static_cast<std::size_t>(iz) * geom_.size[1] + iy) * geom_.size[0] + ix;
+  }
+  bool contains_index(int ix, int iy, int iz) const {
+    return ix >= 0 && iy >= 0 && iz >= 0 && ix < geom_.size[0] && iy < geom_.size[1] &&
+           iz < geom_.size[2];
+  }
+  /// World point -> cell indices (floor). Returns false if outside.
+  bool world_to_index(double x, double y, double z, int* ix, int* iy, int* iz) const;
+  /// Cell centre in world coordinates.
+  std::array<double, 3> center(int ix, int iy, int iz) const;
+  bool contains_point(double x, double y, double z) const;
+
+  Cell at(int ix, int iy, int iz) const {
+    return contains_index(ix, iy, iz) ? static_cast<Cell>(cells_[index(ix, iy, iz)]) : outside_;
+  }
+  /// Hot path lookup of a world point.
+  Cell at_point(float x, float y, float z) const {
+    const float fx = (x - ox_) * inv_r_[0], fy = (y - oy_) * inv_r_[1], fz = (z - oz_) * inv_r_[2];
+    if (!(fx >= 0.f && fy >= 0.f && fz >= 0.f)) return outside_;
+    const int ix = static_cast<int>(fx), iy = static_cast<int>(fy), iz = static_cast<int>(fz);
+    if (ix >= geom_.size[0] || iy >= geom_.size[1] || iz >= geom_.size[2]) return outside_;
+    return static_cast<Cell>(cells_[index(ix, iy, iz)]);
+  }
+
+  /// Writes one cell; records the change if the value differs.
+  void set(int ix, int iy, int iz, Cell c);
+  /// Copies every cell of `src` (same geometry) into this grid, recording changes.
+  void copy_from(const VoxelGrid& src);
+
+  const std::int8_t* data() const { return cells_.data(); }
+  std::int8_t* mutable_data() { mark_all_dirty(); return cells_.data(); }
+
+  // ---- change tracking (for incremental GPU upload) ----
+  /// Monotonic counter bumped by every change.
+  std::uint64_t version() const { return version_; }
+  /// Linear index ranges [first, last] changed since clear_changes(); if
+  /// all_dirty() the whole grid must be treated as changed.
+  struct Range { std::size_t first, last; };
+  const std::vector<Range>& changes() const { return changes_; }
+  bool all_dirty() const { return all_dirty_; }
+  void clear_changes() { changes_.clear(); all_dirty_ = false; }
+  void mark_all_dirty() { all_dirty_ = true; changes_.clear(); ++version_; }
+
+  std::size_t count(Cell c) const;
+
+  // ---- persistence ----
+  /// Native format: text header line "MPPIGRID 1 nx ny nz rx ry rz ox oy oz\n"
+  /// followed by nx*ny*nz int8 cells. Errors name the file and the cause.
+  bool save(const std::string& path, std::string* error) const;
+  static bool load(const std::string& path, VoxelGrid* out, std::string* error);
+
+ private:
+  void update_cache();
+  GridGeometry geom_;
+  std::vector<std::int8_t> cells_;
+  Cell outside_ = Cell::kFree;
+  float ox_ = 0, oy_ = 0, oz_ = 0;
+  float inv_r_[3] = {1, 1, 1};
+  std::uint64_t version_ = 0;
+  std::vector<Range> changes_;
+  bool all_dirty_ = true;
+};
+
+/// Exact ground-truth geometry (for the simulator's collision checks).
+class WorldGeometry {
+ public:
+  virtual ~WorldGeometry() = default;
+  /// Signed distance from p to the nearest obstacle surface, ground included [m].
+  virtual double distance(const double* p) const = 0;
+  /// Does a sphere of `radius` at p touch an obstacle or the ground?
+  virtual bool collides(const double* p, double radius) const { return distance(p) < radius; }
+  /// Axis-aligned bounds of the world (for plots), min then max.
+  virtual std::array<double, 6> bounds() const = 0;
+  /// A short description of every primitive, for plots: one line each,
+  /// "cylinder x0 y0 z0 x1 y1 z1 r" (axis end points and radius).
+  virtual std::vector<std::string> primitives() const { return {}; }
+};
+
+}  // namespace mppi

@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# mppi_add_test(<name> SOURCES <files...> [LIBRARIES <libs...>] [LABELS <labels...>])
+# One GoogleTest executable, each TEST registered with ctest.
+function(mppi_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBRARIES;LABELS;PROPERTIES" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE mppi_core GTest::gtest GTest::gtest_main ${T_LIBRARIES})
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/core/src ${CMAKE_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    MPPI_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}" MPPI_TEST_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${T_LABELS}" ${T_PROPERTIES}
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+endfunction()
+
+file(GLOB MPPI_TEST_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+list(SORT MPPI_TEST_DIRS)
+foreach(dir ${MPPI_TEST_DIRS})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
