@@ -176,6 +176,12 @@ ParamBuilder ParameterDeclarer::add(const std::string& name, int* target, int de
   b.range(-2147483648.0, 2147483647.0);
   return b;
 }
+ParamBuilder ParameterDeclarer::add(const std::string& name, std::int64_t* target, std::int64_t def) {
+  *target = def;
+  return ParamBuilder(push(name, ParamType::kInt, def, [target](const ParamValue& v) {
+    *target = std::get<std::int64_t>(v);
+  }));
+}
 ParamBuilder ParameterDeclarer::add(const std::string& name, double* target, double def) {
   *target = def;
   return ParamBuilder(push(name, ParamType::kDouble, def, [target](const ParamValue& v) { *target = std::get<double>(v); }));

@@ -88,6 +88,7 @@ class ParameterDeclarer {
  public:
   ParamBuilder add(const std::string& name, bool* target, bool def);
   ParamBuilder add(const std::string& name, int* target, int def);
+  ParamBuilder add(const std::string& name, std::int64_t* target, std::int64_t def);
   ParamBuilder add(const std::string& name, double* target, double def);
   ParamBuilder add(const std::string& name, float* target, float def);
   ParamBuilder add(const std::string& name, std::string* target, std::string def);
