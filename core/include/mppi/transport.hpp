@@ -80,6 +80,8 @@ class Transport : public Plugin {
   virtual void stop() {}
   /// Per-run figures for summary.json (e.g. n_collisions, distance_m).
   virtual std::vector<Metric> metrics() const { return {}; }
+  /// Simulators: the true state (dynamics' layout) for evaluation, else null.
+  virtual const float* true_state() const { return nullptr; }
 };
 
 }  // namespace mppi
