@@ -1,0 +1,107 @@
+// mppi/config.hpp - the YAML pipeline description.
+//
+// load_pipeline() parses the file (duplicate keys rejected, unknown keys
+// reported with the nearest valid one), applies `--set a.b.c=value`
+// overrides, validates the core's own sections (controller, mission, run)
+// and keeps each plugin instance's parameter namespace for apply_parameters(),
+// which validates it against the plugin's declarations before the plugin sees
+// anything. Every error is a ConfigError whose what() is one line:
+//   "<file>:<line>:<column>: <key.path>: <cause>[; did you mean '<x>'?]"
+// (line and column 1-based; for a missing key, the parent's position).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "mppi/mission.hpp"
+#include "mppi/parameters.hpp"
+#include "mppi/settings.hpp"
+
+namespace mppi {
+
+struct SourceMark {
+  std::string file;
+  int line = 0;    ///< 1-based, 0 = unknown
+  int column = 0;  ///< 1-based
+  std::string str() const;  ///< "file:line:column" (or "file" when unknown)
+};
+
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(const SourceMark& mark, const std::string& key_path, const std::string& cause);
+  const SourceMark& mark() const { return mark_; }
+  const std::string& key_path() const { return key_path_; }
+  const std::string& cause() const { return cause_; }
+
+ private:
+  SourceMark mark_;
+  std::string key_path_;
+  std::string cause_;
+};
+
+/// A plugin instance's parameter namespace (opaque; holds the YAML subtree).
+class ParamsNode;
+
+struct InstanceConfig {
+  std::string role;       ///< "dynamics", "sampler", "smoother", "cost", "world", "map", "transport"
+  std::string name;       ///< instance name ("navigation" for costs, else the role)
+  std::string plugin;     ///< plugin name as in the registry
+  double weight = 1.0;    ///< costs only
+  SourceMark mark;        ///< position of the instance's mapping
+  std::string key_path;   ///< "costs[0]" style path used in errors, e.g. "costs.navigation"
+  std::shared_ptr<const ParamsNode> params;  ///< may be null (no params given)
+  bool present = false;   ///< the section was given in the file (or defaulted by the core)
+};
+
+struct RunSettings {
+  double duration = 0.0;        ///< [s] of (simulated or wall) time; 0 = until the transport finishes
+  std::string output;           ///< output folder ("" = none unless --output)
+  bool plots = true;            ///< make the PNG figures after a run
+  bool save_maps = true;        ///< write map snapshots into <output>/maps/
+  double map_snapshot_period = 5.0;  ///< [s] between discovered-map snapshots
+  std::string log_level = "info";
+};
+
+struct PipelineConfig {
+  std::string file;                       ///< absolute path of the YAML
+  std::string dir;                        ///< its folder (relative paths resolve here)
+  std::vector<std::string> plugin_paths;  ///< absolute
+  ControllerSettings controller;
+  InstanceConfig dynamics;                ///< required
+  InstanceConfig sampler;                 ///< default {plugin: gaussian}
+  InstanceConfig smoother;                ///< default {plugin: none}
+  std::vector<InstanceConfig> costs;      ///< at least one
+  InstanceConfig world;                   ///< optional (present == false)
+  InstanceConfig map;                     ///< optional
+  InstanceConfig transport;               ///< default {plugin: model_sim}
+  bool has_mission = false;
+  MissionSpec mission;
+  RunSettings run;
+  /// The effective configuration (overrides applied) as YAML text, and as
+  /// JSON text (for summary.json's "config").
+  std::string effective_yaml;
+  std::string effective_json;
+};
+
+/// Parses and validates. Throws ConfigError. `overrides` are "a.b.c=value"
+/// strings (value parsed as YAML scalar/flow: `--set costs.navigation.weight=2`,
+/// `--set mission.goals=[[1,2,3]]`); a cost instance is addressed by its name.
+PipelineConfig load_pipeline(const std::string& path,
+                             const std::vector<std::string>& overrides = {});
+/// Same on text already in memory (`filename` is used in messages only).
+PipelineConfig parse_pipeline(const std::string& text, const std::string& filename,
+                              const std::vector<std::string>& overrides = {});
+
+/// Validates an instance's parameters against a plugin's declarations (type,
+/// range, choices, sizes, required, unknown keys with a suggestion) and only
+/// then assigns every value (defaults for the ones not given). Throws
+/// ConfigError pointing at the offending key.
+void apply_parameters(const InstanceConfig& inst, const ParameterDeclarer& declared);
+
+/// Nearest candidate by edit distance, or "" when none is close.
+std::string nearest_match(const std::string& word, const std::vector<std::string>& candidates);
+
+}  // namespace mppi
