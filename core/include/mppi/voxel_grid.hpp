@@ -18,6 +18,8 @@ namespace mppi {
 enum class Cell : std::int8_t { kUnknown = -1, kFree = 0, kOccupied = 1 };
 
 struct GridGeometry {
+  /// Largest grid accepted by IsValid() (and thus by load()).
+  static constexpr std::size_t kMaxCells = std::size_t{1} << 28;
   std::array<int, 3> size{0, 0, 0};              ///< cells along x, y, z
   std::array<double, 3> resolution{1, 1, 1};     ///< cell edge per axis [m]
   std::array<double, 3> origin{0, 0, 0};         ///< world position of the min corner [m]
@@ -91,13 +93,22 @@ class VoxelGrid {
   std::size_t count(Cell c) const;
 
   // ---- persistence ----
-  /// Native format: text header line "MPPIGRID 1 nx ny nz rx ry rz ox oy oz\n"
-  /// followed by nx*ny*nz int8 cells. Errors name the file and the cause.
+  /// Native text format "MPPIGRID 1": a header line
+  ///   "MPPIGRID 1 nx ny nz rx ry rz ox oy oz"
+  /// then for each layer iz a line "layer <iz>" followed by ny rows (iy
+  /// ascending) of nx characters: '.' free, '#' occupied, '?' unknown.
+  /// save() writes atomically (temporary file + rename). load() validates
+  /// everything; errors are one line "file:line:col: cause; fix". On failure
+  /// *out is left unchanged. The outside value of *out is kept.
   bool save(const std::string& path, std::string* error) const;
   static bool load(const std::string& path, VoxelGrid* out, std::string* error);
+  /// load() on text already in memory; `name` is used in error messages.
+  static bool parse(const std::string& text, const std::string& name, VoxelGrid* out,
+                    std::string* error);
 
  private:
   void update_cache();
+  void record_change(std::size_t first, std::size_t last);
   GridGeometry geom_;
   std::vector<std::int8_t> cells_;
   Cell outside_ = Cell::kFree;
