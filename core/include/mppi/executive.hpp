@@ -1,0 +1,83 @@
+// mppi/executive.hpp - the control loop around a built pipeline.
+//
+// One cycle: state in -> failsafe check -> mission/reference -> map update ->
+// optimizer (sample, roll out, cost, weights, update, smooth) -> command out ->
+// shift -> diagnostics. With a simulated-clock transport the executive steps
+// the world in lock-step (transport->advance_to()); with a wall-clock
+// transport it paces itself on the steady clock at controller.rate.
+//
+// Outputs (when an output folder is set), all complete even when the run is
+// stopped by SIGINT/SIGTERM or by an error:
+//   summary.json   metrics of the transport, mppi_ms_mean/std, stop reason, config
+//   timing.csv     one row per iteration: stage times [ms], ESS, costs, failsafe
+//   maps/world.grid, maps/map_<NNNN>.grid, maps/map_final.grid (MPPIGRID text)
+//   world_primitives.txt (exact obstacles, when the world has geometry)
+// Rows are handed from the loop to a writer thread through a preallocated
+// ring: the loop itself does no I/O, allocation or locking.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mppi/config.hpp"
+#include "mppi/registry.hpp"
+#include "mppi/transport.hpp"
+
+namespace mppi {
+
+struct ExecutiveOptions {
+  std::string output_dir;          ///< overrides run.output when non-empty
+  std::int64_t seed = -1;          ///< trial seed; -1 = controller.seed
+  double duration = -1.0;          ///< overrides run.duration when >= 0
+  bool handle_signals = true;      ///< install SIGINT/SIGTERM handlers for the run
+  bool quiet = false;              ///< no progress lines on stderr
+  Logger* logger = nullptr;        ///< default: stderr logger
+};
+
+struct RunResult {
+  bool ok = false;                 ///< false: error (see error)
+  std::string stop_reason;         ///< "mission complete", "collision", "duration", "signal", "error: ..."
+  std::string error;
+  std::vector<Metric> metrics;     ///< what summary.json holds (numbers)
+  std::uint64_t iterations = 0;
+};
+
+/// Logs to stderr with a level prefix; thread-safe; never used in the hot path.
+class StderrLogger : public Logger {
+ public:
+  explicit StderrLogger(Level min_level = Level::kInfo) : min_(min_level) {}
+  void log(Level level, const std::string& message) override;
+  static Level parse(const std::string& name);  ///< debug|info|warn|error
+ private:
+  Level min_;
+};
+
+class Executive {
+ public:
+  /// Builds the pipeline (plugins, maps, transport, optimizer). Null + one
+  /// line in *error on failure.
+  static std::unique_ptr<Executive> create(const PipelineConfig& config, const ExecutiveOptions& options,
+                                           std::string* error);
+  ~Executive();
+  /// Runs until the transport finishes, the duration elapses, a stop is
+  /// requested or an error occurs; always writes the outputs.
+  RunResult run();
+  /// Async-signal-safe.
+  void request_stop();
+
+ private:
+  Executive();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Writes summary.json: {"metrics": {...}, "<metric>": value (top level too, for the
+/// issue's keys), "stop_reason": ..., "config": <effective_json>, ...}. Atomic
+/// (written to a temporary file, then renamed). Used by mppi_run and mppi_sim.
+bool write_summary(const std::string& path, const RunResult& result, const std::string& config_json,
+                   std::string* error);
+
+}  // namespace mppi
