@@ -22,6 +22,7 @@ struct MissionSpec {
   bool land = true;                          ///< descend at the last goal after reaching it
   double landing_height = 0.0;               ///< ground level for landing [m]
   double landed_tolerance = 0.15;            ///< |z - landing_height| to count as landed [m]
+  double landed_speed = 0.3;                 ///< and |v| below this to count as landed [m/s]
   /// Desired yaw: "next_goal" (bearing from the vehicle to the current goal,
   /// the paper's "pointing to the next goal") or "fixed" (start_yaw).
   std::string yaw_mode = "next_goal";
@@ -32,8 +33,11 @@ struct MissionSpec {
 class MissionTracker {
  public:
   explicit MissionTracker(const MissionSpec& spec);
-  /// Advance on the current position; returns the reference to track.
-  const Reference& update(const double* position);
+  /// Advance on the current position (and world-frame velocity, if known:
+  /// landing completes only when slow; null skips that check); returns the
+  /// reference to track.
+  const Reference& update(const double* position, const double* velocity = nullptr);
+  bool landing() const { return landing_; }
   const Reference& reference() const { return ref_; }
   bool complete() const { return complete_; }
   int goal_index() const { return index_; }
@@ -41,6 +45,7 @@ class MissionTracker {
 
  private:
   void set_goal(int i, const double* position);
+  void update_yaw(const double* position);
   MissionSpec spec_;
   Reference ref_;
   int index_ = 0;

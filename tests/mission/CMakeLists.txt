@@ -1,0 +1,1 @@
+mppi_add_test(test_mission SOURCES test_mission.cpp LABELS mission unit)
