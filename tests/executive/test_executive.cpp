@@ -1,0 +1,149 @@
+// Executive: a double-integrator pipeline reaches its goal, stage timings are
+// recorded, and SIGINT leaves complete outputs.
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "mppi/config.hpp"
+#include "mppi/executive.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string toy_yaml(double goal_x, double duration) {
+  std::ostringstream s;
+  s << "controller: {rollouts: 256, horizon: 30, dt: 0.05, rate: 20, lambda: 1.0, nu: 1000, "
+       "tail_init: zero, threads: 2, seed: 7}\n"
+       "dynamics: {plugin: double_integrator, params: {dims: 3}}\n"
+       "sampler: {plugin: gaussian, params: {sigma: [1.0, 1.0, 1.0]}}\n"
+       "smoother: {plugin: none}\n"
+       "costs:\n"
+       "  - {name: goal, plugin: quadratic_goal, weight: 1.0}\n"
+       "transport: {plugin: model_sim}\n"
+       "mission: {start: [0, 0, 0], goals: [["
+    << goal_x << ", 1, 0.5]], goal_tolerance: 0.3, max_speed: 2.0, land: false, yaw_mode: fixed, timeout: 60}\n"
+       "run: {duration: "
+    << duration << ", plots: false}\n";
+  return s.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  fs::path d = fs::path(MPPI_TEST_BINARY_DIR) / "tests" / "executive_out" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string write_yaml(const fs::path& dir, const std::string& text) {
+  const fs::path f = dir / "pipeline.yaml";
+  std::ofstream(f) << text;
+  return f.string();
+}
+
+int count_lines(const fs::path& f, bool* ends_with_newline) {
+  std::ifstream in(f, std::ios::binary);
+  std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  *ends_with_newline = !all.empty() && all.back() == '\n';
+  int n = 0;
+  for (char c : all) n += c == '\n';
+  return n;
+}
+
+double metric(const mppi::RunResult& r, const std::string& k) {
+  for (const auto& m : r.metrics)
+    if (m.key == k) return m.value;
+  return NAN;
+}
+
+}  // namespace
+
+TEST(Executive, DoubleIntegratorReachesGoalAndRecordsTimings) {
+  const fs::path dir = fresh_dir("reach");
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(3.0, 0.0)));
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = (dir / "out").string();
+  eo.quiet = true;
+  eo.handle_signals = false;
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  ASSERT_TRUE(exec) << error;
+  const mppi::RunResult r = exec->run();
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_NE(r.stop_reason.find("mission"), std::string::npos) << r.stop_reason;
+  EXPECT_GT(r.iterations, 5u);
+  EXPECT_LT(r.iterations, 60u * 20u);  // reached well before the mission timeout
+  EXPECT_GT(metric(r, "mppi_ms_mean"), 0.0);
+
+  // timing.csv: a header plus one complete row per cycle with non-negative stage times
+  bool nl = false;
+  const fs::path timing = dir / "out" / "timing.csv";
+  ASSERT_TRUE(fs::exists(timing));
+  const int lines = count_lines(timing, &nl);
+  EXPECT_TRUE(nl);
+  EXPECT_EQ(lines, static_cast<int>(r.iterations) + 1);
+  std::ifstream in(timing);
+  std::string header, row;
+  std::getline(in, header);
+  EXPECT_NE(header.find("rollout_ms"), std::string::npos);
+  std::getline(in, row);
+  double sum = 0;
+  std::stringstream ss(row);
+  std::string cell;
+  int col = 0;
+  while (std::getline(ss, cell, ',')) {
+    if (col >= 2 && col <= 7) {
+      const double v = std::stod(cell);
+      EXPECT_GE(v, 0.0) << "column " << col;
+      sum += v;
+    }
+    ++col;
+  }
+  EXPECT_EQ(col, 15);
+  EXPECT_GT(sum, 0.0);
+
+  std::ifstream sj(dir / "out" / "summary.json");
+  const auto j = nlohmann::json::parse(sj);
+  EXPECT_TRUE(j.at("ok").get<bool>());
+  EXPECT_GT(j.at("mppi_ms_mean").get<double>(), 0.0);
+  EXPECT_TRUE(j.at("config").is_object());
+}
+
+TEST(Executive, SigintLeavesCompleteOutputs) {
+  const fs::path dir = fresh_dir("sigint");
+  // A goal that is never reached (tolerance tiny and far away) and a long duration:
+  // only the signal stops the run.
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 100000.0)));
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = (dir / "out").string();
+  eo.quiet = true;
+  eo.handle_signals = true;
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  ASSERT_TRUE(exec) << error;
+  std::thread killer([] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    kill(getpid(), SIGINT);
+  });
+  const mppi::RunResult r = exec->run();
+  killer.join();
+  EXPECT_EQ(r.stop_reason, "signal");
+  EXPECT_GT(r.iterations, 0u);
+  bool nl = false;
+  EXPECT_EQ(count_lines(dir / "out" / "timing.csv", &nl), static_cast<int>(r.iterations) + 1);
+  EXPECT_TRUE(nl);
+  std::ifstream sj(dir / "out" / "summary.json");
+  ASSERT_TRUE(sj.good());
+  const auto j = nlohmann::json::parse(sj);  // throws (fails) on a truncated file
+  EXPECT_EQ(j.at("stop_reason").get<std::string>(), "signal");
+  EXPECT_EQ(j.at("iterations").get<double>(), static_cast<double>(r.iterations));
+}
