@@ -38,6 +38,9 @@ struct PluginInfo {
   int level = 0;                ///< index into Registry::search_levels()
   bool shadowed = false;        ///< a higher-precedence library exports the same name
   std::string shadowed_by;      ///< library path of the winner
+  /// Another library exporting the same name at the same level ("" if none);
+  /// creating a plugin whose winner has a duplicate is an error.
+  std::string duplicate_of;
   bool has_cuda() const { return (flags & kManifestHasCuda) != 0; }
 };
 
