@@ -1,0 +1,29 @@
+// Small helpers shared by the map tests.
+#pragma once
+
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace maps_test {
+
+/// A path in the build tree unique to this process.
+inline std::string temp_path(const std::string& name) {
+  return std::string(MPPI_TEST_BINARY_DIR) + "/tests/maps_" + std::to_string(::getpid()) + "_" + name;
+}
+
+inline std::string read_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+inline void write_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  f << text;
+}
+
+}  // namespace maps_test
