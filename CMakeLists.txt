@@ -103,6 +103,9 @@ include(MppiPlugin)
 
 # ---- targets ----------------------------------------------------------------
 add_subdirectory(core)
+if(MPPI_WITH_DDS)
+  add_subdirectory(idl)  # ROS 2 message types for the dds transport and mppi_sim
+endif()
 
 file(GLOB MPPI_PLUGIN_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/plugins/*/*)
 list(SORT MPPI_PLUGIN_DIRS)

@@ -1,0 +1,12 @@
+# Copies fastddsgen's flat output into <GEN>/<pkg>/msg/ (see CMakeLists.txt).
+file(STRINGS ${LAYOUT} _lines)
+foreach(line ${_lines})
+  string(REPLACE "|" ";" _parts "${line}")
+  list(GET _parts 0 _file)
+  list(GET _parts 1 _dir)
+  file(MAKE_DIRECTORY ${GEN}/${_dir})
+  if(NOT EXISTS ${FLAT}/${_file})
+    message(FATAL_ERROR "fastddsgen did not produce ${_file} (see ${GEN}/fastddsgen.log)")
+  endif()
+  file(COPY_FILE ${FLAT}/${_file} ${GEN}/${_dir}/${_file} ONLY_IF_DIFFERENT)
+endforeach()
