@@ -28,11 +28,13 @@
 
 #include <cmath>
 
+// Same definition as mppi/philox.hpp (identical redefinitions are legal), so
+// the two headers can be included in either order. MPPI_HD implies inline.
 #ifndef MPPI_HD
 #if defined(__CUDACC__)
-#define MPPI_HD __host__ __device__
+#define MPPI_HD __host__ __device__ __forceinline__
 #else
-#define MPPI_HD
+#define MPPI_HD inline
 #endif
 #endif
 
@@ -71,13 +73,13 @@ struct Params {
 };
 
 namespace detail {
-template <class T> MPPI_HD inline T clampv(T v, T lo, T hi) { return v < lo ? lo : (v > hi ? hi : v); }
-template <class T> MPPI_HD inline T pi() { return T(3.14159265358979323846); }
+template <class T> MPPI_HD T clampv(T v, T lo, T hi) { return v < lo ? lo : (v > hi ? hi : v); }
+template <class T> MPPI_HD T pi() { return T(3.14159265358979323846); }
 }  // namespace detail
 
 /// Wrap an angle to (-pi, pi].
 template <class T>
-MPPI_HD inline T wrap_angle(T a) {
+MPPI_HD T wrap_angle(T a) {
   const T two_pi = T(2) * detail::pi<T>();
   a = a - two_pi * std::floor((a + detail::pi<T>()) / two_pi);  // [-pi, pi)
   if (a <= -detail::pi<T>()) a += two_pi;                       // (-pi, pi]
@@ -88,7 +90,7 @@ MPPI_HD inline T wrap_angle(T a) {
 
 /// Body-to-world rotation for ZXY Euler angles, row-major R[3*row + col].
 template <class T>
-MPPI_HD inline void rotation_zxy(T phi, T theta, T psi, T* R) {
+MPPI_HD void rotation_zxy(T phi, T theta, T psi, T* R) {
   const T cph = std::cos(phi), sph = std::sin(phi);
   const T cth = std::cos(theta), sth = std::sin(theta);
   const T cps = std::cos(psi), sps = std::sin(psi);
@@ -99,7 +101,7 @@ MPPI_HD inline void rotation_zxy(T phi, T theta, T psi, T* R) {
 
 /// ZXY Euler angles of a rotation matrix (row-major). phi in [-pi/2, pi/2].
 template <class T>
-MPPI_HD inline void euler_zxy_from_rotation(const T* R, T* phi, T* theta, T* psi) {
+MPPI_HD void euler_zxy_from_rotation(const T* R, T* phi, T* theta, T* psi) {
   *phi = std::asin(detail::clampv(R[7], T(-1), T(1)));
   *theta = std::atan2(-R[6], R[8]);
   *psi = std::atan2(-R[1], R[4]);
@@ -108,7 +110,7 @@ MPPI_HD inline void euler_zxy_from_rotation(const T* R, T* phi, T* theta, T* psi
 /// Rotation matrix (row-major) of a unit quaternion (x, y, z, w); the
 /// quaternion is normalised first (a zero quaternion gives the identity).
 template <class T>
-MPPI_HD inline void rotation_from_quaternion(const T* q, T* R) {
+MPPI_HD void rotation_from_quaternion(const T* q, T* R) {
   T x = q[0], y = q[1], z = q[2], w = q[3];
   const T n = std::sqrt(x * x + y * y + z * z + w * w);
   if (!(n > T(0))) { x = y = z = T(0); w = T(1); }
@@ -120,7 +122,7 @@ MPPI_HD inline void rotation_from_quaternion(const T* q, T* R) {
 
 /// Unit quaternion (x, y, z, w) with w >= 0 of a rotation matrix (Shepperd).
 template <class T>
-MPPI_HD inline void quaternion_from_rotation(const T* R, T* q) {
+MPPI_HD void quaternion_from_rotation(const T* R, T* q) {
   const T tr = R[0] + R[4] + R[8];
   T x, y, z, w;
   if (tr > R[0] && tr > R[4] && tr > R[8]) {
@@ -143,7 +145,7 @@ MPPI_HD inline void quaternion_from_rotation(const T* R, T* q) {
 
 /// Quaternion (x, y, z, w) of ZXY Euler angles: q = qz(psi) * qx(phi) * qy(theta).
 template <class T>
-MPPI_HD inline void quaternion_from_euler_zxy(T phi, T theta, T psi, T* q) {
+MPPI_HD void quaternion_from_euler_zxy(T phi, T theta, T psi, T* q) {
   const T cx = std::cos(phi * T(0.5)), sx = std::sin(phi * T(0.5));
   const T cy = std::cos(theta * T(0.5)), sy = std::sin(theta * T(0.5));
   const T cz = std::cos(psi * T(0.5)), sz = std::sin(psi * T(0.5));
@@ -160,7 +162,7 @@ MPPI_HD inline void quaternion_from_euler_zxy(T phi, T theta, T psi, T* q) {
 
 /// ZXY Euler angles of a quaternion (x, y, z, w), via the rotation matrix.
 template <class T>
-MPPI_HD inline void euler_zxy_from_quaternion(const T* q, T* phi, T* theta, T* psi) {
+MPPI_HD void euler_zxy_from_quaternion(const T* q, T* phi, T* theta, T* psi) {
   T R[9];
   rotation_from_quaternion(q, R);
   euler_zxy_from_rotation(R, phi, theta, psi);
@@ -168,7 +170,7 @@ MPPI_HD inline void euler_zxy_from_quaternion(const T* q, T* phi, T* theta, T* p
 
 /// Euler rates from body rates: Phi' = T^-1 Omega. Singular at |phi| = pi/2.
 template <class T>
-MPPI_HD inline void euler_rates_from_body_rates(T phi, T theta, T p, T q, T r, T* dphi, T* dtheta,
+MPPI_HD void euler_rates_from_body_rates(T phi, T theta, T p, T q, T r, T* dphi, T* dtheta,
                                                 T* dpsi) {
   const T cph = std::cos(phi), sph = std::sin(phi);
   const T cth = std::cos(theta), sth = std::sin(theta);
@@ -179,7 +181,7 @@ MPPI_HD inline void euler_rates_from_body_rates(T phi, T theta, T p, T q, T r, T
 
 /// Body rates from Euler rates: Omega = T Phi'.
 template <class T>
-MPPI_HD inline void body_rates_from_euler_rates(T phi, T theta, T dphi, T dtheta, T dpsi, T* p, T* q,
+MPPI_HD void body_rates_from_euler_rates(T phi, T theta, T dphi, T dtheta, T dpsi, T* p, T* q,
                                                 T* r) {
   const T cph = std::cos(phi), sph = std::sin(phi);
   const T cth = std::cos(theta), sth = std::sin(theta);
@@ -192,7 +194,7 @@ MPPI_HD inline void body_rates_from_euler_rates(T phi, T theta, T dphi, T dtheta
 
 /// (F, tau) from squared rotor speeds s[i] = w_i^2 (rotor order 1..4 = front, left, back, right).
 template <class T>
-MPPI_HD inline void wrench_from_rotor_sq(const Params<T>& P, const T* s, T* u) {
+MPPI_HD void wrench_from_rotor_sq(const Params<T>& P, const T* s, T* u) {
   u[kF] = P.kF * (s[0] + s[1] + s[2] + s[3]);
   u[kTauX] = P.kF * P.arm_length * (s[1] - s[3]);
   u[kTauY] = P.kF * P.arm_length * (s[2] - s[0]);
@@ -202,7 +204,7 @@ MPPI_HD inline void wrench_from_rotor_sq(const Params<T>& P, const T* s, T* u) {
 /// Squared rotor speeds from (F, tau): the exact inverse of wrench_from_rotor_sq
 /// (entries may be negative or above max^2 when the wrench is infeasible).
 template <class T>
-MPPI_HD inline void rotor_sq_from_wrench(const Params<T>& P, const T* u, T* s) {
+MPPI_HD void rotor_sq_from_wrench(const Params<T>& P, const T* u, T* s) {
   const T a = u[kF] / P.kF;
   const T b = u[kTauX] / (P.kF * P.arm_length);
   const T c = u[kTauY] / (P.kF * P.arm_length);
@@ -216,7 +218,7 @@ MPPI_HD inline void rotor_sq_from_wrench(const Params<T>& P, const T* u, T* s) {
 
 /// Rotor speeds [rad/s] of a wrench after clamping each w_i^2 to [wmin^2, wmax^2].
 template <class T>
-MPPI_HD inline void rotor_speeds_from_wrench(const Params<T>& P, const T* u, T* w) {
+MPPI_HD void rotor_speeds_from_wrench(const Params<T>& P, const T* u, T* w) {
   T s[4];
   rotor_sq_from_wrench(P, u, s);
   const T lo = P.min_rotor_speed * P.min_rotor_speed, hi = P.max_rotor_speed * P.max_rotor_speed;
@@ -227,7 +229,7 @@ MPPI_HD inline void rotor_speeds_from_wrench(const Params<T>& P, const T* u, T* 
 /// F,tau -> w^2 (inverse allocation), clamp each w_i^2 to [wmin^2, wmax^2],
 /// back to F,tau. Feasible wrenches are unchanged (up to rounding).
 template <class T>
-MPPI_HD inline void clamp_wrench(const Params<T>& P, T* u) {
+MPPI_HD void clamp_wrench(const Params<T>& P, T* u) {
   T s[4];
   rotor_sq_from_wrench(P, u, s);
   const T lo = P.min_rotor_speed * P.min_rotor_speed, hi = P.max_rotor_speed * P.max_rotor_speed;
@@ -237,7 +239,7 @@ MPPI_HD inline void clamp_wrench(const Params<T>& P, T* u) {
 
 /// Box hull of the feasible (F, tau) set: lo[4], hi[4].
 template <class T>
-MPPI_HD inline void wrench_box(const Params<T>& P, T* lo, T* hi) {
+MPPI_HD void wrench_box(const Params<T>& P, T* lo, T* hi) {
   const T smin = P.min_rotor_speed * P.min_rotor_speed, smax = P.max_rotor_speed * P.max_rotor_speed;
   const T ds = smax - smin;
   lo[kF] = T(4) * P.kF * smin;                 hi[kF] = T(4) * P.kF * smax;
@@ -252,7 +254,7 @@ MPPI_HD inline void wrench_box(const Params<T>& P, T* lo, T* hi) {
 ///   xi' = v;  m v' = -m g e3 + R F e3;  Phi' = T^-1 Omega;  J Omega' = Gamma - Omega x J Omega.
 /// `ext_force` (world frame, N) is an optional extra force (wind) or null.
 template <class T>
-MPPI_HD inline void state_derivative(const Params<T>& P, const T* x, const T* u, T* dx,
+MPPI_HD void state_derivative(const Params<T>& P, const T* x, const T* u, T* dx,
                                      const T* ext_force = nullptr) {
   const T phi = x[kPhi], theta = x[kTheta], psi = x[kPsi];
   const T cph = std::cos(phi), sph = std::sin(phi);
@@ -285,7 +287,7 @@ MPPI_HD inline void state_derivative(const Params<T>& P, const T* x, const T* u,
 
 /// One explicit Euler step (the paper's Algorithm 1, line 9).
 template <class T>
-MPPI_HD inline void euler_step(const Params<T>& P, const T* x, const T* u, T dt, T* x_next,
+MPPI_HD void euler_step(const Params<T>& P, const T* x, const T* u, T dt, T* x_next,
                                const T* ext_force = nullptr) {
   T dx[kStateDim];
   state_derivative(P, x, u, dx, ext_force);
@@ -294,7 +296,7 @@ MPPI_HD inline void euler_step(const Params<T>& P, const T* x, const T* u, T dt,
 
 /// One classical Runge-Kutta 4 step (u held constant over the step).
 template <class T>
-MPPI_HD inline void rk4_step(const Params<T>& P, const T* x, const T* u, T dt, T* x_next,
+MPPI_HD void rk4_step(const Params<T>& P, const T* x, const T* u, T dt, T* x_next,
                              const T* ext_force = nullptr) {
   T k1[kStateDim], k2[kStateDim], k3[kStateDim], k4[kStateDim], xt[kStateDim];
   state_derivative(P, x, u, k1, ext_force);
@@ -312,14 +314,14 @@ MPPI_HD inline void rk4_step(const Params<T>& P, const T* x, const T* u, T dt, T
 
 /// Electrical power of one rotor at speed w [rad/s], in W.
 template <class T>
-MPPI_HD inline T rotor_power(T w) {
+MPPI_HD T rotor_power(T w) {
   const T a = std::fabs(w);
   return T(2.13e-7) * a * a * a + T(1.75e-4) * a * a - T(0.0187) * a + T(1.314);
 }
 
 /// Total power of the four rotors [W] (about 194 W at the hummingbird's hover).
 template <class T>
-MPPI_HD inline T total_power(const T* w) {
+MPPI_HD T total_power(const T* w) {
   return rotor_power(w[0]) + rotor_power(w[1]) + rotor_power(w[2]) + rotor_power(w[3]);
 }
 
