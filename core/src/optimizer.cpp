@@ -1,0 +1,238 @@
+// Optimizer::create(): validation shared by every backend, and backend dispatch.
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <fmt/format.h>
+
+#include "mppi/optimizer.hpp"
+#include "optimizer_internal.hpp"
+
+namespace mppi {
+
+namespace {
+
+std::string name_of(const Plugin& p, const char* role) {
+  return p.instance_name().empty() ? std::string(role) : p.instance_name();
+}
+
+bool fail(std::string* error, const std::string& msg) {
+  if (error) *error = msg;
+  return false;
+}
+
+}  // namespace
+
+bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, ProblemSetup* out,
+                     std::string* error) {
+  ProblemSetup& o = *out;
+  if (s.rollouts < 1)
+    return fail(error, fmt::format("controller.rollouts: K = {} but at least 1 rollout is needed; "
+                                   "set controller.rollouts to a positive number (the paper uses 2700)",
+                                   s.rollouts));
+  if (s.horizon < 1)
+    return fail(error, fmt::format("controller.horizon: T = {} but at least 1 step is needed; "
+                                   "set controller.horizon to a positive number (the paper uses 150)",
+                                   s.horizon));
+  if (!(s.dt > 0) || !std::isfinite(s.dt))
+    return fail(error, fmt::format("controller.dt: {} s is not a positive time step; set e.g. dt: 0.02",
+                                   s.dt));
+  if (!(s.lambda > 0) || !std::isfinite(s.lambda))
+    return fail(error, fmt::format("controller.lambda: {} must be positive (inverse temperature, "
+                                   "the paper uses 0.02)", s.lambda));
+  if (!(s.nu > 0) || !std::isfinite(s.nu))
+    return fail(error, fmt::format("controller.nu: {} must be positive (exploration variance factor, "
+                                   "the paper uses 1000)", s.nu));
+  if (s.iterations < 1)
+    return fail(error, fmt::format("controller.iterations: {} must be at least 1", s.iterations));
+  if (s.noise_convention != "paper" && s.noise_convention != "williams")
+    return fail(error, fmt::format("controller.noise_convention: '{}' is not one of paper, williams",
+                                   s.noise_convention));
+  if (s.weighting != "total_cost" && s.weighting != "cost_to_go")
+    return fail(error, fmt::format("controller.weighting: '{}' is not one of total_cost, cost_to_go",
+                                   s.weighting));
+  if (s.tail_init != "zero" && s.tail_init != "repeat" && s.tail_init != "nominal")
+    return fail(error, fmt::format("controller.tail_init: '{}' is not one of zero, repeat, nominal",
+                                   s.tail_init));
+  if (s.threads < 0)
+    return fail(error, fmt::format("controller.threads: {} must be >= 0 (0 = all cores)", s.threads));
+  if (!p.dynamics) return fail(error, "optimizer: no dynamics plugin given");
+  if (!p.sampler) return fail(error, "optimizer: no sampler plugin given");
+  for (std::size_t c = 0; c < p.costs.size(); ++c) {
+    if (!p.costs[c].cost) return fail(error, fmt::format("optimizer: cost #{} is null", c));
+    if (!std::isfinite(p.costs[c].weight))
+      return fail(error, fmt::format("{}: weight {} is not finite", name_of(*p.costs[c].cost, "cost"),
+                                     p.costs[c].weight));
+  }
+  if (p.costs.empty())
+    return fail(error, "optimizer: no cost plugin given; add at least one entry under costs:");
+
+  const Dynamics& dyn = *p.dynamics;
+  const int nx = dyn.nx(), nu = dyn.nu();
+  const std::string dname = name_of(dyn, "dynamics");
+  if (nx < 1 || nx > kMaxStateDim)
+    return fail(error, fmt::format("{}: state size {} outside 1..{}", dname, nx, kMaxStateDim));
+  if (nu < 1 || nu > kMaxControlDim)
+    return fail(error, fmt::format("{}: control size {} outside 1..{}", dname, nu, kMaxControlDim));
+
+  // Sampler covariance vs the dynamics' control size, symmetric positive definite.
+  const std::string sname = name_of(*p.sampler, "sampler");
+  std::vector<double> sigma = p.sampler->covariance();
+  if (sigma.size() != static_cast<std::size_t>(nu) * nu) {
+    const double side = std::sqrt(static_cast<double>(sigma.size()));
+    const int n = static_cast<int>(side);
+    return fail(error,
+                n * n == static_cast<int>(sigma.size())
+                    ? fmt::format("{}: covariance is {}x{} but dynamics '{}' has {} controls; give {} "
+                                  "sigma values (or a {}x{} covariance)", sname, n, n, dname, nu, nu, nu, nu)
+                    : fmt::format("{}: covariance has {} entries, not a square matrix; dynamics '{}' "
+                                  "needs {}x{}", sname, sigma.size(), dname, nu, nu));
+  }
+  Eigen::MatrixXd S(nu, nu);
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nu; ++j) {
+      const double v = sigma[static_cast<std::size_t>(i) * nu + j];
+      if (!std::isfinite(v))
+        return fail(error, fmt::format("{}: covariance entry ({}, {}) is not finite", sname, i, j));
+      S(i, j) = v;
+    }
+  if (!S.isApprox(S.transpose(), 1e-12) && (S - S.transpose()).cwiseAbs().maxCoeff() > 1e-12)
+    return fail(error, fmt::format("{}: covariance is not symmetric; Sigma must equal its transpose", sname));
+  Eigen::LLT<Eigen::MatrixXd> llt(S);
+  if (llt.info() != Eigen::Success || !(llt.matrixL().toDenseMatrix().diagonal().minCoeff() > 0))
+    return fail(error, fmt::format("{}: covariance is not positive definite; use positive sigma values "
+                                   "(variances) or a symmetric positive definite matrix", sname));
+  const Eigen::MatrixXd Rm = s.lambda * llt.solve(Eigen::MatrixXd::Identity(nu, nu));
+
+  o.lo.assign(nu, 0.f);
+  o.hi.assign(nu, 0.f);
+  dyn.control_bounds(o.lo.data(), o.hi.data());
+  for (int j = 0; j < nu; ++j) {
+    if (std::isnan(o.lo[j]) || std::isnan(o.hi[j]) || o.lo[j] > o.hi[j]) {
+      const auto& spec = dyn.control_spec().elements;
+      const std::string el = j < static_cast<int>(spec.size()) ? spec[j].name : std::to_string(j);
+      return fail(error, fmt::format("{}: control bound min ({}) > max ({}) for control '{}'; swap or "
+                                     "correct the limits", dname, o.lo[j], o.hi[j], el));
+    }
+  }
+  o.nominal_u.assign(nu, 0.f);
+  dyn.nominal_control(o.nominal_u.data());
+
+  o.K = s.rollouts;
+  o.Kp = (s.rollouts + kBlockLanes - 1) / kBlockLanes * kBlockLanes;
+  o.blocks = o.Kp / kBlockLanes;
+  o.T = s.horizon;
+  o.nx = nx;
+  o.nu = nu;
+  o.dt = static_cast<float>(s.dt);
+  o.lambda = s.lambda;
+  o.nu_factor = s.nu;
+  o.williams = s.noise_convention == "williams";
+  o.cost_to_go = s.weighting == "cost_to_go";
+  o.nominal_rollout = s.nominal_rollout;
+  o.tail = s.tail_init == "zero" ? TailInit::kZero
+           : s.tail_init == "repeat" ? TailInit::kRepeat : TailInit::kNominal;
+  o.iterations = s.iterations;
+  o.seed = static_cast<std::uint64_t>(s.seed);
+  o.sigma = sigma;
+  o.R.assign(static_cast<std::size_t>(nu) * nu, 0.0);
+  o.r_diagonal = true;
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nu; ++j) {
+      const double v = (i == j) ? Rm(i, j) : 0.5 * (Rm(i, j) + Rm(j, i));
+      o.R[static_cast<std::size_t>(i) * nu + j] = v;
+      if (i != j && v != 0.0) o.r_diagonal = false;
+    }
+  o.history_length = p.smoother ? p.smoother->history_length() : 0;
+  if (o.history_length < 0) o.history_length = 0;
+  return true;
+}
+
+int compute_weights(const double* S, int n, double lambda, double* w, double* s_min, double* mean,
+                    double* ess) {
+  double mn = std::numeric_limits<double>::infinity();
+  double sum_finite = 0.0;
+  int finite = 0;
+  for (int k = 0; k < n; ++k) {
+    if (std::isfinite(S[k])) {
+      ++finite;
+      sum_finite += S[k];
+      if (S[k] < mn) mn = S[k];
+    }
+  }
+  if (finite == 0) {
+    for (int k = 0; k < n; ++k) w[k] = 0.0;
+    *s_min = 0.0;
+    *mean = 0.0;
+    *ess = 0.0;
+    return 0;
+  }
+  const double inv_lambda = 1.0 / lambda;
+  double z = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double e = std::isfinite(S[k]) ? std::exp(-(S[k] - mn) * inv_lambda) : 0.0;
+    w[k] = e;
+    z += e;  // >= 1: the minimum contributes exp(0)
+  }
+  const double inv_z = 1.0 / z;
+  double sq = 0.0;
+  for (int k = 0; k < n; ++k) {
+    w[k] *= inv_z;
+    sq += w[k] * w[k];
+  }
+  *s_min = mn;
+  *mean = sum_finite / finite;
+  *ess = 1.0 / sq;
+  return finite;
+}
+
+std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
+                                             const PipelinePlugins& plugins, std::string* error,
+                                             Logger* logger) {
+  std::string why;
+  ProblemSetup setup;
+  if (!prepare_problem(settings, plugins, &setup, &why)) {
+    if (error) *error = why;
+    return nullptr;
+  }
+  const std::string& b = settings.backend;
+  if (b != "cpu" && b != "cuda" && b != "auto") {
+    if (error) *error = fmt::format("controller.backend: '{}' is not one of cpu, cuda, auto", b);
+    return nullptr;
+  }
+  if (b == "cuda" || b == "auto") {
+#if defined(MPPI_WITH_CUDA)
+    // Every hot-path plugin must offer a GPU implementation.
+    std::string missing;
+    if (!plugins.dynamics->has_cuda()) missing = name_of(*plugins.dynamics, "dynamics");
+    else if (!plugins.sampler->has_cuda()) missing = name_of(*plugins.sampler, "sampler");
+    else if (plugins.smoother && !plugins.smoother->has_cuda()) missing = name_of(*plugins.smoother, "smoother");
+    else
+      for (const auto& c : plugins.costs)
+        if (!c.cost->has_cuda()) { missing = name_of(*c.cost, "cost"); break; }
+    if (!missing.empty()) {
+      why = fmt::format("backend 'cuda' requested but plugin instance '{}' has no CUDA implementation; "
+                        "use backend: cpu or a plugin built with CUDA support", missing);
+    } else {
+      auto opt = create_cuda_optimizer(settings, plugins, &why, logger);
+      if (opt) return opt;
+    }
+    if (b == "cuda") {
+      if (error) *error = why;
+      return nullptr;
+    }
+    if (logger) logger->info(fmt::format("backend auto: using cpu ({})", why));
+#else
+    if (b == "cuda") {
+      if (error)
+        *error = "backend 'cuda' requested but this build has no CUDA support (configure with -DMPPI_CUDA=ON)";
+      return nullptr;
+    }
+    if (logger) logger->info("backend auto: this build has no CUDA support, using cpu");
+#endif
+  }
+  return create_cpu_optimizer(settings, plugins, setup, error, logger);
+}
+
+}  // namespace mppi

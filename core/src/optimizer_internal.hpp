@@ -1,0 +1,62 @@
+// optimizer_internal.hpp - pieces shared by the CPU and CUDA optimizers
+// (internal to mppi_core; not installed).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mppi/optimizer.hpp"
+
+namespace mppi {
+
+enum class TailInit { kZero, kRepeat, kNominal };
+
+/// Everything create() validated and derived once, shared by both backends.
+struct ProblemSetup {
+  int K = 0;        ///< active rollouts
+  int Kp = 0;       ///< K padded to a multiple of kBlockLanes
+  int blocks = 0;   ///< Kp / kBlockLanes
+  int T = 0;
+  int nx = 0;
+  int nu = 0;
+  float dt = 0.f;
+  double lambda = 0.0;
+  double nu_factor = 1.0;     ///< settings.nu
+  bool williams = false;      ///< noise ~ N(0, nu Sigma)
+  bool cost_to_go = false;    ///< per-step weights from the cost-to-go
+  bool nominal_rollout = true;
+  TailInit tail = TailInit::kNominal;
+  int iterations = 1;
+  std::uint64_t seed = 0;
+  std::vector<double> sigma;  ///< configured Sigma (nu x nu, row-major), before the nu scale
+  std::vector<double> R;      ///< lambda * Sigma^-1 (nu x nu, row-major)
+  bool r_diagonal = true;     ///< R has no off-diagonal entries
+  std::vector<float> lo, hi;  ///< dynamics' control bounds
+  std::vector<float> nominal_u;  ///< dynamics' nominal input
+  int history_length = 0;     ///< smoother->history_length()
+};
+
+/// Validates settings and plugins (one line in *error on failure) and fills *out.
+bool prepare_problem(const ControllerSettings& settings, const PipelinePlugins& plugins,
+                     ProblemSetup* out, std::string* error);
+
+/// Normalised weights w[k] = exp(-(S[k] - S_min)/lambda) / sum over the n
+/// entries of S (fixed order, double). Non-finite S get weight 0. Returns the
+/// number of finite entries; when it is 0 every w is 0 and *s_min, *mean, *ess
+/// are 0. Otherwise *s_min, *mean (over finite), *ess = 1 / sum w^2.
+int compute_weights(const double* S, int n, double lambda, double* w, double* s_min,
+                    double* mean, double* ess);
+
+std::unique_ptr<Optimizer> create_cpu_optimizer(const ControllerSettings& settings,
+                                                const PipelinePlugins& plugins,
+                                                const ProblemSetup& setup, std::string* error,
+                                                Logger* logger);
+
+/// Implemented in core/src/cuda/ and linked only when MPPI_WITH_CUDA is
+/// defined (Optimizer::create calls it only then). May call prepare_problem().
+std::unique_ptr<Optimizer> create_cuda_optimizer(const ControllerSettings& settings,
+                                                 const PipelinePlugins& plugins, std::string* error,
+                                                 Logger* logger);
+
+}  // namespace mppi

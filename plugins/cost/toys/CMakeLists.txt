@@ -1,0 +1,1 @@
+mppi_add_plugin(mppi_cost_toys SOURCES quadratic_goal.cpp)

@@ -1,0 +1,1 @@
+mppi_add_plugin(mppi_dynamics_toys SOURCES toy_dynamics.cpp)

@@ -1,0 +1,1 @@
+mppi_add_plugin(mppi_sampler_gaussian SOURCES gaussian_sampler.cpp)
