@@ -1,0 +1,81 @@
+// `empty` map source: an all-free grid of the declared size, resolution and origin.
+#include <array>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "mppi/map_source.hpp"
+
+namespace mppi::plugins {
+
+class EmptyMap final : public MapSource {
+ public:
+  void initialize(VoxelGrid& grid) override {
+    grid.reset(geometry_, Cell::kFree);
+    grid.set_outside(outside_cell());
+  }
+
+ protected:
+  void on_declare_parameters(ParameterDeclarer& p) override {
+    p.add("size", &size_, std::vector<int>{100, 100, 50})
+        .size(3).range(1, 100000)
+        .describe("number of cells along x, y and z");
+    p.add("resolution", &resolution_, std::vector<double>{1.0, 1.0, 0.2})
+        .size(3).greater_than(0.0).unit("m")
+        .describe("cell edge along x, y and z");
+    p.add("origin", &origin_, std::vector<double>{-50.0, -50.0, 0.0})
+        .size(3).unit("m")
+        .describe("world position of the grid's minimum corner");
+    p.add("outside", &outside_, std::string("free"))
+        .choices({"free", "occupied", "unknown"})
+        .describe("what a lookup outside the grid returns");
+  }
+
+  bool on_validate(std::string* error) const override {
+    GridGeometry g;
+    if (!make_geometry(&g, error)) return false;
+    const double cells = static_cast<double>(g.size[0]) * g.size[1] * g.size[2];
+    if (cells > 2e9) {
+      *error = fmt::format("size {}x{}x{} is {:.3g} cells; at most 2e9 are allowed", g.size[0],
+                           g.size[1], g.size[2], cells);
+      return false;
+    }
+    return true;
+  }
+
+  void on_init(const InitContext&) override {
+    std::string why;
+    if (!make_geometry(&geometry_, &why)) throw PluginError(why);
+  }
+
+ private:
+  bool make_geometry(GridGeometry* g, std::string* error) const {
+    if (size_.size() != 3 || resolution_.size() != 3 || origin_.size() != 3) {
+      *error = "size, resolution and origin need three values each (x, y, z)";
+      return false;
+    }
+    for (int i = 0; i < 3; ++i) {
+      g->size[i] = size_[i];
+      g->resolution[i] = resolution_[i];
+      g->origin[i] = origin_[i];
+    }
+    return g->IsValid(error);
+  }
+  Cell outside_cell() const {
+    if (outside_ == "occupied") return Cell::kOccupied;
+    if (outside_ == "unknown") return Cell::kUnknown;
+    return Cell::kFree;
+  }
+
+  std::vector<int> size_{100, 100, 50};
+  std::vector<double> resolution_{1.0, 1.0, 0.2};
+  std::vector<double> origin_{-50.0, -50.0, 0.0};
+  std::string outside_ = "free";
+  GridGeometry geometry_;
+};
+
+}  // namespace mppi::plugins
+
+MPPI_EXPORT_PLUGIN(mppi::plugins::EmptyMap, kMapSource, empty, "1.0.0",
+                   "all-free occupancy grid of the declared size, resolution and origin");

@@ -1,0 +1,215 @@
+// `model_sim` transport: a minimal lock-step simulator that integrates the
+// pipeline's own dynamics plugin. Commands are applied `delay` seconds after
+// the state they were computed from (default: the measured computation time),
+// so the controller's latency is felt by the simulated vehicle.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "mppi/dynamics.hpp"
+#include "mppi/mission.hpp"
+#include "mppi/transport.hpp"
+
+namespace mppi::plugins {
+
+class ModelSim final : public Transport {
+ public:
+  ClockMode clock_mode() const override { return ClockMode::kSimulated; }
+
+  void start() override {
+    if (!dyn_) throw PluginError("model_sim needs the pipeline's dynamics plugin");
+  }
+
+  double now() const override { return t_; }
+
+  StateSample latest_state() override {
+    StateSample s;
+    s.time = t_;
+    s.x = x_.data();
+    s.fresh = fresh_;
+    fresh_ = false;
+    return s;
+  }
+
+  void send_command(const CommandOut& cmd) override {
+    if (!cmd.u) return;
+    const double d = delay_ >= 0.0 ? delay_ : std::max(0.0, cmd.computation_time);
+    // The command takes effect at the time of its state plus the delay, never in the past.
+    const double at = std::max(t_, cmd.time + d);
+    if (count_ == kQueue) pop_into_current();  // full: the oldest takes effect now
+    Pending& p = queue_[(head_ + count_) % kQueue];
+    p.time = at;
+    std::copy(cmd.u, cmd.u + nu_, p.u.begin());
+    ++count_;
+    ++commands_;
+  }
+
+  void advance_to(double t) override {
+    const double eps = 1e-12;
+    while (t_ < t - eps) {
+      apply_due();
+      double next = std::min(t, t_ + step_);
+      if (count_ > 0 && queue_[head_].time > t_ + eps) next = std::min(next, queue_[head_].time);
+      integrate(next - t_);
+      t_ = next;
+    }
+    t_ = std::max(t_, t);
+    apply_due();
+    fresh_ = true;
+  }
+
+  bool finished(std::string* reason) const override {
+    if (goal_reached_) {
+      if (reason) *reason = "model_sim: last goal reached";
+      return true;
+    }
+    if (!finite_) {
+      if (reason) *reason = "model_sim: the state became non-finite";
+      return true;
+    }
+    return false;
+  }
+
+  std::vector<Metric> metrics() const override {
+    return {{"distance_m", distance_},
+            {"time_s", t_},
+            {"goals_reached", progress_ ? static_cast<double>(progress_->goals_reached()) : 0.0},
+            {"commands", static_cast<double>(commands_)}};
+  }
+
+  const float* true_state() const override { return x_.data(); }
+
+ protected:
+  void on_declare_parameters(ParameterDeclarer& p) override {
+    p.add("initial_state", &initial_state_, std::vector<double>{})
+        .describe("start state in the dynamics' layout; empty: at rest at the mission's start "
+                  "position and yaw");
+    p.add("delay", &delay_, -1.0)
+        .at_least(-1.0).unit("s")
+        .describe("time from a state to its command taking effect; negative: the measured "
+                  "computation time");
+    p.add("step", &step_param_, 0.0)
+        .at_least(0.0).unit("s")
+        .describe("integration step of the simulator; 0: the controller's dt");
+  }
+
+  bool on_validate(std::string* error) const override {
+    if (delay_ < 0.0 && delay_ != -1.0) {
+      *error = fmt::format("delay {} s is negative; use -1 (measured computation time) or >= 0",
+                           delay_);
+      return false;
+    }
+    return true;
+  }
+
+  void on_init(const InitContext& ctx) override {
+    dyn_ = ctx.dynamics;
+    if (!dyn_) throw PluginError("model_sim needs a dynamics plugin in the pipeline");
+    nx_ = dyn_->nx();
+    nu_ = dyn_->nu();
+    if (nx_ <= 0 || nu_ <= 0 || nu_ > static_cast<int>(Pending{}.u.size()))
+      throw PluginError(fmt::format("unsupported dynamics sizes nx={} nu={}", nx_, nu_));
+    step_ = step_param_ > 0.0 ? step_param_ : ctx.dt;
+    if (!(step_ > 0.0)) step_ = 0.01;
+    x_.assign(nx_, 0.f);
+    x_next_.assign(nx_, 0.f);
+    u_.assign(nu_, 0.f);
+    if (!initial_state_.empty()) {
+      if (static_cast<int>(initial_state_.size()) != nx_)
+        throw PluginError(fmt::format(
+            "initial_state has {} values but the dynamics' state has {}; give all {} or leave "
+            "it empty",
+            initial_state_.size(), nx_, nx_));
+      for (int i = 0; i < nx_; ++i) x_[i] = static_cast<float>(initial_state_[i]);
+    } else if (ctx.mission) {
+      OdometryData odom;
+      odom.position = ctx.mission->start_position;
+      const double h = 0.5 * ctx.mission->start_yaw;
+      odom.orientation = {0.0, 0.0, std::sin(h), std::cos(h)};
+      std::string why;
+      if (!dyn_->state_from_odometry(odom, x_.data(), &why)) {
+        std::fill(x_.begin(), x_.end(), 0.f);
+        for (int i = 0; i < std::min(3, nx_); ++i)
+          x_[i] = static_cast<float>(ctx.mission->start_position[i]);
+      }
+    }
+    dyn_->normalize_state(x_.data());
+    dyn_->nominal_control(u_.data());
+    if (ctx.mission && !ctx.mission->goals.empty())
+      progress_ = std::make_unique<MissionProgress>(*ctx.mission);
+    dyn_->position(x_.data(), last_pos_.data());
+    if (progress_) progress_->add(last_pos_.data());
+    t_ = 0.0;
+    fresh_ = true;
+  }
+
+ private:
+  static constexpr int kQueue = 256;
+  struct Pending {
+    double time = 0.0;
+    std::array<float, 16> u{};
+  };
+
+  void pop_into_current() {
+    std::copy(queue_[head_].u.begin(), queue_[head_].u.begin() + nu_, u_.begin());
+    head_ = (head_ + 1) % kQueue;
+    --count_;
+  }
+  void apply_due() {
+    while (count_ > 0 && queue_[head_].time <= t_ + 1e-12) pop_into_current();
+  }
+
+  void integrate(double h) {
+    if (h <= 0.0) return;
+    BatchView<const float> xv{x_.data(), 1, nx_, 1, 1};
+    BatchView<const float> uv{u_.data(), 1, nu_, 1, 1};
+    BatchView<float> xn{x_next_.data(), 1, nx_, 1, 1};
+    dyn_->step(xv, uv, static_cast<float>(h), xn);
+    dyn_->normalize_state(x_next_.data());
+    for (int i = 0; i < nx_; ++i) {
+      if (!std::isfinite(x_next_[i])) finite_ = false;
+    }
+    if (!finite_) return;  // keep the last finite state
+    std::swap(x_, x_next_);
+    std::array<double, 3> p{};
+    dyn_->position(x_.data(), p.data());
+    distance_ += std::sqrt((p[0] - last_pos_[0]) * (p[0] - last_pos_[0]) +
+                           (p[1] - last_pos_[1]) * (p[1] - last_pos_[1]) +
+                           (p[2] - last_pos_[2]) * (p[2] - last_pos_[2]));
+    last_pos_ = p;
+    if (progress_) {
+      progress_->add(p.data());
+      if (progress_->all_reached()) goal_reached_ = true;
+    }
+  }
+
+  // parameters
+  std::vector<double> initial_state_;
+  double delay_ = -1.0;
+  double step_param_ = 0.0;
+  // state
+  const Dynamics* dyn_ = nullptr;
+  int nx_ = 0, nu_ = 0;
+  double step_ = 0.01;
+  double t_ = 0.0;
+  bool fresh_ = false;
+  bool finite_ = true;
+  bool goal_reached_ = false;
+  std::vector<float> x_, x_next_, u_;
+  std::array<Pending, kQueue> queue_{};
+  int head_ = 0, count_ = 0;
+  std::uint64_t commands_ = 0;
+  double distance_ = 0.0;
+  std::array<double, 3> last_pos_{};
+  std::unique_ptr<MissionProgress> progress_;
+};
+
+}  // namespace mppi::plugins
+
+MPPI_EXPORT_PLUGIN(mppi::plugins::ModelSim, kTransport, model_sim, "1.0.0",
+                   "lock-step simulator that integrates the pipeline's dynamics plugin");

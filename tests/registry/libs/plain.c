@@ -1,0 +1,1 @@
+int mppi_test_plain_library_function(void) { return 42; }
