@@ -27,3 +27,22 @@ inline void write_file(const std::string& path, const std::string& text) {
 }
 
 }  // namespace maps_test
+
+#include <gtest/gtest.h>
+
+#include "mppi/parameters.hpp"
+
+namespace maps_test {
+
+/// Sets a declared parameter the way the core does: validate, then assign.
+inline ::testing::AssertionResult set_param(mppi::ParameterDeclarer& d, const std::string& name,
+                                            const mppi::ParamValue& v) {
+  const mppi::ParamSpec* s = d.find(name);
+  if (!s) return ::testing::AssertionFailure() << "no parameter " << name;
+  std::string err;
+  if (!s->IsValid(v, &err)) return ::testing::AssertionFailure() << name << ": " << err;
+  s->assign(v);
+  return ::testing::AssertionSuccess();
+}
+
+}  // namespace maps_test
