@@ -1,0 +1,489 @@
+// The `simulator` transport: collisions, energy, hover, motor lag, wind,
+// model error, command delay, estimator, trajectory.csv.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "mppi/dynamics.hpp"
+#include "mppi/mission.hpp"
+#include "mppi/models/quadrotor_model.hpp"
+#include "mppi/voxel_grid.hpp"
+#include "sim_models.hpp"
+#include "simulator.hpp"
+
+namespace {
+
+using mppi::quad::Params;
+namespace quad = mppi::quad;
+
+/// Minimal quadrotor prediction model: the conversions the simulator uses.
+class TestQuad : public mppi::Dynamics {
+ public:
+  TestQuad() {
+    const char* xn[] = {"x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r"};
+    for (const char* n : xn) xs_.elements.push_back({n, "", ""});
+    const char* un[] = {"F", "tau_x", "tau_y", "tau_z"};
+    for (const char* n : un) us_.elements.push_back({n, "", ""});
+  }
+  const mppi::VectorSpec& state_spec() const override { return xs_; }
+  const mppi::VectorSpec& control_spec() const override { return us_; }
+  void step(const mppi::BatchView<const float>&, const mppi::BatchView<const float>&, float,
+            const mppi::BatchView<float>&) const override {}
+  void nominal_control(float* u) const override {
+    u[0] = static_cast<float>(P.mass * P.gravity);
+    u[1] = u[2] = u[3] = 0.f;
+  }
+  bool state_from_odometry(const mppi::OdometryData& o, float* x, std::string* err) const override {
+    for (double v : o.position) if (!std::isfinite(v)) { *err = "nan"; return false; }
+    double R[9];
+    quad::rotation_from_quaternion(o.orientation.data(), R);
+    double phi, th, psi;
+    quad::euler_zxy_from_rotation(R, &phi, &th, &psi);
+    const auto& vb = o.linear_velocity;
+    for (int i = 0; i < 3; ++i) {
+      x[i] = static_cast<float>(o.position[i]);
+      x[6 + i] = static_cast<float>(R[3 * i] * vb[0] + R[3 * i + 1] * vb[1] + R[3 * i + 2] * vb[2]);
+      x[9 + i] = static_cast<float>(o.angular_velocity[i]);
+    }
+    x[3] = static_cast<float>(phi); x[4] = static_cast<float>(th); x[5] = static_cast<float>(psi);
+    return true;
+  }
+  bool command_to_actuators(const float* u, mppi::ActuatorsData* out, std::string* err) const override {
+    double ud[4] = {u[0], u[1], u[2], u[3]};
+    for (double v : ud) if (!std::isfinite(v)) { *err = "nan"; return false; }
+    double w[4];
+    quad::rotor_speeds_from_wrench(P, ud, w);
+    out->velocity.assign(w, w + 4);
+    return true;
+  }
+  Params<double> P;
+ private:
+  mppi::VectorSpec xs_, us_;
+};
+
+/// One vertical cylinder at (cx, cy), radius r, from the ground to 8 m, and the ground z = 0.
+class OnePole : public mppi::WorldGeometry {
+ public:
+  double cx = 5, cy = 0, r = 0.16;
+  double distance(const double* p) const override {
+    const double dh = std::hypot(p[0] - cx, p[1] - cy) - r;
+    double dc = dh;
+    if (p[2] > 8.0) dc = std::hypot(std::max(dh, 0.0), p[2] - 8.0);
+    return std::min(dc, p[2]);
+  }
+  std::array<double, 6> bounds() const override { return {0, -5, 0, 10, 5, 8}; }
+};
+
+struct Rig {
+  TestQuad dyn;
+  OnePole pole;
+  mppi::MissionSpec mission;
+  mppi::ParameterDeclarer decl;
+  mppi::sim::Simulator sim;
+  std::string out_dir;
+  Rig() {
+    mission.start_position = {0, 0, 1.5};
+    mission.goals = {{20, 0, 1.5}};
+    sim.declare_parameters(decl);
+  }
+  template <class T> void set(const std::string& name, T v) {
+    const mppi::ParamSpec* s = decl.find(name);
+    ASSERT_NE(s, nullptr) << name;
+    s->assign(mppi::ParamValue(v));
+  }
+  void quiet() {  // deterministic, ideal world
+    set("wind", false);
+    set("noise", false);
+    set("estimator", std::string("truth"));
+    set("mass_factor", 1.0);
+    set("inertia_factor", 1.0);
+  }
+  void init(std::uint64_t seed = 7) {
+    mppi::InitContext ctx;
+    ctx.instance = "transport";
+    ctx.dynamics = &dyn;
+    ctx.geometry = &pole;
+    ctx.mission = &mission;
+    ctx.seed = seed;
+    ctx.output_dir = out_dir;
+    std::string err;
+    ASSERT_TRUE(sim.init(ctx, &err)) << err;
+  }
+  /// One control cycle at 50 Hz with command u.
+  void cycle(double t, const float* u, double comp = 0.0) {
+    sim.advance_to(t);
+    auto s = sim.latest_state();
+    mppi::CommandOut c;
+    c.time = s.time;
+    c.computation_time = comp;
+    c.u = u;
+    sim.send_command(c);
+    mppi::IterationReport r;
+    r.time = s.time;
+    r.min_cost = 42.0;
+    r.iteration_ms = 1.5;
+    sim.report(r);
+  }
+};
+
+// ---- collisions -------------------------------------------------------------
+
+TEST(SimulatorCollision, SphereAgainstCylinder) {
+  Rig g;
+  g.quiet();
+  g.init();
+  const double touch[3] = {5 + 0.16 + 0.26, 0, 2};
+  const double clear[3] = {5 + 0.16 + 0.28, 0, 2};
+  EXPECT_TRUE(g.sim.contact(touch, 0, false));
+  EXPECT_FALSE(g.sim.contact(clear, 0, false));
+  const double diag[3] = {5 + 0.3, 0.3, 4};  // 0.424 - 0.16 = 0.264 < 0.27
+  EXPECT_TRUE(g.sim.contact(diag, 0, false));
+}
+
+TEST(SimulatorCollision, GroundAndLanding) {
+  Rig g;
+  g.quiet();
+  g.init();
+  const double low[3] = {0, 0, 0.2};
+  EXPECT_TRUE(g.sim.contact(low, 0, false)) << "flying below the sphere radius touches the ground";
+  EXPECT_FALSE(g.sim.contact(low, -0.3, true)) << "descending on the landing leg is not a collision";
+  const double rest[3] = {0, 0, 0.05};
+  EXPECT_FALSE(g.sim.contact(rest, -0.4, true)) << "a gentle touchdown is a landing";
+  EXPECT_TRUE(g.sim.contact(rest, -2.5, true)) << "a crash on the landing leg is a collision";
+  // near the ground next to the pole: the pole still counts while landing
+  const double by_pole[3] = {5.3, 0, 0.1};
+  EXPECT_TRUE(g.sim.contact(by_pole, 0, true));
+  const double away[3] = {6.0, 0, 0.1};
+  EXPECT_FALSE(g.sim.contact(away, 0, true));
+}
+
+TEST(SimulatorCollision, ContactsWithinMergeTimeCountOnce) {
+  Rig g;
+  g.quiet();
+  g.init();
+  g.sim.register_contact(1.00);
+  g.sim.register_contact(1.05);
+  g.sim.register_contact(1.12);  // 0.07 s after the last contact: same event
+  EXPECT_EQ(g.sim.collisions(), 1);
+  g.sim.register_contact(1.30);
+  EXPECT_EQ(g.sim.collisions(), 2);
+}
+
+TEST(SimulatorCollision, FlyingIntoThePoleEndsTheTrial) {
+  Rig g;
+  g.quiet();
+  g.init();
+  double* x = g.sim.mutable_plant().mutable_x();
+  x[quad::kX] = 4.5;
+  x[quad::kVx] = 1.0;  // towards the pole at 1 m/s: contact after ~0.07 s
+  float u[4];
+  g.dyn.nominal_control(u);
+  std::string why;
+  double t = 0;
+  for (int i = 0; i < 50 && !g.sim.finished(&why); ++i) g.cycle(t += 0.02, u);
+  ASSERT_TRUE(g.sim.finished(&why));
+  EXPECT_EQ(why, "collision");
+  EXPECT_EQ(g.sim.collisions(), 1);
+}
+
+// ---- energy, hover, lag -------------------------------------------------------
+
+TEST(SimulatorEnergy, HoverPowerAbout194W) {
+  Params<double> P;
+  const double w = P.hover_rotor_speed();
+  const double ws[4] = {w, w, w, w};
+  EXPECT_NEAR(quad::total_power(ws), 194.0, 2.0);
+
+  Rig g;
+  g.quiet();
+  g.init();
+  float u[4];
+  g.dyn.nominal_control(u);
+  double t = 0;
+  for (int i = 0; i < 500; ++i) g.cycle(t += 0.02, u);  // 10 s
+  EXPECT_NEAR(g.sim.energy_wh(), quad::total_power(ws) * 10.0 / 3600.0, 1e-3);
+}
+
+TEST(SimulatorPlant, HoverHoldsWithNominalCommandAndNoWind) {
+  Rig g;
+  g.quiet();
+  g.init();
+  float u[4];
+  g.dyn.nominal_control(u);
+  double t = 0;
+  for (int i = 0; i < 250; ++i) g.cycle(t += 0.02, u);  // 5 s
+  const double* x = g.sim.plant().x();
+  EXPECT_NEAR(x[quad::kX], 0.0, 1e-3);
+  EXPECT_NEAR(x[quad::kY], 0.0, 1e-3);
+  EXPECT_NEAR(x[quad::kZ], 1.5, 1e-3);
+  EXPECT_NEAR(x[quad::kVz], 0.0, 1e-3);
+  EXPECT_LT(g.sim.distance_m(), 1e-2);
+  std::string why;
+  EXPECT_FALSE(g.sim.finished(&why)) << why;
+}
+
+TEST(SimulatorPlant, HeavierPlantSinksUnderNominalCommand) {
+  Rig g;
+  g.quiet();
+  g.set("mass_factor", 1.1);
+  g.init();
+  float u[4];
+  g.dyn.nominal_control(u);
+  double t = 0;
+  for (int i = 0; i < 25; ++i) g.cycle(t += 0.02, u);  // 0.5 s
+  // a = -g * 0.1/1.1 ~ -0.89 m/s^2 -> vz ~ -0.45 m/s after 0.5 s
+  EXPECT_NEAR(g.sim.plant().x()[quad::kVz], -9.81 * 0.1 / 1.1 * 0.5, 0.05);
+}
+
+TEST(SimulatorPlant, MotorLagAsymmetricTimeConstants) {
+  mppi::sim::Plant plant;
+  mppi::sim::PlantParams pp;
+  plant.configure(pp);
+  const double e1 = 1.0 - std::exp(-1.0);
+  // speeding up: 63 % of the step after tau_up = 12.5 ms
+  EXPECT_NEAR(plant.lag(400, 800, 0.0125), 400 + 400 * e1, 1e-9);
+  // slowing down: 63 % after tau_down = 25 ms, only 39 % after 12.5 ms
+  EXPECT_NEAR(plant.lag(800, 400, 0.025), 800 - 400 * e1, 1e-9);
+  EXPECT_NEAR(plant.lag(800, 400, 0.0125), 800 - 400 * (1 - std::exp(-0.5)), 1e-9);
+  // many small steps give the same as one (exact discretisation)
+  double w = 400;
+  for (int i = 0; i < 25; ++i) w = plant.lag(w, 800, 0.0005);
+  EXPECT_NEAR(w, 400 + 400 * e1, 1e-9);
+  // the command is clamped to the rotor limits
+  EXPECT_LE(plant.lag(800, 5000, 1.0), 838.0);
+  EXPECT_GE(plant.lag(100, -50, 1.0), 0.0);
+}
+
+// ---- wind ---------------------------------------------------------------------
+
+TEST(SimulatorWind, MeanVarianceAndGustWindow) {
+  mppi::sim::Wind wind;
+  mppi::sim::WindParams wp;
+  wind.configure(wp, 123);
+  EXPECT_FALSE(wind.gust_active(0.0));
+  EXPECT_FALSE(wind.gust_active(14.99));
+  EXPECT_TRUE(wind.gust_active(15.0));
+  EXPECT_TRUE(wind.gust_active(19.99));
+  EXPECT_FALSE(wind.gust_active(20.01));
+  EXPECT_TRUE(wind.gust_active(36.0));
+  const int n = 200000;
+  double sx = 0, sxx = 0, sy = 0, gy = 0, gyy = 0;
+  for (int i = 0; i < n; ++i) {
+    double f[3];
+    wind.sample(5.0, f);  // no gust
+    sx += f[0]; sxx += f[0] * f[0]; sy += f[1];
+    EXPECT_EQ(f[2], 0.0);
+    wind.sample(17.0, f);  // gust
+    gy += f[1]; gyy += f[1] * f[1];
+  }
+  const double mx = sx / n, vx = sxx / n - mx * mx, mg = gy / n, vg = gyy / n - mg * mg;
+  EXPECT_NEAR(mx, 1.0, 0.01);
+  EXPECT_NEAR(vx, 0.5, 0.01);
+  EXPECT_NEAR(sy / n, 0.0, 1e-12);
+  EXPECT_NEAR(mg, 1.0, 0.01);
+  EXPECT_NEAR(vg, 0.5, 0.01);
+}
+
+TEST(SimulatorWind, SimulatedWindStatistics) {
+  Rig g;
+  g.set("noise", false);
+  g.set("estimator", std::string("truth"));
+  g.set("end_on_collision", false);
+  g.init();
+  float u[4];
+  g.dyn.nominal_control(u);
+  double t = 0;
+  for (int i = 0; i < 1000; ++i) g.cycle(t += 0.02, u);  // 20 s: 5 s of gust
+  double m[3], s[3];
+  g.sim.wind_stats(m, s);
+  EXPECT_NEAR(m[0], 1.0, 0.02);
+  EXPECT_NEAR(m[1], 0.25, 0.02);  // 1 N during a quarter of the time
+  // pushed downwind along +x
+  EXPECT_GT(g.sim.plant().x()[quad::kX], 1.0);
+}
+
+// ---- model error ----------------------------------------------------------------
+
+TEST(SimulatorModelError, DrawWithinBoundsAndReproducible) {
+  std::vector<double> first;
+  double lo = 2, hi = 0;
+  for (std::uint64_t seed = 0; seed < 40; ++seed) {
+    Rig a, b;
+    a.init(seed);
+    b.init(seed);
+    EXPECT_DOUBLE_EQ(a.sim.mass_factor(), b.sim.mass_factor());
+    EXPECT_DOUBLE_EQ(a.sim.inertia_factor(), b.sim.inertia_factor());
+    for (double f : {a.sim.mass_factor(), a.sim.inertia_factor()}) {
+      EXPECT_GE(f, 0.9);
+      EXPECT_LE(f, 1.1);
+      lo = std::min(lo, f);
+      hi = std::max(hi, f);
+    }
+    EXPECT_NEAR(a.sim.plant().params().body.mass, 0.716 * a.sim.mass_factor(), 1e-12);
+    EXPECT_NEAR(a.sim.plant().params().body.Jzz, 0.012 * a.sim.inertia_factor(), 1e-12);
+  }
+  EXPECT_LT(lo, 0.95);
+  EXPECT_GT(hi, 1.05);
+}
+
+// ---- command delay ------------------------------------------------------------
+
+TEST(SimulatorDelay, CommandLandsAfterTheDelay) {
+  for (const char* mode : {"fixed", "measured"}) {
+    Rig g;
+    g.quiet();
+    g.set("delay_mode", std::string(mode));
+    g.set("delay", 0.05);
+    g.init();
+    const double hover = g.sim.applied_rotor_command()[0];
+    g.sim.advance_to(0.0);
+    auto s = g.sim.latest_state();
+    const float zero[4] = {0, 0, 0, 0};
+    mppi::CommandOut c;
+    c.time = s.time;
+    c.computation_time = 0.05;  // measured mode uses this
+    c.u = zero;
+    g.sim.send_command(c);
+    g.sim.advance_to(0.046);
+    EXPECT_DOUBLE_EQ(g.sim.applied_rotor_command()[0], hover) << mode;
+    g.sim.advance_to(0.056);
+    EXPECT_DOUBLE_EQ(g.sim.applied_rotor_command()[0], 0.0) << mode;
+  }
+}
+
+TEST(SimulatorDelay, NanCommandIsRejected) {
+  Rig g;
+  g.quiet();
+  g.init();
+  const double hover = g.sim.applied_rotor_command()[0];
+  const float bad[4] = {NAN, 0, 0, 0};
+  g.cycle(0.02, bad);
+  g.sim.advance_to(0.1);
+  EXPECT_DOUBLE_EQ(g.sim.applied_rotor_command()[0], hover);
+  bool found = false;
+  for (const auto& m : g.sim.metrics())
+    if (m.key == "rejected_commands") { EXPECT_EQ(m.value, 1.0); found = true; }
+  EXPECT_TRUE(found);
+}
+
+// ---- estimator --------------------------------------------------------------------
+
+TEST(SimulatorEstimator, NoisyEstimateTracksTheTruth) {
+  Rig g;
+  g.set("wind", false);
+  g.set("mass_factor", 1.0);
+  g.init(3);
+  float u[4];
+  g.dyn.nominal_control(u);
+  double t = 0;
+  double max_err = 0, max_yaw = 0;
+  for (int i = 0; i < 500; ++i) {
+    g.cycle(t += 0.02, u);
+    const auto& e = g.sim.estimator().estimate();
+    const double* x = g.sim.plant().x();
+    max_err = std::max(max_err, std::hypot(e.position[0] - x[0], e.position[1] - x[1], e.position[2] - x[2]));
+    double phi, th, psi;
+    quad::euler_zxy_from_rotation(e.R.data(), &phi, &th, &psi);
+    max_yaw = std::max(max_yaw, std::fabs(quad::wrap_angle(psi - x[quad::kPsi])));
+  }
+  EXPECT_LT(max_err, 0.15);
+  EXPECT_LT(max_yaw, 0.05);
+  // The estimate is not the truth (noise is on).
+  auto s = g.sim.latest_state();
+  const float* xt = g.sim.true_state();
+  double d = 0;
+  for (int i = 0; i < 12; ++i) d += std::fabs(s.x[i] - xt[i]);
+  EXPECT_GT(d, 0.0);
+}
+
+TEST(SimulatorEstimator, SameSeedSameRun) {
+  auto run = [](std::uint64_t seed) {
+    Rig g;
+    g.init(seed);
+    float u[4];
+    g.dyn.nominal_control(u);
+    double t = 0;
+    for (int i = 0; i < 100; ++i) g.cycle(t += 0.02, u);
+    auto s = g.sim.latest_state();
+    return std::vector<float>(s.x, s.x + 12);
+  };
+  EXPECT_EQ(run(11), run(11));
+  EXPECT_NE(run(11), run(12));
+}
+
+// ---- outputs ------------------------------------------------------------------------
+
+TEST(SimulatorOutput, TrajectoryCompleteAfterStop) {
+  const std::string dir = std::string(MPPI_TEST_BINARY_DIR) + "/tests/sim_traj_out";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  {
+    Rig g;
+    g.quiet();
+    g.out_dir = dir;
+    g.set("flush_rows", 7);
+    g.init();
+    float u[4];
+    g.dyn.nominal_control(u);
+    double t = 0;
+    for (int i = 0; i < 53; ++i) g.cycle(t += 0.02, u);
+    // a cycle cut short (no report): its row is still written by stop()
+    g.sim.advance_to(t += 0.02);
+    g.sim.latest_state();
+    g.sim.stop();
+    g.sim.stop();  // idempotent
+  }
+  std::ifstream in(dir + "/trajectory.csv");
+  ASSERT_TRUE(in.good());
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("t,true_x,true_y,true_z", 0), 0u) << line;
+  std::size_t ncols = std::count(line.begin(), line.end(), ',') + 1;
+  EXPECT_EQ(ncols, 1u + 24 + 4 + 4 + 3 + 4);
+  int rows = 0;
+  double last_t = -1;
+  while (std::getline(in, line)) {
+    ++rows;
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<double> v;
+    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), ncols) << "row " << rows;
+    EXPECT_GT(v[0], last_t);
+    last_t = v[0];
+    if (rows <= 53) {
+      EXPECT_DOUBLE_EQ(v[ncols - 4], 42.0);  // cost
+      EXPECT_DOUBLE_EQ(v[ncols - 3], 1.5);   // iteration_ms
+      EXPECT_NEAR(v[3], 1.5, 1e-3);          // true z
+    }
+  }
+  EXPECT_EQ(rows, 54);
+}
+
+TEST(SimulatorOutput, TimeoutFinishesWithMetrics) {
+  Rig g;
+  g.quiet();
+  g.mission.timeout = 1.0;
+  g.init();
+  float u[4];
+  g.dyn.nominal_control(u);
+  double t = 0;
+  std::string why;
+  for (int i = 0; i < 100 && !g.sim.finished(&why); ++i) g.cycle(t += 0.02, u);
+  EXPECT_EQ(why, "mission timeout");
+  double time = -1, compl_ = -1;
+  for (const auto& m : g.sim.metrics()) {
+    if (m.key == "time_s") time = m.value;
+    if (m.key == "completion_percent") compl_ = m.value;
+  }
+  EXPECT_NEAR(time, 1.0, 0.003);
+  EXPECT_NEAR(compl_, 0.0, 1e-6);
+}
+
+}  // namespace
