@@ -28,7 +28,7 @@ std::string toy_yaml(double goal_x, double duration) {
        "sampler: {plugin: gaussian, params: {sigma: [1.0, 1.0, 1.0]}}\n"
        "smoother: {plugin: none}\n"
        "costs:\n"
-       "  - {name: goal, plugin: quadratic_goal, weight: 1.0}\n"
+       "  - {name: goal, plugin: quadratic_goal, weight: 1.0, params: {q: [4, 4, 4, 0.2, 0.2, 0.2], reference_dims: 3}}\n"
        "transport: {plugin: model_sim}\n"
        "mission: {start: [0, 0, 0], goals: [["
     << goal_x << ", 1, 0.5]], goal_tolerance: 0.3, max_speed: 2.0, land: false, yaw_mode: fixed, timeout: 60}\n"

@@ -1,0 +1,61 @@
+# The paper's main scenario: 3D forest (vertical cylinders plus two layers of horizontal ones),
+# fully observable (the controller is given the ground-truth map),
+# with wind, sensor noise and +-10 % model error, flown in the built-in simulator.
+# Parameters are the paper's Table I.  Run:  build/bin/mppi_run config/forest_3d_foc.yaml
+controller:
+  backend: cpu            # cpu | cuda | auto
+  rollouts: 2700          # K
+  horizon: 150            # T  (t_p = T dt = 3 s)
+  dt: 0.02                # [s]
+  rate: 50                # [Hz]
+  lambda: 0.02
+  nu: 1000
+  noise_convention: paper # du ~ N(0, Sigma)
+  weighting: total_cost
+  tail_init: nominal      # hover thrust
+  threads: 0              # all cores
+  seed: 1
+
+dynamics:
+  plugin: quadrotor
+  params: {mass: 0.716, inertia: [0.007, 0.007, 0.012], arm_length: 0.17, kF: 8.54858e-6, kM: 0.016,
+           max_rotor_speed: 838}
+
+sampler:
+  plugin: gaussian
+  params:
+    # Sigma_u = diag(2.5, 5e-3, 5e-3, 5e-3): standard deviations are the square roots
+    sigma: [1.5811388300841898, 0.07071067811865475, 0.07071067811865475, 0.07071067811865475]
+
+smoother:
+  plugin: savitzky_golay
+  params: {window: 51, order: 3, mode: mirror}
+
+costs:
+  - name: navigation
+    plugin: quadrotor_navigation
+    params: {w_collision: 1.0e8, w_limits: 1.0e5, ceiling: 8.5, unknown_policy: free}
+
+world:
+  plugin: forest
+  params: {mode: 3d, size: [40, 40, 8.5], spacing: 4, radius: 0.16, resolution: [1, 1, 0.2]}
+
+map:
+  plugin: ground_truth
+
+transport:
+  plugin: simulator
+  params: {wind: true, noise: true, model_error: 0.10}
+
+mission:
+  start: [0.0, 0.0, 1.0]
+  start_yaw: 1.0267        # towards G1
+  goals: [[23, 38, 1.5], [40, 23, 4], [22, 0, 8], [0, 22, 5]]
+  goal_tolerance: 1.0
+  max_speed: 1.5
+  land: true
+  timeout: 400
+
+run:
+  output: out/forest_3d_foc
+  plots: true
