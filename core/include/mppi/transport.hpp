@@ -48,6 +48,10 @@ struct IterationReport {
   int horizon = 0;
   int nx = 0;
   const Reference* reference = nullptr;
+  /// Optional subsample of the sampled rollouts for visualisation:
+  /// rollout_count x (horizon + 1) x nx, contiguous per rollout (null if none).
+  const float* rollout_states = nullptr;
+  int rollout_count = 0;
 };
 
 struct Metric {
