@@ -2,5 +2,5 @@ mppi_add_plugin(mppi_dynamics_quadrotor SOURCES quadrotor_dynamics.cpp)
 # The lane loops must vectorise in every build type (RelWithDebInfo is -O2,
 # whose very-cheap cost model rejects loops that need a scalar epilogue).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(mppi_dynamics_quadrotor PRIVATE -ftree-vectorize -fvect-cost-model=dynamic)
+  target_compile_options(mppi_dynamics_quadrotor PRIVATE -ftree-vectorize -fvect-cost-model=dynamic -fno-trapping-math)
 endif()

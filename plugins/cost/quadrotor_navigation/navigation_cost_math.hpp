@@ -1,0 +1,68 @@
+// The quadrotor navigation cost of the paper for one state, header-only and
+// MPPI_HD so that a CUDA kernel can evaluate exactly what the CPU path does.
+//
+//   q(x) = (x - x_des)' Q (x - x_des) + w_collision C1 + w_limits C2 [+ unknown penalty]
+//   C1 = (z < ground_height) or (the map cell at the position counts as occupied)
+//   C2 = (|v| > v_max) or (|cos phi| < min_cos) or (|cos theta| < min_cos) or (z > ceiling)
+//
+// The yaw error is wrapped to (-pi, pi]. The map lookup happens outside this
+// function: the caller passes the cell value (free 0, occupied 1, unknown -1)
+// and the per-cell tables decide how it counts (unknown_policy).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "mppi/models/quadrotor_model.hpp"
+
+namespace mppi {
+namespace quad {
+
+/// Everything the per-state cost needs, refreshed with each Reference.
+struct NavCostParams {
+  float q[kStateDim];      ///< diagonal of the active Q
+  float x_des[kStateDim];  ///< desired state (position and yaw; zeros elsewhere)
+  float w_collision = 1e8f;
+  float w_limits = 1e5f;
+  float ground_height = 0.f;
+  float ceiling = 8.5f;
+  float v_max_sq = 1.5f * 1.5f;
+  float min_cos = 0.1f;
+  /// Per cell value c in {-1, 0, 1} (index c + 1): does it count as a
+  /// collision (0/1), and what extra penalty it adds.
+  float cell_collides[3] = {0.f, 0.f, 1.f};
+  float cell_penalty[3] = {0.f, 0.f, 0.f};
+};
+
+/// Goal term (x - x_des)' Q (x - x_des) with the yaw error wrapped.
+MPPI_HD float nav_goal_term(const NavCostParams& P, const float* x) {
+  float acc = 0.f;
+  for (int i = 0; i < kStateDim; ++i) {
+    if (P.q[i] == 0.f) continue;  // (the CPU path skips zero weights too)
+    float d = x[i] - P.x_des[i];
+    if (i == kPsi) d = wrap_angle(d);
+    acc += P.q[i] * d * d;
+  }
+  return acc;
+}
+
+/// Running cost of one state given the map cell at its position.
+/// A non-finite state costs w_collision + w_limits.
+MPPI_HD float nav_state_cost(const NavCostParams& P, const float* x, int cell) {
+  const float goal = nav_goal_term(P, x);
+  if (!(goal == goal) || !(std::fabs(goal) <= 3.4e38f))  // NaN or inf state
+    return P.w_collision + P.w_limits;
+  const float z = x[kZ];
+  const float v2 = x[kVx] * x[kVx] + x[kVy] * x[kVy] + x[kVz] * x[kVz];
+  const bool c2 = v2 > P.v_max_sq || std::fabs(std::cos(x[kPhi])) < P.min_cos ||
+                  std::fabs(std::cos(x[kTheta])) < P.min_cos || z > P.ceiling;
+  const int ci = cell < -1 ? 0 : (cell > 1 ? 2 : cell + 1);
+  const float c1 = (z < P.ground_height) ? 1.f : P.cell_collides[ci];
+  // Summation order matches the vectorised CPU path.
+  float s = goal + (c2 ? P.w_limits : 0.f);
+  s = s + P.w_collision * c1;
+  return s + P.cell_penalty[ci];
+}
+
+}  // namespace quad
+}  // namespace mppi

@@ -1,0 +1,270 @@
+// The `quadrotor_navigation` cost plugin (see quadrotor_navigation.hpp).
+//
+// Hot path layout: per step t and chunk of kChunk lanes,
+//  1. cos(phi), cos(theta) with Eigen array expressions (SIMD float cos);
+//  2. the goal term over the non-zero entries of Q, one vectorised loop each
+//     (the yaw error is wrapped with a floor written as truncation so that the
+//     loop stays vectorisable with SSE2);
+//  3. a vectorised loop for C2 and the ground part of C1;
+//  4. a scalar, branch-light loop for the voxel lookups (a gather).
+// Lane loops use std::min/max/copysign, never std::fmin/fmax (they block GCC's
+// vectoriser). Check with -fopt-info-vec-optimized.
+#include "quadrotor_navigation.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "mppi/dynamics.hpp"
+
+namespace mppi {
+namespace plugins {
+
+namespace {
+constexpr float kPi = 3.14159265358979323846f;
+
+// acc[k] += q * (a[k] - des)^2 over n lanes.
+void add_sq(int n, float q, float des, const float* __restrict a, float* __restrict acc) {
+  for (int k = 0; k < n; ++k) {
+    const float d = a[k] - des;
+    acc[k] += q * d * d;
+  }
+}
+
+// Same with the difference wrapped to (-pi, pi] (same formula as quad::wrap_angle).
+void add_sq_wrapped(int n, float q, float des, const float* __restrict a, float* __restrict acc) {
+  const float two_pi = 2.f * kPi;
+  for (int k = 0; k < n; ++k) {
+    const float d0 = a[k] - des;
+    const float y = std::min(std::max((d0 + kPi) / two_pi, -1e6f), 1e6f);
+    const int ti = static_cast<int>(y);
+    const float fl = static_cast<float>(ti) - (y < static_cast<float>(ti) ? 1.f : 0.f);
+    float d = d0 - two_pi * fl;
+    d = d <= -kPi ? d + two_pi : d;
+    acc[k] += q * d * d;
+  }
+}
+
+// part[k] = goal + w_limits * C2, ground[k] = (z < ground), bad[k] = non-finite goal.
+struct LimitConsts {
+  float v_max_sq, min_cos, ceiling, ground, w_limits, w_collision;
+};
+void limits_lanes(int n, const LimitConsts c, const float* __restrict acc,
+                  const float* __restrict z, const float* __restrict vx,
+                  const float* __restrict vy, const float* __restrict vz,
+                  const float* __restrict cph, const float* __restrict cth,
+                  float* __restrict part, float* __restrict ground, float* __restrict bad) {
+  for (int k = 0; k < n; ++k) {
+    const float v2 = vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k];
+    // Flags as 0/1 floats combined with max: keeps the loop if-convertible.
+    const float f_speed = v2 > c.v_max_sq ? 1.f : 0.f;
+    const float f_phi = std::fabs(cph[k]) < c.min_cos ? 1.f : 0.f;
+    const float f_theta = std::fabs(cth[k]) < c.min_cos ? 1.f : 0.f;
+    const float f_ceil = z[k] > c.ceiling ? 1.f : 0.f;
+    const float c2 = std::max(std::max(f_speed, f_phi), std::max(f_theta, f_ceil));
+    const float g = acc[k];
+    const float finite = std::fabs(g) <= 3.4e38f ? 1.f : 0.f;  // false for NaN and inf
+    const float ok = g + c2 * c.w_limits;
+    part[k] = finite != 0.f ? ok : c.w_collision + c.w_limits;
+    bad[k] = 1.f - finite;
+    ground[k] = z[k] < c.ground ? 1.f : 0.f;
+  }
+}
+
+int cell_slot(Cell c) { return static_cast<int>(c) + 1; }  // -1,0,1 -> 0,1,2
+}  // namespace
+
+void QuadrotorNavigationCost::on_declare_parameters(ParameterDeclarer& p) {
+  p.add("q_slow", &q_slow_, std::vector<double>{2.5, 2.5, 5, 1, 1, 50, 0, 0, 0, 0, 0, 0})
+      .size(12).at_least(0.0).dynamic()
+      .describe("diagonal of Q over [x y z phi theta psi vx vy vz p q r] when v_max <= speed_switch");
+  p.add("q_fast", &q_fast_, std::vector<double>{5, 5, 15, 30, 30, 50, 0, 0, 0, 0, 0, 0})
+      .size(12).at_least(0.0).dynamic()
+      .describe("diagonal of Q when v_max > speed_switch");
+  p.add("speed_switch", &speed_switch_, 1.5).positive().unit("m/s").dynamic()
+      .describe("Reference.max_speed at or below which q_slow applies");
+  p.add("w_collision", &w_collision_, 1e8).at_least(0.0).dynamic()
+      .describe("weight of C1 (ground or occupied voxel)");
+  p.add("w_limits", &w_limits_, 1e5).at_least(0.0).dynamic()
+      .describe("weight of C2 (speed above v_max, |cos phi| or |cos theta| small, above the ceiling)");
+  p.add("ground_height", &ground_height_, 0.0).unit("m").describe("C1: z below this collides");
+  p.add("ceiling", &ceiling_, 8.5).unit("m").describe("C2: z above this violates the limits");
+  p.add("min_cos_attitude", &min_cos_, 0.1).range(0.0, 1.0)
+      .describe("C2: |cos phi| or |cos theta| below this violates the limits");
+  p.add("unknown_policy", &unknown_policy_, std::string("free"))
+      .choices({"free", "occupied", "penalty"})
+      .describe("how unknown map cells (-1) count: free, occupied (C1) or unknown_penalty");
+  p.add("unknown_penalty", &unknown_penalty_, 1e4).at_least(0.0).dynamic()
+      .describe("cost added per step in an unknown cell when unknown_policy = penalty");
+  p.add("collision_radius", &collision_radius_, 0.0).at_least(0.0).unit("m")
+      .describe("0: look up the map at the centre only (the world source inflates obstacles); "
+                "> 0: also at +-radius along x, y, z");
+  p.add("terminal_weight", &terminal_weight_, 0.0).at_least(0.0).dynamic()
+      .describe("terminal cost = terminal_weight * goal term of x_T (the paper: 0)");
+}
+
+bool QuadrotorNavigationCost::on_validate(std::string* error) const {
+  if (!(ceiling_ > ground_height_)) {
+    *error = "ceiling (" + std::to_string(ceiling_) + " m) must be above ground_height (" +
+             std::to_string(ground_height_) + " m)";
+    return false;
+  }
+  if (q_slow_.size() != 12 || q_fast_.size() != 12) {
+    *error = "q_slow and q_fast must have 12 entries (one per state element)";
+    return false;
+  }
+  return true;
+}
+
+void QuadrotorNavigationCost::on_init(const InitContext& ctx) {
+  if (ctx.dynamics) {
+    static const char* kNames[] = {"x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz"};
+    const VectorSpec& s = ctx.dynamics->state_spec();
+    if (s.size() != 12)
+      throw PluginError("quadrotor_navigation needs the 12-state quadrotor model; the dynamics has " +
+                        std::to_string(s.size()) + " states (use dynamics plugin 'quadrotor')");
+    for (int i = 0; i < 9; ++i)
+      if (s.elements[i].name != kNames[i])
+        throw PluginError("quadrotor_navigation expects state element " + std::to_string(i) +
+                          " to be '" + kNames[i] + "' but the dynamics calls it '" +
+                          s.elements[i].name + "' (use dynamics plugin 'quadrotor')");
+  }
+  map_ = ctx.map;
+  rebuild();
+}
+
+bool QuadrotorNavigationCost::on_parameter_changed(const std::string&, std::string* error) {
+  if (!on_validate(error)) return false;
+  rebuild();
+  return true;
+}
+
+void QuadrotorNavigationCost::rebuild() {
+  const bool slow = reference_.max_speed <= speed_switch_;
+  const std::vector<double>& q = slow ? q_slow_ : q_fast_;
+  n_active_ = 0;
+  for (int i = 0; i < quad::kStateDim; ++i) {
+    nav_.q[i] = i < static_cast<int>(q.size()) ? static_cast<float>(q[i]) : 0.f;
+    nav_.x_des[i] = 0.f;
+    if (nav_.q[i] != 0.f) active_[n_active_++] = i;
+  }
+  nav_.x_des[quad::kX] = static_cast<float>(reference_.position[0]);
+  nav_.x_des[quad::kY] = static_cast<float>(reference_.position[1]);
+  nav_.x_des[quad::kZ] = static_cast<float>(reference_.position[2]);
+  nav_.x_des[quad::kPsi] = static_cast<float>(reference_.yaw);
+  nav_.w_collision = static_cast<float>(w_collision_);
+  nav_.w_limits = static_cast<float>(w_limits_);
+  nav_.ground_height = static_cast<float>(ground_height_);
+  nav_.ceiling = static_cast<float>(ceiling_);
+  const double vmax = reference_.max_speed;
+  nav_.v_max_sq = static_cast<float>(vmax * vmax);
+  nav_.min_cos = static_cast<float>(min_cos_);
+  const int u = cell_slot(Cell::kUnknown), f = cell_slot(Cell::kFree), o = cell_slot(Cell::kOccupied);
+  nav_.cell_collides[f] = 0.f;
+  nav_.cell_collides[o] = 1.f;
+  nav_.cell_collides[u] = unknown_policy_ == "occupied" ? 1.f : 0.f;
+  nav_.cell_penalty[f] = nav_.cell_penalty[o] = 0.f;
+  nav_.cell_penalty[u] = unknown_policy_ == "penalty" ? static_cast<float>(unknown_penalty_) : 0.f;
+}
+
+void QuadrotorNavigationCost::set_reference(const Reference& ref) {
+  Cost::set_reference(ref);
+  rebuild();  // fixed-size arrays only: no allocation
+}
+
+void QuadrotorNavigationCost::map_terms(float x, float y, float z, float* collides,
+                                        float* penalty) const {
+  // VoxelGrid::at_point casts to int before its upper bound check: keep
+  // infinite and huge coordinates away from it (they are outside any map).
+  const float lim = 1e7f;
+  if (!(std::fabs(x) < lim && std::fabs(y) < lim && std::fabs(z) < lim)) {
+    const int so = cell_slot(map_->outside());
+    *collides = nav_.cell_collides[so];
+    *penalty = nav_.cell_penalty[so];
+    return;
+  }
+  int s = cell_slot(map_->at_point(x, y, z));
+  float c = nav_.cell_collides[s], p = nav_.cell_penalty[s];
+  if (collision_radius_ > 0.0) {
+    const float r = static_cast<float>(collision_radius_);
+    const float off[6][3] = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
+    for (const auto& d : off) {
+      s = cell_slot(map_->at_point(x + d[0], y + d[1], z + d[2]));
+      c = std::max(c, nav_.cell_collides[s]);
+      p = std::max(p, nav_.cell_penalty[s]);
+    }
+  }
+  *collides = c;
+  *penalty = p;
+}
+
+void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
+                                           const BatchView<const float>&, float* out,
+                                           int stride) const {
+  using ArrMap = Eigen::Map<Eigen::ArrayXf>;
+  using CArrMap = Eigen::Map<const Eigen::ArrayXf>;
+  alignas(32) float cph[kChunk], cth[kChunk], acc[kChunk], part[kChunk], ground[kChunk],
+      bad[kChunk];
+  const LimitConsts lc{nav_.v_max_sq, nav_.min_cos, nav_.ceiling, nav_.ground_height,
+                       nav_.w_limits, nav_.w_collision};
+  const float wc = nav_.w_collision;
+  for (int t = 0; t < x.steps; ++t) {
+    float* out_t = out + static_cast<std::ptrdiff_t>(t) * stride;
+    for (int l0 = 0; l0 < x.lanes; l0 += kChunk) {
+      const int n = std::min(kChunk, x.lanes - l0);
+      auto X = [&](int i) { return x.at(t, i) + l0; };
+      ArrMap(cph, n) = CArrMap(X(quad::kPhi), n).cos();
+      ArrMap(cth, n) = CArrMap(X(quad::kTheta), n).cos();
+      std::fill(acc, acc + n, 0.f);
+      for (int a = 0; a < n_active_; ++a) {
+        const int i = active_[a];
+        if (i == quad::kPsi)
+          add_sq_wrapped(n, nav_.q[i], nav_.x_des[i], X(i), acc);
+        else
+          add_sq(n, nav_.q[i], nav_.x_des[i], X(i), acc);
+      }
+      limits_lanes(n, lc, acc, X(quad::kZ), X(quad::kVx), X(quad::kVy), X(quad::kVz), cph, cth,
+                   part, ground, bad);
+      float* o = out_t + l0;
+      if (!map_) {
+        for (int k = 0; k < n; ++k) {
+          const float s = part[k] + wc * ground[k];
+          o[k] = bad[k] != 0.f ? part[k] : s;
+        }
+        continue;
+      }
+      const float* px = X(quad::kX);
+      const float* py = X(quad::kY);
+      const float* pz = X(quad::kZ);
+      for (int k = 0; k < n; ++k) {
+        float c, p;
+        map_terms(px[k], py[k], pz[k], &c, &p);
+        const float c1 = ground[k] != 0.f ? 1.f : c;
+        const float s = (part[k] + wc * c1) + p;
+        o[k] = bad[k] != 0.f ? part[k] : s;
+      }
+    }
+  }
+}
+
+void QuadrotorNavigationCost::terminal_cost(const BatchView<const float>& x_final,
+                                            float* out) const {
+  const float w = static_cast<float>(terminal_weight_);
+  if (w == 0.f) {
+    for (int k = 0; k < x_final.lanes; ++k) out[k] = 0.f;
+    return;
+  }
+  float xs[quad::kStateDim];
+  for (int k = 0; k < x_final.lanes; ++k) {
+    for (int i = 0; i < quad::kStateDim; ++i) xs[i] = x_final(0, i, k);
+    const float g = quad::nav_goal_term(nav_, xs);
+    out[k] = (g == g) ? w * g : nav_.w_collision;
+  }
+}
+
+}  // namespace plugins
+}  // namespace mppi
+
+MPPI_EXPORT_PLUGIN(mppi::plugins::QuadrotorNavigationCost, kCost, quadrotor_navigation, "1.0.0",
+                   "The paper's quadrotor navigation cost: goal term with the Q switch, C1 collisions, C2 limits");

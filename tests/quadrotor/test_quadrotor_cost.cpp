@@ -1,0 +1,331 @@
+// The `quadrotor_navigation` cost plugin: each term alone, the Q switch, the
+// yaw wrap, the map policies, and the vectorised path against the scalar
+// reference in navigation_cost_math.hpp.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "mppi/voxel_grid.hpp"
+#include "quadrotor_dynamics.hpp"
+#include "quadrotor_navigation.hpp"
+
+using mppi::BatchView;
+using mppi::Cell;
+using mppi::plugins::QuadrotorDynamics;
+using mppi::plugins::QuadrotorNavigationCost;
+
+namespace {
+
+struct CostFixture {
+  QuadrotorDynamics dyn;
+  QuadrotorNavigationCost cost;
+  mppi::ParameterDeclarer ddecl, decl;
+  mppi::VoxelGrid grid;
+  mppi::Reference ref;
+  explicit CostFixture(bool with_map = false) {
+    dyn.declare_parameters(ddecl);
+    cost.declare_parameters(decl);
+    std::string err;
+    EXPECT_TRUE(dyn.init(mppi::InitContext{}, &err)) << err;
+    if (with_map) {
+      mppi::GridGeometry g;
+      g.size = {10, 10, 10};
+      g.resolution = {1.0, 1.0, 0.5};
+      g.origin = {0.0, 0.0, 0.0};
+      grid.reset(g, Cell::kFree);
+    }
+    ref.position = {5, 5, 2};
+    ref.yaw = 0.0;
+    ref.max_speed = 1.5;
+    init(with_map);
+  }
+  void init(bool with_map) {
+    mppi::InitContext ctx;
+    ctx.instance = "costs.navigation";
+    ctx.dynamics = &dyn;
+    ctx.map = with_map ? &grid : nullptr;
+    std::string err;
+    ASSERT_TRUE(cost.init(ctx, &err)) << err;
+    cost.set_reference(ref);
+  }
+  void set(const char* name, const mppi::ParamValue& v) {
+    decl.find(name)->assign(v);
+    cost.refresh();
+  }
+  // Cost of one state (steps = 1, lanes = 1).
+  float eval(const std::vector<float>& x) {
+    std::vector<float> xb(12 * 4, 0.f), ub(4 * 4, 0.f);
+    for (int i = 0; i < 12; ++i) xb[i * 4] = x[i];
+    float out[4] = {-1, -1, -1, -1};
+    cost.running_cost(BatchView<const float>{xb.data(), 1, 12, 1, 4},
+                      BatchView<const float>{ub.data(), 1, 4, 1, 4}, out, 4);
+    EXPECT_EQ(out[1], -1.f);  // only the active lane is written
+    return out[0];
+  }
+  std::vector<float> at_goal() const {
+    std::vector<float> x(12, 0.f);
+    x[0] = 5; x[1] = 5; x[2] = 2;
+    return x;
+  }
+};
+
+}  // namespace
+
+TEST(QuadCost, AtTheGoalEverythingIsZero) {
+  CostFixture f;
+  EXPECT_EQ(f.eval(f.at_goal()), 0.f);
+}
+
+TEST(QuadCost, GoalTermAloneSlowWeights) {
+  CostFixture f;
+  auto x = f.at_goal();
+  x[0] += 1; x[1] -= 2; x[2] += 0.5f;  // Q_slow = 2.5, 2.5, 5
+  EXPECT_NEAR(f.eval(x), 2.5 * 1 + 2.5 * 4 + 5 * 0.25, 1e-4);
+  x = f.at_goal();
+  x[3] = 0.2f; x[4] = -0.1f;  // phi, theta weights 1
+  EXPECT_NEAR(f.eval(x), 0.04 + 0.01, 1e-6);
+  x = f.at_goal();
+  x[6] = 1.0f; x[11] = 2.0f;  // velocities and rates cost nothing
+  EXPECT_NEAR(f.eval(x), 0.0, 1e-6);
+}
+
+TEST(QuadCost, QSwitchOnMaxSpeed) {
+  CostFixture f;
+  auto x = f.at_goal();
+  x[0] += 1; x[2] += 1; x[3] = 0.1f;
+  f.ref.max_speed = 1.5;  // <= speed_switch: slow
+  f.cost.set_reference(f.ref);
+  EXPECT_NEAR(f.eval(x), 2.5 + 5 + 1 * 0.01, 1e-4);
+  f.ref.max_speed = 2.0;  // fast: 5, 15, 30
+  f.cost.set_reference(f.ref);
+  EXPECT_NEAR(f.eval(x), 5 + 15 + 30 * 0.01, 1e-4);
+  // The switch itself is a parameter.
+  f.set("speed_switch", mppi::ParamValue(2.5));
+  f.cost.set_reference(f.ref);
+  EXPECT_NEAR(f.eval(x), 2.5 + 5 + 1 * 0.01, 1e-4);
+  // And so are both Q vectors.
+  f.set("q_slow", mppi::ParamValue(std::vector<double>{1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0}));
+  EXPECT_NEAR(f.eval(x), 1.0, 1e-5);
+}
+
+TEST(QuadCost, YawErrorIsWrapped) {
+  CostFixture f;
+  f.ref.yaw = -M_PI + 0.1;
+  f.cost.set_reference(f.ref);
+  auto x = f.at_goal();
+  x[5] = static_cast<float>(M_PI - 0.1);  // 0.2 rad away across the seam
+  EXPECT_NEAR(f.eval(x), 50 * 0.04, 1e-3);
+  x[5] = static_cast<float>(-M_PI + 0.1 + 4 * M_PI);  // same heading, two turns later
+  EXPECT_NEAR(f.eval(x), 0.0, 1e-3);
+  x[5] = static_cast<float>(-M_PI + 0.1 + 0.5);
+  EXPECT_NEAR(f.eval(x), 50 * 0.25, 1e-3);
+}
+
+TEST(QuadCost, C1GroundAlone) {
+  CostFixture f;
+  f.ref.position = {5, 5, 0};
+  f.cost.set_reference(f.ref);
+  auto x = f.at_goal();
+  x[2] = -0.05f;
+  EXPECT_NEAR(f.eval(x), 1e8 + 5 * 0.0025, 10.0);
+  x[2] = 0.05f;
+  EXPECT_LT(f.eval(x), 1.0);
+  f.set("ground_height", mppi::ParamValue(0.1));
+  EXPECT_GE(f.eval(x), 1e8);
+  f.set("w_collision", mppi::ParamValue(7.0));
+  EXPECT_NEAR(f.eval(x), 7.0 + 5 * 0.0025, 1e-4);
+}
+
+TEST(QuadCost, C1VoxelAloneAndNullMap) {
+  CostFixture f(true);
+  f.grid.set(7, 5, 4, Cell::kOccupied);  // x in [7,8), y in [5,6), z in [2,2.5)
+  auto x = f.at_goal();
+  x[0] = 7.5f; x[1] = 5.5f; x[2] = 2.2f;
+  const float goal = 2.5f * 2.5f * 2.5f / 2.5f * 0 + 2.5f * 6.25f + 2.5f * 0.25f + 5 * 0.04f;
+  EXPECT_NEAR(f.eval(x), 1e8 + goal, 16.0);
+  x[2] = 2.6f;  // the layer above is free
+  EXPECT_NEAR(f.eval(x), 2.5f * 6.25f + 2.5f * 0.25f + 5 * 0.36f, 1e-3);
+  // Without a map only the ground counts.
+  CostFixture g(false);
+  x[2] = 2.2f;
+  EXPECT_LT(g.eval(x), 1e3);
+}
+
+TEST(QuadCost, UnknownCellPolicies) {
+  CostFixture f(true);
+  f.grid.set(5, 5, 4, Cell::kUnknown);
+  auto x = f.at_goal();
+  x[2] = 2.2f;
+  const float goal = 5 * 0.04f;
+  EXPECT_NEAR(f.eval(x), goal, 1e-4);  // free (the paper: only occupied cells collide)
+  f.set("unknown_policy", mppi::ParamValue(std::string("occupied")));
+  EXPECT_NEAR(f.eval(x), 1e8, 16);
+  f.set("unknown_policy", mppi::ParamValue(std::string("penalty")));
+  f.set("unknown_penalty", mppi::ParamValue(250.0));
+  EXPECT_NEAR(f.eval(x), 250 + goal, 1e-3);
+  // Points outside the grid take the grid's outside value through the same policy.
+  f.grid.set_outside(Cell::kUnknown);
+  auto out = f.at_goal();
+  out[0] = -3.f;
+  EXPECT_NEAR(f.eval(out), 2.5f * 64 + 250, 1e-2);
+  f.grid.set_outside(Cell::kOccupied);
+  EXPECT_GE(f.eval(out), 1e8);
+}
+
+TEST(QuadCost, C2EachConditionAlone) {
+  CostFixture f;
+  auto base = f.at_goal();
+  auto x = base;
+  x[6] = 1.2f; x[7] = 1.0f;  // |v| = 1.56 > 1.5
+  EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
+  x[7] = 0.8f;  // |v| = 1.44
+  EXPECT_NEAR(f.eval(x), 0.0, 1e-4);
+  f.ref.max_speed = 1.0;  // v_max comes from the reference
+  f.cost.set_reference(f.ref);
+  EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
+  f.ref.max_speed = 1.5;
+  f.cost.set_reference(f.ref);
+  x = base;
+  x[3] = 1.5f;  // |cos phi| = 0.07
+  EXPECT_NEAR(f.eval(x), 1e5 + 2.25, 1e-2);
+  x[3] = 1.4f;  // 0.17: fine
+  EXPECT_NEAR(f.eval(x), 1.96, 1e-3);
+  x = base;
+  x[4] = -1.5f;
+  EXPECT_NEAR(f.eval(x), 1e5 + 2.25, 1e-2);
+  x[4] = static_cast<float>(M_PI);  // upside down but |cos| = 1: not this condition
+  EXPECT_NEAR(f.eval(x), M_PI * M_PI, 1e-2);
+  x = base;
+  x[2] = 8.6f;  // above the ceiling
+  f.ref.position = {5, 5, 8.6};
+  f.cost.set_reference(f.ref);
+  EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
+  // C2 is one indicator: two violations still cost w_limits once.
+  x[6] = 3.f;
+  EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
+  f.set("w_limits", mppi::ParamValue(3.0));
+  EXPECT_NEAR(f.eval(x), 3.0, 1e-4);
+}
+
+TEST(QuadCost, CollisionRadiusSamplesAroundTheCentre) {
+  CostFixture f(true);
+  f.grid.set(6, 5, 4, Cell::kOccupied);  // x in [6,7)
+  auto x = f.at_goal();
+  x[0] = 5.8f; x[1] = 5.5f; x[2] = 2.2f;
+  EXPECT_LT(f.eval(x), 1e3);  // centre only (default)
+  f.set("collision_radius", mppi::ParamValue(0.3));
+  EXPECT_GE(f.eval(x), 1e8);
+  x[0] = 5.6f;
+  EXPECT_LT(f.eval(x), 1e3);
+}
+
+TEST(QuadCost, NonFiniteStatesGetAFiniteLargeCost) {
+  CostFixture f(true);
+  auto x = f.at_goal();
+  x[0] = std::nanf("");
+  const float c = f.eval(x);
+  EXPECT_TRUE(std::isfinite(c));
+  EXPECT_NEAR(c, 1e8 + 1e5, 16);
+  x = f.at_goal();
+  x[2] = INFINITY;
+  EXPECT_NEAR(f.eval(x), 1e8 + 1e5, 16);
+}
+
+TEST(QuadCost, TerminalCost) {
+  CostFixture f;
+  auto x = f.at_goal();
+  x[0] += 2;
+  std::vector<float> xb(12 * 2, 0.f);
+  for (int i = 0; i < 12; ++i) xb[i * 2] = xb[i * 2 + 1] = x[i];
+  xb[0 * 2 + 1] = 5;  // lane 1 at the goal
+  float out[2] = {-1, -1};
+  f.cost.terminal_cost(BatchView<const float>{xb.data(), 1, 12, 2, 2}, out);
+  EXPECT_EQ(out[0], 0.f);  // default terminal_weight 0 (the paper)
+  EXPECT_EQ(out[1], 0.f);
+  f.set("terminal_weight", mppi::ParamValue(3.0));
+  f.cost.terminal_cost(BatchView<const float>{xb.data(), 1, 12, 2, 2}, out);
+  EXPECT_NEAR(out[0], 3 * 2.5 * 4, 1e-4);
+  EXPECT_NEAR(out[1], 0.f, 1e-6);
+}
+
+TEST(QuadCost, VectorisedPathMatchesScalarReference) {
+  for (int policy = 0; policy < 3; ++policy) {
+    CostFixture f(true);
+    const char* names[] = {"free", "occupied", "penalty"};
+    f.set("unknown_policy", mppi::ParamValue(std::string(names[policy])));
+    f.grid.set_outside(Cell::kUnknown);
+    std::mt19937 rng(17 + policy);
+    std::uniform_int_distribution<int> cell(-1, 1);
+    for (int iz = 0; iz < 10; ++iz)
+      for (int iy = 0; iy < 10; ++iy)
+        for (int ix = 0; ix < 10; ++ix) f.grid.set(ix, iy, iz, static_cast<Cell>(cell(rng)));
+    f.ref.yaw = 2.5;
+    f.ref.max_speed = policy == 1 ? 2.0 : 1.5;
+    f.cost.set_reference(f.ref);
+    const int T = 3, lanes = 150, stride = 152;
+    std::vector<float> xb(static_cast<size_t>(T) * 12 * stride), ub(static_cast<size_t>(T) * 4 * stride);
+    BatchView<float> X{xb.data(), T, 12, lanes, stride};
+    std::uniform_real_distribution<float> p(-1, 11), z(-0.5f, 9.f), a(-1.6f, 1.6f), yaw(-8, 8),
+        v(-1.5f, 1.5f);
+    for (int t = 0; t < T; ++t)
+      for (int l = 0; l < lanes; ++l) {
+        X(t, 0, l) = p(rng); X(t, 1, l) = p(rng); X(t, 2, l) = z(rng);
+        X(t, 3, l) = a(rng); X(t, 4, l) = a(rng); X(t, 5, l) = yaw(rng);
+        for (int i = 6; i < 12; ++i) X(t, i, l) = v(rng);
+      }
+    std::vector<float> out(static_cast<size_t>(T) * stride, -7.f);
+    f.cost.running_cost(BatchView<const float>{xb.data(), T, 12, lanes, stride},
+                        BatchView<const float>{ub.data(), T, 4, lanes, stride}, out.data(), stride);
+    int collided = 0, limited = 0;
+    for (int t = 0; t < T; ++t) {
+      for (int l = 0; l < lanes; ++l) {
+        float xs[12];
+        for (int i = 0; i < 12; ++i) xs[i] = X(t, i, l);
+        const int c = static_cast<int>(f.grid.at_point(xs[0], xs[1], xs[2]));
+        const float ref = mppi::quad::nav_state_cost(f.cost.nav_params(), xs, c);
+        const float got = out[static_cast<size_t>(t) * stride + l];
+        // cos() may differ in the last bit between Eigen and libm: allow a
+        // flipped attitude flag only right at the threshold.
+        if (std::fabs(got - ref) > 1e-4f * (1 + std::fabs(ref))) {
+          const bool near_threshold = std::fabs(std::fabs(std::cos(xs[3])) - 0.1f) < 1e-5f ||
+                                      std::fabs(std::fabs(std::cos(xs[4])) - 0.1f) < 1e-5f;
+          EXPECT_TRUE(near_threshold) << "t " << t << " lane " << l << " got " << got << " ref " << ref;
+        }
+        collided += ref >= 1e8f;
+        limited += std::fmod(ref, 1e8f) >= 1e5f;
+      }
+      for (int l = lanes; l < stride; ++l) EXPECT_EQ(out[static_cast<size_t>(t) * stride + l], -7.f);
+    }
+    EXPECT_GT(collided, 20);
+    EXPECT_GT(limited, 20);
+  }
+}
+
+TEST(QuadCost, RejectsAModelThatIsNotTheQuadrotor) {
+  struct Tiny : mppi::Dynamics {
+    mppi::VectorSpec s{{{"x", "m", ""}, {"v", "m/s", ""}}};
+    const mppi::VectorSpec& state_spec() const override { return s; }
+    const mppi::VectorSpec& control_spec() const override { return s; }
+    void step(const BatchView<const float>&, const BatchView<const float>&, float,
+              const BatchView<float>&) const override {}
+  } tiny;
+  QuadrotorNavigationCost cost;
+  mppi::ParameterDeclarer decl;
+  cost.declare_parameters(decl);
+  mppi::InitContext ctx;
+  ctx.instance = "costs.nav";
+  ctx.dynamics = &tiny;
+  std::string err;
+  EXPECT_FALSE(cost.init(ctx, &err));
+  EXPECT_NE(err.find("costs.nav"), std::string::npos) << err;
+  EXPECT_NE(err.find("12-state"), std::string::npos) << err;
+  // ceiling below ground is rejected
+  QuadrotorNavigationCost c2;
+  mppi::ParameterDeclarer d2;
+  c2.declare_parameters(d2);
+  d2.find("ceiling")->assign(mppi::ParamValue(-1.0));
+  EXPECT_FALSE(c2.init(mppi::InitContext{}, &err));
+  EXPECT_NE(err.find("ceiling"), std::string::npos) << err;
+}
