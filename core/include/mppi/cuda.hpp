@@ -120,10 +120,12 @@ class SamplerCuda : public CudaPart {
 class SmootherCuda : public CudaPart {
  public:
   /// Captured: smooth the nominal sequence u (T x nu, contiguous per step,
-  /// device) in place; `history` (H x nu, device) holds the last executed
-  /// controls, oldest first.
-  virtual void enqueue_smooth(float* u, int horizon, int nu, const float* history, int history_len,
-                              CudaStream stream) = 0;
+  /// device) in place. `history` (capacity x nu, device) holds the last
+  /// executed controls, oldest first; how many are valid (0..capacity) is
+  /// read at replay time from the device int `*history_len` (it grows after
+  /// a reset, so it cannot be a frozen graph argument).
+  virtual void enqueue_smooth(float* u, int horizon, int nu, const float* history,
+                              const int* history_len, int history_capacity, CudaStream stream) = 0;
 };
 
 }  // namespace mppi

@@ -2,6 +2,7 @@
 // z from the project's Philox stream (mppi/philox.hpp). Diagonal fast path.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "mppi/sampler.hpp"
@@ -17,6 +18,10 @@ class GaussianSampler : public Sampler {
   // Direct configuration (tests, embedding) without the YAML path.
   void configure_diagonal(std::vector<double> sigma, std::vector<double> mean = {});
   void configure_covariance(Matrix covariance, std::vector<double> mean = {});
+
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  SamplerCuda* cuda() override;  // gaussian_cuda.cu
+#endif
 
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
@@ -34,6 +39,8 @@ class GaussianSampler : public Sampler {
   std::vector<float> chol_;     // the same scaled by sqrt(scale)
   std::vector<float> sd_;       // diagonal: scaled standard deviations
   std::vector<float> mu_;
+  friend class GaussianSamplerCuda;
+  std::unique_ptr<SamplerCuda> cuda_;  // GPU half (gaussian_cuda.cu), made on first use
 };
 
 }  // namespace mppi::plugins

@@ -1,0 +1,856 @@
+// optimizer_cuda.cu - the CUDA backend of the MPPI update.
+//
+// One iteration is a fixed set of kernels on one stream, captured once into a
+// CUDA graph at creation and replayed by iterate():
+//   copy IterationBlocks (pinned -> device)       per-iteration values
+//   for each of controller.iterations updates:
+//     sampler->enqueue_sample         eps (T x nu x Kp)
+//     perturb                          v = u + eps (rollout 0: u), in place
+//     dynamics->enqueue_clamp          project v
+//     dynamics->enqueue_rollout        x (T+1 x nx x Kp)
+//     memset, costs[c]->enqueue_cost   per-step state costs (double, no atomics)
+//     totals                           S_k = terminal + sum_t (cost + control terms), backwards
+//     weights                          exp(-(S_k - S_min)/lambda), block partial sums
+//     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k
+//   smoother->enqueue_smooth, dynamics->enqueue_clamp on u (1 lane)
+//   finish                           restore u if every rollout was rejected, pack the output
+//   copy output block (device -> pinned host)     the only host round trip
+// The arithmetic mirrors optimizer_cpu.cpp operation by operation (control
+// terms in float without FMA contraction, costs and sums in double, the sum
+// over t backwards from the terminal cost); reductions over rollouts are
+// fixed-order trees (no atomics), so results do not depend on scheduling and
+// agree with the CPU backend to rounding.
+#include <cuda_runtime.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "mppi/optimizer.hpp"
+#include "mppi/voxel_grid.hpp"
+#include "optimizer_internal.hpp"
+
+namespace mppi {
+namespace {
+
+constexpr int kThreads = 256;      // block size of the core's kernels
+constexpr int kMaxRedBlocks = 264;  // grid of the reductions over K (2 x 132 SMs), fixed by K only
+
+using Clock = std::chrono::steady_clock;
+
+/// Diagnostics written by the device (head of the output block).
+struct DeviceDiag {
+  double ess;
+  double min_cost;
+  double mean_cost;
+  std::int32_t rejected;      // last update
+  std::int32_t all_rejected;  // last update
+  std::int32_t any_update;    // any update of this replay accepted
+  std::int32_t rejected_sum;  // over the updates of this replay
+  std::int32_t error;         // reserved
+  std::int32_t pad;
+};
+constexpr std::size_t kDiagBytes = 64;
+static_assert(sizeof(DeviceDiag) <= kDiagBytes, "diag block");
+
+/// Partial results of the reductions over rollouts, one entry per block.
+struct Partials {
+  double* min;        // finite min of S
+  double* sum;        // finite sum of S
+  int* finite;        // count of finite S
+  double* wsum;       // sum of unnormalised weights
+  double* w2sum;      // sum of their squares
+};
+
+struct ControlTerms {
+  float R[kMaxControlDim * kMaxControlDim];  // lambda Sigma^-1 (float, as the CPU's Rf_)
+  double Rd[kMaxControlDim * kMaxControlDim];  // the same in double (for Ru and c0)
+  float a;          // 0.5 * (1 - 1/nu)
+  int diagonal;
+};
+
+__device__ __forceinline__ bool is_finite(double v) { return isfinite(v); }
+
+// v = u + eps (eps already in v); rollout 0 unperturbed when asked; padded lanes get u.
+__global__ void perturb_kernel(int K, int S, int nu, bool nominal_rollout, const float* __restrict__ u,
+                               float* __restrict__ v) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  const int t = blockIdx.y;
+  if (k >= S) return;
+  for (int j = 0; j < nu; ++j) {
+    const float uj = u[t * nu + j];
+    float* p = v + (static_cast<long long>(t) * nu + j) * S + k;
+    *p = (k >= K || (k == 0 && nominal_rollout)) ? uj : __fadd_rn(*p, uj);
+  }
+}
+
+// Per-step constants of the control terms: Ru_t (float) and c0_t = 1/2 u_t'R u_t (double).
+__global__ void control_constants_kernel(int T, int nu, const ControlTerms* __restrict__ ct,
+                                         const float* __restrict__ u, float* __restrict__ Ru,
+                                         double* __restrict__ c0) {
+  const int t = blockIdx.x * blockDim.x + threadIdx.x;
+  if (t >= T) return;
+  const float* ut = u + t * nu;
+  double c = 0.0;
+  for (int i = 0; i < nu; ++i) {
+    double r = 0.0;
+    for (int j = 0; j < nu; ++j) r = __dadd_rn(r, __dmul_rn(ct->Rd[i * nu + j], static_cast<double>(ut[j])));
+    Ru[t * nu + i] = static_cast<float>(r);
+    c = __dadd_rn(c, __dmul_rn(0.5 * static_cast<double>(ut[i]), r));
+  }
+  c0[t] = c;
+}
+
+template <class T>
+__device__ void block_reduce_sum(T* sh, T v) {
+  sh[threadIdx.x] = v;
+  __syncthreads();
+  for (int s = blockDim.x / 2; s > 0; s >>= 1) {
+    if (threadIdx.x < s) sh[threadIdx.x] = sh[threadIdx.x] + sh[threadIdx.x + s];
+    __syncthreads();
+  }
+}
+
+__device__ void block_reduce_min(double* sh, double v) {
+  sh[threadIdx.x] = v;
+  __syncthreads();
+  for (int s = blockDim.x / 2; s > 0; s >>= 1) {
+    if (threadIdx.x < s) sh[threadIdx.x] = fmin(sh[threadIdx.x], sh[threadIdx.x + s]);
+    __syncthreads();
+  }
+}
+
+// S_k = terminal_k + sum over t = T-1 .. 0 of (state cost + control terms), as the CPU sums it.
+// Grid-stride over k with a grid fixed by K; per-block partial min/sum/count of finite S.
+__global__ void totals_kernel(int K, int S, int T, int nu, const ControlTerms* __restrict__ ct,
+                              const float* __restrict__ u, const float* __restrict__ Ru,
+                              const double* __restrict__ c0, const float* __restrict__ v,
+                              const double* __restrict__ cost, const double* __restrict__ term,
+                              double* __restrict__ total, Partials part) {
+  __shared__ double sh[kThreads];
+  __shared__ int shi[kThreads];
+  double mn = INFINITY, sm = 0.0;
+  int nf = 0;
+  const float a = ct->a;
+  const bool diag = ct->diagonal != 0;
+  for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < K; k += gridDim.x * blockDim.x) {
+    double acc = term[k];
+    for (int t = T - 1; t >= 0; --t) {
+      const float* ut = u + t * nu;
+      const float* rut = Ru + t * nu;
+      float lin = 0.f, quad = 0.f;
+      if (diag) {
+        for (int j = 0; j < nu; ++j) {
+          const float du = __fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], ut[j]);
+          lin = __fadd_rn(lin, __fmul_rn(rut[j], du));
+          quad = __fadd_rn(quad, __fmul_rn(__fmul_rn(ct->R[j * nu + j], du), du));
+        }
+      } else {
+        for (int i = 0; i < nu; ++i) {
+          float rdu = 0.f;
+          for (int j = 0; j < nu; ++j) {
+            const float duj = __fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], ut[j]);
+            rdu = __fadd_rn(rdu, __fmul_rn(ct->R[i * nu + j], duj));
+          }
+          const float dui = __fsub_rn(v[(static_cast<long long>(t) * nu + i) * S + k], ut[i]);
+          lin = __fadd_rn(lin, __fmul_rn(rut[i], dui));
+          quad = __fadd_rn(quad, __fmul_rn(dui, rdu));
+        }
+      }
+      const double st = __dadd_rn(cost[static_cast<long long>(t) * S + k],
+                                  __dadd_rn(c0[t], static_cast<double>(__fadd_rn(__fmul_rn(a, quad), lin))));
+      acc = __dadd_rn(acc, st);
+    }
+    total[k] = acc;
+    if (is_finite(acc)) {
+      ++nf;
+      sm += acc;
+      mn = fmin(mn, acc);
+    }
+  }
+  block_reduce_min(sh, mn);
+  if (threadIdx.x == 0) part.min[blockIdx.x] = sh[0];
+  __syncthreads();
+  block_reduce_sum(sh, sm);
+  if (threadIdx.x == 0) part.sum[blockIdx.x] = sh[0];
+  __syncthreads();
+  block_reduce_sum(shi, nf);
+  if (threadIdx.x == 0) part.finite[blockIdx.x] = shi[0];
+}
+
+// Every block reduces the partials of totals_kernel (same fixed order in each
+// block), then writes w_k = exp(-(S_k - S_min)/lambda) (0 for non-finite S)
+// and its own partial sums of w and w^2.
+__global__ void weights_kernel(int K, int nparts, double inv_lambda, const double* __restrict__ total,
+                               double* __restrict__ w, Partials part) {
+  __shared__ double sh[kThreads];
+  double mn = INFINITY;
+  for (int i = threadIdx.x; i < nparts; i += blockDim.x) mn = fmin(mn, part.min[i]);
+  block_reduce_min(sh, mn);
+  const double smin = sh[0];
+  __syncthreads();
+  double ws = 0.0, w2 = 0.0;
+  for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < K; k += gridDim.x * blockDim.x) {
+    const double s = total[k];
+    const double e = is_finite(s) ? exp(-(s - smin) * inv_lambda) : 0.0;
+    w[k] = e;
+    ws += e;
+    w2 += e * e;
+  }
+  block_reduce_sum(sh, ws);
+  if (threadIdx.x == 0) part.wsum[blockIdx.x] = sh[0];
+  __syncthreads();
+  block_reduce_sum(sh, w2);
+  if (threadIdx.x == 0) part.w2sum[blockIdx.x] = sh[0];
+}
+
+// One block per step t: u_t += sum_k w_k (v_tk - u_t) / W. Block 0 also
+// writes the diagnostics. Nothing changes when every rollout was rejected.
+// `keep` receives the resulting u (restored by finish_kernel if no update of
+// the replay was accepted: the CPU smooths only after an accepted update).
+__global__ void update_kernel(int K, int S, int nu, int nparts, bool first, const double* __restrict__ w,
+                              const float* __restrict__ v, float* __restrict__ u, float* __restrict__ keep,
+                              Partials part, DeviceDiag* __restrict__ diag) {
+  __shared__ double sh[kThreads];
+  __shared__ int shi[kThreads];
+  const int t = blockIdx.x;
+  double ws = 0.0, w2 = 0.0, sm = 0.0, mn = INFINITY;
+  int nf = 0;
+  for (int i = threadIdx.x; i < nparts; i += blockDim.x) {
+    ws += part.wsum[i];
+    w2 += part.w2sum[i];
+    nf += part.finite[i];
+    if (t == 0) { sm += part.sum[i]; mn = fmin(mn, part.min[i]); }
+  }
+  block_reduce_sum(shi, nf);
+  const int finite = shi[0];
+  __syncthreads();
+  block_reduce_sum(sh, ws);
+  const double W = sh[0];
+  __syncthreads();
+  if (t == 0) {
+    block_reduce_sum(sh, w2);
+    const double W2 = sh[0];
+    __syncthreads();
+    block_reduce_sum(sh, sm);
+    const double SM = sh[0];
+    __syncthreads();
+    block_reduce_min(sh, mn);
+    if (threadIdx.x == 0) {
+      const bool ok = finite > 0;
+      diag->ess = ok ? (W * W) / W2 : 0.0;
+      diag->min_cost = ok ? sh[0] : 0.0;
+      diag->mean_cost = ok ? SM / finite : 0.0;
+      diag->rejected = K - finite;
+      diag->all_rejected = ok ? 0 : 1;
+      diag->any_update = first ? (ok ? 1 : 0) : (diag->any_update | (ok ? 1 : 0));
+      diag->rejected_sum = (first ? 0 : diag->rejected_sum) + (K - finite);
+    }
+    __syncthreads();
+  }
+  float* ut = u + t * nu;
+  if (finite == 0) {
+    for (int j = threadIdx.x; j < nu; j += blockDim.x) keep[t * nu + j] = ut[j];
+    return;
+  }
+  const double invW = 1.0 / W;
+  double acc[kMaxControlDim];
+  float uj[kMaxControlDim];
+#pragma unroll
+  for (int j = 0; j < kMaxControlDim; ++j) { acc[j] = 0.0; uj[j] = j < nu ? ut[j] : 0.f; }
+  for (int k = threadIdx.x; k < K; k += blockDim.x) {
+    const double wk = w[k] * invW;
+    if (wk == 0.0) continue;
+#pragma unroll
+    for (int j = 0; j < kMaxControlDim; ++j)
+      if (j < nu) acc[j] += wk * static_cast<double>(__fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], uj[j]));
+  }
+#pragma unroll
+  for (int j = 0; j < kMaxControlDim; ++j) {
+    if (j >= nu) break;
+    __syncthreads();
+    block_reduce_sum(sh, acc[j]);
+    if (threadIdx.x == 0) {
+      const float nv = static_cast<float>(static_cast<double>(uj[j]) + sh[0]);
+      ut[j] = nv;
+      keep[t * nu + j] = nv;
+    }
+  }
+}
+
+// After smoothing: if no update of this replay was accepted, the sequence is
+// the one before smoothing (the CPU skips the smoother then). Pack the output.
+__global__ void finish_kernel(int T, int nu, const float* __restrict__ keep, float* __restrict__ u,
+                              const DeviceDiag* __restrict__ diag, float* __restrict__ out_u) {
+  const bool restore = diag->any_update == 0;
+  for (int i = blockIdx.x * blockDim.x + threadIdx.x; i < T * nu; i += gridDim.x * blockDim.x) {
+    const float val = restore ? keep[i] : u[i];
+    u[i] = val;
+    out_u[i] = val;
+  }
+}
+
+// shift(): push the executed u_0 into the history, shift u, re-initialise the tail.
+__global__ void shift_kernel(int T, int nu, int H, int tail, const float* __restrict__ nominal,
+                             const float* __restrict__ executed, float* __restrict__ u,
+                             float* __restrict__ hist, int* __restrict__ hist_len) {
+  // single block; in-place shifts done through registers with barriers.
+  const int n = T * nu;
+  if (H > 0) {
+    const int len = *hist_len;
+    __syncthreads();
+    if (len < H) {
+      for (int j = threadIdx.x; j < nu; j += blockDim.x) hist[len * nu + j] = executed[j];
+    } else {
+      for (int base = 0; base < (H - 1) * nu; base += blockDim.x) {
+        const int i = base + threadIdx.x;
+        const float val = i < (H - 1) * nu ? hist[i + nu] : 0.f;
+        __syncthreads();
+        if (i < (H - 1) * nu) hist[i] = val;
+        __syncthreads();
+      }
+      for (int j = threadIdx.x; j < nu; j += blockDim.x) hist[(H - 1) * nu + j] = executed[j];
+    }
+    __syncthreads();
+    if (threadIdx.x == 0 && len < H) *hist_len = len + 1;
+  }
+  for (int base = 0; base < n - nu; base += blockDim.x) {
+    const int i = base + threadIdx.x;
+    const float val = i < n - nu ? u[i + nu] : 0.f;
+    __syncthreads();
+    if (i < n - nu) u[i] = val;
+    __syncthreads();
+  }
+  for (int j = threadIdx.x; j < nu; j += blockDim.x) {
+    float* last = u + (T - 1) * nu;
+    if (tail == static_cast<int>(TailInit::kZero)) last[j] = 0.f;
+    else if (tail == static_cast<int>(TailInit::kNominal)) last[j] = nominal[j];
+  }
+}
+
+std::string cuda_msg(cudaError_t e) { return fmt::format("{} ({})", cudaGetErrorString(e), cudaGetErrorName(e)); }
+
+class CudaOptimizer final : public Optimizer {
+ public:
+  CudaOptimizer(const PipelinePlugins& p, const ProblemSetup& ps, Logger* logger)
+      : p_(p), ps_(ps), logger_(logger) {}
+
+  ~CudaOptimizer() override {
+    // Graphs first (they hold kernels of plugin libraries), then memory; the
+    // plugins (and their libraries) are released after this body.
+    if (exec_) cudaGraphExecDestroy(exec_);
+    if (graph_) cudaGraphDestroy(graph_);
+    for (cudaEvent_t e : events_) cudaEventDestroy(e);
+    if (stream_) cudaStreamSynchronize(stream_);
+    for (void* d : device_) cudaFree(d);
+    for (void* h : pinned_) cudaFreeHost(h);
+    if (stream_) cudaStreamDestroy(stream_);
+  }
+
+  /// Allocates, prepares the plugins, validates one ungraphed pass, captures the graph.
+  bool init(std::string* error) {
+    const int K = ps_.K, T = ps_.T, nx = ps_.nx, nu = ps_.nu, I = ps_.iterations;
+    S_ = ps_.Kp;
+    sizes_ = fmt::format("K={} (stride {}), T={}, nx={}, nu={}", K, S_, T, nx, nu);
+    if (ps_.cost_to_go) {
+      *error = "backend 'cuda': controller.weighting 'cost_to_go' is not implemented on the GPU; use "
+               "weighting: total_cost or backend: cpu";
+      return false;
+    }
+    int ndev = 0;
+    cudaError_t e = cudaGetDeviceCount(&ndev);
+    if (e != cudaSuccess || ndev == 0) {
+      *error = fmt::format("backend 'cuda': no CUDA device: {}",
+                           e != cudaSuccess ? cuda_msg(e) : std::string("no device found"));
+      return false;
+    }
+    if (!check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "creating the stream", error))
+      return false;
+    nred_ = std::min((K + kThreads - 1) / kThreads, kMaxRedBlocks);
+    const std::size_t nv = static_cast<std::size_t>(T) * nu * S_;
+    const std::size_t nxs = static_cast<std::size_t>(T + 1) * nx * S_;
+    bool ok = alloc(&d_iter_, I, "iteration blocks", error) && pin(&h_iter_, I, "iteration blocks", error) &&
+              alloc(&d_v_, nv, "controls v (T x nu x K)", error) &&
+              alloc(&d_x_, nxs, "states x (T+1 x nx x K)", error) &&
+              alloc(&d_cost_, static_cast<std::size_t>(T) * S_, "step costs (T x K, double)", error) &&
+              alloc(&d_term_, S_, "terminal costs", error) && alloc(&d_total_, S_, "total costs", error) &&
+              alloc(&d_w_, S_, "weights", error) && alloc(&d_u_, static_cast<std::size_t>(T) * nu, "u", error) &&
+              alloc(&d_keep_, static_cast<std::size_t>(T) * nu, "u copy", error) &&
+              alloc(&d_Ru_, static_cast<std::size_t>(T) * nu, "Ru", error) &&
+              alloc(&d_c0_, T, "c0", error) && alloc(&d_ct_, 1, "control terms", error) &&
+              alloc(&d_nominal_, nu, "nominal input", error) &&
+              alloc(&d_hist_, static_cast<std::size_t>(std::max(ps_.history_length, 1)) * nu, "history", error) &&
+              alloc(&d_hist_len_, 1, "history length", error) &&
+              alloc(&part_.min, nred_, "partials", error) && alloc(&part_.sum, nred_, "partials", error) &&
+              alloc(&part_.finite, nred_, "partials", error) && alloc(&part_.wsum, nred_, "partials", error) &&
+              alloc(&part_.w2sum, nred_, "partials", error);
+    if (!ok) return false;
+    out_bytes_ = kDiagBytes + sizeof(float) * static_cast<std::size_t>(T) * nu;
+    char* dout = nullptr;
+    char* hout = nullptr;
+    if (!alloc(&dout, out_bytes_, "output block", error) || !pin(&hout, out_bytes_, "output block", error)) return false;
+    d_out_ = dout;
+    h_out_ = hout;
+    d_diag_ = reinterpret_cast<DeviceDiag*>(dout);
+    h_diag_ = reinterpret_cast<const DeviceDiag*>(hout);
+    h_u_ = reinterpret_cast<float*>(hout + kDiagBytes);
+    d_out_u_ = reinterpret_cast<float*>(dout + kDiagBytes);
+
+    // Map on the device.
+    if (p_.map && p_.map->cell_count() > 0) {
+      if (!alloc(&d_map_, p_.map->cell_count(), "voxel map", error)) return false;
+      map_cells_ = p_.map->cell_count();
+      if (!check(cudaMemcpy(d_map_, p_.map->data(), map_cells_, cudaMemcpyHostToDevice), "uploading the map", error))
+        return false;
+      p_.map->clear_changes();
+      map_version_ = p_.map->version();
+    }
+
+    // Constants.
+    ControlTerms ct{};
+    for (int i = 0; i < nu * nu; ++i) {
+      ct.R[i] = static_cast<float>(ps_.R[i]);
+      ct.Rd[i] = ps_.R[i];
+    }
+    ct.a = 0.5f * (1.0f - 1.0f / static_cast<float>(ps_.nu_factor));
+    ct.diagonal = ps_.r_diagonal ? 1 : 0;
+    if (!check(cudaMemcpy(d_ct_, &ct, sizeof ct, cudaMemcpyHostToDevice), "uploading constants", error) ||
+        !check(cudaMemcpy(d_nominal_, ps_.nominal_u.data(), sizeof(float) * nu, cudaMemcpyHostToDevice),
+               "uploading constants", error) ||
+        !check(cudaMemset(d_diag_, 0, sizeof(DeviceDiag)), "clearing diagnostics", error))
+      return false;
+
+    host_u_.assign(static_cast<std::size_t>(T) * nu, 0.f);
+    u0_.assign(nu, 0.f);
+    weights_out_.assign(K, 0.0);
+    costs_out_.assign(K, 0.0);
+    nom_states_.assign(static_cast<std::size_t>(T + 1) * nx, 0.f);
+    nom_x_.assign(static_cast<std::size_t>(T + 1) * nx * kBlockLanes, 0.f);
+    nom_v_.assign(static_cast<std::size_t>(T) * nu * kBlockLanes, 0.f);
+    std::fill(std::begin(x0_), std::end(x0_), 0.f);
+    std::memset(h_iter_, 0, sizeof(IterationBlock) * I);
+
+    // Batches, one per inner iteration (they differ by the IterationBlock).
+    batches_.resize(I);
+    for (int it = 0; it < I; ++it) {
+      DeviceBatch& b = batches_[it];
+      b.rollouts = K;
+      b.stride = S_;
+      b.horizon = T;
+      b.dt = ps_.dt;
+      b.nx = nx;
+      b.nu = nu;
+      b.iter = d_iter_ + it;
+      if (d_map_) {
+        const GridGeometry& g = p_.map->geometry();
+        b.map.cells = d_map_;
+        for (int a = 0; a < 3; ++a) {
+          b.map.size[a] = g.size[a];
+          b.map.origin[a] = static_cast<float>(g.origin[a]);
+          b.map.inv_resolution[a] = static_cast<float>(1.0 / g.resolution[a]);
+        }
+        b.map.outside = static_cast<std::int8_t>(p_.map->outside());
+      }
+    }
+    seq_batch_ = batches_[0];
+    seq_batch_.rollouts = 1;
+    seq_batch_.stride = 1;
+
+    p_.sampler->set_scale(ps_.williams ? ps_.nu_factor : 1.0);
+    // Prepare every device half (allocations happen here, outside capture).
+    struct Named { CudaPart* part; std::string name; };
+    std::vector<Named> parts;
+    parts.push_back({p_.dynamics->cuda(), p_.dynamics->instance_name()});
+    parts.push_back({p_.sampler->cuda(), p_.sampler->instance_name()});
+    if (p_.smoother) parts.push_back({p_.smoother->cuda(), p_.smoother->instance_name()});
+    for (auto& c : p_.costs) parts.push_back({c.cost->cuda(), c.cost->instance_name()});
+    for (auto& n : parts) {
+      if (!n.part) {
+        *error = fmt::format("backend 'cuda': plugin instance '{}' has no CUDA implementation", n.name);
+        return false;
+      }
+      std::string why;
+      if (!n.part->prepare(batches_[0], &why)) {
+        *error = fmt::format("backend 'cuda': {}: preparing the device half failed ({}): {}", n.name, sizes_, why);
+        return false;
+      }
+      parts_.push_back(n.part);
+    }
+    stage_events_ = std::getenv("MPPI_CUDA_STAGE_EVENTS") != nullptr;
+    if (stage_events_) {
+      events_.resize(2 + 4 * I);
+      for (auto& ev : events_)
+        if (!check(cudaEventCreate(&ev), "creating events", error)) return false;
+    }
+    reset(nullptr);
+    // One ungraphed pass with a check after every stage: a kernel error is
+    // reported with the stage that raised it.
+    for (auto* part : parts_) part->before_replay(stream_);
+    if (!enqueue_all(true, error)) return false;
+    if (!check(cudaStreamSynchronize(stream_), "first (ungraphed) iteration", error)) return false;
+    // Capture.
+    if (!check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeThreadLocal), "beginning the capture", error))
+      return false;
+    std::string why;
+    const bool enq = enqueue_all(false, &why);
+    cudaGraph_t g = nullptr;
+    const cudaError_t ce = cudaStreamEndCapture(stream_, &g);
+    graph_ = g;
+    if (!enq) { *error = why; return false; }
+    if (!check(ce, "capturing the iteration graph", error)) return false;
+    if (!check(cudaGraphInstantiate(&exec_, graph_, 0), "instantiating the iteration graph", error)) return false;
+    if (!check(cudaGraphUpload(exec_, stream_), "uploading the graph", error)) return false;
+    reset(nullptr);
+    diag_ = OptimizerDiagnostics{};
+    return check(cudaStreamSynchronize(stream_), "preparing the first replay", error);
+  }
+
+  Backend backend() const override { return Backend::kCuda; }
+  int rollouts() const override { return ps_.K; }
+  int horizon() const override { return ps_.T; }
+  int nx() const override { return ps_.nx; }
+  int nu() const override { return ps_.nu; }
+
+  void reset(const float* u_init) override {
+    const int T = ps_.T, nu = ps_.nu;
+    for (int t = 0; t < T; ++t)
+      for (int j = 0; j < nu; ++j)
+        host_u_[static_cast<std::size_t>(t) * nu + j] =
+            u_init ? u_init[static_cast<std::size_t>(t) * nu + j]
+                   : (ps_.tail == TailInit::kZero ? 0.f : ps_.nominal_u[j]);
+    std::memcpy(h_u_, host_u_.data(), sizeof(float) * T * nu);
+    std::memcpy(u0_.data(), host_u_.data(), sizeof(float) * nu);
+    const int zero = 0;
+    cudaMemcpyAsync(d_u_, host_u_.data(), sizeof(float) * T * nu, cudaMemcpyHostToDevice, stream_);
+    cudaMemcpyAsync(d_out_u_, host_u_.data(), sizeof(float) * T * nu, cudaMemcpyHostToDevice, stream_);
+    cudaMemcpyAsync(d_hist_len_, &zero, sizeof(int), cudaMemcpyHostToDevice, stream_);
+    cudaStreamSynchronize(stream_);
+  }
+
+  void set_reference(const Reference& ref) override {
+    for (auto& c : p_.costs) c.cost->set_reference(ref);
+    DeviceReference& r = ref_;
+    for (int a = 0; a < 3; ++a) {
+      r.position[a] = static_cast<float>(ref.position[a]);
+      r.next_position[a] = static_cast<float>(ref.next_position[a]);
+    }
+    r.yaw = static_cast<float>(ref.yaw);
+    r.max_speed = static_cast<float>(ref.max_speed);
+    r.goal_index = ref.goal_index;
+    r.landing = ref.landing ? 1 : 0;
+  }
+
+  void map_changed() override {}  // iterate() checks the map's change list itself
+
+  const float* iterate(const float* x0) override {
+    const auto t0 = Clock::now();
+    const int nx = ps_.nx, nu = ps_.nu;
+    std::memcpy(x0_, x0, sizeof(float) * nx);
+    for (int it = 0; it < ps_.iterations; ++it) {
+      IterationBlock& b = h_iter_[it];
+      b.iteration = diag_.iteration + static_cast<std::uint64_t>(it);
+      b.seed = ps_.seed;
+      std::memcpy(b.x0, x0, sizeof(float) * nx);
+      b.reference = ref_;
+    }
+    upload_map_changes();
+    for (auto* part : parts_) part->before_replay(stream_);
+    cudaError_t e = cudaGraphLaunch(exec_, stream_);
+    if (e == cudaSuccess) e = cudaStreamSynchronize(stream_);
+    if (e != cudaSuccess) {
+      // Hold the previous command; report once (error path, not the normal hot path).
+      if (!failed_ && logger_)
+        logger_->error(fmt::format("cuda optimizer: iteration failed ({}): {}", sizes_, cuda_msg(e)));
+      failed_ = true;
+      diag_.all_rejected = true;
+      return u0_.data();
+    }
+    const DeviceDiag& d = *h_diag_;
+    diag_.effective_sample_size = d.ess;
+    diag_.min_cost = d.min_cost;
+    diag_.mean_cost = d.mean_cost;
+    diag_.rejected = d.rejected;
+    diag_.rejected_total += static_cast<std::uint64_t>(d.rejected_sum);
+    diag_.all_rejected = d.all_rejected != 0;
+    diag_.iteration += static_cast<std::uint64_t>(ps_.iterations);
+    std::memcpy(host_u_.data(), h_u_, sizeof(float) * ps_.T * nu);
+    std::memcpy(u0_.data(), h_u_, sizeof(float) * nu);
+    if (stage_events_) read_stage_times();
+    times_.total = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    return u0_.data();
+  }
+
+  void shift() override {
+    const int T = ps_.T, nu = ps_.nu;
+    // device: the executed u_0 is the head of the output block's copy (d_out_u_).
+    shift_kernel<<<1, kThreads, 0, stream_>>>(T, nu, ps_.history_length, static_cast<int>(ps_.tail),
+                                              d_nominal_, d_out_u_, d_u_, d_hist_, d_hist_len_);
+    // Keep d_out_u_'s head equal to the executed control only until the next
+    // replay rewrites it; host mirror shifted the same way.
+    if (T > 1) std::memmove(host_u_.data(), host_u_.data() + nu, sizeof(float) * (T - 1) * nu);
+    float* last = &host_u_[static_cast<std::size_t>(T - 1) * nu];
+    if (ps_.tail == TailInit::kZero) for (int j = 0; j < nu; ++j) last[j] = 0.f;
+    else if (ps_.tail == TailInit::kNominal) for (int j = 0; j < nu; ++j) last[j] = ps_.nominal_u[j];
+  }
+
+  const float* nominal_controls() const override { return host_u_.data(); }
+
+  const float* nominal_states() override {
+    // On the host through the plugin's CPU step, 32 identical lanes (the CPU
+    // backend's block), lane 0 kept. Not hot path.
+    constexpr int L = kBlockLanes;
+    const int T = ps_.T, nu = ps_.nu, nx = ps_.nx;
+    for (int t = 0; t < T; ++t)
+      for (int j = 0; j < nu; ++j)
+        for (int l = 0; l < L; ++l)
+          nom_v_[(static_cast<std::size_t>(t) * nu + j) * L + l] = host_u_[static_cast<std::size_t>(t) * nu + j];
+    for (int i = 0; i < nx; ++i)
+      for (int l = 0; l < L; ++l) nom_x_[static_cast<std::size_t>(i) * L + l] = x0_[i];
+    for (int t = 0; t < T; ++t) {
+      BatchView<const float> xv{nom_x_.data() + static_cast<std::size_t>(t) * nx * L, 1, nx, L, L};
+      BatchView<const float> uv{nom_v_.data() + static_cast<std::size_t>(t) * nu * L, 1, nu, L, L};
+      BatchView<float> xn{nom_x_.data() + static_cast<std::size_t>(t + 1) * nx * L, 1, nx, L, L};
+      p_.dynamics->step(xv, uv, ps_.dt, xn);
+    }
+    for (int t = 0; t <= T; ++t)
+      for (int i = 0; i < nx; ++i)
+        nom_states_[static_cast<std::size_t>(t) * nx + i] = nom_x_[(static_cast<std::size_t>(t) * nx + i) * L];
+    return nom_states_.data();
+  }
+
+  const std::vector<double>& weights() override {
+    cudaMemcpy(weights_out_.data(), d_w_, sizeof(double) * ps_.K, cudaMemcpyDeviceToHost);
+    double z = 0.0;
+    for (double w : weights_out_) z += w;
+    if (z > 0)
+      for (double& w : weights_out_) w /= z;
+    return weights_out_;
+  }
+  const std::vector<double>& costs() override {
+    cudaMemcpy(costs_out_.data(), d_total_, sizeof(double) * ps_.K, cudaMemcpyDeviceToHost);
+    return costs_out_;
+  }
+  const OptimizerDiagnostics& diagnostics() const override { return diag_; }
+  const StageTimes& last_times() const override { return times_; }
+
+ private:
+  template <class T>
+  bool alloc(T** p, std::size_t n, const char* what, std::string* error) {
+    void* d = nullptr;
+    const cudaError_t e = cudaMalloc(&d, n * sizeof(T));
+    if (e != cudaSuccess) {
+      cudaGetLastError();
+      std::size_t free_b = 0, total_b = 0;
+      cudaMemGetInfo(&free_b, &total_b);
+      *error = fmt::format("backend 'cuda': cannot allocate {} ({:.1f} MB) for {}: {}; {:.0f} MB free on the "
+                           "device; reduce controller.rollouts or controller.horizon",
+                           what, n * sizeof(T) / 1e6, sizes_, cuda_msg(e), free_b / 1e6);
+      return false;
+    }
+    device_.push_back(d);
+    *p = static_cast<T*>(d);
+    return true;
+  }
+  template <class T>
+  bool pin(T** p, std::size_t n, const char* what, std::string* error) {
+    void* h = nullptr;
+    const cudaError_t e = cudaMallocHost(&h, n * sizeof(T));
+    if (e != cudaSuccess) {
+      cudaGetLastError();
+      *error = fmt::format("backend 'cuda': cannot allocate pinned host memory for {} ({}): {}", what, sizes_,
+                           cuda_msg(e));
+      return false;
+    }
+    pinned_.push_back(h);
+    *p = static_cast<T*>(h);
+    return true;
+  }
+  bool check(cudaError_t e, const char* stage, std::string* error) {
+    if (e == cudaSuccess) return true;
+    cudaGetLastError();
+    *error = fmt::format("backend 'cuda': {} failed ({}): {}", stage, sizes_, cuda_msg(e));
+    return false;
+  }
+  // After each stage of the ungraphed validation pass: launch errors and
+  // (with sync) execution errors, named by stage.
+  bool stage_ok(bool validate, const std::string& stage, std::string* error) {
+    cudaError_t e = cudaPeekAtLastError();
+    if (e == cudaSuccess && validate) e = cudaStreamSynchronize(stream_);
+    if (e == cudaSuccess) return true;
+    cudaGetLastError();
+    *error = fmt::format("backend 'cuda': stage '{}' failed ({}): {}", stage, sizes_, cuda_msg(e));
+    return false;
+  }
+  void record(int i) {
+    if (stage_events_) cudaEventRecord(events_[i], stream_);
+  }
+
+  bool enqueue_all(bool validate, std::string* error) {
+    const int K = ps_.K, T = ps_.T, nu = ps_.nu, I = ps_.iterations;
+    cudaStream_t s = stream_;
+    void* vs = static_cast<void*>(s);
+    record(0);
+    cudaMemcpyAsync(d_iter_, h_iter_, sizeof(IterationBlock) * I, cudaMemcpyHostToDevice, s);
+    for (auto* part : parts_) part->enqueue_refresh(vs);
+    if (!stage_ok(validate, "refresh", error)) return false;
+    const dim3 grid_kt((S_ + kThreads - 1) / kThreads, T);
+    for (int it = 0; it < I; ++it) {
+      const DeviceBatch& b = batches_[it];
+      p_.sampler->cuda()->enqueue_sample(b, d_v_, vs);
+      if (!stage_ok(validate, "sample (" + p_.sampler->instance_name() + ")", error)) return false;
+      perturb_kernel<<<grid_kt, kThreads, 0, s>>>(K, S_, nu, ps_.nominal_rollout, d_u_, d_v_);
+      control_constants_kernel<<<(T + 127) / 128, 128, 0, s>>>(T, nu, d_ct_, d_u_, d_Ru_, d_c0_);
+      if (!stage_ok(validate, "perturb", error)) return false;
+      record(1 + 4 * it);
+      p_.dynamics->cuda()->enqueue_clamp(b, d_v_, vs);
+      if (!stage_ok(validate, "clamp (" + p_.dynamics->instance_name() + ")", error)) return false;
+      p_.dynamics->cuda()->enqueue_rollout(b, d_v_, d_x_, vs);
+      if (!stage_ok(validate, "rollout (" + p_.dynamics->instance_name() + ")", error)) return false;
+      record(2 + 4 * it);
+      cudaMemsetAsync(d_cost_, 0, sizeof(double) * T * S_, s);
+      cudaMemsetAsync(d_term_, 0, sizeof(double) * S_, s);
+      for (auto& c : p_.costs) {
+        c.cost->cuda()->enqueue_cost(b, d_x_, d_v_, c.weight, d_cost_, d_term_, vs);
+        if (!stage_ok(validate, "cost (" + c.cost->instance_name() + ")", error)) return false;
+      }
+      totals_kernel<<<nred_, kThreads, 0, s>>>(K, S_, T, nu, d_ct_, d_u_, d_Ru_, d_c0_, d_v_, d_cost_, d_term_,
+                                               d_total_, part_);
+      if (!stage_ok(validate, "totals", error)) return false;
+      record(3 + 4 * it);
+      weights_kernel<<<nred_, kThreads, 0, s>>>(K, nred_, 1.0 / ps_.lambda, d_total_, d_w_, part_);
+      if (!stage_ok(validate, "weights", error)) return false;
+      update_kernel<<<T, kThreads, 0, s>>>(K, S_, nu, nred_, it == 0, d_w_, d_v_, d_u_, d_keep_, part_, d_diag_);
+      if (!stage_ok(validate, "update", error)) return false;
+      record(4 + 4 * it);
+    }
+    if (p_.smoother) {
+      p_.smoother->cuda()->enqueue_smooth(d_u_, T, nu, d_hist_, d_hist_len_, ps_.history_length, vs);
+      if (!stage_ok(validate, "smooth (" + p_.smoother->instance_name() + ")", error)) return false;
+    }
+    p_.dynamics->cuda()->enqueue_clamp(seq_batch_, d_u_, vs);
+    if (!stage_ok(validate, "clamp of the nominal sequence", error)) return false;
+    finish_kernel<<<1, kThreads, 0, s>>>(T, nu, d_keep_, d_u_, d_diag_, d_out_u_);
+    cudaMemcpyAsync(h_out_, d_out_, out_bytes_, cudaMemcpyDeviceToHost, s);
+    if (!stage_ok(validate, "finish", error)) return false;
+    record(1 + 4 * I);
+    return true;
+  }
+
+  void read_stage_times() {
+    StageTimes st;
+    auto el = [&](int a, int b) {
+      float ms = 0.f;
+      cudaEventElapsedTime(&ms, events_[a], events_[b]);
+      return static_cast<double>(ms);
+    };
+    for (int it = 0; it < ps_.iterations; ++it) {
+      const int base = 4 * it;
+      st.sample += el(base == 0 ? 0 : base, 1 + base);
+      st.rollout += el(1 + base, 2 + base);
+      st.cost += el(2 + base, 3 + base);
+      st.update += el(3 + base, 4 + base);
+    }
+    st.smooth = el(4 * ps_.iterations, 1 + 4 * ps_.iterations);
+    const double total = times_.total;
+    times_ = st;
+    times_.total = total;
+  }
+
+  // Upload the cells that changed since the last replay: one span covering
+  // every changed range (the grid is small; one copy beats many).
+  void upload_map_changes() {
+    if (!d_map_ || !p_.map) return;
+    VoxelGrid& m = *p_.map;
+    if (m.cell_count() != map_cells_) {
+      if (!failed_ && logger_)
+        logger_->error("cuda optimizer: the map's geometry changed after creation; the device copy keeps the "
+                       "old grid (recreate the optimizer)");
+      failed_ = true;
+      return;
+    }
+    if (m.all_dirty()) {
+      cudaMemcpyAsync(d_map_, m.data(), map_cells_, cudaMemcpyHostToDevice, stream_);
+    } else if (!m.changes().empty()) {
+      std::size_t lo = map_cells_, hi = 0;
+      for (const auto& r : m.changes()) {
+        lo = std::min(lo, r.first);
+        hi = std::max(hi, r.last);
+      }
+      if (hi >= map_cells_) hi = map_cells_ - 1;
+      if (lo <= hi) cudaMemcpyAsync(d_map_ + lo, m.data() + lo, hi - lo + 1, cudaMemcpyHostToDevice, stream_);
+    } else {
+      return;
+    }
+    m.clear_changes();
+    map_version_ = m.version();
+  }
+
+  PipelinePlugins p_;
+  ProblemSetup ps_;
+  Logger* logger_ = nullptr;
+  std::string sizes_;
+  int S_ = 0;
+  int nred_ = 1;
+  cudaStream_t stream_ = nullptr;
+  cudaGraph_t graph_ = nullptr;
+  cudaGraphExec_t exec_ = nullptr;
+  std::vector<void*> device_, pinned_;
+  std::vector<CudaPart*> parts_;
+  std::vector<DeviceBatch> batches_;
+  DeviceBatch seq_batch_;
+  IterationBlock* d_iter_ = nullptr;
+  IterationBlock* h_iter_ = nullptr;
+  float *d_v_ = nullptr, *d_x_ = nullptr, *d_u_ = nullptr, *d_keep_ = nullptr, *d_Ru_ = nullptr;
+  float* d_nominal_ = nullptr;
+  float* d_hist_ = nullptr;
+  int* d_hist_len_ = nullptr;
+  double *d_cost_ = nullptr, *d_term_ = nullptr, *d_total_ = nullptr, *d_w_ = nullptr, *d_c0_ = nullptr;
+  ControlTerms* d_ct_ = nullptr;
+  Partials part_{};
+  std::size_t out_bytes_ = 0;
+  void* d_out_ = nullptr;
+  void* h_out_ = nullptr;
+  DeviceDiag* d_diag_ = nullptr;
+  const DeviceDiag* h_diag_ = nullptr;
+  float* h_u_ = nullptr;
+  float* d_out_u_ = nullptr;
+  std::int8_t* d_map_ = nullptr;
+  std::size_t map_cells_ = 0;
+  std::uint64_t map_version_ = 0;
+  DeviceReference ref_{};
+  bool stage_events_ = false;
+  std::vector<cudaEvent_t> events_;
+  bool failed_ = false;
+  std::vector<float> host_u_, u0_, nom_x_, nom_v_, nom_states_;
+  std::vector<double> weights_out_, costs_out_;
+  float x0_[kMaxStateDim];
+  OptimizerDiagnostics diag_;
+  StageTimes times_;
+};
+
+}  // namespace
+
+std::unique_ptr<Optimizer> create_cuda_optimizer(const ControllerSettings& settings,
+                                                 const PipelinePlugins& plugins, std::string* error,
+                                                 Logger* logger) {
+  std::string why;
+  ProblemSetup setup;
+  if (!prepare_problem(settings, plugins, &setup, &why)) {
+    if (error) *error = why;
+    return nullptr;
+  }
+  auto opt = std::make_unique<CudaOptimizer>(plugins, setup, logger);
+  if (!opt->init(&why)) {
+    if (error) *error = why;
+    return nullptr;
+  }
+  return opt;
+}
+
+}  // namespace mppi
