@@ -1,0 +1,12 @@
+# ground_truth, fov_observer and grid_file map sources.
+set(_libs fmt::fmt)
+set(_defs "")
+if(octomap_FOUND)
+  list(APPEND _libs ${OCTOMAP_LIBRARIES})
+  set(_defs MPPI_MAPS_WITH_OCTOMAP=1)
+endif()
+mppi_add_plugin(mppi_map_basic SOURCES ground_truth.cpp fov_observer.cpp grid_file.cpp LIBRARIES ${_libs})
+target_compile_definitions(mppi_map_basic PRIVATE ${_defs})
+if(octomap_FOUND)
+  target_include_directories(mppi_map_basic SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+endif()
