@@ -102,6 +102,21 @@ const Reference& MissionTracker::update(const double* position, const double* ve
   return ref_;
 }
 
+void MissionTracker::override_goal(const std::array<double, 3>& goal) {
+  if (spec_.goals.empty()) {
+    spec_.goals.push_back(goal);  // rare, outside the control loop's steady state
+    index_ = 0;
+  } else {
+    spec_.goals[static_cast<std::size_t>(index_)] = goal;
+  }
+  landing_ = false;
+  complete_ = false;
+  const double yaw = ref_.yaw;
+  const double here[3] = {goal[0], goal[1], goal[2]};  // position unknown here: keep the yaw
+  set_goal(index_, here);
+  ref_.yaw = yaw;
+}
+
 // ---------------------------------------------------------------------------
 // MissionProgress
 

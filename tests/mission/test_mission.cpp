@@ -113,6 +113,28 @@ TEST(MissionTracker, CoincidentGoalsSwitchInOneCall) {
   EXPECT_EQ(t.goal_index(), 2);
 }
 
+TEST(MissionTracker, OverrideGoalReplacesCurrentAndResumes) {
+  auto s = two_goals();
+  s.land = false;
+  mppi::MissionTracker t(s);
+  t.override_goal({3, 4, 2});
+  EXPECT_EQ(t.goal_index(), 0);
+  EXPECT_DOUBLE_EQ(t.reference().position[0], 3.0);
+  EXPECT_DOUBLE_EQ(t.reference().next_position[1], 10.0) << "the later goals stay";
+  const double p[3] = {3, 4, 2};
+  t.update(p);
+  EXPECT_EQ(t.goal_index(), 1);
+  const double g1[3] = {10, 10, 1};
+  t.update(g1);
+  EXPECT_TRUE(t.complete());
+  t.override_goal({0, 0, 1});
+  EXPECT_FALSE(t.complete());
+  EXPECT_DOUBLE_EQ(t.reference().position[0], 0.0);
+  const double far[3] = {5, 5, 1};
+  t.update(far);
+  EXPECT_FALSE(t.complete());
+}
+
 TEST(MissionProgress, HalfOfFirstLeg) {
   auto s = two_goals();  // legs of 10 m and 10 m
   mppi::MissionProgress p(s);

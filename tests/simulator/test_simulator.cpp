@@ -486,4 +486,99 @@ TEST(SimulatorOutput, TimeoutFinishesWithMetrics) {
   EXPECT_NEAR(compl_, 0.0, 1e-6);
 }
 
+// ---- closed loop ----------------------------------------------------------------
+
+/// A geometric (Lee-style) position controller on the ESTIMATED state: enough
+/// to show the simulated vehicle, its sensors and its estimator fly together.
+struct PointController {
+  Params<double> P;  // nominal model
+  double kp = 3.0, kd = 3.0, ki = 0.5, kR = 120.0, kw = 18.0;
+  double integ[3] = {0, 0, 0};
+  void command(const float* x, const double* goal, double yaw, double dt, float* u) {
+    double a[3];
+    for (int i = 0; i < 3; ++i) {
+      const double e = goal[i] - x[i];
+      integ[i] += e * dt;
+      a[i] = kp * e - kd * x[6 + i] + ki * integ[i];
+    }
+    const double n = std::hypot(a[0], a[1]);
+    if (n > 4.0) { a[0] *= 4.0 / n; a[1] *= 4.0 / n; }  // keep the tilt moderate
+    a[2] += P.gravity;
+    double R[9];
+    quad::rotation_zxy<double>(x[3], x[4], x[5], R);
+    const double an = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    const double b3[3] = {a[0] / an, a[1] / an, a[2] / an};
+    const double b1c[3] = {std::cos(yaw), std::sin(yaw), 0};
+    double b2[3] = {b3[1] * b1c[2] - b3[2] * b1c[1], b3[2] * b1c[0] - b3[0] * b1c[2], b3[0] * b1c[1] - b3[1] * b1c[0]};
+    const double n2 = std::sqrt(b2[0] * b2[0] + b2[1] * b2[1] + b2[2] * b2[2]);
+    for (double& v : b2) v /= n2;
+    const double b1[3] = {b2[1] * b3[2] - b2[2] * b3[1], b2[2] * b3[0] - b2[0] * b3[2], b2[0] * b3[1] - b2[1] * b3[0]};
+    const double Rd[9] = {b1[0], b2[0], b3[0], b1[1], b2[1], b3[1], b1[2], b2[2], b3[2]};
+    double E[9];  // Rd^T R - R^T Rd
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        double m1 = 0, m2 = 0;
+        for (int k = 0; k < 3; ++k) { m1 += Rd[3 * k + r] * R[3 * k + c]; m2 += R[3 * k + r] * Rd[3 * k + c]; }
+        E[3 * r + c] = m1 - m2;
+      }
+    const double eR[3] = {0.5 * E[7], 0.5 * E[2], 0.5 * E[3]};
+    u[0] = static_cast<float>(P.mass * (a[0] * R[2] + a[1] * R[5] + a[2] * R[8]));
+    u[1] = static_cast<float>(P.Jxx * (-kR * eR[0] - kw * x[9]));
+    u[2] = static_cast<float>(P.Jyy * (-kR * eR[1] - kw * x[10]));
+    u[3] = static_cast<float>(P.Jzz * (-kR * eR[2] - kw * x[11]));
+  }
+};
+
+TEST(SimulatorClosedLoop, FliesToAPointWithWindNoiseAndModelError) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    Rig g;
+    g.pole.cx = 100;  // out of the way
+    g.mission.goals = {{10, 5, 3}};
+    g.mission.land = false;
+    g.init(seed);
+    PointController pc;
+    const double goal[3] = {10, 5, 3};
+    float u[4];
+    double t = 0;
+    for (int i = 0; i < 700; ++i) {  // 14 s at 50 Hz (before the first gust), command delayed by 10 ms
+      g.sim.advance_to(t);
+      auto s = g.sim.latest_state();
+      ASSERT_NE(s.x, nullptr);
+      pc.command(s.x, goal, 0.3, 0.02, u);
+      mppi::CommandOut c;
+      c.time = s.time;
+      c.computation_time = 0.01;
+      c.u = u;
+      g.sim.send_command(c);
+      t += 0.02;
+    }
+    const double* x = g.sim.plant().x();
+    EXPECT_NEAR(x[0], 10, 0.5) << "seed " << seed;
+    EXPECT_NEAR(x[1], 5, 0.5) << "seed " << seed;
+    EXPECT_NEAR(x[2], 3, 0.5) << "seed " << seed;
+    const auto& e = g.sim.estimator().estimate();
+    const double est_err = std::hypot(e.position[0] - x[0], e.position[1] - x[1], e.position[2] - x[2]);
+    const double vel_err = std::hypot(e.velocity[0] - x[6], e.velocity[1] - x[7], e.velocity[2] - x[8]);
+    EXPECT_LT(est_err, 0.12) << "seed " << seed;
+    EXPECT_LT(vel_err, 0.12) << "seed " << seed;
+    std::printf("seed %llu: estimate error %.3f m, %.3f m/s\n", static_cast<unsigned long long>(seed), est_err, vel_err);
+    EXPECT_NEAR(x[quad::kPsi], 0.3, 0.05) << "seed " << seed;
+    EXPECT_EQ(g.sim.collisions(), 0);
+    std::string why;
+    EXPECT_TRUE(g.sim.finished(&why)) << "reaching the only goal without landing completes the mission";
+    EXPECT_EQ(why, "mission complete");
+    double rmse = -1, compl_ = -1;
+    for (const auto& m : g.sim.metrics()) {
+      if (m.key == "estimator_position_rmse_m") rmse = m.value;
+      if (m.key == "completion_percent") compl_ = m.value;
+    }
+    EXPECT_GT(rmse, 0.0);
+    EXPECT_LT(rmse, 0.1) << "seed " << seed;
+    EXPECT_DOUBLE_EQ(compl_, 100.0);
+    std::printf("seed %llu: final error (%.3f %.3f %.3f) m, estimator rmse %.4f m, energy %.3f Wh\n",
+                static_cast<unsigned long long>(seed), x[0] - 10, x[1] - 5, x[2] - 3, rmse,
+                g.sim.energy_wh());
+  }
+}
+
 }  // namespace

@@ -38,6 +38,9 @@ class MissionTracker {
   /// reference to track.
   const Reference& update(const double* position, const double* velocity = nullptr);
   bool landing() const { return landing_; }
+  /// A goal from outside (e.g. a ROS goal topic) replaces the current goal;
+  /// the goals after it stay. Resumes a completed or landing mission.
+  void override_goal(const std::array<double, 3>& goal);
   const Reference& reference() const { return ref_; }
   bool complete() const { return complete_; }
   int goal_index() const { return index_; }
