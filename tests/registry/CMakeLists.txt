@@ -48,3 +48,8 @@ foreach(_p mppi_map_source_empty mppi_transport_model_sim)
     add_dependencies(test_registry ${_p})
   endif()
 endforeach()
+
+mppi_add_test(test_toy_plugins SOURCES test_toy_plugins.cpp LABELS registry)
+foreach(_p mppi_map_source_empty mppi_transport_model_sim)
+  add_dependencies(test_toy_plugins ${_p})
+endforeach()

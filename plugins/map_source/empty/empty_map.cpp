@@ -3,8 +3,6 @@
 #include <string>
 #include <vector>
 
-#include <fmt/format.h>
-
 #include "mppi/map_source.hpp"
 
 namespace mppi::plugins {
@@ -33,15 +31,8 @@ class EmptyMap final : public MapSource {
   }
 
   bool on_validate(std::string* error) const override {
-    GridGeometry g;
-    if (!make_geometry(&g, error)) return false;
-    const double cells = static_cast<double>(g.size[0]) * g.size[1] * g.size[2];
-    if (cells > 2e9) {
-      *error = fmt::format("size {}x{}x{} is {:.3g} cells; at most 2e9 are allowed", g.size[0],
-                           g.size[1], g.size[2], cells);
-      return false;
-    }
-    return true;
+    GridGeometry g;  // sizes, resolutions, origin and the cell-count limit
+    return make_geometry(&g, error);
   }
 
   void on_init(const InitContext&) override {
