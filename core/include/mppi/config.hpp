@@ -104,4 +104,9 @@ void apply_parameters(const InstanceConfig& inst, const ParameterDeclarer& decla
 /// Nearest candidate by edit distance, or "" when none is close.
 std::string nearest_match(const std::string& word, const std::vector<std::string>& candidates);
 
+/// Declarations of the core's own sections, "controller", "mission" or "run"
+/// (defaults, ranges, units, descriptions; `assign` is empty), for
+/// documentation and `describe` tools. Unknown section: empty.
+std::vector<ParamSpec> core_section_specs(const std::string& section);
+
 }  // namespace mppi

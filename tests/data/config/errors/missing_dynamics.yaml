@@ -1,0 +1,4 @@
+costs:
+  - plugin: quadratic_goal
+controller:
+  rollouts: 10

@@ -1,0 +1,3 @@
+dynamics:
+  plugin: double_integrator
+costs: [{plugin: quadratic_goal}

@@ -1,0 +1,4 @@
+dynamics:
+  plugin: double_integrator
+costs:
+  - plugin: quadratic_goal

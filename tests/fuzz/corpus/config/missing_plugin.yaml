@@ -1,0 +1,4 @@
+dynamics:
+  params: {nx: 2}
+costs:
+  - plugin: quadratic_goal

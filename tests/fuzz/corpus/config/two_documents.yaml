@@ -1,0 +1,7 @@
+dynamics:
+  plugin: double_integrator
+costs:
+  - plugin: quadratic_goal
+---
+dynamics:
+  plugin: x
