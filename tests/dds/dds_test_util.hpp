@@ -1,0 +1,153 @@
+// dds_test_util.hpp - helpers for the DDS tests: a vehicle-free test model,
+// plugin creation with parameters, a waiting helper and a peer node.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "dds_node.hpp"
+#include "mppi/dynamics.hpp"
+#include "mppi/registry.hpp"
+#include "mppi/transport.hpp"
+
+namespace mppi_test {
+
+/// State [x y z vx vy vz] (world position, body velocity), command [a b c d]
+/// sent as rotor "speeds" or as force (a, b, c) + torque (d, 0, 0).
+class PointDynamics : public mppi::Dynamics {
+ public:
+  PointDynamics() {
+    for (const char* n : {"x", "y", "z", "vx", "vy", "vz"}) xs_.elements.push_back({n, "", ""});
+    for (const char* n : {"a", "b", "c", "d"}) us_.elements.push_back({n, "", ""});
+  }
+  const mppi::VectorSpec& state_spec() const override { return xs_; }
+  const mppi::VectorSpec& control_spec() const override { return us_; }
+  void step(const mppi::BatchView<const float>&, const mppi::BatchView<const float>&, float,
+            const mppi::BatchView<float>&) const override {}
+  void nominal_control(float* u) const override { for (int i = 0; i < 4; ++i) u[i] = 1.0f + i; }
+  bool state_from_odometry(const mppi::OdometryData& o, float* x, std::string* error) const override {
+    if (o.position[2] < -100) { *error = "below the world"; return false; }
+    for (int i = 0; i < 3; ++i) x[i] = static_cast<float>(o.position[i]);
+    for (int i = 0; i < 3; ++i) x[3 + i] = static_cast<float>(o.linear_velocity[i]);
+    return true;
+  }
+  bool odometry_from_state(const float* x, mppi::OdometryData* o, std::string*) const override {
+    for (int i = 0; i < 3; ++i) o->position[i] = x[i];
+    for (int i = 0; i < 3; ++i) o->linear_velocity[i] = x[3 + i];
+    o->orientation = {0, 0, 0, 1};
+    return true;
+  }
+  bool command_to_actuators(const float* u, mppi::ActuatorsData* out, std::string*) const override {
+    out->velocity.assign(u, u + 4);
+    out->normalized.clear();
+    return true;
+  }
+  bool command_to_wrench(const float* u, mppi::WrenchData* out, std::string*) const override {
+    out->force = {u[0], u[1], u[2]};
+    out->torque = {u[3], 0, 0};
+    return true;
+  }
+
+ private:
+  mppi::VectorSpec xs_, us_;
+};
+
+class CaptureLogger : public mppi::Logger {
+ public:
+  void log(Level, const std::string& m) override {
+    std::lock_guard<std::mutex> lk(mu_);
+    lines_.push_back(m);
+  }
+  bool contains(const std::string& s) {
+    std::lock_guard<std::mutex> lk(mu_);
+    for (const auto& l : lines_) if (l.find(s) != std::string::npos) return true;
+    return false;
+  }
+ private:
+  std::mutex mu_;
+  std::vector<std::string> lines_;
+};
+
+using Params = std::map<std::string, mppi::ParamValue>;
+
+/// Creates the `dds` transport from the build tree, assigns defaults and the
+/// given parameters, and initialises it. Fails the test (null) on error.
+inline std::shared_ptr<mppi::Transport> make_dds(const Params& params, const mppi::InitContext& ctx,
+                                                 std::string* init_error = nullptr) {
+  static mppi::Registry registry;  // keeps the libraries alive for the test
+  std::string error;
+  auto t = registry.create_as<mppi::Transport>("dds", mppi::PluginKind::kTransport, &error);
+  EXPECT_TRUE(t) << error;
+  if (!t) return nullptr;
+  mppi::ParameterDeclarer d;
+  t->declare_parameters(d);
+  for (const auto& s : d.specs()) s->assign(s->default_value);
+  for (const auto& [k, v] : params) {
+    const mppi::ParamSpec* s = d.find(k);
+    EXPECT_TRUE(s) << "no parameter " << k;
+    if (!s) return nullptr;
+    std::string why;
+    EXPECT_TRUE(s->IsValid(v, &why)) << k << ": " << why;
+    s->assign(v);
+  }
+  if (!t->init(ctx, &error)) {
+    if (init_error) { *init_error = error; return nullptr; }
+    ADD_FAILURE() << error;
+    return nullptr;
+  }
+  return t;
+}
+
+inline bool wait_until(const std::function<bool()>& pred, double seconds = 10.0) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return pred();
+}
+
+inline double metric(const mppi::Transport& t, const std::string& key) {
+  for (const auto& m : t.metrics()) if (m.key == key) return m.value;
+  ADD_FAILURE() << "no metric " << key;
+  return -1;
+}
+
+/// A reader listener that keeps the last sample and a count.
+template <class Msg>
+struct Collector : eprosima::fastdds::dds::DataReaderListener {
+  std::mutex mu;
+  Msg last;
+  std::atomic<int> count{0};
+  void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+    Msg m;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (r->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::lock_guard<std::mutex> lk(mu);
+      last = m;
+      ++count;
+    }
+  }
+  Msg get() { std::lock_guard<std::mutex> lk(mu); return last; }
+};
+
+inline std::unique_ptr<mppi::dds::Node> make_peer(int domain, const std::string& name = "peer",
+                                                  const std::string& ns = "") {
+  mppi::dds::NodeOptions o;
+  o.domain_id = domain;
+  o.node_name = name;
+  o.node_namespace = ns;
+  std::string err;
+  auto n = mppi::dds::Node::create(o, &err);
+  EXPECT_TRUE(n) << err;
+  return n;
+}
+
+}  // namespace mppi_test
