@@ -1,0 +1,214 @@
+// manifest_reader.cpp - reads mppi::Manifest records from an ELF file's
+// ".mppi_manifest" section without loading it (no library code runs).
+//
+// Written to be safe on arbitrary bytes (fuzzed by tests/fuzz/fuzz_manifest):
+// every offset and size is bounds-checked with overflow-free arithmetic before
+// use, and multi-byte values are read with memcpy (no unaligned loads).
+// Depends on nothing but fmt, so the fuzzer can compile it on its own.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "mppi/registry.hpp"
+
+namespace mppi {
+
+// ---------------------------------------------------------------------------
+// ELF manifest reader
+// ---------------------------------------------------------------------------
+namespace {
+
+constexpr std::size_t kEhdrSize = 64;   // Elf64_Ehdr
+constexpr std::size_t kShdrSize = 64;   // Elf64_Shdr
+constexpr std::uint32_t kShtNobits = 8;
+constexpr std::uint16_t kShnXindex = 0xffff;
+constexpr char kSectionName[] = ".mppi_manifest";
+
+template <class T>
+T load_le(const unsigned char* p) {
+  // Little-endian only (checked in the header); memcpy avoids unaligned access.
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return v;
+}
+
+/// a + b <= limit without overflow.
+bool fits(std::uint64_t offset, std::uint64_t length, std::uint64_t limit) {
+  return offset <= limit && length <= limit - offset;
+}
+
+struct Section {
+  std::uint32_t name = 0;
+  std::uint32_t type = 0;
+  std::uint64_t offset = 0;
+  std::uint64_t size = 0;
+  std::uint32_t link = 0;
+};
+
+Section read_section(const unsigned char* sh) {
+  Section s;
+  s.name = load_le<std::uint32_t>(sh + 0);
+  s.type = load_le<std::uint32_t>(sh + 4);
+  s.offset = load_le<std::uint64_t>(sh + 24);
+  s.size = load_le<std::uint64_t>(sh + 32);
+  s.link = load_le<std::uint32_t>(sh + 40);
+  return s;
+}
+
+/// Index of the terminating NUL within [0, n), or -1.
+int nul_index(const char* s, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i)
+    if (s[i] == '\0') return static_cast<int>(i);
+  return -1;
+}
+
+bool is_identifier(const char* s) {
+  if (!*s) return false;
+  if (!(std::isalpha(static_cast<unsigned char>(*s)) || *s == '_')) return false;
+  for (; *s; ++s)
+    if (!(std::isalnum(static_cast<unsigned char>(*s)) || *s == '_')) return false;
+  return true;
+}
+
+bool printable(const char* s) {
+  for (; *s; ++s) {
+    const auto c = static_cast<unsigned char>(*s);
+    if (c < 0x20 || c == 0x7f) return false;
+  }
+  return true;
+}
+
+bool check_record(const Manifest& m, std::size_t index, std::string* error) {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = fmt::format("manifest record {}: {}", index, why);
+    return false;
+  };
+  if (m.magic != kManifestMagic) return fail("bad magic (not written by MPPI_EXPORT_PLUGIN)");
+  if (m.kind < static_cast<std::uint32_t>(PluginKind::kDynamics) ||
+      m.kind > static_cast<std::uint32_t>(PluginKind::kTransport))
+    return fail(fmt::format("unknown plugin kind {}", m.kind));
+  struct Field { const char* data; std::size_t size; const char* what; };
+  const Field fields[] = {{m.name, sizeof m.name, "name"},
+                          {m.version, sizeof m.version, "version"},
+                          {m.factory, sizeof m.factory, "factory"},
+                          {m.compiler, sizeof m.compiler, "compiler"},
+                          {m.description, sizeof m.description, "description"}};
+  for (const Field& f : fields) {
+    if (nul_index(f.data, f.size) < 0) return fail(fmt::format("{} is not NUL-terminated", f.what));
+    if (!printable(f.data)) return fail(fmt::format("{} contains control characters", f.what));
+  }
+  if (!is_identifier(m.name)) return fail("plugin name is not a C identifier");
+  if (!is_identifier(m.factory)) return fail("factory symbol is not a C identifier");
+  return true;
+}
+
+}  // namespace
+
+bool read_manifests_from_memory(const unsigned char* data, std::size_t size,
+                                std::vector<Manifest>* out, std::string* error) {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (out) out->clear();
+  if (data == nullptr || size == 0) return fail("empty file (not an ELF file)");
+  if (size < 4 || std::memcmp(data, "\x7f" "ELF", 4) != 0) return fail("not an ELF file");
+  if (size < kEhdrSize) return fail("truncated ELF header");
+  if (data[4] != 2) return fail("not a 64-bit ELF file");
+  if (data[5] != 1) return fail("not a little-endian ELF file");
+
+  const auto shoff = load_le<std::uint64_t>(data + 0x28);
+  const auto shentsize = load_le<std::uint16_t>(data + 0x3A);
+  std::uint64_t shnum = load_le<std::uint16_t>(data + 0x3C);
+  std::uint32_t shstrndx = load_le<std::uint16_t>(data + 0x3E);
+  if (shoff == 0) return fail("no section headers (stripped of sections?)");
+  if (shentsize < kShdrSize) return fail(fmt::format("bad section header size {}", shentsize));
+  if (!fits(shoff, shentsize, size)) return fail("truncated section header table");
+  // Extended numbering: the real counts live in section 0.
+  const Section s0 = read_section(data + shoff);
+  if (shnum == 0) shnum = s0.size;
+  if (shstrndx == kShnXindex) shstrndx = s0.link;
+  if (shnum == 0) return fail("no sections");
+  if (shnum > (size - shoff) / shentsize) return fail("truncated section header table");
+  if (shstrndx >= shnum) return fail("bad section name table index");
+
+  const Section strtab = read_section(data + shoff + shstrndx * std::uint64_t{shentsize});
+  if (strtab.type == kShtNobits || !fits(strtab.offset, strtab.size, size))
+    return fail("truncated section name table");
+  const unsigned char* names = data + strtab.offset;
+
+  const Section* found = nullptr;
+  Section manifest_section;
+  for (std::uint64_t i = 0; i < shnum; ++i) {
+    const Section s = read_section(data + shoff + i * shentsize);
+    if (s.name >= strtab.size) continue;
+    const std::uint64_t room = strtab.size - s.name;
+    if (room < sizeof kSectionName) continue;  // name plus NUL must fit
+    if (std::memcmp(names + s.name, kSectionName, sizeof kSectionName) == 0) {
+      manifest_section = s;
+      found = &manifest_section;
+      break;
+    }
+  }
+  if (!found) return fail("no .mppi_manifest section (not an mppi plugin)");
+  if (found->type == kShtNobits) return fail("empty .mppi_manifest section");
+  if (!fits(found->offset, found->size, size)) return fail("truncated .mppi_manifest section");
+  if (found->size == 0) return fail("empty .mppi_manifest section");
+  if (found->size % sizeof(Manifest) != 0)
+    return fail(fmt::format(".mppi_manifest section size {} is not a multiple of {} bytes",
+                            found->size, sizeof(Manifest)));
+  const std::uint64_t count = found->size / sizeof(Manifest);
+  std::vector<Manifest> records;
+  records.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(count, 1024)));
+  for (std::uint64_t i = 0; i < count; ++i) {
+    Manifest m;
+    std::memcpy(&m, data + found->offset + i * sizeof(Manifest), sizeof(Manifest));
+    if (!check_record(m, static_cast<std::size_t>(i), error)) return false;
+    records.push_back(m);
+  }
+  if (out) *out = std::move(records);
+  return true;
+}
+
+bool read_manifests(const std::string& path, std::vector<Manifest>* out, std::string* error) {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (out) out->clear();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return fail(fmt::format("cannot open: {}", std::strerror(errno)));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int e = errno;
+    ::close(fd);
+    return fail(fmt::format("cannot stat: {}", std::strerror(e)));
+  }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return fail("not a regular file");
+  }
+  if (st.st_size == 0) {
+    ::close(fd);
+    return fail("empty file (not an ELF file)");
+  }
+  const auto size = static_cast<std::size_t>(st.st_size);
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  if (map == MAP_FAILED) return fail(fmt::format("cannot map: {}", std::strerror(errno)));
+  const bool ok = read_manifests_from_memory(static_cast<const unsigned char*>(map), size, out, error);
+  ::munmap(map, size);
+  return ok;
+}
+
+}  // namespace mppi
