@@ -1,0 +1,579 @@
+// The CPU optimizer: weights, control terms, determinism, closed loop, bad input.
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include "gaussian_sampler.hpp"
+#include "mppi/optimizer.hpp"
+#include "optimizer_internal.hpp"
+#include "quadratic_goal.hpp"
+#include "savitzky_golay.hpp"
+#include "toy_dynamics.hpp"
+
+using namespace mppi;
+using namespace mppi::plugins;
+
+namespace {
+
+std::shared_ptr<DoubleIntegrator> make_di(int dims, double max_accel = 5.0) {
+  auto d = std::make_shared<DoubleIntegrator>();
+  d->configure(dims, max_accel);
+  return d;
+}
+std::shared_ptr<GaussianSampler> make_sampler(std::vector<double> sigma) {
+  auto s = std::make_shared<GaussianSampler>();
+  s->configure_diagonal(std::move(sigma));
+  return s;
+}
+std::shared_ptr<QuadraticGoalCost> make_cost(std::vector<double> q, std::vector<double> goal, double tw,
+                                             int ref_dims = 0) {
+  auto c = std::make_shared<QuadraticGoalCost>();
+  c->configure(std::move(q), std::move(goal), tw, ref_dims);
+  return c;
+}
+
+ControllerSettings small_settings(int K = 96, int T = 20) {
+  ControllerSettings s;
+  s.rollouts = K;
+  s.horizon = T;
+  s.dt = 0.05;
+  s.lambda = 1.0;
+  s.nu = 10.0;
+  s.threads = 1;
+  s.seed = 7;
+  s.tail_init = "zero";
+  return s;
+}
+
+PipelinePlugins di_pipeline(int dims = 2) {
+  PipelinePlugins p;
+  p.dynamics = make_di(dims);
+  p.sampler = make_sampler(std::vector<double>(dims, 1.0));
+  std::vector<double> q(2 * dims, 0.0), g(2 * dims, 0.0);
+  for (int i = 0; i < dims; ++i) { q[i] = 1.0; q[dims + i] = 0.1; g[i] = 1.0 + i; }
+  p.costs.push_back({make_cost(q, g, 10.0), 1.0});
+  return p;
+}
+
+std::unique_ptr<Optimizer> make_opt(const ControllerSettings& s, const PipelinePlugins& p) {
+  std::string err;
+  auto opt = Optimizer::create(s, p, &err);
+  EXPECT_TRUE(opt) << err;
+  return opt;
+}
+
+std::string create_error(const ControllerSettings& s, const PipelinePlugins& p) {
+  std::string err;
+  auto opt = Optimizer::create(s, p, &err);
+  EXPECT_FALSE(opt) << "accepted";
+  EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  return err;
+}
+
+// ---- small hand-made plugins -------------------------------------------------------------
+
+// x+ = x + u dt, one state, one control.
+class Line : public Dynamics {
+ public:
+  Line() {
+    s_.elements = {{"x", "m", ""}};
+    c_.elements = {{"u", "m/s", ""}};
+  }
+  const VectorSpec& state_spec() const override { return s_; }
+  const VectorSpec& control_spec() const override { return c_; }
+  void step(const BatchView<const float>& x, const BatchView<const float>& u, float dt,
+            const BatchView<float>& xn) const override {
+    for (int l = 0; l < x.lanes; ++l) xn(0, 0, l) = x(0, 0, l) + u(0, 0, l) * dt;
+  }
+  void control_bounds(float* lo, float* hi) const override { lo[0] = lo_; hi[0] = hi_; }
+  float lo_ = -std::numeric_limits<float>::infinity(), hi_ = std::numeric_limits<float>::infinity();
+  VectorSpec s_, c_;
+};
+
+// Gives eps(t, k) from a table (rollout k, any step); zero elsewhere.
+class TableSampler : public Sampler {
+ public:
+  std::vector<double> covariance() const override { return cov_; }
+  void sample(const NoiseKey& key, const BatchView<float>& eps) const override {
+    for (int t = 0; t < eps.steps; ++t)
+      for (int j = 0; j < eps.dim; ++j)
+        for (int l = 0; l < eps.lanes; ++l) {
+          const int k = key.first_rollout + l;
+          eps(t, j, l) = k < static_cast<int>(table_.size()) ? table_[k] : 0.f;
+        }
+  }
+  std::vector<double> cov_{1.0};
+  std::vector<float> table_;
+};
+
+// q(x) = c * x (linear), terminal 0.
+class LinearCost : public Cost {
+ public:
+  void running_cost(const BatchView<const float>& x, const BatchView<const float>&, float* out,
+                    int stride) const override {
+    for (int t = 0; t < x.steps; ++t)
+      for (int l = 0; l < x.lanes; ++l) out[t * stride + l] = c_ * x(t, 0, l);
+  }
+  float c_ = 1.0f;
+};
+
+// Returns NaN for every rollout whose global index satisfies bad(k); needs
+// threads = 1 so that blocks arrive in order (it counts calls).
+class PoisonCost : public Cost {
+ public:
+  void running_cost(const BatchView<const float>& x, const BatchView<const float>&, float* out,
+                    int stride) const override {
+    const int block = calls_++ % blocks_;
+    for (int t = 0; t < x.steps; ++t)
+      for (int l = 0; l < x.lanes; ++l) {
+        const int k = block * kBlockLanes + l;
+        out[t * stride + l] = (all_ || k % 3 == 1) ? std::numeric_limits<float>::quiet_NaN() : 1.0f;
+      }
+  }
+  mutable int calls_ = 0;
+  int blocks_ = 1;
+  bool all_ = false;
+};
+
+}  // namespace
+
+// ---- weights -------------------------------------------------------------------------------
+
+TEST(Weights, SumToOneAndStayFiniteWithHugeCosts) {
+  std::vector<double> S = {1e8, 1e8 + 0.01, 3e9, 1e12, 1e8 + 0.02, 5e8};
+  std::vector<double> w(S.size());
+  double mn, mean, ess;
+  ASSERT_EQ(compute_weights(S.data(), 6, 0.02, w.data(), &mn, &mean, &ess), 6);
+  double sum = 0;
+  for (double x : w) { EXPECT_TRUE(std::isfinite(x)); sum += x; }
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  EXPECT_EQ(mn, 1e8);
+  EXPECT_GT(w[0], w[1]);
+  EXPECT_GT(w[1], w[4]);
+  EXPECT_EQ(w[3], 0.0);
+  // w1/w0 = exp(-0.01/0.02)
+  EXPECT_NEAR(w[1] / w[0], std::exp(-0.5), 1e-6);
+  EXPECT_GE(ess, 1.0);
+  EXPECT_LE(ess, 6.0);
+}
+
+TEST(Weights, LambdaToZeroSelectsTheBestRollout) {
+  std::vector<double> S = {5.0, 3.0, 3.0001, 7.0};
+  std::vector<double> w(4);
+  double mn, mean, ess;
+  compute_weights(S.data(), 4, 1e-9, w.data(), &mn, &mean, &ess);
+  EXPECT_EQ(w[1], 1.0);
+  EXPECT_EQ(w[0] + w[2] + w[3], 0.0);
+  EXPECT_DOUBLE_EQ(ess, 1.0);
+  EXPECT_DOUBLE_EQ(mean, (5.0 + 3.0 + 3.0001 + 7.0) / 4);
+}
+
+TEST(Weights, NonFiniteCostsGetZeroWeight) {
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> S = {std::nan(""), 2.0, inf, 2.0};
+  std::vector<double> w(4);
+  double mn, mean, ess;
+  EXPECT_EQ(compute_weights(S.data(), 4, 1.0, w.data(), &mn, &mean, &ess), 2);
+  EXPECT_EQ(w[0], 0.0);
+  EXPECT_EQ(w[2], 0.0);
+  EXPECT_DOUBLE_EQ(w[1], 0.5);
+  EXPECT_DOUBLE_EQ(ess, 2.0);
+  std::vector<double> bad = {inf, std::nan("")};
+  EXPECT_EQ(compute_weights(bad.data(), 2, 1.0, w.data(), &mn, &mean, &ess), 0);
+  EXPECT_EQ(w[0] + w[1], 0.0);
+}
+
+// Two rollouts, one step, worked out by hand:
+//   dynamics x1 = x0 + v dt with x0 = 0, dt = 1, u = 0; eps_0 = +1, eps_1 = -0.5
+//   q(x) = x; Sigma = 1, lambda = 1 -> R = 1; nu = 2 -> (1 - 1/nu)/2 = 0.25
+//   S_0 = 1 + 0.25 * 1 = 1.25,  S_1 = -0.5 + 0.25 * 0.25 = -0.4375
+//   w_0 = exp(-1.6875) / (1 + exp(-1.6875)) = 0.156 105...,  w_1 = 0.843 894...
+//   u_new = w_0 * 1 + w_1 * (-0.5) = -0.265 842...
+TEST(Optimizer, TwoSampleExampleByHand) {
+  auto dyn = std::make_shared<Line>();
+  auto smp = std::make_shared<TableSampler>();
+  smp->table_ = {1.0f, -0.5f};
+  auto cost = std::make_shared<LinearCost>();
+  PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
+  ControllerSettings s;
+  s.rollouts = 2;
+  s.horizon = 1;
+  s.dt = 1.0;
+  s.lambda = 1.0;
+  s.nu = 2.0;
+  s.nominal_rollout = false;
+  s.tail_init = "zero";
+  s.threads = 1;
+  auto opt = make_opt(s, p);
+  const float x0 = 0.f;
+  const float* u0 = opt->iterate(&x0);
+  const auto& S = opt->costs();
+  EXPECT_NEAR(S[0], 1.25, 1e-7);
+  EXPECT_NEAR(S[1], -0.4375, 1e-7);
+  const auto& w = opt->weights();
+  const double w0 = std::exp(-1.6875) / (1 + std::exp(-1.6875));
+  EXPECT_NEAR(w[0], w0, 1e-12);
+  EXPECT_NEAR(w[1], 1 - w0, 1e-12);
+  EXPECT_NEAR(u0[0], -0.2658426, 1e-6);
+  EXPECT_NEAR(u0[0], w0 * 1.0 + (1 - w0) * -0.5, 1e-7);
+  EXPECT_NEAR(opt->diagnostics().min_cost, -0.4375, 1e-7);
+  EXPECT_NEAR(opt->diagnostics().effective_sample_size, 1.0 / (w0 * w0 + (1 - w0) * (1 - w0)), 1e-9);
+}
+
+TEST(Optimizer, ClampedControlsAreWhatTheCostAndUpdateSee) {
+  auto dyn = std::make_shared<Line>();
+  dyn->lo_ = -0.25f;
+  dyn->hi_ = 0.25f;
+  auto smp = std::make_shared<TableSampler>();
+  smp->table_ = {1.0f, -0.5f};
+  auto cost = std::make_shared<LinearCost>();
+  PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
+  ControllerSettings s;
+  s.rollouts = 2; s.horizon = 1; s.dt = 1.0; s.lambda = 1.0; s.nu = 2.0;
+  s.nominal_rollout = false; s.tail_init = "zero"; s.threads = 1;
+  auto opt = make_opt(s, p);
+  const float x0 = 0.f;
+  const float* u0 = opt->iterate(&x0);
+  // applied v = +0.25 and -0.25: S = 0.25 + 0.25*0.0625, -0.25 + 0.25*0.0625
+  const auto& S = opt->costs();
+  EXPECT_NEAR(S[0], 0.25 + 0.015625, 1e-7);
+  EXPECT_NEAR(S[1], -0.25 + 0.015625, 1e-7);
+  const double w0 = 1.0 / (1.0 + std::exp(0.5));
+  EXPECT_NEAR(u0[0], w0 * 0.25 - (1 - w0) * 0.25, 1e-7);
+  EXPECT_LE(std::fabs(u0[0]), 0.25f);
+}
+
+// S_k from the optimizer vs a direct double evaluation of
+//   sum_t 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du,  R = lambda Sigma^-1
+// with a full covariance, a non-zero nominal sequence and no state cost.
+void check_control_terms(const std::string& convention) {
+  const int nu = 3, T = 6, K = 40;
+  auto dyn = make_di(3, std::numeric_limits<double>::infinity());
+  auto smp = std::make_shared<GaussianSampler>();
+  Matrix cov = {{0.5, 0.1, 0.0}, {0.1, 0.4, 0.05}, {0.0, 0.05, 0.3}};
+  smp->configure_covariance(cov);
+  auto cost = make_cost(std::vector<double>(6, 0.0), {}, 0.0);
+  PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
+  ControllerSettings s = small_settings(K, T);
+  s.lambda = 0.7;
+  s.nu = 5.0;
+  s.noise_convention = convention;
+  auto opt = make_opt(s, p);
+  std::vector<float> u(T * nu);
+  for (int i = 0; i < T * nu; ++i) u[i] = 0.1f * static_cast<float>(i % 7) - 0.3f;
+  opt->reset(u.data());
+  float x0[6] = {0, 0, 0, 0, 0, 0};
+  opt->iterate(x0);
+  const auto S = opt->costs();
+  // Regenerate the same noise (iteration 0) and evaluate directly.
+  std::vector<float> eps(T * nu * kBlockLanes * 2);
+  Eigen::Matrix3d Sig;
+  for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) Sig(i, j) = cov[i][j];
+  const Eigen::Matrix3d R = s.lambda * Sig.inverse();
+  for (int b = 0; b < 2; ++b) {
+    BatchView<float> view{eps.data() + b * T * nu * kBlockLanes, T, nu, kBlockLanes, kBlockLanes};
+    smp->sample(NoiseKey{7, 0, b * kBlockLanes}, view);
+    for (int l = 0; l < kBlockLanes; ++l) {
+      const int k = b * kBlockLanes + l;
+      if (k >= K) break;
+      double total = 0;
+      for (int t = 0; t < T; ++t) {
+        Eigen::Vector3d ut, du;
+        for (int j = 0; j < nu; ++j) {
+          ut[j] = u[t * nu + j];
+          du[j] = (k == 0) ? 0.0 : static_cast<double>(view(t, j, l));
+        }
+        total += 0.5 * ut.dot(R * ut) + (1 - 1 / s.nu) / 2 * du.dot(R * du) + ut.dot(R * du);
+      }
+      EXPECT_NEAR(S[k], total, 1e-4 * (1 + std::fabs(total))) << convention << " rollout " << k;
+    }
+  }
+  // The Williams convention scales the noise by sqrt(nu): check the spread.
+  double var = 0;
+  int n = 0;
+  for (int b = 0; b < 2; ++b)
+    for (int t = 0; t < T; ++t)
+      for (int l = 0; l < kBlockLanes; ++l, ++n) {
+        const double e = eps[b * T * nu * kBlockLanes + (t * nu + 0) * kBlockLanes + l];
+        var += e * e;
+      }
+  var /= n;
+  const double expect = cov[0][0] * (convention == "williams" ? s.nu : 1.0);
+  EXPECT_NEAR(var, expect, 0.3 * expect) << convention;
+}
+
+TEST(Optimizer, ControlTermsMatchTheFormulaPaperConvention) { check_control_terms("paper"); }
+TEST(Optimizer, ControlTermsMatchTheFormulaWilliamsConvention) { check_control_terms("williams"); }
+
+// ---- determinism ---------------------------------------------------------------------------
+
+std::vector<float> run_di(int threads, std::int64_t seed, std::vector<double>* costs = nullptr,
+                          const std::string& weighting = "total_cost") {
+  auto p = di_pipeline(2);
+  auto sg = std::make_shared<SavitzkyGolaySmoother>();
+  sg->configure(9, 2, "history", 30);
+  p.smoother = sg;
+  ControllerSettings s = small_settings(100, 30);  // K not a multiple of 32
+  s.threads = threads;
+  s.seed = seed;
+  s.iterations = 2;
+  s.weighting = weighting;
+  auto opt = make_opt(s, p);
+  std::vector<float> x = {0.f, 0.f, 0.f, 0.f};
+  std::vector<float> out;
+  for (int step = 0; step < 6; ++step) {
+    const float* u0 = opt->iterate(x.data());
+    out.insert(out.end(), u0, u0 + 2);
+    opt->shift();
+    x[0] += x[2] * 0.05f; x[1] += x[3] * 0.05f; x[2] += u0[0] * 0.05f; x[3] += u0[1] * 0.05f;
+  }
+  const float* seq = opt->nominal_controls();
+  out.insert(out.end(), seq, seq + 30 * 2);
+  if (costs) *costs = opt->costs();
+  return out;
+}
+
+TEST(Optimizer, SameSeedSameResultWhateverTheThreadCount) {
+  for (const std::string weighting : {"total_cost", "cost_to_go"}) {
+    std::vector<double> c1, c2, c3;
+    const auto a = run_di(1, 11, &c1, weighting);
+    const auto b = run_di(2, 11, &c2, weighting);
+    const auto c = run_di(3, 11, &c3, weighting);
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0) << weighting;
+    EXPECT_EQ(std::memcmp(a.data(), c.data(), a.size() * sizeof(float)), 0) << weighting;
+    EXPECT_EQ(std::memcmp(c1.data(), c2.data(), c1.size() * sizeof(double)), 0) << weighting;
+    // and the same again in a fresh optimizer
+    EXPECT_EQ(run_di(2, 11, nullptr, weighting), a);
+  }
+}
+
+TEST(Optimizer, DifferentSeedsDiffer) {
+  const auto a = run_di(1, 11);
+  const auto b = run_di(1, 12);
+  EXPECT_NE(a, b);
+}
+
+TEST(Optimizer, CostToGoWeightingDiffersFromTotalCostButAgreesAtStepZero) {
+  std::vector<double> ca, cb;
+  const auto a = run_di(1, 5, &ca, "total_cost");
+  const auto b = run_di(1, 5, &cb, "cost_to_go");
+  EXPECT_NE(a, b);
+}
+
+// ---- closed loop ----------------------------------------------------------------------------
+
+TEST(Optimizer, DoubleIntegratorReachesItsGoal) {
+  auto dyn = make_di(2, 3.0);
+  auto smp = make_sampler({1.0, 1.0});
+  // goal from the Reference (first two entries), velocities weighted lightly.
+  auto cost = make_cost({4.0, 4.0, 0.4, 0.4}, {0, 0, 0, 0}, 5.0, 2);
+  auto sg = std::make_shared<SavitzkyGolaySmoother>();
+  sg->configure(9, 2, "history", 40);
+  PipelinePlugins p{dyn, smp, sg, {{cost, 1.0}}, nullptr};
+  // nu = 1: no du'R du penalty, so the weights do not collapse onto one
+  // noisy sample (with large nu the (1 - 1/nu)/2 du'R du term ~ chi-square of
+  // T * nu_u degrees of freedom dominates the weights near the goal).
+  ControllerSettings s = small_settings(256, 40);
+  s.lambda = 1.0;
+  s.nu = 1.0;
+  s.threads = 2;
+  auto opt = make_opt(s, p);
+  Reference ref;
+  ref.position = {2.0, -1.0, 0.0};
+  opt->set_reference(ref);
+  float x[4] = {0, 0, 0, 0};
+  for (int step = 0; step < 200; ++step) {
+    const float* u = opt->iterate(x);
+    ASSERT_LE(std::fabs(u[0]), 3.0f + 1e-6f);
+    x[0] += x[2] * 0.05f; x[1] += x[3] * 0.05f; x[2] += u[0] * 0.05f; x[3] += u[1] * 0.05f;
+    opt->shift();
+  }
+  EXPECT_NEAR(x[0], 2.0, 0.1);
+  EXPECT_NEAR(x[1], -1.0, 0.1);
+  EXPECT_LT(std::hypot(x[2], x[3]), 0.2);
+  EXPECT_EQ(opt->diagnostics().rejected_total, 0u);
+  // nominal states start at x0 and follow the nominal controls
+  opt->iterate(x);
+  const float* xs = opt->nominal_states();
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(xs[i], x[i]);
+  const float* us = opt->nominal_controls();
+  EXPECT_NEAR(xs[4 + 2], x[2] + us[0] * 0.05f, 1e-6);
+}
+
+TEST(Optimizer, UnicycleReachesItsGoal) {
+  auto dyn = std::make_shared<Unicycle>();
+  dyn->configure(1.0, 2.0, -0.5);
+  auto smp = make_sampler({0.5, 1.0});
+  auto cost = make_cost({5.0, 5.0, 0.0}, {2.0, 1.5, 0.0}, 10.0);
+  PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
+  ControllerSettings s = small_settings(256, 30);
+  s.dt = 0.1;
+  s.lambda = 1.0;
+  s.nu = 50.0;
+  s.threads = 2;
+  auto opt = make_opt(s, p);
+  float x[3] = {0, 0, 0};
+  for (int step = 0; step < 150; ++step) {
+    const float* u = opt->iterate(x);
+    x[0] += u[0] * std::cos(x[2]) * 0.1f;
+    x[1] += u[0] * std::sin(x[2]) * 0.1f;
+    x[2] += u[1] * 0.1f;
+    opt->shift();
+  }
+  EXPECT_LT(std::hypot(x[0] - 2.0, x[1] - 1.5), 0.15) << x[0] << " " << x[1];
+}
+
+// ---- non-finite costs ----------------------------------------------------------------------
+
+TEST(Optimizer, NonFiniteRolloutsGetZeroWeightAndAreCounted) {
+  auto p = di_pipeline(2);
+  auto poison = std::make_shared<PoisonCost>();
+  const int K = 70;
+  poison->blocks_ = (K + 31) / 32;
+  p.costs.push_back({poison, 1.0});
+  ControllerSettings s = small_settings(K, 10);
+  s.threads = 1;
+  auto opt = make_opt(s, p);
+  float x[4] = {0, 0, 0, 0};
+  const float* u = opt->iterate(x);
+  int bad = 0;
+  for (int k = 0; k < K; ++k) bad += k % 3 == 1;
+  EXPECT_EQ(opt->diagnostics().rejected, bad);
+  EXPECT_EQ(opt->diagnostics().rejected_total, static_cast<std::uint64_t>(bad));
+  EXPECT_FALSE(opt->diagnostics().all_rejected);
+  const auto& w = opt->weights();
+  double sum = 0;
+  for (int k = 0; k < K; ++k) {
+    if (k % 3 == 1) {
+      EXPECT_EQ(w[k], 0.0) << k;
+    }
+    sum += w[k];
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  EXPECT_TRUE(std::isfinite(u[0]) && std::isfinite(u[1]));
+  opt->iterate(x);
+  EXPECT_EQ(opt->diagnostics().rejected_total, static_cast<std::uint64_t>(2 * bad));
+}
+
+TEST(Optimizer, AllNonFiniteHoldsThePreviousSequence) {
+  auto p = di_pipeline(2);
+  auto poison = std::make_shared<PoisonCost>();
+  poison->all_ = true;
+  poison->blocks_ = 1;
+  p.costs.push_back({poison, 1.0});
+  ControllerSettings s = small_settings(32, 10);
+  auto opt = make_opt(s, p);
+  std::vector<float> init(20);
+  for (int i = 0; i < 20; ++i) init[i] = 0.05f * i;
+  opt->reset(init.data());
+  float x[4] = {0, 0, 0, 0};
+  const float* u = opt->iterate(x);
+  EXPECT_TRUE(opt->diagnostics().all_rejected);
+  EXPECT_EQ(opt->diagnostics().rejected, 32);
+  EXPECT_EQ(u[0], init[0]);
+  EXPECT_EQ(u[1], init[1]);
+  EXPECT_EQ(std::memcmp(opt->nominal_controls(), init.data(), 20 * sizeof(float)), 0);
+}
+
+// ---- shift and tail ---------------------------------------------------------------------------
+
+TEST(Optimizer, ShiftMovesTheSequenceAndReinitialisesTheTail) {
+  for (const std::string tail : {"zero", "repeat", "nominal"}) {
+    auto p = di_pipeline(1);
+    ControllerSettings s = small_settings(32, 5);
+    s.tail_init = tail;
+    auto opt = make_opt(s, p);
+    std::vector<float> init = {1, 2, 3, 4, 5};
+    opt->reset(init.data());
+    opt->shift();
+    const float* u = opt->nominal_controls();
+    EXPECT_EQ(u[0], 2.f);
+    EXPECT_EQ(u[3], 5.f);
+    EXPECT_EQ(u[4], tail == "repeat" ? 5.f : 0.f) << tail;  // DI nominal input is zero
+  }
+}
+
+// ---- bad input --------------------------------------------------------------------------------
+
+TEST(Optimizer, BadSettingsAreRejectedWithOneLine) {
+  const auto p = di_pipeline(2);
+  auto s = small_settings();
+  s.rollouts = 0;
+  EXPECT_NE(create_error(s, p).find("controller.rollouts"), std::string::npos);
+  s = small_settings(); s.horizon = 0;
+  EXPECT_NE(create_error(s, p).find("controller.horizon"), std::string::npos);
+  s = small_settings(); s.dt = 0;
+  EXPECT_NE(create_error(s, p).find("controller.dt"), std::string::npos);
+  s = small_settings(); s.lambda = -1;
+  EXPECT_NE(create_error(s, p).find("controller.lambda"), std::string::npos);
+  s = small_settings(); s.nu = 0;
+  EXPECT_NE(create_error(s, p).find("controller.nu"), std::string::npos);
+  s = small_settings(); s.weighting = "sometimes";
+  EXPECT_NE(create_error(s, p).find("controller.weighting"), std::string::npos);
+  s = small_settings(); s.backend = "tpu";
+  EXPECT_NE(create_error(s, p).find("controller.backend"), std::string::npos);
+#if !defined(MPPI_WITH_CUDA)
+  s = small_settings(); s.backend = "cuda";
+  EXPECT_EQ(create_error(s, p),
+            "backend 'cuda' requested but this build has no CUDA support (configure with -DMPPI_CUDA=ON)");
+  s.backend = "auto";
+  std::string err;
+  auto opt = Optimizer::create(s, p, &err);
+  ASSERT_TRUE(opt) << err;
+  EXPECT_EQ(opt->backend(), Backend::kCpu);
+#endif
+}
+
+TEST(Optimizer, BadCovarianceAndSizesAreRejected) {
+  auto s = small_settings();
+  auto p = di_pipeline(2);
+  auto table = std::make_shared<TableSampler>();
+  p.sampler = table;
+  table->cov_ = {1.0, 2.0, 2.0, 1.0};  // symmetric, eigenvalues 3 and -1
+  EXPECT_NE(create_error(s, p).find("not positive definite"), std::string::npos);
+  table->cov_ = {1.0, 0.5, 0.0, 1.0};
+  EXPECT_NE(create_error(s, p).find("not symmetric"), std::string::npos);
+  table->cov_ = {1.0};  // 1x1 for a 2-control model
+  const std::string e = create_error(s, p);
+  EXPECT_NE(e.find("covariance is 1x1"), std::string::npos) << e;
+  EXPECT_NE(e.find("2 controls"), std::string::npos) << e;
+  // The gaussian sampler's own check at init names the mismatch too.
+  auto g = std::make_shared<GaussianSampler>();
+  ParameterDeclarer decl;
+  g->declare_parameters(decl);
+  auto di = make_di(2);
+  InitContext ctx;
+  ctx.instance = "sampler";
+  ctx.dynamics = di.get();
+  std::string err;
+  EXPECT_FALSE(g->init(ctx, &err));  // neither sigma nor covariance
+  EXPECT_NE(err.find("sigma"), std::string::npos) << err;
+}
+
+TEST(Optimizer, ControlBoundsWithMinAboveMaxAreRejected) {
+  auto s = small_settings(32, 1);
+  auto dyn = std::make_shared<Line>();
+  dyn->lo_ = 1.0f;
+  dyn->hi_ = -1.0f;
+  auto smp = std::make_shared<TableSampler>();
+  PipelinePlugins p{dyn, smp, nullptr, {{std::make_shared<LinearCost>(), 1.0}}, nullptr};
+  const std::string e = create_error(s, p);
+  EXPECT_NE(e.find("min (1) > max (-1)"), std::string::npos) << e;
+  EXPECT_NE(e.find("'u'"), std::string::npos) << e;
+}
+
+TEST(Optimizer, MissingPluginsAreRejected) {
+  auto s = small_settings();
+  auto p = di_pipeline(2);
+  p.costs.clear();
+  EXPECT_NE(create_error(s, p).find("no cost"), std::string::npos);
+  p = di_pipeline(2);
+  p.sampler = nullptr;
+  EXPECT_NE(create_error(s, p).find("no sampler"), std::string::npos);
+}

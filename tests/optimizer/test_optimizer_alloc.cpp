@@ -1,0 +1,79 @@
+// iterate() and shift() must not allocate: a counting global operator new.
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "gaussian_sampler.hpp"
+#include "mppi/optimizer.hpp"
+#include "quadratic_goal.hpp"
+#include "savitzky_golay.hpp"
+#include "toy_dynamics.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
+void operator delete[](void* p, std::size_t) noexcept { operator delete[](p); }
+
+using namespace mppi;
+using namespace mppi::plugins;
+
+TEST(OptimizerAllocation, IterateAndShiftDoNotAllocate) {
+  for (const std::string weighting : {"total_cost", "cost_to_go"}) {
+    for (const std::string mode : {"mirror", "history"}) {
+      auto dyn = std::make_shared<DoubleIntegrator>();
+      dyn->configure(3, 4.0);
+      auto smp = std::make_shared<GaussianSampler>();
+      smp->configure_covariance({{1.0, 0.2, 0.0}, {0.2, 1.0, 0.0}, {0.0, 0.0, 0.5}});
+      auto cost = std::make_shared<QuadraticGoalCost>();
+      cost->configure({1, 1, 1, 0.1, 0.1, 0.1}, {1, 2, 3, 0, 0, 0}, 2.0, 3);
+      auto sg = std::make_shared<SavitzkyGolaySmoother>();
+      sg->configure(11, 3, mode, 50);
+      PipelinePlugins p{dyn, smp, sg, {{cost, 1.0}}, nullptr};
+      ControllerSettings s;
+      s.rollouts = 200;
+      s.horizon = 50;
+      s.dt = 0.05;
+      s.lambda = 1.0;
+      s.threads = 2;
+      s.weighting = weighting;
+      s.iterations = 2;
+      std::string err;
+      auto opt = Optimizer::create(s, p, &err);
+      ASSERT_TRUE(opt) << err;
+      float x[6] = {0, 0, 0, 0, 0, 0};
+      opt->iterate(x);  // warm
+      opt->shift();
+      Reference ref;
+      ref.position = {1, 1, 1};
+      g_allocations = 0;
+      g_counting = true;
+      for (int i = 0; i < 20; ++i) {
+        opt->set_reference(ref);
+        const float* u = opt->iterate(x);
+        opt->shift();
+        x[3] += u[0] * 0.05f;
+      }
+      g_counting = false;
+      EXPECT_EQ(g_allocations.load(), 0) << weighting << " " << mode;
+      // sanity: the counter works
+      g_counting = true;
+      auto* probe = new int(3);
+      g_counting = false;
+      delete probe;
+      EXPECT_EQ(g_allocations.load(), 1);
+    }
+  }
+}
