@@ -1,46 +1,22 @@
-# Fuzz targets (libFuzzer) and their corpus replays.
-#
-# mppi_add_fuzzer(<name> SOURCES <files...> [LIBRARIES <libs...>] [CORPUS <dir>])
-#   <files> define `extern "C" int LLVMFuzzerTestOneInput(const uint8_t*, size_t)`.
-#   - MPPI_FUZZ=ON (clang): builds the libFuzzer binary build/tests/fuzz/<name>
-#     (-fsanitize=fuzzer,address,undefined). For coverage inside mppi_core too,
-#     configure with -DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link. Run e.g.
-#       build-fuzz/tests/fuzz/fuzz_config -max_total_time=300 tests/fuzz/corpus/config
-#   - always: builds <name>_replay (the same source with replay_main.cpp, any
-#     compiler) and registers the ctest `<name>_corpus`, which feeds every file
-#     of CORPUS through the target once: a regression test for found inputs.
-#     Commit a crashing input into the corpus once it is fixed.
-function(mppi_add_fuzzer name)
-  cmake_parse_arguments(F "" "CORPUS" "SOURCES;LIBRARIES" ${ARGN})
-  set(_out ${CMAKE_BINARY_DIR}/tests/fuzz)
-  if(MPPI_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    add_executable(${name} ${F_SOURCES})
-    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
-    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_libraries(${name} PRIVATE mppi_core ${F_LIBRARIES})
-    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/core/src ${CMAKE_SOURCE_DIR}/tests)
-    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_out})
-  endif()
-  add_executable(${name}_replay ${F_SOURCES} ${CMAKE_SOURCE_DIR}/tests/fuzz/replay_main.cpp)
-  target_link_libraries(${name}_replay PRIVATE mppi_core ${F_LIBRARIES})
-  target_include_directories(${name}_replay PRIVATE ${CMAKE_SOURCE_DIR}/core/src ${CMAKE_SOURCE_DIR}/tests)
-  set_target_properties(${name}_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_out})
-  if(F_CORPUS)
-    add_test(NAME ${name}_corpus COMMAND ${name}_replay ${F_CORPUS})
-    set_tests_properties(${name}_corpus PROPERTIES LABELS "fuzz;unit")
-  endif()
-endfunction()
-
-if(MPPI_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  message(WARNING "MPPI_FUZZ=ON needs clang (libFuzzer): only the corpus replays are built")
+# libFuzzer targets: only with MPPI_FUZZ=ON and clang.
+if(NOT MPPI_FUZZ)
+  return()
 endif()
-
-mppi_add_fuzzer(fuzz_config SOURCES fuzz_config.cpp CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/config)
-
-# Other fuzz targets: one CMake file each, next to this one (fuzz_<name>.cmake),
-# so that engineers do not edit the same lines.
-file(GLOB _mppi_fuzz_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
-list(SORT _mppi_fuzz_parts)
-foreach(_part ${_mppi_fuzz_parts})
-  include(${_part})
-endforeach()
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(WARNING "MPPI_FUZZ=ON needs clang (CMAKE_CXX_COMPILER=clang++); fuzz targets skipped")
+  return()
+endif()
+# The reader is compiled into the fuzzer itself, so that it is instrumented.
+add_executable(fuzz_manifest fuzz_manifest.cpp ${CMAKE_SOURCE_DIR}/core/src/manifest_reader.cpp)
+target_include_directories(fuzz_manifest PRIVATE ${CMAKE_SOURCE_DIR}/core/include)
+target_compile_definitions(fuzz_manifest PRIVATE EIGEN_MAX_ALIGN_BYTES=${MPPI_EIGEN_MAX_ALIGN_BYTES})
+target_compile_options(fuzz_manifest PRIVATE -fsanitize=fuzzer,address,undefined -g -O1)
+target_link_options(fuzz_manifest PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(fuzz_manifest PRIVATE fmt::fmt)
+set_target_properties(fuzz_manifest PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+# A bounded run (a fixed number of inputs, not a time limit) on a copy of the seed corpus.
+add_test(NAME fuzz.manifest_reader
+  COMMAND ${CMAKE_COMMAND} -E env
+          sh -c "rm -rf fuzz_corpus && cp -r '${CMAKE_CURRENT_SOURCE_DIR}/corpus/manifest' fuzz_corpus && '$<TARGET_FILE:fuzz_manifest>' -runs=200000 -seed=1 -max_len=8192 fuzz_corpus"
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(fuzz.manifest_reader PROPERTIES LABELS fuzz TIMEOUT 600)

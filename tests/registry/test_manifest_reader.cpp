@@ -210,3 +210,23 @@ TEST(ManifestReader, RandomCorruptionNeverCrashesAndNeverYieldsInvalidRecords) {
 }
 
 }  // namespace
+
+namespace {
+
+// The fuzzer's seed corpus (tests/fuzz/make_corpus.py) says what it claims.
+TEST(ManifestReader, FuzzSeedCorpus) {
+  const std::string dir = std::string(MPPI_TEST_SOURCE_DIR) + "/tests/fuzz/corpus/manifest/";
+  std::vector<mppi::Manifest> ms;
+  std::string err;
+  ASSERT_TRUE(mppi::read_manifests(dir + "valid_two_records.elf", &ms, &err)) << err;
+  ASSERT_EQ(ms.size(), 2u);
+  EXPECT_STREQ(ms[0].name, "alpha");
+  EXPECT_STREQ(ms[1].factory, "mppi_factory_beta");
+  EXPECT_EQ(ms[1].kind, static_cast<std::uint32_t>(mppi::PluginKind::kTransport));
+  EXPECT_FALSE(mppi::read_manifests(dir + "bad_magic.elf", &ms, &err));
+  EXPECT_EQ(err, "manifest record 1: bad magic (not written by MPPI_EXPORT_PLUGIN)");
+  EXPECT_FALSE(mppi::read_manifests(dir + "truncated_headers.elf", &ms, &err));
+  EXPECT_EQ(err, "truncated section header table");
+}
+
+}  // namespace
