@@ -1,3 +1,18 @@
 if(TARGET mppi_simulator_objs)
   mppi_add_test(test_simulator SOURCES test_simulator.cpp LIBRARIES mppi_simulator_objs LABELS simulator unit)
 endif()
+
+# scripts/plot_run.py on a complete run folder written by the simulator test
+# (Debian's python3-matplotlib; skipped when /usr/bin/python3 lacks it).
+if(TARGET test_simulator)
+  execute_process(COMMAND /usr/bin/python3 -c "import matplotlib, numpy" RESULT_VARIABLE _mpl_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(_mpl_rc EQUAL 0)
+    set(_fx ${CMAKE_BINARY_DIR}/tests/plot_fixture)
+    add_test(NAME plot_run_figures
+      COMMAND sh -c "\"$<TARGET_FILE:test_simulator>\" --gtest_filter=SimulatorOutput.WritesPlotFixture >/dev/null && /usr/bin/python3 \"${CMAKE_SOURCE_DIR}/scripts/plot_run.py\" --strict \"${_fx}\" && for f in trajectory_3d top_view map_layer states; do test -s \"${_fx}/$f.png\" || exit 1; done")
+    set_tests_properties(plot_run_figures PROPERTIES LABELS "simulator;plots")
+  else()
+    message(STATUS "mppi: plot_run_figures test skipped (/usr/bin/python3 has no matplotlib/numpy)")
+  endif()
+endif()

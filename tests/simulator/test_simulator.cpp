@@ -581,4 +581,125 @@ TEST(SimulatorClosedLoop, FliesToAPointWithWindNoiseAndModelError) {
   }
 }
 
+// ---- a complete run folder for scripts/plot_run.py -------------------------------
+
+/// Three poles and a horizontal bar above the ground z = 0.
+class SmallForest : public mppi::WorldGeometry {
+ public:
+  struct Cyl { double a[3], b[3], r; int axis; };
+  std::vector<Cyl> c = {{{3, -1, 0}, {3, -1, 8}, 0.16, 2},
+                        {{8, -1, 0}, {8, -1, 8}, 0.16, 2},
+                        {{11, 5, 0}, {11, 5, 8}, 0.16, 2},
+                        {{0, -3, 3}, {16, -3, 3}, 0.16, 0}};
+  static double cyl_dist(const Cyl& k, const double* p) {
+    const int u = (k.axis + 1) % 3, v = (k.axis + 2) % 3;
+    const double dr = std::hypot(p[u] - k.a[u], p[v] - k.a[v]) - k.r;
+    const double da = std::max(k.a[k.axis] - p[k.axis], p[k.axis] - k.b[k.axis]);
+    if (dr > 0 && da > 0) return std::hypot(dr, da);
+    return std::max(dr, da);
+  }
+  double distance(const double* p) const override {
+    double d = p[2];
+    for (const auto& k : c) d = std::min(d, cyl_dist(k, p));
+    return d;
+  }
+  std::array<double, 6> bounds() const override { return {-2, -6, 0, 18, 8, 6}; }
+  std::vector<std::string> primitives() const override {
+    std::vector<std::string> out;
+    char buf[160];
+    for (const auto& k : c) {
+      std::snprintf(buf, sizeof buf, "cylinder %g %g %g %g %g %g %g", k.a[0], k.a[1], k.a[2], k.b[0], k.b[1],
+                    k.b[2], k.r);
+      out.push_back(buf);
+    }
+    out.push_back("ground 0");
+    return out;
+  }
+};
+
+TEST(SimulatorOutput, WritesPlotFixture) {
+  const std::string dir = std::string(MPPI_TEST_BINARY_DIR) + "/tests/plot_fixture";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir + "/maps");
+  SmallForest forest;
+  mppi::GridGeometry gg;
+  gg.size = {20, 14, 12};
+  gg.resolution = {1.0, 1.0, 0.5};
+  gg.origin = {-2, -6, 0};
+  mppi::VoxelGrid world(gg, mppi::Cell::kFree), seen(gg, mppi::Cell::kUnknown);
+  for (int iz = 0; iz < 12; ++iz)
+    for (int iy = 0; iy < 14; ++iy)
+      for (int ix = 0; ix < 20; ++ix) {
+        const auto ctr = world.center(ix, iy, iz);
+        if (forest.distance(ctr.data()) < 0.75 && ctr[2] > 0.5) world.set(ix, iy, iz, mppi::Cell::kOccupied);
+      }
+  std::string err;
+  ASSERT_TRUE(world.save(dir + "/maps/world.grid", &err)) << err;
+  {
+    std::ofstream f(dir + "/world_primitives.txt");
+    for (const auto& l : forest.primitives()) f << l << "\n";
+  }
+  Rig g;
+  g.mission.goals = {{6, 4, 1.5}, {14, 2, 2.5}};
+  g.mission.land = false;
+  g.out_dir = dir;
+  mppi::InitContext ctx;
+  ctx.instance = "transport";
+  ctx.dynamics = &g.dyn;
+  ctx.geometry = &forest;
+  ctx.mission = &g.mission;
+  ctx.seed = 5;
+  ctx.output_dir = dir;
+  ASSERT_TRUE(g.sim.init(ctx, &err)) << err;
+  mppi::MissionTracker tracker(g.mission);
+  PointController pc;
+  float u[4];
+  double t = 0;
+  int snap = 0;
+  std::string why;
+  for (int i = 0; i < 1500 && !g.sim.finished(&why); ++i) {
+    g.sim.advance_to(t);
+    auto s = g.sim.latest_state();
+    const double pos[3] = {s.x[0], s.x[1], s.x[2]};
+    const auto& ref = tracker.update(pos);
+    pc.command(s.x, ref.position.data(), ref.yaw, 0.02, u);
+    mppi::CommandOut c;
+    c.time = s.time;
+    c.computation_time = 0.005;
+    c.u = u;
+    g.sim.send_command(c);
+    // the "discovered" map: cells within 3 m of the vehicle
+    for (int iz = 0; iz < 12; ++iz)
+      for (int iy = 0; iy < 14; ++iy)
+        for (int ix = 0; ix < 20; ++ix) {
+          const auto ctr = seen.center(ix, iy, iz);
+          if (std::hypot(ctr[0] - pos[0], ctr[1] - pos[1], ctr[2] - pos[2]) < 3.0)
+            seen.set(ix, iy, iz, world.at(ix, iy, iz));
+        }
+    mppi::IterationReport r;
+    r.min_cost = 100.0 / (1.0 + t);
+    r.iteration_ms = 2.0;
+    r.reference = &ref;
+    g.sim.report(r);
+    if (i % 100 == 0) {
+      char name[64];
+      std::snprintf(name, sizeof name, "/maps/map_%04d.grid", snap++);
+      ASSERT_TRUE(seen.save(dir + name, &err)) << err;
+    }
+    t += 0.02;
+  }
+  g.sim.stop();
+  ASSERT_TRUE(seen.save(dir + "/maps/map_final.grid", &err)) << err;
+  EXPECT_EQ(why, "mission complete");
+  std::ofstream js(dir + "/summary.json");
+  js << "{\n  \"metrics\": {";
+  bool first = true;
+  for (const auto& m : g.sim.metrics()) {
+    js << (first ? "" : ",") << "\n    \"" << m.key << "\": " << m.value;
+    first = false;
+  }
+  js << "\n  },\n  \"config\": {\"mission\": {\"start_position\": [0, 0, 1.5], \"goals\": [[6, 4, 1.5], "
+        "[14, 2, 2.5]], \"max_speed\": 1.5}, \"run\": {\"map_snapshot_period\": 2.0}}\n}\n";
+}
+
 }  // namespace
