@@ -4,3 +4,20 @@ if(NOT MPPI_WITH_DDS)
 endif()
 mppi_add_test(test_dds_transport SOURCES test_dds_transport.cpp LIBRARIES mppi_dds_node LABELS dds)
 add_dependencies(test_dds_transport mppi_transport_dds)
+
+# Interoperability: a Cyclone DDS program with types from Cyclone's own idlc,
+# generated from the same IDL files.
+find_package(CycloneDDS QUIET CONFIG)
+if(CycloneDDS_FOUND)
+  idlc_generate(TARGET mppi_cyclone_types FILES ${MPPI_IDL_FILES} BASE_DIR ${MPPI_IDL_DIR}
+                INCLUDES ${MPPI_IDL_DIR} DEFAULT_EXTENSIBILITY final)
+  add_executable(mppi_cyclone_peer cyclone_peer.cpp)
+  target_link_libraries(mppi_cyclone_peer PRIVATE mppi_cyclone_types CycloneDDS::ddsc)
+  target_compile_options(mppi_cyclone_peer PRIVATE -w)
+  set_target_properties(mppi_cyclone_peer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  mppi_add_test(test_dds_cyclone SOURCES test_dds_cyclone.cpp LIBRARIES mppi_dds_node LABELS dds)
+  add_dependencies(test_dds_cyclone mppi_transport_dds mppi_cyclone_peer)
+  target_compile_definitions(test_dds_cyclone PRIVATE MPPI_CYCLONE_PEER="$<TARGET_FILE:mppi_cyclone_peer>")
+else()
+  message(STATUS "mppi: Cyclone DDS interop test skipped (cyclonedds-dev not found)")
+endif()

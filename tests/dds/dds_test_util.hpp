@@ -3,6 +3,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <chrono>
 #include <functional>
@@ -10,6 +11,10 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <cstdio>
+#include <atomic>
+#include <mutex>
+#include <vector>
 
 #include "dds_node.hpp"
 #include "mppi/dynamics.hpp"
@@ -148,6 +153,54 @@ inline std::unique_ptr<mppi::dds::Node> make_peer(int domain, const std::string&
   auto n = mppi::dds::Node::create(o, &err);
   EXPECT_TRUE(n) << err;
   return n;
+}
+
+/// A child process started through the shell; its stdout+stderr is collected
+/// line by line. The child must end by itself (bounded run time).
+class Child {
+ public:
+  explicit Child(const std::string& command) {
+    pipe_ = popen((command + " 2>&1").c_str(), "r");
+    if (!pipe_) return;
+    reader_ = std::thread([this] {
+      char line[4096];
+      while (std::fgets(line, sizeof line, pipe_)) {
+        std::lock_guard<std::mutex> lk(mu_);
+        out_ += line;
+      }
+    });
+  }
+  ~Child() { wait(); }
+  bool started() const { return pipe_ != nullptr; }
+  std::string output() {
+    std::lock_guard<std::mutex> lk(mu_);
+    return out_;
+  }
+  bool output_contains(const std::string& s) { return output().find(s) != std::string::npos; }
+  /// Waits for the end; returns the exit status (-1 if not started).
+  int wait() {
+    if (!pipe_) return status_;
+    if (reader_.joinable()) reader_.join();
+    const int st = pclose(pipe_);
+    pipe_ = nullptr;
+    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
+    return status_;
+  }
+
+ private:
+  FILE* pipe_ = nullptr;
+  std::thread reader_;
+  std::mutex mu_;
+  std::string out_;
+  int status_ = -1;
+};
+
+/// Cyclone DDS confined to loopback: lo only, no multicast, unicast peer 127.0.0.1.
+inline std::string cyclone_loopback_uri() {
+  return "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+         "<AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer Address=\"127.0.0.1\"/></Peers>"
+         "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>"
+         "</Discovery></Domain></CycloneDDS>";
 }
 
 }  // namespace mppi_test
