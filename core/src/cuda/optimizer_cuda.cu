@@ -483,6 +483,8 @@ class CudaOptimizer final : public Optimizer {
       parts_.push_back(n.part);
     }
     stage_events_ = std::getenv("MPPI_CUDA_STAGE_EVENTS") != nullptr;
+    // Debug/test switch: enqueue the same work without the graph every iteration.
+    ungraphed_ = std::getenv("MPPI_CUDA_NO_GRAPH") != nullptr;
     if (stage_events_) {
       events_.resize(2 + 4 * I);
       for (auto& ev : events_)
@@ -561,7 +563,13 @@ class CudaOptimizer final : public Optimizer {
     }
     upload_map_changes();
     for (auto* part : parts_) part->before_replay(stream_);
-    cudaError_t e = cudaGraphLaunch(exec_, stream_);
+    cudaError_t e = cudaSuccess;
+    if (ungraphed_) {
+      std::string why;
+      if (!enqueue_all(false, &why)) e = cudaGetLastError() != cudaSuccess ? cudaErrorLaunchFailure : cudaErrorUnknown;
+    } else {
+      e = cudaGraphLaunch(exec_, stream_);
+    }
     if (e == cudaSuccess) e = cudaStreamSynchronize(stream_);
     if (e != cudaSuccess) {
       // Hold the previous command; report once (error path, not the normal hot path).
@@ -825,6 +833,7 @@ class CudaOptimizer final : public Optimizer {
   std::uint64_t map_version_ = 0;
   DeviceReference ref_{};
   bool stage_events_ = false;
+  bool ungraphed_ = false;
   std::vector<cudaEvent_t> events_;
   bool failed_ = false;
   std::vector<float> host_u_, u0_, nom_x_, nom_v_, nom_states_;

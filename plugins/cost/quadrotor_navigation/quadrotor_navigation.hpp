@@ -11,6 +11,7 @@
 // has no terminal cost).
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,10 @@ class QuadrotorNavigationCost : public Cost {
 
   static constexpr int kChunk = 64;
 
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  CostCuda* cuda() override;  // navigation_cuda.cu
+#endif
+
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
   bool on_validate(std::string* error) const override;
@@ -47,9 +52,6 @@ class QuadrotorNavigationCost : public Cost {
 
  private:
   void rebuild();
-  /// Collision flag and penalty of the map around one point (centre, plus
-  /// six points at +-collision_radius along the axes when the radius is > 0).
-  void map_terms(float x, float y, float z, float* collides, float* penalty) const;
 
   // parameters
   std::vector<double> q_slow_{2.5, 2.5, 5, 1, 1, 50, 0, 0, 0, 0, 0, 0};
@@ -67,6 +69,8 @@ class QuadrotorNavigationCost : public Cost {
   quad::NavCostParams nav_{};
   int active_[quad::kStateDim] = {};
   int n_active_ = 0;
+  friend class NavigationCuda;
+  std::unique_ptr<CostCuda> cuda_;  // GPU half (navigation_cuda.cu), made on first use
 };
 
 }  // namespace plugins

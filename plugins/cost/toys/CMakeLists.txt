@@ -1,1 +1,1 @@
-mppi_add_plugin(mppi_cost_toys SOURCES quadratic_goal.cpp)
+mppi_add_plugin(mppi_cost_toys SOURCES quadratic_goal.cpp CUDA_SOURCES quadratic_goal_cuda.cu)

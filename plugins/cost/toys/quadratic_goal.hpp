@@ -5,6 +5,7 @@
 // set by the executive every cycle (e.g. 2 for a planar double integrator).
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "mppi/cost.hpp"
@@ -21,6 +22,9 @@ class QuadraticGoalCost : public Cost {
   /// Direct configuration (tests). q and goal must have nx entries (goal may be empty).
   void configure(std::vector<double> q, std::vector<double> goal, double terminal_weight,
                  int reference_dims = 0);
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  CostCuda* cuda() override;  // quadratic_goal_cuda.cu
+#endif
 
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
@@ -34,6 +38,8 @@ class QuadraticGoalCost : public Cost {
   int reference_dims_ = 0;
   int nx_ = 0;
   std::vector<float> qf_, gf_;
+  friend class QuadraticGoalCuda;
+  std::unique_ptr<CostCuda> cuda_;  // GPU half (quadratic_goal_cuda.cu), made on first use
 };
 
 }  // namespace mppi::plugins

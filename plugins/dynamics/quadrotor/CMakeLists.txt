@@ -1,4 +1,4 @@
-mppi_add_plugin(mppi_dynamics_quadrotor SOURCES quadrotor_dynamics.cpp)
+mppi_add_plugin(mppi_dynamics_quadrotor SOURCES quadrotor_dynamics.cpp CUDA_SOURCES quadrotor_cuda.cu)
 # The lane loops must vectorise in every build type (RelWithDebInfo is -O2,
 # whose very-cheap cost model rejects loops that need a scalar epilogue).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

@@ -8,6 +8,7 @@
 // conversions.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,10 @@ class QuadrotorDynamics : public Dynamics {
   /// Lanes processed per inner chunk (stack scratch for sin/cos).
   static constexpr int kChunk = 64;
 
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  DynamicsCuda* cuda() override;  // quadrotor_cuda.cu
+#endif
+
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
   bool on_validate(std::string* error) const override;
@@ -66,6 +71,8 @@ class QuadrotorDynamics : public Dynamics {
   quad::Params<double> params_d_;
   quad::Params<float> params_f_;
   bool rk4_ = false;
+  friend class QuadrotorCuda;
+  std::unique_ptr<DynamicsCuda> cuda_;  // GPU half (quadrotor_cuda.cu), made on first use
 };
 
 }  // namespace plugins

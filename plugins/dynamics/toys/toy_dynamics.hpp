@@ -5,6 +5,8 @@
 //                     x+ = x + v cos(theta) dt, y+ = y + v sin(theta) dt, theta+ = theta + omega dt.
 #pragma once
 
+#include <memory>
+
 #include "mppi/dynamics.hpp"
 
 namespace mppi::plugins {
@@ -23,6 +25,9 @@ class DoubleIntegrator : public Dynamics {
 
   /// Direct configuration (tests): dims 1..3, symmetric acceleration bound (inf = none).
   void configure(int dims, double max_accel);
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  DynamicsCuda* cuda() override;  // toys_cuda.cu
+#endif
 
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
@@ -34,6 +39,8 @@ class DoubleIntegrator : public Dynamics {
   int dims_ = 2;
   double max_accel_ = 5.0;
   VectorSpec state_, control_;
+  friend class DoubleIntegratorCuda;
+  std::unique_ptr<DynamicsCuda> cuda_;  // GPU half (toys_cuda.cu), made on first use
 };
 
 class Unicycle : public Dynamics {
@@ -50,6 +57,9 @@ class Unicycle : public Dynamics {
   void position(const float* x, double* p3) const override;
 
   void configure(double max_speed, double max_turn_rate, double min_speed);
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  DynamicsCuda* cuda() override;  // toys_cuda.cu
+#endif
 
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
@@ -58,6 +68,8 @@ class Unicycle : public Dynamics {
  private:
   double max_speed_ = 1.0, min_speed_ = -1.0, max_turn_rate_ = 2.0;
   VectorSpec state_, control_;
+  friend class UnicycleCuda;
+  std::unique_ptr<DynamicsCuda> cuda_;  // GPU half (toys_cuda.cu), made on first use
 };
 
 }  // namespace mppi::plugins

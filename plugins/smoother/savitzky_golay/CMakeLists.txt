@@ -1,1 +1,1 @@
-mppi_add_plugin(mppi_smoother_savitzky_golay SOURCES savitzky_golay.cpp)
+mppi_add_plugin(mppi_smoother_savitzky_golay SOURCES savitzky_golay.cpp CUDA_SOURCES savgol_cuda.cu)

@@ -9,6 +9,7 @@
 // window, evaluated at its centre (the same as scipy.signal.savgol_coeffs).
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "mppi/smoother.hpp"
@@ -27,6 +28,9 @@ class SavitzkyGolaySmoother : public Smoother {
   /// and prepares for sequences of up to `horizon` steps. Throws PluginError.
   void configure(int window, int order, const std::string& mode, int horizon);
   const std::vector<double>& coefficients() const { return coeffs_; }
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  SmootherCuda* cuda() override;  // savgol_cuda.cu
+#endif
 
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
@@ -41,11 +45,19 @@ class SavitzkyGolaySmoother : public Smoother {
   std::vector<double> coeffs_;
   int max_horizon_ = 0;
   mutable std::vector<double> pad_;  // window/2 + horizon + window/2, one channel
+  friend class SavgolCuda;
+  std::unique_ptr<SmootherCuda> cuda_;  // GPU half (savgol_cuda.cu), made on first use
 };
 
 class NoSmoother : public Smoother {
  public:
   void smooth(float*, int, int, const float*, int) const override {}
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  SmootherCuda* cuda() override;  // savgol_cuda.cu
+
+ private:
+  std::unique_ptr<SmootherCuda> cuda_;
+#endif
 };
 
 }  // namespace mppi::plugins

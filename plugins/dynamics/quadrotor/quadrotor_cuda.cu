@@ -1,0 +1,165 @@
+// GPU half of the quadrotor dynamics: rollout (one thread per rollout, the
+// state in registers, the next step's controls loaded before they are needed,
+// reciprocals instead of divisions) and the rotor-speed-space projection
+// (one thread per (step, rollout)). Same model and order of operations as
+// the CPU path (quadrotor_dynamics.cpp, euler_lanes); sin/cos are the
+// device's (they agree with Eigen's to a few ulp).
+#include <cuda_runtime.h>
+
+#include <memory>
+
+#include "quadrotor_dynamics.hpp"
+
+namespace mppi::plugins {
+
+namespace {
+
+struct QuadConsts {
+  quad::Params<float> P;
+  float inv_m, g, inv_jx, inv_jy, inv_jz, jyz, jzx, jxy;
+  // projection
+  float inv_kf, inv_kfl, inv_kfm, kf, kfl, kfm, s_lo, s_hi;
+};
+
+__global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadConsts c,
+                                                          const float* __restrict__ v, float* __restrict__ x) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= b.rollouts) return;
+  const long long s = b.stride;
+  const int T = b.horizon;
+  const float dt = b.dt;
+  const float* x0 = b.iter->x0;
+  float px = x0[0], py = x0[1], pz = x0[2], phi = x0[3], th = x0[4], ps = x0[5];
+  float vx = x0[6], vy = x0[7], vz = x0[8], p = x0[9], q = x0[10], r = x0[11];
+  {
+    float* o = x + k;
+    o[0] = px; o[s] = py; o[2 * s] = pz; o[3 * s] = phi; o[4 * s] = th; o[5 * s] = ps;
+    o[6 * s] = vx; o[7 * s] = vy; o[8 * s] = vz; o[9 * s] = p; o[10 * s] = q; o[11 * s] = r;
+  }
+  const float* vk = v + k;
+  float nF = __ldg(vk), ntx = __ldg(vk + s), nty = __ldg(vk + 2 * s), ntz = __ldg(vk + 3 * s);
+  for (int t = 0; t < T; ++t) {
+    const float uF = nF, utx = ntx, uty = nty, utz = ntz;
+    if (t + 1 < T) {  // prefetch the next step's controls
+      const float* vn = vk + static_cast<long long>(t + 1) * 4 * s;
+      nF = __ldg(vn); ntx = __ldg(vn + s); nty = __ldg(vn + 2 * s); ntz = __ldg(vn + 3 * s);
+    }
+    float sf, cf, st, ct, ss, cs;
+    sincosf(phi, &sf, &cf);
+    sincosf(th, &st, &ct);
+    sincosf(ps, &ss, &cs);
+    const float cf_safe = copysignf(fmaxf(fabsf(cf), 1e-4f), cf);
+    const float dpsi = (ct * r - st * p) * __frcp_rn(cf_safe);
+    const float dphi = ct * p + st * r;
+    const float dth = q - sf * dpsi;
+    const float am = uF * c.inv_m;
+    const float ax = am * (cs * st + ct * sf * ss);
+    const float ay = am * (ss * st - cs * ct * sf);
+    const float az = am * (cf * ct) - c.g;
+    const float dp = (utx + c.jyz * q * r) * c.inv_jx;
+    const float dq = (uty + c.jzx * r * p) * c.inv_jy;
+    const float dr = (utz + c.jxy * p * q) * c.inv_jz;
+    px = px + dt * vx; py = py + dt * vy; pz = pz + dt * vz;
+    phi = phi + dt * dphi; th = th + dt * dth; ps = ps + dt * dpsi;
+    vx = vx + dt * ax; vy = vy + dt * ay; vz = vz + dt * az;
+    p = p + dt * dp; q = q + dt * dq; r = r + dt * dr;
+    float* o = x + static_cast<long long>(t + 1) * 12 * s + k;
+    o[0] = px; o[s] = py; o[2 * s] = pz; o[3 * s] = phi; o[4 * s] = th; o[5 * s] = ps;
+    o[6 * s] = vx; o[7 * s] = vy; o[8 * s] = vz; o[9 * s] = p; o[10 * s] = q; o[11 * s] = r;
+  }
+}
+
+__global__ void quad_rk4_rollout(DeviceBatch b, QuadConsts c, const float* __restrict__ v, float* __restrict__ x) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= b.rollouts) return;
+  const long long s = b.stride;
+  float xs[quad::kStateDim], us[quad::kControlDim], xn[quad::kStateDim];
+  for (int i = 0; i < quad::kStateDim; ++i) { xs[i] = b.iter->x0[i]; x[i * s + k] = xs[i]; }
+  for (int t = 0; t < b.horizon; ++t) {
+    for (int j = 0; j < quad::kControlDim; ++j) us[j] = v[(static_cast<long long>(t) * 4 + j) * s + k];
+    quad::rk4_step(c.P, xs, us, b.dt, xn);
+    for (int i = 0; i < quad::kStateDim; ++i) {
+      xs[i] = xn[i];
+      x[(static_cast<long long>(t + 1) * 12 + i) * s + k] = xn[i];
+    }
+  }
+}
+
+// (F, tau) -> squared rotor speeds, clamped, back (as QuadrotorDynamics::project_controls).
+__global__ void quad_clamp(DeviceBatch b, QuadConsts c, float* __restrict__ v) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  const int t = blockIdx.y;
+  if (k >= b.rollouts) return;
+  const long long s = b.stride;
+  float* F = v + static_cast<long long>(t) * 4 * s + k;
+  const float a = __fmul_rn(F[0], c.inv_kf), bb = __fmul_rn(F[s], c.inv_kfl), cc = __fmul_rn(F[2 * s], c.inv_kfl),
+              d = __fmul_rn(F[3 * s], c.inv_kfm);
+  const float s13 = __fmul_rn(0.5f, __fadd_rn(a, d)), s24 = __fmul_rn(0.5f, __fsub_rn(a, d));
+  const float s1 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s13, cc)), c.s_lo), c.s_hi);
+  const float s3 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s13, cc)), c.s_lo), c.s_hi);
+  const float s2 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s24, bb)), c.s_lo), c.s_hi);
+  const float s4 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s24, bb)), c.s_lo), c.s_hi);
+  F[0] = __fmul_rn(c.kf, __fadd_rn(__fadd_rn(s1, s2), __fadd_rn(s3, s4)));
+  F[s] = __fmul_rn(c.kfl, __fsub_rn(s2, s4));
+  F[2 * s] = __fmul_rn(c.kfl, __fsub_rn(s3, s1));
+  F[3 * s] = __fmul_rn(c.kfm, __fadd_rn(__fsub_rn(s1, s2), __fsub_rn(s3, s4)));
+}
+
+}  // namespace
+
+class QuadrotorCuda final : public DynamicsCuda {
+ public:
+  explicit QuadrotorCuda(const QuadrotorDynamics* d) : d_(d) {}
+
+  QuadConsts consts() const {
+    const quad::Params<float>& P = d_->params_f_;
+    QuadConsts c{};
+    c.P = P;
+    c.inv_m = 1.f / P.mass;
+    c.g = P.gravity;
+    c.inv_jx = 1.f / P.Jxx;
+    c.inv_jy = 1.f / P.Jyy;
+    c.inv_jz = 1.f / P.Jzz;
+    c.jyz = P.Jyy - P.Jzz;
+    c.jzx = P.Jzz - P.Jxx;
+    c.jxy = P.Jxx - P.Jyy;
+    c.inv_kf = 1.f / P.kF;
+    c.inv_kfl = 1.f / (P.kF * P.arm_length);
+    c.inv_kfm = 1.f / (P.kF * P.kM);
+    c.kf = P.kF;
+    c.kfl = P.kF * P.arm_length;
+    c.kfm = P.kF * P.kM;
+    c.s_lo = P.min_rotor_speed * P.min_rotor_speed;
+    c.s_hi = P.max_rotor_speed * P.max_rotor_speed;
+    return c;
+  }
+  bool prepare(const DeviceBatch& b, std::string* error) override {
+    if (b.nx != quad::kStateDim || b.nu != quad::kControlDim) {
+      *error = "the quadrotor kernels need nx = 12 and nu = 4";
+      return false;
+    }
+    return true;
+  }
+  void enqueue_clamp(const DeviceBatch& b, float* v, CudaStream stream) override {
+    const int threads = 128;
+    const dim3 grid((b.rollouts + threads - 1) / threads, b.horizon);
+    quad_clamp<<<grid, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, consts(), v);
+  }
+  void enqueue_rollout(const DeviceBatch& b, const float* v, float* x, CudaStream stream) override {
+    const int threads = 128, blocks = (b.rollouts + threads - 1) / threads;
+    if (d_->rk4_)
+      quad_rk4_rollout<<<blocks, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, consts(), v, x);
+    else
+      quad_euler_rollout<<<blocks, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, consts(), v, x);
+  }
+
+ private:
+  const QuadrotorDynamics* d_;
+};
+
+DynamicsCuda* QuadrotorDynamics::cuda() {
+  if (!cuda_) cuda_ = std::make_unique<QuadrotorCuda>(this);
+  return cuda_.get();
+}
+
+}  // namespace mppi::plugins

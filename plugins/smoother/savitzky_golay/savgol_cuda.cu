@@ -1,0 +1,108 @@
+// GPU halves of the smoothers. Savitzky-Golay: one block, the sequence staged
+// in shared memory, one thread per (t, j) output; the same edge rules
+// (mirror, or the executed history on the left) and the same double
+// accumulation order as the CPU path, without FMA contraction, so both
+// backends give the same floats.
+#include <cuda_runtime.h>
+
+#include <memory>
+
+#include "savitzky_golay.hpp"
+
+namespace mppi::plugins {
+
+namespace {
+
+__device__ __forceinline__ int mirror_index_d(int i, int n) {
+  if (n == 1) return 0;
+  const int period = 2 * (n - 1);
+  i %= period;
+  if (i < 0) i += period;
+  return i < n ? i : period - i;
+}
+
+__global__ void savgol_kernel(float* __restrict__ u, int T, int nu, const double* __restrict__ c, int window,
+                              bool use_history, const float* __restrict__ history,
+                              const int* __restrict__ history_len) {
+  extern __shared__ float su[];  // T * nu
+  const int n = T * nu;
+  for (int i = threadIdx.x; i < n; i += blockDim.x) su[i] = u[i];
+  __syncthreads();
+  const int half = window / 2;
+  const int hl = use_history ? *history_len : 0;
+  for (int o = threadIdx.x; o < n; o += blockDim.x) {
+    const int t = o / nu, j = o % nu;
+    double s = 0.0;
+    for (int i = 0; i < window; ++i) {
+      const int p = t - half + i;  // index into the padded sequence, relative to u_0
+      double x;
+      if (p < 0) {
+        const int m = -p;
+        x = (use_history && m <= hl) ? static_cast<double>(history[(hl - m) * nu + j])
+                                     : static_cast<double>(su[mirror_index_d(p, T) * nu + j]);
+      } else if (p >= T) {
+        x = static_cast<double>(su[mirror_index_d(p, T) * nu + j]);
+      } else {
+        x = static_cast<double>(su[p * nu + j]);
+      }
+      s = __dadd_rn(s, __dmul_rn(c[i], x));
+    }
+    u[o] = static_cast<float>(s);
+  }
+}
+
+}  // namespace
+
+class SavgolCuda final : public SmootherCuda {
+ public:
+  explicit SavgolCuda(const SavitzkyGolaySmoother* s) : s_(s) {}
+  ~SavgolCuda() override {
+    if (d_c_) cudaFree(d_c_);
+  }
+  bool prepare(const DeviceBatch& b, std::string* error) override {
+    (void)b;
+    const auto& c = s_->coeffs_;
+    if (c.empty()) {
+      *error = "Savitzky-Golay coefficients are not prepared (init() not run)";
+      return false;
+    }
+    if (!d_c_) {
+      cudaError_t e = cudaMalloc(&d_c_, sizeof(double) * c.size());
+      if (e == cudaSuccess) e = cudaMemcpy(d_c_, c.data(), sizeof(double) * c.size(), cudaMemcpyHostToDevice);
+      if (e != cudaSuccess) {
+        *error = std::string("uploading the coefficients: ") + cudaGetErrorString(e);
+        return false;
+      }
+    }
+    return true;
+  }
+  void enqueue_smooth(float* u, int horizon, int nu, const float* history, const int* history_len,
+                      int history_capacity, CudaStream stream) override {
+    (void)history_capacity;
+    if (horizon < 1 || horizon > s_->max_horizon_) return;  // as the CPU path: not prepared for this size
+    const std::size_t shmem = sizeof(float) * static_cast<std::size_t>(horizon) * nu;
+    savgol_kernel<<<1, 256, shmem, static_cast<cudaStream_t>(stream)>>>(
+        u, horizon, nu, d_c_, s_->window_, s_->mode_ == "history", history, history_len);
+  }
+
+ private:
+  const SavitzkyGolaySmoother* s_;
+  double* d_c_ = nullptr;
+};
+
+class NoSmootherCuda final : public SmootherCuda {
+ public:
+  void enqueue_smooth(float*, int, int, const float*, const int*, int, CudaStream) override {}
+};
+
+SmootherCuda* SavitzkyGolaySmoother::cuda() {
+  if (!cuda_) cuda_ = std::make_unique<SavgolCuda>(this);
+  return cuda_.get();
+}
+
+SmootherCuda* NoSmoother::cuda() {
+  if (!cuda_) cuda_ = std::make_unique<NoSmootherCuda>();
+  return cuda_.get();
+}
+
+}  // namespace mppi::plugins

@@ -1,0 +1,13 @@
+# CUDA backend tests (issue 5). Built only with CUDA; every test that needs a
+# device skips with "no CUDA device: <reason>" where there is none (CI).
+if(NOT MPPI_WITH_CUDA)
+  return()
+endif()
+mppi_add_test(test_cuda_backend SOURCES test_cuda_backend.cpp LIBRARIES CUDA::cudart LABELS cuda gpu)
+set(_cuda_test_plugins mppi_sampler_gaussian mppi_smoother_savitzky_golay mppi_dynamics_toys mppi_cost_toys
+    mppi_dynamics_quadrotor mppi_cost_quadrotor_navigation)
+foreach(t ${_cuda_test_plugins})
+  if(TARGET ${t})
+    add_dependencies(test_cuda_backend ${t})
+  endif()
+endforeach()

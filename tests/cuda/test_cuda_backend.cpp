@@ -1,0 +1,551 @@
+// CUDA backend (issue 5): CPU/GPU parity of the sampler, the dynamics, the
+// costs, a full iteration and a short closed loop; graph replay against the
+// ungraphed path; sizes that are not multiples of the block size; a map
+// update seen by the next iteration; clear errors (no device, out of memory)
+// and the `auto` fallback. Plugins are the real ones, loaded by the registry
+// from the build tree next to this executable.
+#include <cuda_runtime.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "mppi/cost.hpp"
+#include "mppi/cuda.hpp"
+#include "mppi/dynamics.hpp"
+#include "mppi/optimizer.hpp"
+#include "mppi/registry.hpp"
+#include "mppi/sampler.hpp"
+#include "mppi/smoother.hpp"
+#include "mppi/voxel_grid.hpp"
+
+namespace {
+
+using namespace mppi;
+using Params = std::map<std::string, ParamValue>;
+
+std::string exe_dir() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  buf[n] = 0;
+  return std::filesystem::path(buf).parent_path().string();
+}
+
+Registry& registry() {
+  static Registry reg([] {
+    RegistryOptions o;
+    o.plugin_paths = {exe_dir() + "/../lib/mppi/plugins"};
+    o.use_environment = false;
+    o.use_build_tree = false;
+    o.use_install_prefix = false;
+    return o;
+  }());
+  return reg;
+}
+
+std::string device_problem() {
+  int n = 0;
+  const cudaError_t e = cudaGetDeviceCount(&n);
+  if (e != cudaSuccess) return cudaGetErrorString(e);
+  if (n == 0) return "no device found";
+  return "";
+}
+
+#define REQUIRE_DEVICE()                                                        \
+  do {                                                                          \
+    const std::string why_ = device_problem();                                  \
+    if (!why_.empty()) GTEST_SKIP() << "no CUDA device: " << why_;              \
+  } while (0)
+
+template <class T>
+std::shared_ptr<T> make(const std::string& name, PluginKind kind, const Params& params, InitContext ctx,
+                        const std::string& instance) {
+  std::string err;
+  auto p = registry().create_as<T>(name, kind, &err);
+  EXPECT_NE(p, nullptr) << err;
+  if (!p) return nullptr;
+  ParameterDeclarer d;
+  p->declare_parameters(d);
+  for (const auto& s : d.specs())
+    if (!s->required) s->assign(s->default_value);
+  for (const auto& [k, v] : params) {
+    const ParamSpec* s = d.find(k);
+    EXPECT_NE(s, nullptr) << name << ": no parameter " << k;
+    if (s) s->assign(v);
+  }
+  ctx.instance = instance;
+  EXPECT_TRUE(p->init(ctx, &err)) << err;
+  return p;
+}
+
+struct CaptureLogger : Logger {
+  std::vector<std::string> lines;
+  void log(Level, const std::string& m) override { lines.push_back(m); }
+};
+
+/// A pipeline of real plugins (one instance set per backend, so both see the same state).
+struct Pipeline {
+  std::shared_ptr<Dynamics> dyn;
+  std::shared_ptr<Sampler> sampler;
+  std::shared_ptr<Smoother> smoother;
+  std::vector<WeightedCost> costs;
+  std::unique_ptr<VoxelGrid> map;
+  PipelinePlugins plugins() const {
+    PipelinePlugins p;
+    p.dynamics = dyn;
+    p.sampler = sampler;
+    p.smoother = smoother;
+    p.costs = costs;
+    p.map = map.get();
+    return p;
+  }
+};
+
+ControllerSettings settings(const std::string& backend, int K, int T, double lambda) {
+  ControllerSettings s;
+  s.backend = backend;
+  s.rollouts = K;
+  s.horizon = T;
+  s.dt = 0.02;
+  s.lambda = lambda;
+  s.nu = 1000.0;
+  s.seed = 11;
+  s.threads = 2;
+  return s;
+}
+
+// Planar double integrator, Gaussian noise, quadratic goal (reference-tracking), optional SG smoother.
+Pipeline double_integrator(int K, int T, bool smooth) {
+  Pipeline p;
+  InitContext ctx;
+  ctx.rollouts = K;
+  ctx.horizon = T;
+  ctx.dt = 0.02;
+  p.dyn = make<Dynamics>("double_integrator", PluginKind::kDynamics, {{"max_accel", 3.0}}, ctx, "dynamics");
+  ctx.dynamics = p.dyn.get();
+  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler, {{"sigma", std::vector<double>{1.0, 0.5}}}, ctx,
+                            "sampler");
+  if (smooth && T >= 5)
+    p.smoother = make<Smoother>("savitzky_golay", PluginKind::kSmoother,
+                                {{"window", std::int64_t(5)}, {"order", std::int64_t(2)}}, ctx, "smoother");
+  auto c = make<Cost>("quadratic_goal", PluginKind::kCost,
+                      {{"q", std::vector<double>{1, 1, 0.1, 0.1}}, {"terminal_weight", 5.0},
+                       {"reference_dims", std::int64_t(2)}},
+                      ctx, "costs.goal");
+  p.costs.push_back({c, 2.0});
+  return p;
+}
+
+// The paper's quadrotor with the navigation cost on a small forest-like map and SG smoothing.
+Pipeline quadrotor(int K, int T, const std::string& sg_mode) {
+  Pipeline p;
+  GridGeometry g;
+  g.size = {20, 20, 20};
+  g.resolution = {1.0, 1.0, 0.5};
+  g.origin = {-10, -10, 0};
+  p.map = std::make_unique<VoxelGrid>(g, Cell::kFree);
+  for (int iz = 0; iz < 20; ++iz)  // a wall of pillars ahead of the start
+    for (int iy = 0; iy < 20; iy += 3) p.map->set(13, iy, iz, Cell::kOccupied);
+  InitContext ctx;
+  ctx.rollouts = K;
+  ctx.horizon = T;
+  ctx.dt = 0.02;
+  ctx.map = p.map.get();
+  p.dyn = make<Dynamics>("quadrotor", PluginKind::kDynamics, {}, ctx, "dynamics");
+  ctx.dynamics = p.dyn.get();
+  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler,
+                            {{"sigma", std::vector<double>{std::sqrt(2.5), std::sqrt(5e-3), std::sqrt(5e-3),
+                                                           std::sqrt(5e-3)}}},
+                            ctx, "sampler");
+  p.smoother = make<Smoother>("savitzky_golay", PluginKind::kSmoother,
+                              {{"window", std::int64_t(T >= 51 ? 51 : (T % 2 ? T : T - 1))},
+                               {"order", std::int64_t(3)},
+                               {"mode", sg_mode}},
+                              ctx, "smoother");
+  auto c = make<Cost>("quadrotor_navigation", PluginKind::kCost, {}, ctx, "costs.navigation");
+  p.costs.push_back({c, 1.0});
+  return p;
+}
+
+Reference goal_ref(double x, double y, double z) {
+  Reference r;
+  r.position = {x, y, z};
+  r.next_position = r.position;
+  r.yaw = 0.3;
+  r.max_speed = 1.5;
+  return r;
+}
+
+std::unique_ptr<Optimizer> create(const ControllerSettings& s, const Pipeline& p, Logger* log = nullptr) {
+  std::string err;
+  auto o = Optimizer::create(s, p.plugins(), &err, log);
+  EXPECT_NE(o, nullptr) << err;
+  return o;
+}
+
+double max_scaled_diff(const float* a, const float* b, int T, int nu, const std::vector<double>& sigma) {
+  double worst = 0;
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < nu; ++j)
+      worst = std::max(worst, std::abs(double(a[t * nu + j]) - double(b[t * nu + j])) / sigma[j]);
+  return worst;
+}
+
+// ---------------------------------------------------------------------------
+
+TEST(CudaBackend, WithoutDeviceCudaIsRefusedAndAutoFallsBack) {
+  Pipeline p = double_integrator(64, 20, false);
+  const bool have = device_problem().empty();
+  std::string err;
+  auto cuda = Optimizer::create(settings("cuda", 64, 20, 1.0), p.plugins(), &err);
+  CaptureLogger log;
+  auto aut = Optimizer::create(settings("auto", 64, 20, 1.0), p.plugins(), &err, &log);
+  ASSERT_NE(aut, nullptr) << err;
+  if (have) {
+    ASSERT_NE(cuda, nullptr) << err;
+    EXPECT_EQ(cuda->backend(), Backend::kCuda);
+    EXPECT_EQ(aut->backend(), Backend::kCuda);
+  } else {
+    EXPECT_EQ(cuda, nullptr);
+    EXPECT_NE(err.find("no CUDA device"), std::string::npos) << err;
+    EXPECT_EQ(aut->backend(), Backend::kCpu);
+    bool logged = false;
+    for (const auto& l : log.lines) logged |= l.find("backend auto") != std::string::npos;
+    EXPECT_TRUE(logged) << "auto fell back without a log line";
+  }
+}
+
+TEST(CudaBackend, OutOfDeviceMemoryNamesTheStageAndSizes) {
+  REQUIRE_DEVICE();
+  const int K = 300000000, T = 100;  // ~240 GB of controls alone
+  InitContext ctx;
+  ctx.rollouts = K;
+  ctx.horizon = T;
+  ctx.dt = 0.02;
+  Pipeline p;
+  p.dyn = make<Dynamics>("double_integrator", PluginKind::kDynamics, {}, ctx, "dynamics");
+  ctx.dynamics = p.dyn.get();
+  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler, {{"sigma", std::vector<double>{1.0, 1.0}}}, ctx,
+                            "sampler");
+  p.costs.push_back({make<Cost>("quadratic_goal", PluginKind::kCost, {{"q", std::vector<double>{1, 1, 1, 1}}},
+                                ctx, "costs.goal"),
+                     1.0});
+  std::string err;
+  auto o = Optimizer::create(settings("cuda", K, T, 1.0), p.plugins(), &err);
+  EXPECT_EQ(o, nullptr);
+  EXPECT_NE(err.find("cannot allocate"), std::string::npos) << err;
+  EXPECT_NE(err.find("K=300000000"), std::string::npos) << err;
+  EXPECT_NE(err.find("T=100"), std::string::npos) << err;
+  EXPECT_EQ(err.find('\n'), std::string::npos) << "one line: " << err;
+}
+
+// Sampler: the GPU half draws the same numbers as the CPU half.
+TEST(CudaBackend, SamplerParityDiagonalAndFullCovariance) {
+  REQUIRE_DEVICE();
+  const int K = 1000, S = 1024, T = 17, nu = 4;
+  for (int full = 0; full < 2; ++full) {
+    InitContext ctx;
+    ctx.rollouts = K;
+    ctx.horizon = T;
+    Params prm;
+    if (full)
+      prm["covariance"] = Matrix{{1.0, 0.3, 0, 0}, {0.3, 2.0, 0.1, 0}, {0, 0.1, 0.5, 0}, {0, 0, 0, 0.01}};
+    else
+      prm["sigma"] = std::vector<double>{1.0, 2.0, 0.1, 0.05};
+    prm["mean"] = std::vector<double>{0.1, 0, -0.2, 0};
+    auto s = make<Sampler>("gaussian", PluginKind::kSampler, prm, ctx, "sampler");
+    ASSERT_TRUE(s && s->cuda());
+    s->set_scale(3.0);
+    std::vector<float> cpu(size_t(T) * nu * S, 0.f), gpu(cpu.size(), -7.f);
+    s->sample(NoiseKey{99, 5, 0}, BatchView<float>{cpu.data(), T, nu, K, S});
+    IterationBlock it{};
+    it.seed = 99;
+    it.iteration = 5;
+    IterationBlock* d_it = nullptr;
+    float* d_eps = nullptr;
+    ASSERT_EQ(cudaMalloc(&d_it, sizeof it), cudaSuccess);
+    ASSERT_EQ(cudaMalloc(&d_eps, sizeof(float) * gpu.size()), cudaSuccess);
+    cudaMemcpy(d_it, &it, sizeof it, cudaMemcpyHostToDevice);
+    cudaMemcpy(d_eps, gpu.data(), sizeof(float) * gpu.size(), cudaMemcpyHostToDevice);
+    DeviceBatch b;
+    b.rollouts = K;
+    b.stride = S;
+    b.horizon = T;
+    b.nu = nu;
+    b.iter = d_it;
+    std::string err;
+    ASSERT_TRUE(s->cuda()->prepare(b, &err)) << err;
+    s->cuda()->enqueue_sample(b, d_eps, nullptr);
+    ASSERT_EQ(cudaDeviceSynchronize(), cudaSuccess);
+    cudaMemcpy(gpu.data(), d_eps, sizeof(float) * gpu.size(), cudaMemcpyDeviceToHost);
+    cudaFree(d_it);
+    cudaFree(d_eps);
+    double worst = 0;
+    long exact = 0, n = 0;
+    for (int t = 0; t < T; ++t)
+      for (int j = 0; j < nu; ++j)
+        for (int k = 0; k < K; ++k) {
+          const float a = cpu[(size_t(t) * nu + j) * S + k], g = gpu[(size_t(t) * nu + j) * S + k];
+          worst = std::max(worst, double(std::abs(a - g)) / (1.0 + std::abs(a)));
+          exact += a == g;
+          ++n;
+        }
+    EXPECT_LT(worst, 1e-6) << (full ? "full" : "diagonal");
+    std::printf("[ sampler  ] %s covariance: %ld of %ld normals bit-identical, worst rel diff %.3g\n",
+                full ? "full" : "diagonal", exact, n, worst);
+  }
+}
+
+// Dynamics: the GPU rollout of the same controls matches the CPU step.
+TEST(CudaBackend, DynamicsParityQuadrotorAndDoubleIntegrator) {
+  REQUIRE_DEVICE();
+  for (const std::string name : {"quadrotor", "double_integrator"}) {
+    const int K = 777, S = 800, T = 150;
+    InitContext ctx;
+    ctx.rollouts = K;
+    ctx.horizon = T;
+    ctx.dt = 0.02;
+    auto d = make<Dynamics>(name, PluginKind::kDynamics, {}, ctx, "dynamics");
+    ASSERT_TRUE(d && d->cuda());
+    const int nx = d->nx(), nu = d->nu();
+    std::mt19937 rng(3);
+    std::normal_distribution<float> n01(0.f, 1.f);
+    std::vector<float> u0(nu);
+    d->nominal_control(u0.data());
+    std::vector<float> v(size_t(T) * nu * S);
+    for (int t = 0; t < T; ++t)
+      for (int j = 0; j < nu; ++j)
+        for (int k = 0; k < S; ++k)
+          v[(size_t(t) * nu + j) * S + k] = u0[j] + (j == 0 ? 1.0f : 0.02f) * n01(rng);
+    std::vector<float> vc = v;
+    d->project_controls(BatchView<float>{vc.data(), T, nu, K, S});
+    IterationBlock it{};
+    for (int i = 0; i < nx; ++i) it.x0[i] = 0.1f * (i + 1);
+    // CPU rollout
+    std::vector<float> xc(size_t(T + 1) * nx * S, 0.f);
+    for (int i = 0; i < nx; ++i)
+      for (int k = 0; k < K; ++k) xc[size_t(i) * S + k] = it.x0[i];
+    for (int t = 0; t < T; ++t)
+      d->step(BatchView<const float>{xc.data() + size_t(t) * nx * S, 1, nx, K, S},
+              BatchView<const float>{vc.data() + size_t(t) * nu * S, 1, nu, K, S}, 0.02f,
+              BatchView<float>{xc.data() + size_t(t + 1) * nx * S, 1, nx, K, S});
+    // GPU: clamp then rollout
+    IterationBlock* d_it;
+    float *d_v, *d_x;
+    ASSERT_EQ(cudaMalloc(&d_it, sizeof it), cudaSuccess);
+    ASSERT_EQ(cudaMalloc(&d_v, sizeof(float) * v.size()), cudaSuccess);
+    ASSERT_EQ(cudaMalloc(&d_x, sizeof(float) * xc.size()), cudaSuccess);
+    cudaMemcpy(d_it, &it, sizeof it, cudaMemcpyHostToDevice);
+    cudaMemcpy(d_v, v.data(), sizeof(float) * v.size(), cudaMemcpyHostToDevice);
+    cudaMemset(d_x, 0xff, sizeof(float) * xc.size());  // poison: NaN everywhere
+    DeviceBatch b;
+    b.rollouts = K;
+    b.stride = S;
+    b.horizon = T;
+    b.dt = 0.02f;
+    b.nx = nx;
+    b.nu = nu;
+    b.iter = d_it;
+    std::string err;
+    ASSERT_TRUE(d->cuda()->prepare(b, &err)) << err;
+    d->cuda()->enqueue_clamp(b, d_v, nullptr);
+    d->cuda()->enqueue_rollout(b, d_v, d_x, nullptr);
+    ASSERT_EQ(cudaDeviceSynchronize(), cudaSuccess);
+    std::vector<float> vg(v.size()), xg(xc.size());
+    cudaMemcpy(vg.data(), d_v, sizeof(float) * v.size(), cudaMemcpyDeviceToHost);
+    cudaMemcpy(xg.data(), d_x, sizeof(float) * xc.size(), cudaMemcpyDeviceToHost);
+    cudaFree(d_it);
+    cudaFree(d_v);
+    cudaFree(d_x);
+    double wv = 0, wx = 0;
+    for (int t = 0; t < T; ++t)
+      for (int j = 0; j < nu; ++j)
+        for (int k = 0; k < K; ++k) {
+          const size_t i = (size_t(t) * nu + j) * S + k;
+          wv = std::max(wv, double(std::abs(vg[i] - vc[i])) / (1e-3 + std::abs(vc[i])));
+        }
+    for (int t = 0; t <= T; ++t)
+      for (int i = 0; i < nx; ++i)
+        for (int k = 0; k < K; ++k) {
+          const size_t e = (size_t(t) * nx + i) * S + k;
+          ASSERT_TRUE(std::isfinite(xg[e])) << name << " t=" << t << " i=" << i << " k=" << k;
+          wx = std::max(wx, double(std::abs(xg[e] - xc[e])) / (1.0 + std::abs(xc[e])));
+        }
+    EXPECT_LT(wv, 1e-6) << name << ": projection";
+    EXPECT_LT(wx, 2e-4) << name << ": states after " << T << " steps";
+    std::printf("[ dynamics ] %s: projection worst rel %.3g, states worst rel %.3g over %d steps\n", name.c_str(),
+                wv, wx, T);
+  }
+}
+
+// Full iteration, double integrator (no transcendental functions: the two
+// backends compute the same floats up to reduction order), several sizes
+// that are not multiples of the block sizes (32 lanes, 128/256 threads).
+TEST(CudaBackend, IterationParityDoubleIntegratorAtOddSizes) {
+  REQUIRE_DEVICE();
+  const std::vector<std::pair<int, int>> sizes = {{1, 1}, {31, 5}, {33, 60}, {257, 7}, {1000, 50}, {2700, 150}};
+  for (auto [K, T] : sizes) {
+    Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
+    auto cpu = create(settings("cpu", K, T, 1.0), pc);
+    auto gpu = create(settings("cuda", K, T, 1.0), pg);
+    ASSERT_TRUE(cpu && gpu);
+    ASSERT_EQ(gpu->backend(), Backend::kCuda);
+    const Reference ref = goal_ref(2.0, -1.0, 0.0);
+    cpu->set_reference(ref);
+    gpu->set_reference(ref);
+    const float x0[4] = {0.f, 0.f, 0.3f, -0.2f};
+    const float* uc = cpu->iterate(x0);
+    const float* ug = gpu->iterate(x0);
+    EXPECT_NEAR(uc[0], ug[0], 1e-3 * 1.0) << "K=" << K << " T=" << T;
+    const std::vector<double> sc = cpu->costs(), sg = gpu->costs();
+    double worst_s = 0;
+    for (int k = 0; k < K; ++k) worst_s = std::max(worst_s, std::abs(sc[k] - sg[k]) / (1.0 + std::abs(sc[k])));
+    EXPECT_LT(worst_s, 1e-6) << "K=" << K << " T=" << T;
+    const std::vector<double> wc = cpu->weights(), wg = gpu->weights();
+    double worst_w = 0;
+    for (int k = 0; k < K; ++k) worst_w = std::max(worst_w, std::abs(wc[k] - wg[k]));
+    EXPECT_LT(worst_w, 1e-6) << "K=" << K << " T=" << T;
+    const double du = max_scaled_diff(cpu->nominal_controls(), gpu->nominal_controls(), T, 2, {1.0, 0.5});
+    EXPECT_LT(du, 1e-3) << "K=" << K << " T=" << T;
+    EXPECT_NEAR(cpu->diagnostics().effective_sample_size, gpu->diagnostics().effective_sample_size,
+                1e-6 * cpu->diagnostics().effective_sample_size);
+    std::printf("[ parity   ] double integrator K=%d T=%d: |dS|/S %.3g, |dw| %.3g, |du|/sigma %.3g\n", K, T,
+                worst_s, worst_w, du);
+  }
+}
+
+// Full iteration, the paper's quadrotor problem with the voxel map and SG
+// smoothing (both edge modes). lambda is raised so that the ulp-level
+// differences of sin/cos between Eigen (CPU) and the device (~1e-6 of S)
+// stay far below lambda; with the paper's lambda = 0.02 the weights
+// collapse onto one rollout and parity is then about picking the same one.
+TEST(CudaBackend, IterationParityQuadrotorNavigation) {
+  REQUIRE_DEVICE();
+  for (const std::string mode : {"mirror", "history"}) {
+    const int K = 2700, T = 150;
+    Pipeline pc = quadrotor(K, T, mode), pg = quadrotor(K, T, mode);
+    auto cpu = create(settings("cpu", K, T, 1000.0), pc);
+    auto gpu = create(settings("cuda", K, T, 1000.0), pg);
+    ASSERT_TRUE(cpu && gpu);
+    const Reference ref = goal_ref(8.0, 2.0, 3.0);
+    cpu->set_reference(ref);
+    gpu->set_reference(ref);
+    float x0[12] = {0, 0, 2.0f, 0, 0, 0.1f, 0.5f, 0, 0, 0, 0, 0};
+    const std::vector<double> sigma = {std::sqrt(2.5), std::sqrt(5e-3), std::sqrt(5e-3), std::sqrt(5e-3)};
+    for (int step = 0; step < 3; ++step) {  // three cycles, so the history mode sees a history
+      cpu->iterate(x0);
+      gpu->iterate(x0);
+      const std::vector<double> sc = cpu->costs(), sg = gpu->costs();
+      double worst_s = 0;
+      int collide_c = 0, collide_g = 0;
+      for (int k = 0; k < K; ++k) {
+        worst_s = std::max(worst_s, std::abs(sc[k] - sg[k]) / (1.0 + std::abs(sc[k])));
+        collide_c += sc[k] >= 1e8;
+        collide_g += sg[k] >= 1e8;
+      }
+      const double du = max_scaled_diff(cpu->nominal_controls(), gpu->nominal_controls(), T, 4, sigma);
+      std::printf("[ parity   ] quadrotor %s step %d: |dS|/S %.3g, |du|/sigma %.3g, colliding %d/%d\n",
+                  mode.c_str(), step, worst_s, du, collide_c, collide_g);
+      EXPECT_LT(worst_s, 1e-4) << mode << " step " << step;
+      EXPECT_LE(std::abs(collide_c - collide_g), K / 200) << mode << " step " << step;
+      EXPECT_LT(du, 1e-3) << mode << " step " << step;
+      cpu->shift();
+      gpu->shift();
+      x0[0] += 0.01f;
+    }
+  }
+}
+
+TEST(CudaBackend, GraphReplayMatchesUngraphedPath) {
+  REQUIRE_DEVICE();
+  const int K = 1000, T = 120;
+  Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
+  auto graphed = create(settings("cuda", K, T, 0.02), pa);
+  setenv("MPPI_CUDA_NO_GRAPH", "1", 1);
+  auto plain = create(settings("cuda", K, T, 0.02), pb);
+  unsetenv("MPPI_CUDA_NO_GRAPH");
+  ASSERT_TRUE(graphed && plain);
+  const Reference ref = goal_ref(5.0, 0.0, 2.0);
+  graphed->set_reference(ref);
+  plain->set_reference(ref);
+  float x0[12] = {0, 0, 1.5f, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  for (int step = 0; step < 6; ++step) {
+    const float* a = graphed->iterate(x0);
+    const float* b = plain->iterate(x0);
+    for (int j = 0; j < 4; ++j) ASSERT_EQ(a[j], b[j]) << "step " << step;
+    const float* ua = graphed->nominal_controls();
+    const float* ub = plain->nominal_controls();
+    for (int i = 0; i < T * 4; ++i) ASSERT_EQ(ua[i], ub[i]) << "step " << step << " element " << i;
+    EXPECT_EQ(graphed->diagnostics().min_cost, plain->diagnostics().min_cost);
+    graphed->shift();
+    plain->shift();
+    x0[0] += 0.02f;
+  }
+}
+
+// The map lives on the device; a change made between two iterations must be
+// seen by the second one (only the changed cells are uploaded).
+TEST(CudaBackend, MapUpdateIsSeenByTheNextIteration) {
+  REQUIRE_DEVICE();
+  const int K = 512, T = 40;
+  Pipeline p = quadrotor(K, T, "mirror");
+  auto gpu = create(settings("cuda", K, T, 0.02), p);
+  ASSERT_TRUE(gpu);
+  gpu->set_reference(goal_ref(3.0, 0.0, 2.0));
+  const float x0[12] = {0.2f, 0.3f, 2.1f, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  gpu->iterate(x0);
+  EXPECT_LT(gpu->diagnostics().min_cost, 1e8) << "free start cell";
+  int ix, iy, iz;
+  ASSERT_TRUE(p.map->world_to_index(0.2, 0.3, 2.1, &ix, &iy, &iz));
+  p.map->set(ix, iy, iz, Cell::kOccupied);  // every rollout starts inside it now
+  gpu->map_changed();
+  gpu->iterate(x0);
+  EXPECT_GE(gpu->diagnostics().min_cost, 1e8) << "the occupied cell was not seen";
+  p.map->set(ix, iy, iz, Cell::kFree);
+  gpu->map_changed();
+  gpu->iterate(x0);
+  EXPECT_LT(gpu->diagnostics().min_cost, 1e8) << "the freed cell was not seen";
+}
+
+// A short closed loop (2 s at 50 Hz) on both backends with the same plant:
+// the trajectories stay within a centimetre.
+TEST(CudaBackend, ClosedLoopStaysWithinCentimetres) {
+  REQUIRE_DEVICE();
+  const int K = 1024, T = 50;
+  Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
+  auto cpu = create(settings("cpu", K, T, 1.0), pc);
+  auto gpu = create(settings("cuda", K, T, 1.0), pg);
+  ASSERT_TRUE(cpu && gpu);
+  const Reference ref = goal_ref(1.5, 1.0, 0.0);
+  cpu->set_reference(ref);
+  gpu->set_reference(ref);
+  float xc[4] = {0, 0, 0, 0}, xg[4] = {0, 0, 0, 0};
+  double worst = 0;
+  for (int step = 0; step < 100; ++step) {
+    const float* uc = cpu->iterate(xc);
+    const float* ug = gpu->iterate(xg);
+    float nc[4], ng[4];
+    pc.dyn->step({xc, 1, 4, 1, 1}, {uc, 1, 2, 1, 1}, 0.02f, {nc, 1, 4, 1, 1});
+    pg.dyn->step({xg, 1, 4, 1, 1}, {ug, 1, 2, 1, 1}, 0.02f, {ng, 1, 4, 1, 1});
+    cpu->shift();
+    gpu->shift();
+    std::copy(nc, nc + 4, xc);
+    std::copy(ng, ng + 4, xg);
+    worst = std::max(worst, std::hypot(double(xc[0] - xg[0]), double(xc[1] - xg[1])));
+  }
+  std::printf("[ closed   ] 100 steps: final cpu (%.3f, %.3f) gpu (%.3f, %.3f), worst gap %.3g m\n", xc[0], xc[1],
+              xg[0], xg[1], worst);
+  EXPECT_LT(worst, 0.01);
+  EXPECT_LT(std::hypot(xc[0] - 1.5, xc[1] - 1.0), 0.5) << "the loop should approach the goal";
+}
+
+}  // namespace
