@@ -492,17 +492,18 @@ TEST(SimulatorOutput, TimeoutFinishesWithMetrics) {
 /// to show the simulated vehicle, its sensors and its estimator fly together.
 struct PointController {
   Params<double> P;  // nominal model
-  double kp = 3.0, kd = 3.0, ki = 0.5, kR = 120.0, kw = 18.0;
+  double kp = 3.0, kd = 3.0, ki = 0.5, kR = 120.0, kw = 18.0, vmax = 1.5;
   double integ[3] = {0, 0, 0};
   void command(const float* x, const double* goal, double yaw, double dt, float* u) {
-    double a[3];
+    double a[3], vd[3];
+    for (int i = 0; i < 3; ++i) vd[i] = kp / kd * (goal[i] - x[i]);
+    const double vn = std::sqrt(vd[0] * vd[0] + vd[1] * vd[1] + vd[2] * vd[2]);
+    for (double& v : vd) if (vn > vmax) v *= vmax / vn;
     for (int i = 0; i < 3; ++i) {
-      const double e = goal[i] - x[i];
-      integ[i] += e * dt;
-      a[i] = kp * e - kd * x[6 + i] + ki * integ[i];
+      integ[i] += (goal[i] - x[i]) * dt;
+      integ[i] = std::max(-2.0, std::min(2.0, integ[i]));
+      a[i] = kd * (vd[i] - x[6 + i]) + ki * integ[i];
     }
-    const double n = std::hypot(a[0], a[1]);
-    if (n > 4.0) { a[0] *= 4.0 / n; a[1] *= 4.0 / n; }  // keep the tilt moderate
     a[2] += P.gravity;
     double R[9];
     quad::rotation_zxy<double>(x[3], x[4], x[5], R);
@@ -581,6 +582,58 @@ TEST(SimulatorClosedLoop, FliesToAPointWithWindNoiseAndModelError) {
   }
 }
 
+TEST(SimulatorClosedLoop, GentleLandingIsNotACollisionACrashIs) {
+  Rig g;
+  g.pole.cx = 100;
+  g.mission.goals = {{2, 0, 1.5}};
+  g.mission.land = true;
+  g.init(4);
+  mppi::MissionTracker tracker(g.mission);
+  PointController pc;
+  pc.vmax = 0.8;
+  float u[4];
+  double t = 0;
+  std::string why;
+  bool saw_landing = false;
+  for (int i = 0; i < 1500 && !g.sim.finished(&why); ++i) {
+    g.sim.advance_to(t);
+    auto s = g.sim.latest_state();
+    const double pos[3] = {s.x[0], s.x[1], s.x[2]};
+    const auto& ref = tracker.update(pos);
+    saw_landing = saw_landing || ref.landing;
+    pc.command(s.x, ref.position.data(), ref.yaw, 0.02, u);
+    mppi::CommandOut c;
+    c.time = s.time;
+    c.computation_time = 0.01;
+    c.u = u;
+    g.sim.send_command(c);
+    mppi::IterationReport r;
+    r.reference = &ref;
+    g.sim.report(r);
+    t += 0.02;
+  }
+  EXPECT_TRUE(saw_landing);
+  EXPECT_EQ(why, "mission complete");
+  EXPECT_EQ(g.sim.collisions(), 0);
+  EXPECT_LT(g.sim.plant().x()[quad::kZ], 0.2);
+  EXPECT_GT(t, 2.0) << "1 m across and 1.5 m down at <= 0.8 m/s take a while";
+
+  // The same descent dropped at 3 m/s onto the ground is a crash.
+  Rig h;
+  h.quiet();
+  h.pole.cx = 100;
+  h.mission.goals = {{0, 0, 1.5}};  // reached at the start: the landing leg
+  h.mission.land = true;
+  h.init();
+  h.sim.mutable_plant().mutable_x()[quad::kVz] = -3.0;
+  const float off[4] = {0, 0, 0, 0};
+  t = 0;
+  why.clear();
+  for (int i = 0; i < 100 && !h.sim.finished(&why); ++i) h.cycle(t += 0.02, off);
+  EXPECT_EQ(why, "collision");
+  EXPECT_EQ(h.sim.collisions(), 1);
+}
+
 // ---- a complete run folder for scripts/plot_run.py -------------------------------
 
 /// Three poles and a horizontal bar above the ground z = 0.
@@ -657,7 +710,7 @@ TEST(SimulatorOutput, WritesPlotFixture) {
   double t = 0;
   int snap = 0;
   std::string why;
-  for (int i = 0; i < 1500 && !g.sim.finished(&why); ++i) {
+  for (int i = 0; i < 2500 && !g.sim.finished(&why); ++i) {
     g.sim.advance_to(t);
     auto s = g.sim.latest_state();
     const double pos[3] = {s.x[0], s.x[1], s.x[2]};
@@ -681,7 +734,7 @@ TEST(SimulatorOutput, WritesPlotFixture) {
     r.iteration_ms = 2.0;
     r.reference = &ref;
     g.sim.report(r);
-    if (i % 100 == 0) {
+    if (i % 250 == 0) {
       char name[64];
       std::snprintf(name, sizeof name, "/maps/map_%04d.grid", snap++);
       ASSERT_TRUE(seen.save(dir + name, &err)) << err;
@@ -699,7 +752,7 @@ TEST(SimulatorOutput, WritesPlotFixture) {
     first = false;
   }
   js << "\n  },\n  \"config\": {\"mission\": {\"start_position\": [0, 0, 1.5], \"goals\": [[6, 4, 1.5], "
-        "[14, 2, 2.5]], \"max_speed\": 1.5}, \"run\": {\"map_snapshot_period\": 2.0}}\n}\n";
+        "[14, 2, 2.5]], \"max_speed\": 1.5}, \"run\": {\"map_snapshot_period\": 5.0}}\n}\n";
 }
 
 }  // namespace

@@ -96,7 +96,7 @@ void Simulator::on_declare_parameters(ParameterDeclarer& p) {
   p.add("ground_height", &ground_height_, 0.0).unit("m").describe("z of the ground plane");
   p.add("rest_height", &rest_height_, 0.05).at_least(0.0).unit("m")
       .describe("height of the centre above the ground when standing on it (landing gear)");
-  p.add("touchdown_speed", &touchdown_speed_, 1.0).positive().unit("m/s")
+  p.add("touchdown_speed", &touchdown_speed_, 2.0).positive().unit("m/s")
       .describe("a touchdown in the landing leg faster than this is a collision");
   p.add("collision_merge_time", &merge_time_, 0.1).at_least(0.0).unit("s")
       .describe("contacts closer in time than this count as one collision (BOARR: 0.1 s)");
@@ -133,6 +133,8 @@ void Simulator::on_init(const InitContext& ctx) {
   world_ = ctx.world;
   mission_ = ctx.mission ? *ctx.mission : MissionSpec{};
   seed_ = ctx.seed;
+  use_truth_ = estimator_mode_ == "truth";
+  fixed_delay_ = delay_mode_ == "fixed";
 
   // The dynamics must turn its commands into four rotor speeds and odometry into states.
   {
@@ -286,7 +288,7 @@ void Simulator::physics_step() {
   plant_.step(dt, w_cmd_.data(), wind_f_.data());
   ++steps_;
   t_ = static_cast<double>(steps_) * dt;
-  if (estimator_mode_ != "truth") estimator_.step(t_, dt, plant_);
+  if (!use_truth_) estimator_.step(t_, dt, plant_);
 
   if (done_) return;  // metrics are frozen at the end of the trial
   const double* x = plant_.x();
@@ -308,7 +310,7 @@ void Simulator::physics_step() {
     wind_sq_[i] += wind_f_[static_cast<std::size_t>(i)] * wind_f_[static_cast<std::size_t>(i)];
   }
   ++wind_n_;
-  if (estimator_mode_ != "truth") {
+  if (!use_truth_) {
     const auto& e = estimator_.estimate();
     const double ex = e.position[0] - p[0], ey = e.position[1] - p[1], ez = e.position[2] - p[2];
     est_err_sq_ += ex * ex + ey * ey + ez * ez;
@@ -363,7 +365,7 @@ void Simulator::update_outputs() {
         R[c] * x[quad::kVx] + R[3 + c] * x[quad::kVy] + R[6 + c] * x[quad::kVz];
   odom_.angular_velocity = {x[quad::kP], x[quad::kQ], x[quad::kR]};
   if (!dyn_->state_from_odometry(odom_, x_true_.data(), &conv_error_)) ++rejected_states_;
-  if (estimator_mode_ == "truth") {
+  if (use_truth_) {
     std::copy(x_true_.begin(), x_true_.end(), x_est_.begin());
     have_est_ = true;
     return;
@@ -413,7 +415,7 @@ void Simulator::send_command(const CommandOut& cmd) {
     ++rejected_commands_;  // NaN or unusable: the previous command stays applied
     return;
   }
-  double delay = delay_mode_ == "fixed" ? delay_ : cmd.computation_time;
+  double delay = fixed_delay_ ? delay_ : cmd.computation_time;
   if (!(delay >= 0.0) || !std::isfinite(delay)) delay = 0.0;
   Pending pc;
   pc.time = cmd.time + delay;

@@ -104,9 +104,11 @@ class Simulator : public Transport {
   EstimatorParams est_params_;
   std::string estimator_mode_ = "filter";
   std::string delay_mode_ = "measured";
+  bool use_truth_ = false;   ///< estimator_mode_ == "truth" (cached for the physics loop)
+  bool fixed_delay_ = false; ///< delay_mode_ == "fixed"
   double delay_ = 0.0;
   double radius_ = 0.27, ground_height_ = 0.0, rest_height_ = 0.05;
-  double touchdown_speed_ = 1.0, merge_time_ = 0.1;
+  double touchdown_speed_ = 2.0, merge_time_ = 0.1;
   bool end_on_collision_ = true;
   bool write_trajectory_ = true;
   int flush_every_ = 250;
