@@ -81,7 +81,7 @@ def mission_of(summary):
         m = root.get("mission") if isinstance(root, dict) else None
         if isinstance(m, dict) and "goals" in m:
             goals = [list(map(float, g)) for g in m.get("goals", [])]
-            start = m.get("start_position")
+            start = m.get("start_position", m.get("start"))
             return (list(map(float, start)) if start else None), goals
     return None, []
 
