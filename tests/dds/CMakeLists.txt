@@ -21,3 +21,6 @@ if(CycloneDDS_FOUND)
 else()
   message(STATUS "mppi: Cyclone DDS interop test skipped (cyclonedds-dev not found)")
 endif()
+
+mppi_add_test(test_dds_security SOURCES test_dds_security.cpp LIBRARIES mppi_dds_node LABELS dds)
+add_dependencies(test_dds_security mppi_transport_dds)

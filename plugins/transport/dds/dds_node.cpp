@@ -61,7 +61,7 @@ bool file_ok(const std::string& what, const std::string& path, std::string* erro
 }
 
 std::string file_uri(const std::string& path) {
-  return "file:" + std::filesystem::absolute(path).string();
+  return "file://" + std::filesystem::absolute(path).string();
 }
 
 Locator_t udp_locator(const std::string& address, std::uint32_t port) {
