@@ -286,13 +286,8 @@ TEST(QuadCost, VectorisedPathMatchesScalarReference) {
         const int c = static_cast<int>(f.grid.at_point(xs[0], xs[1], xs[2]));
         const float ref = mppi::quad::nav_state_cost(f.cost.nav_params(), xs, c);
         const float got = out[static_cast<size_t>(t) * stride + l];
-        // cos() may differ in the last bit between Eigen and libm: allow a
-        // flipped attitude flag only right at the threshold.
-        if (std::fabs(got - ref) > 1e-4f * (1 + std::fabs(ref))) {
-          const bool near_threshold = std::fabs(std::fabs(std::cos(xs[3])) - 0.1f) < 1e-5f ||
-                                      std::fabs(std::fabs(std::cos(xs[4])) - 0.1f) < 1e-5f;
-          EXPECT_TRUE(near_threshold) << "t " << t << " lane " << l << " got " << got << " ref " << ref;
-        }
+        // Same formula, same order: the vectorised path is exact.
+        EXPECT_EQ(got, ref) << "t " << t << " lane " << l;
         collided += ref >= 1e8f;
         limited += std::fmod(ref, 1e8f) >= 1e5f;
       }
@@ -328,4 +323,18 @@ TEST(QuadCost, RejectsAModelThatIsNotTheQuadrotor) {
   d2.find("ceiling")->assign(mppi::ParamValue(-1.0));
   EXPECT_FALSE(c2.init(mppi::InitContext{}, &err));
   EXPECT_NE(err.find("ceiling"), std::string::npos) << err;
+}
+
+TEST(QuadCost, CosThresholdWithoutCosine) {
+  const float th = static_cast<float>(std::acos(0.1));
+  int checked = 0;
+  for (double a = -20.0; a < 20.0; a += 0.000913) {
+    const float x = static_cast<float>(a);
+    const double c = std::fabs(std::cos(static_cast<double>(x)));
+    if (std::fabs(c - 0.1) < 1e-5) continue;  // too close to call in float
+    EXPECT_EQ(mppi::quad::cos_abs_below(x, th), c < 0.1) << x;
+    ++checked;
+  }
+  EXPECT_GT(checked, 40000);
+  EXPECT_FALSE(mppi::quad::cos_abs_below(std::nanf(""), th));
 }

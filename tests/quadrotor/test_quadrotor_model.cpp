@@ -235,3 +235,21 @@ TEST(QuadModel, Rk4MatchesFreeFallExactly) {
   EXPECT_NEAR(x[2], 10 - 0.5 * 9.81 * 1.0, 1e-9);
   EXPECT_NEAR(x[8], -9.81, 1e-9);
 }
+
+TEST(QuadModel, FastSinCosIsAccurate) {
+  float worst = 0.f;
+  for (double a = -200.0; a < 200.0; a += 0.00377) {
+    const float x = static_cast<float>(a);
+    float s, c;
+    q::fast_sincosf(x, &s, &c);
+    worst = std::max(worst, static_cast<float>(std::fabs(s - std::sin(static_cast<double>(x)))));
+    worst = std::max(worst, static_cast<float>(std::fabs(c - std::cos(static_cast<double>(x)))));
+  }
+  EXPECT_LT(worst, 2.5e-7f);
+  float s, c;
+  q::fast_sincosf(std::nanf(""), &s, &c);
+  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
+  q::fast_sincosf(1e30f, &s, &c);  // huge: bounded, no UB
+  EXPECT_LE(std::fabs(s), 1.01f);
+  EXPECT_LE(std::fabs(c), 1.01f);
+}

@@ -28,11 +28,25 @@ struct NavCostParams {
   float ceiling = 8.5f;
   float v_max_sq = 1.5f * 1.5f;
   float min_cos = 0.1f;
+  float acos_min_cos = 1.47062890563f;  ///< acos(min_cos), set with min_cos
   /// Per cell value c in {-1, 0, 1} (index c + 1): does it count as a
   /// collision (0/1), and what extra penalty it adds.
   float cell_collides[3] = {0.f, 0.f, 1.f};
   float cell_penalty[3] = {0.f, 0.f, 0.f};
 };
+
+/// |cos a| < cos(acos_threshold), evaluated without a cosine: reduce a to
+/// [-pi/2, pi/2] (Cody-Waite, rounding by the 1.5 * 2^23 trick; needs strict
+/// float semantics) and compare |a'| with acos_threshold. NaN gives false.
+MPPI_HD bool cos_abs_below(float a, float acos_threshold) {
+  const float kRound = 12582912.0f;
+  float y = a * 0.318309886183790672f;  // 1/pi
+  y = y > 4.0e6f ? 4.0e6f : (y < -4.0e6f ? -4.0e6f : y);
+  const float j = (y + kRound) - kRound;
+  float u = a - j * 3.140625f;
+  u = u - j * 9.67653589793e-4f;
+  return std::fabs(u) > acos_threshold;
+}
 
 /// Goal term (x - x_des)' Q (x - x_des) with the yaw error wrapped.
 MPPI_HD float nav_goal_term(const NavCostParams& P, const float* x) {
@@ -54,8 +68,8 @@ MPPI_HD float nav_state_cost(const NavCostParams& P, const float* x, int cell) {
     return P.w_collision + P.w_limits;
   const float z = x[kZ];
   const float v2 = x[kVx] * x[kVx] + x[kVy] * x[kVy] + x[kVz] * x[kVz];
-  const bool c2 = v2 > P.v_max_sq || std::fabs(std::cos(x[kPhi])) < P.min_cos ||
-                  std::fabs(std::cos(x[kTheta])) < P.min_cos || z > P.ceiling;
+  const bool c2 = v2 > P.v_max_sq || cos_abs_below(x[kPhi], P.acos_min_cos) ||
+                  cos_abs_below(x[kTheta], P.acos_min_cos) || z > P.ceiling;
   const int ci = cell < -1 ? 0 : (cell > 1 ? 2 : cell + 1);
   const float c1 = (z < P.ground_height) ? 1.f : P.cell_collides[ci];
   // Summation order matches the vectorised CPU path.

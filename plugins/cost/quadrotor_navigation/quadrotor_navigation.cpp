@@ -1,12 +1,12 @@
 // The `quadrotor_navigation` cost plugin (see quadrotor_navigation.hpp).
 //
 // Hot path layout: per step t and chunk of kChunk lanes,
-//  1. cos(phi), cos(theta) with Eigen array expressions (SIMD float cos);
-//  2. the goal term over the non-zero entries of Q, one vectorised loop each
+//  1. the goal term over the non-zero entries of Q, one vectorised loop each
 //     (the yaw error is wrapped with a floor written as truncation so that the
 //     loop stays vectorisable with SSE2);
-//  3. a vectorised loop for C2 and the ground part of C1;
-//  4. a scalar, branch-light loop for the voxel lookups (a gather).
+//  2. a vectorised loop for C2 (|cos a| < m tested as |a mod pi| > acos m, no
+//     cosine needed) and the ground part of C1;
+//  3. a scalar, branch-light loop for the voxel lookups (a gather).
 // Lane loops use std::min/max/copysign, never std::fmin/fmax (they block GCC's
 // vectoriser). Check with -fopt-info-vec-optimized.
 #include "quadrotor_navigation.hpp"
@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Core>
 
 #include "mppi/dynamics.hpp"
 
@@ -24,8 +23,16 @@ namespace plugins {
 namespace {
 constexpr float kPi = 3.14159265358979323846f;
 
-// acc[k] += q * (a[k] - des)^2 over n lanes.
-void add_sq(int n, float q, float des, const float* __restrict a, float* __restrict acc) {
+// acc[k] += q * (a[k] - des)^2 over n lanes (acc[k] = ... when first).
+void add_sq(int n, bool first, float q, float des, const float* __restrict a,
+            float* __restrict acc) {
+  if (first) {
+    for (int k = 0; k < n; ++k) {
+      const float d = a[k] - des;
+      acc[k] = 0.f + q * d * d;
+    }
+    return;
+  }
   for (int k = 0; k < n; ++k) {
     const float d = a[k] - des;
     acc[k] += q * d * d;
@@ -33,7 +40,9 @@ void add_sq(int n, float q, float des, const float* __restrict a, float* __restr
 }
 
 // Same with the difference wrapped to (-pi, pi] (same formula as quad::wrap_angle).
-void add_sq_wrapped(int n, float q, float des, const float* __restrict a, float* __restrict acc) {
+void add_sq_wrapped(int n, bool first, float q, float des, const float* __restrict a,
+                    float* __restrict acc) {
+  if (first) std::fill(acc, acc + n, 0.f);
   const float two_pi = 2.f * kPi;
   for (int k = 0; k < n; ++k) {
     const float d0 = a[k] - des;
@@ -48,19 +57,19 @@ void add_sq_wrapped(int n, float q, float des, const float* __restrict a, float*
 
 // part[k] = goal + w_limits * C2, ground[k] = (z < ground), bad[k] = non-finite goal.
 struct LimitConsts {
-  float v_max_sq, min_cos, ceiling, ground, w_limits, w_collision;
+  float v_max_sq, acos_min_cos, ceiling, ground, w_limits, w_collision;
 };
 void limits_lanes(int n, const LimitConsts c, const float* __restrict acc,
                   const float* __restrict z, const float* __restrict vx,
                   const float* __restrict vy, const float* __restrict vz,
-                  const float* __restrict cph, const float* __restrict cth,
+                  const float* __restrict phi, const float* __restrict theta,
                   float* __restrict part, float* __restrict ground, float* __restrict bad) {
   for (int k = 0; k < n; ++k) {
     const float v2 = vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k];
     // Flags as 0/1 floats combined with max: keeps the loop if-convertible.
     const float f_speed = v2 > c.v_max_sq ? 1.f : 0.f;
-    const float f_phi = std::fabs(cph[k]) < c.min_cos ? 1.f : 0.f;
-    const float f_theta = std::fabs(cth[k]) < c.min_cos ? 1.f : 0.f;
+    const float f_phi = quad::cos_abs_below(phi[k], c.acos_min_cos) ? 1.f : 0.f;
+    const float f_theta = quad::cos_abs_below(theta[k], c.acos_min_cos) ? 1.f : 0.f;
     const float f_ceil = z[k] > c.ceiling ? 1.f : 0.f;
     const float c2 = std::max(std::max(f_speed, f_phi), std::max(f_theta, f_ceil));
     const float g = acc[k];
@@ -69,6 +78,29 @@ void limits_lanes(int n, const LimitConsts c, const float* __restrict acc,
     part[k] = finite != 0.f ? ok : c.w_collision + c.w_limits;
     bad[k] = 1.f - finite;
     ground[k] = z[k] < c.ground ? 1.f : 0.f;
+  }
+}
+
+// Cell lookups of n points (same arithmetic as VoxelGrid::at_point, but the
+// bounds are checked in float before any int conversion, so infinite or huge
+// coordinates are simply outside). idx[k] = linear index, or -1 if outside.
+struct GridConsts {
+  float ox, oy, oz, irx, iry, irz, fnx, fny, fnz;
+  int nx, ny;
+};
+void grid_index_lanes(int n, const GridConsts g, float dx, float dy, float dz,
+                      const float* __restrict px, const float* __restrict py,
+                      const float* __restrict pz, int* __restrict idx) {
+  for (int k = 0; k < n; ++k) {
+    const float fx = (px[k] + dx - g.ox) * g.irx;
+    const float fy = (py[k] + dy - g.oy) * g.iry;
+    const float fz = (pz[k] + dz - g.oz) * g.irz;
+    const bool in = (fx >= 0.f) & (fy >= 0.f) & (fz >= 0.f) & (fx < g.fnx) & (fy < g.fny) &
+                    (fz < g.fnz);
+    const int ix = static_cast<int>(in ? fx : 0.f), iy = static_cast<int>(in ? fy : 0.f),
+              iz = static_cast<int>(in ? fz : 0.f);
+    const int li = (iz * g.ny + iy) * g.nx + ix;
+    idx[k] = in ? li : -1;
   }
 }
 
@@ -160,6 +192,7 @@ void QuadrotorNavigationCost::rebuild() {
   const double vmax = reference_.max_speed;
   nav_.v_max_sq = static_cast<float>(vmax * vmax);
   nav_.min_cos = static_cast<float>(min_cos_);
+  nav_.acos_min_cos = static_cast<float>(std::acos(min_cos_));
   const int u = cell_slot(Cell::kUnknown), f = cell_slot(Cell::kFree), o = cell_slot(Cell::kOccupied);
   nav_.cell_collides[f] = 0.f;
   nav_.cell_collides[o] = 1.f;
@@ -173,40 +206,13 @@ void QuadrotorNavigationCost::set_reference(const Reference& ref) {
   rebuild();  // fixed-size arrays only: no allocation
 }
 
-void QuadrotorNavigationCost::map_terms(float x, float y, float z, float* collides,
-                                        float* penalty) const {
-  // VoxelGrid::at_point casts to int before its upper bound check: keep
-  // infinite and huge coordinates away from it (they are outside any map).
-  const float lim = 1e7f;
-  if (!(std::fabs(x) < lim && std::fabs(y) < lim && std::fabs(z) < lim)) {
-    const int so = cell_slot(map_->outside());
-    *collides = nav_.cell_collides[so];
-    *penalty = nav_.cell_penalty[so];
-    return;
-  }
-  int s = cell_slot(map_->at_point(x, y, z));
-  float c = nav_.cell_collides[s], p = nav_.cell_penalty[s];
-  if (collision_radius_ > 0.0) {
-    const float r = static_cast<float>(collision_radius_);
-    const float off[6][3] = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
-    for (const auto& d : off) {
-      s = cell_slot(map_->at_point(x + d[0], y + d[1], z + d[2]));
-      c = std::max(c, nav_.cell_collides[s]);
-      p = std::max(p, nav_.cell_penalty[s]);
-    }
-  }
-  *collides = c;
-  *penalty = p;
-}
-
 void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
                                            const BatchView<const float>&, float* out,
                                            int stride) const {
-  using ArrMap = Eigen::Map<Eigen::ArrayXf>;
-  using CArrMap = Eigen::Map<const Eigen::ArrayXf>;
-  alignas(32) float cph[kChunk], cth[kChunk], acc[kChunk], part[kChunk], ground[kChunk],
-      bad[kChunk];
-  const LimitConsts lc{nav_.v_max_sq, nav_.min_cos, nav_.ceiling, nav_.ground_height,
+  alignas(32) float acc[kChunk], part[kChunk], ground[kChunk], bad[kChunk], col[kChunk],
+      pen[kChunk];
+  alignas(32) int idx[kChunk];
+  const LimitConsts lc{nav_.v_max_sq, nav_.acos_min_cos, nav_.ceiling, nav_.ground_height,
                        nav_.w_limits, nav_.w_collision};
   const float wc = nav_.w_collision;
   for (int t = 0; t < x.steps; ++t) {
@@ -214,18 +220,16 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
     for (int l0 = 0; l0 < x.lanes; l0 += kChunk) {
       const int n = std::min(kChunk, x.lanes - l0);
       auto X = [&](int i) { return x.at(t, i) + l0; };
-      ArrMap(cph, n) = CArrMap(X(quad::kPhi), n).cos();
-      ArrMap(cth, n) = CArrMap(X(quad::kTheta), n).cos();
-      std::fill(acc, acc + n, 0.f);
+      if (n_active_ == 0) std::fill(acc, acc + n, 0.f);
       for (int a = 0; a < n_active_; ++a) {
         const int i = active_[a];
         if (i == quad::kPsi)
-          add_sq_wrapped(n, nav_.q[i], nav_.x_des[i], X(i), acc);
+          add_sq_wrapped(n, a == 0, nav_.q[i], nav_.x_des[i], X(i), acc);
         else
-          add_sq(n, nav_.q[i], nav_.x_des[i], X(i), acc);
+          add_sq(n, a == 0, nav_.q[i], nav_.x_des[i], X(i), acc);
       }
-      limits_lanes(n, lc, acc, X(quad::kZ), X(quad::kVx), X(quad::kVy), X(quad::kVz), cph, cth,
-                   part, ground, bad);
+      limits_lanes(n, lc, acc, X(quad::kZ), X(quad::kVx), X(quad::kVy), X(quad::kVz),
+                   X(quad::kPhi), X(quad::kTheta), part, ground, bad);
       float* o = out_t + l0;
       if (!map_) {
         for (int k = 0; k < n; ++k) {
@@ -234,15 +238,43 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
         }
         continue;
       }
-      const float* px = X(quad::kX);
-      const float* py = X(quad::kY);
-      const float* pz = X(quad::kZ);
+      // Map terms: index computation vectorised, then the gather.
+      const GridGeometry& geo = map_->geometry();
+      GridConsts gc;
+      gc.ox = static_cast<float>(geo.origin[0]);
+      gc.oy = static_cast<float>(geo.origin[1]);
+      gc.oz = static_cast<float>(geo.origin[2]);
+      gc.irx = static_cast<float>(1.0 / geo.resolution[0]);
+      gc.iry = static_cast<float>(1.0 / geo.resolution[1]);
+      gc.irz = static_cast<float>(1.0 / geo.resolution[2]);
+      gc.fnx = static_cast<float>(geo.size[0]);
+      gc.fny = static_cast<float>(geo.size[1]);
+      gc.fnz = static_cast<float>(geo.size[2]);
+      gc.nx = geo.size[0];
+      gc.ny = geo.size[1];
+      const std::int8_t* cells = map_->data();
+      const int out_slot = cell_slot(map_->outside());
+      const float* tab_c = nav_.cell_collides;
+      const float* tab_p = nav_.cell_penalty;
+      const float r = static_cast<float>(collision_radius_);
+      const int n_pts = r > 0.f ? 7 : 1;
+      const float off[7][3] = {{0, 0, 0}, {r, 0, 0}, {-r, 0, 0}, {0, r, 0},
+                               {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
+      for (int s = 0; s < n_pts; ++s) {
+        grid_index_lanes(n, gc, off[s][0], off[s][1], off[s][2], X(quad::kX), X(quad::kY),
+                         X(quad::kZ), idx);
+        for (int k = 0; k < n; ++k) {
+          const int i = idx[k];
+          const int slot = i >= 0 ? cells[i] + 1 : out_slot;
+          const float c = tab_c[slot], p = tab_p[slot];
+          col[k] = s == 0 ? c : std::max(col[k], c);
+          pen[k] = s == 0 ? p : std::max(pen[k], p);
+        }
+      }
       for (int k = 0; k < n; ++k) {
-        float c, p;
-        map_terms(px[k], py[k], pz[k], &c, &p);
-        const float c1 = ground[k] != 0.f ? 1.f : c;
-        const float s = (part[k] + wc * c1) + p;
-        o[k] = bad[k] != 0.f ? part[k] : s;
+        const float c1 = std::max(ground[k], col[k]);
+        const float v = (part[k] + wc * c1) + pen[k];
+        o[k] = bad[k] != 0.f ? part[k] : v;
       }
     }
   }

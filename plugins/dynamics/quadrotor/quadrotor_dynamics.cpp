@@ -1,10 +1,11 @@
 // The `quadrotor` dynamics plugin (see quadrotor_dynamics.hpp).
 //
-// Vectorisation: step() works on chunks of kChunk lanes. The six sines and
-// cosines of a chunk are computed with Eigen array expressions (Eigen has
-// SIMD float sin/cos; GCC 12 leaves std::sin loops scalar without
-// -ffast-math), the rest of the derivative is one branch-free loop over lanes
-// that GCC vectorises (check with -fopt-info-vec-optimized on this file).
+// Vectorisation: step() works on chunks of kChunk lanes, one branch-free loop
+// over lanes that GCC vectorises (check with -fopt-info-vec-optimized on this
+// file). sin/cos come from quad::fast_sincosf (a polynomial written so that
+// the loop vectorises): GCC 12 leaves std::sin loops scalar without
+// -ffast-math, and Eigen's packet sin/cos was measured 4x slower here because
+// GCC does not inline its packet primitives.
 // Use std::min/std::max and std::copysign in lane loops: std::fmin/std::fmax
 // (IEEE NaN semantics) block GCC's vectoriser.
 #include "quadrotor_dynamics.hpp"
@@ -12,7 +13,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Core>
 
 namespace mppi {
 namespace plugins {
@@ -143,16 +143,14 @@ struct EulerConsts {
 
 // One explicit Euler step of n lanes. Every array is its own parameter so that
 // __restrict applies (GCC ignores it on block-scope pointers and then gives up
-// on the ~30 streams of the loop). sph..cps hold the precomputed sin/cos.
+// on the ~30 streams of the loop).
 __attribute__((noinline)) void euler_lanes(
     int n, const EulerConsts c, const float* __restrict px, const float* __restrict py,
     const float* __restrict pz, const float* __restrict pphi, const float* __restrict pth,
     const float* __restrict pps, const float* __restrict pvx, const float* __restrict pvy,
     const float* __restrict pvz, const float* __restrict pp, const float* __restrict pq,
     const float* __restrict pr, const float* __restrict uF, const float* __restrict utx,
-    const float* __restrict uty, const float* __restrict utz, const float* __restrict sph,
-    const float* __restrict cph, const float* __restrict sth, const float* __restrict cth,
-    const float* __restrict sps, const float* __restrict cps, float* __restrict ox,
+    const float* __restrict uty, const float* __restrict utz, float* __restrict ox,
     float* __restrict oy, float* __restrict oz, float* __restrict ophi, float* __restrict oth,
     float* __restrict ops, float* __restrict ovx, float* __restrict ovy, float* __restrict ovz,
     float* __restrict op, float* __restrict oq, float* __restrict orr) {
@@ -160,7 +158,10 @@ __attribute__((noinline)) void euler_lanes(
   for (int k = 0; k < n; ++k) {
     const float p = pp[k], q = pq[k], r = pr[k];
     const float vx = pvx[k], vy = pvy[k], vz = pvz[k];
-    const float sf = sph[k], cf = cph[k], st = sth[k], ct = cth[k], ss = sps[k], cs = cps[k];
+    float sf, cf, st, ct, ss, cs;
+    quad::fast_sincosf(pphi[k], &sf, &cf);
+    quad::fast_sincosf(pth[k], &st, &ct);
+    quad::fast_sincosf(pps[k], &ss, &cs);
     // Keep T^-1 finite at |phi| = pi/2 (the cost's attitude limit rejects it anyway).
     const float cf_safe = std::copysign(std::max(std::fabs(cf), 1e-4f), cf);
     const float dpsi = (ct * r - st * p) / cf_safe;
@@ -191,8 +192,6 @@ __attribute__((noinline)) void euler_lanes(
 
 void QuadrotorDynamics::step_euler(const BatchView<const float>& x, const BatchView<const float>& u,
                                    float dt, const BatchView<float>& x_next) const {
-  using ArrMap = Eigen::Map<Eigen::ArrayXf>;
-  using CArrMap = Eigen::Map<const Eigen::ArrayXf>;
   const quad::Params<float>& P = params_f_;
   EulerConsts c;
   c.dt = dt;
@@ -204,20 +203,13 @@ void QuadrotorDynamics::step_euler(const BatchView<const float>& x, const BatchV
   c.jyz = P.Jyy - P.Jzz;
   c.jzx = P.Jzz - P.Jxx;
   c.jxy = P.Jxx - P.Jyy;
-  alignas(32) float sph[kChunk], cph[kChunk], sth[kChunk], cth[kChunk], sps[kChunk], cps[kChunk];
   for (int l0 = 0; l0 < x.lanes; l0 += kChunk) {
     const int n = std::min(kChunk, x.lanes - l0);
     auto X = [&](int i) { return x.at(0, i) + l0; };
     auto U = [&](int j) { return u.at(0, j) + l0; };
     auto O = [&](int i) { return x_next.at(0, i) + l0; };
-    ArrMap(sph, n) = CArrMap(X(quad::kPhi), n).sin();
-    ArrMap(cph, n) = CArrMap(X(quad::kPhi), n).cos();
-    ArrMap(sth, n) = CArrMap(X(quad::kTheta), n).sin();
-    ArrMap(cth, n) = CArrMap(X(quad::kTheta), n).cos();
-    ArrMap(sps, n) = CArrMap(X(quad::kPsi), n).sin();
-    ArrMap(cps, n) = CArrMap(X(quad::kPsi), n).cos();
     euler_lanes(n, c, X(0), X(1), X(2), X(3), X(4), X(5), X(6), X(7), X(8), X(9), X(10), X(11),
-                U(0), U(1), U(2), U(3), sph, cph, sth, cth, sps, cps, O(0), O(1), O(2), O(3), O(4),
+                U(0), U(1), U(2), U(3), O(0), O(1), O(2), O(3), O(4),
                 O(5), O(6), O(7), O(8), O(9), O(10), O(11));
   }
 }

@@ -86,6 +86,37 @@ MPPI_HD T wrap_angle(T a) {
   return a;
 }
 
+/// sin and cos of a float at once, branch-free so that a loop over lanes
+/// vectorises with plain SSE2 (GCC 12 leaves std::sin loops scalar without
+/// -ffast-math, and Eigen's packet sin/cos is not inlined at -O2/-O3).
+/// Cody-Waite reduction by pi/2 and minimax polynomials (Cephes sinf/cosf
+/// coefficients); absolute error below 1e-7 for |x| < 1e4 (tested), bounded
+/// (but meaningless) for huge |x|. Rounding to the nearest quadrant uses the 1.5 * 2^23 trick, which
+/// needs strict float semantics (no -ffast-math / -fassociative-math).
+MPPI_HD void fast_sincosf(float x, float* s_out, float* c_out) {
+  const float kTwoOverPi = 0.636619772367581343f;
+  const float kRound = 12582912.0f;  // 1.5 * 2^23
+  float y = x * kTwoOverPi;
+  y = y > 4.0e6f ? 4.0e6f : (y < -4.0e6f ? -4.0e6f : y);
+  y = y == y ? y : 0.f;  // NaN: keep the int conversion defined (the result stays NaN via r)
+  const float j = (y + kRound) - kRound;  // nearest integer
+  const int q = static_cast<int>(j);
+  float r = x - j * 1.5703125f;
+  r = r - j * 4.8375129699707031e-4f;
+  r = r - j * 7.5497899548918821e-8f;
+  // |r| <= pi/4 for |x| < ~6e6; beyond, the clamp keeps the result in about [-1, 1].
+  r = r > 1.f ? 1.f : (r < -1.f ? -1.f : r);
+  const float r2 = r * r;
+  const float sp = r + r * r2 * (-1.6666654611e-1f + r2 * (8.3321608736e-3f + r2 * -1.9515295891e-4f));
+  const float cp = 1.0f - 0.5f * r2 +
+                   r2 * r2 * (4.166664568298827e-2f + r2 * (-1.388731625493765e-3f + r2 * 2.443315711809948e-5f));
+  const bool swap = (q & 1) != 0;
+  const float s = swap ? cp : sp;
+  const float c = swap ? sp : cp;
+  *s_out = (q & 2) != 0 ? -s : s;
+  *c_out = ((q + 1) & 2) != 0 ? -c : c;
+}
+
 // ---- rotations -------------------------------------------------------------
 
 /// Body-to-world rotation for ZXY Euler angles, row-major R[3*row + col].
