@@ -48,8 +48,12 @@ bool GridGeometry::IsValid(std::string* error) const {
       if (error) *error = fmt::format("grid resolution along {} is {}; it must be a finite cell edge > 0 m", axis[i], resolution[i]);
       return false;
     }
-    if (!std::isfinite(origin[i])) {
-      if (error) *error = fmt::format("grid origin along {} is {}; it must be finite", axis[i], origin[i]);
+    if (!std::isfinite(origin[i]) || std::fabs(origin[i]) > kMaxCoordinate) {
+      if (error) *error = fmt::format("grid origin along {} is {}; it must be finite and within +-{:g} m", axis[i], origin[i], kMaxCoordinate);
+      return false;
+    }
+    if (resolution[i] < kMinResolution || resolution[i] > kMaxCoordinate) {
+      if (error) *error = fmt::format("grid resolution along {} is {} m; it must lie in [{:g}, {:g}] m", axis[i], resolution[i], kMinResolution, kMaxCoordinate);
       return false;
     }
   }

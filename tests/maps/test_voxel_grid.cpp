@@ -46,6 +46,13 @@ TEST(VoxelGrid, GeometryValidation) {
   g = paper_geometry();
   g.size = {100000, 100000, 100};
   EXPECT_FALSE(g.IsValid(&err));
+  g = paper_geometry();
+  g.origin[1] = 2e62;  // found by fuzz_grid: centres would lose all precision
+  EXPECT_FALSE(g.IsValid(&err));
+  EXPECT_NE(err.find("within +-1e+07 m"), std::string::npos) << err;
+  g = paper_geometry();
+  g.resolution[0] = 1e-9;
+  EXPECT_FALSE(g.IsValid(&err));
 }
 
 TEST(VoxelGrid, IndexCenterRoundTripPerAxisResolution) {

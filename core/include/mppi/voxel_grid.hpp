@@ -20,10 +20,15 @@ enum class Cell : std::int8_t { kUnknown = -1, kFree = 0, kOccupied = 1 };
 struct GridGeometry {
   /// Largest grid accepted by IsValid() (and thus by load()).
   static constexpr std::size_t kMaxCells = std::size_t{1} << 28;
+  /// Bounds on |origin| and resolution accepted by IsValid() [m] (keeps
+  /// index <-> world conversions exact to well below a cell).
+  static constexpr double kMaxCoordinate = 1e7;
+  static constexpr double kMinResolution = 1e-6;
   std::array<int, 3> size{0, 0, 0};              ///< cells along x, y, z
   std::array<double, 3> resolution{1, 1, 1};     ///< cell edge per axis [m]
   std::array<double, 3> origin{0, 0, 0};         ///< world position of the min corner [m]
-  /// Checks sizes > 0, resolutions > 0 and finite; one-line reason on failure.
+  /// Checks sizes > 0, resolutions in [kMinResolution, kMaxCoordinate], |origin| <=
+  /// kMaxCoordinate, at most kMaxCells cells; one-line reason on failure.
   bool IsValid(std::string* error) const;
   bool operator==(const GridGeometry& o) const {
     return size == o.size && resolution == o.resolution && origin == o.origin;
