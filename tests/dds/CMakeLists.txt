@@ -24,3 +24,11 @@ endif()
 
 mppi_add_test(test_dds_security SOURCES test_dds_security.cpp LIBRARIES mppi_dds_node LABELS dds)
 add_dependencies(test_dds_security mppi_transport_dds)
+
+# Network namespaces: two processes on a veth link (skips without CAP_NET_ADMIN).
+add_executable(mppi_dds_probe netns_probe.cpp)
+target_link_libraries(mppi_dds_probe PRIVATE mppi_dds_node)
+set_target_properties(mppi_dds_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+mppi_add_test(test_dds_netns SOURCES test_dds_netns.cpp LIBRARIES mppi_dds_node LABELS dds)
+add_dependencies(test_dds_netns mppi_dds_probe)
+target_compile_definitions(test_dds_netns PRIVATE MPPI_DDS_PROBE="$<TARGET_FILE:mppi_dds_probe>")
