@@ -48,3 +48,7 @@ if(NOT TARGET fuzz_grid AND MPPI_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(fuzz.grid_reader PROPERTIES LABELS "fuzz;maps" TIMEOUT 600)
 endif()
+
+# The plugin libraries themselves, loaded through the registry.
+mppi_add_test(test_map_plugins SOURCES test_map_plugins.cpp LABELS maps unit)
+add_dependencies(test_map_plugins mppi_map_forest mppi_map_basic)
