@@ -11,3 +11,13 @@ foreach(t ${_cuda_test_plugins})
     add_dependencies(test_cuda_backend ${t})
   endif()
 endforeach()
+
+# GPU timing sweep (not a test; run by scripts/gpu/run_device.sh).
+add_executable(cuda_bench cuda_bench.cpp)
+target_link_libraries(cuda_bench PRIVATE mppi_core CUDA::cudart)
+set_target_properties(cuda_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/cuda)
+foreach(t ${_cuda_test_plugins})
+  if(TARGET ${t})
+    add_dependencies(cuda_bench ${t})
+  endif()
+endforeach()
