@@ -20,21 +20,21 @@ for phase in $phases; do
   case $phase in
   tests)
     echo "== tests"
-    { timeout 300 "$B/tests/test_cuda_spike"; echo "rc=$?";
-      timeout 400 "$B/tests/test_cuda_backend"; echo "rc=$?"; } >"$OUT/tests.log" 2>&1
+    { timeout 120 "$B/tests/test_cuda_spike"; echo "rc=$?";
+      timeout 180 "$B/tests/test_cuda_backend"; echo "rc=$?"; } >"$OUT/tests.log" 2>&1
     grep -E "^\[  (PASSED|FAILED|SKIPPED) |^\[ (sampler|dynamics|parity|closed)|rc=|Failure|Expected|Which is|error" \
       "$OUT/tests.log" | head -60
     ;;
   bench)
     echo "== cuda_bench sweep"
-    timeout 420 "$B/tests/cuda/cuda_bench" --json "$OUT/cuda_bench.json" --cpu-baseline ${BENCH_ARGS:-} \
+    timeout 240 "$B/tests/cuda/cuda_bench" --json "$OUT/cuda_bench.json" --cpu-baseline ${BENCH_ARGS:-} \
       >"$OUT/cuda_bench.txt" 2>&1
     echo "rc=$?" >>"$OUT/cuda_bench.txt"
     cat "$OUT/cuda_bench.txt"
     echo "== mppi_bench (YAML pipeline of the 3D POC mission), cuda then cpu"
     mkdir -p "$OUT/mission"
     { for be in cuda cpu; do
-        timeout 120 "$B/bin/mppi_bench" "$ROOT/config/forest_3d_poc.yaml" --backend $be --iterations 300 --warmup 30 \
+        timeout 60 "$B/bin/mppi_bench" "$ROOT/config/forest_3d_poc.yaml" --backend $be --iterations 300 --warmup 30 \
           --json "$OUT/mission/mppi_bench_$be.json"; echo "rc=$?"; done; } >"$OUT/mppi_bench.txt" 2>&1
     tail -40 "$OUT/mppi_bench.txt"
     ;;
@@ -42,7 +42,7 @@ for phase in $phases; do
     echo "== 3D POC mission, 3 trials per backend"
     mkdir -p "$OUT/mission"
     { for be in cuda cpu; do
-        timeout ${MISSION_TIMEOUT:-240} "$B/bin/mppi_run" "$ROOT/config/forest_3d_poc.yaml" --backend $be --trials 3 \
+        timeout ${MISSION_TIMEOUT:-120} "$B/bin/mppi_run" "$ROOT/config/forest_3d_poc.yaml" --backend $be --trials 3 \
           --jobs 3 --no-plots --output "$OUT/mission/$be"; echo "rc=$? ($be)"; done; } >"$OUT/mission.log" 2>&1
     tail -60 "$OUT/mission.log"
     ;;
