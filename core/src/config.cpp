@@ -427,6 +427,12 @@ void apply_override(NodePtr& root, const std::string& text) {
     fail(SourceMark{"--set " + text, 0, 0}, "",
          "expected KEY.PATH=VALUE, e.g. --set controller.rollouts=1000 or --set costs.navigation.weight=2");
   }
+  const bool control = std::any_of(path.begin(), path.end(), [](char c) {
+    return static_cast<unsigned char>(c) < 0x20 || c == 0x7F;
+  });
+  if (control || !yaml::valid_utf8(path)) {
+    fail(SourceMark{"--set", 0, 0}, "", "the key path contains control characters or is not valid UTF-8");
+  }
   std::vector<std::string> segs;
   {
     std::size_t b = 0;

@@ -17,6 +17,34 @@
 namespace mppi {
 namespace yaml {
 
+// Valid UTF-8 (no overlong forms, no surrogates): YAML text is Unicode, and
+// yaml-cpp's emitter cannot write anything else back.
+bool valid_utf8(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    int n = 0;
+    std::uint32_t cp = 0;
+    if (c < 0x80) { ++i; continue; }
+    if ((c & 0xE0) == 0xC0) { n = 1; cp = c & 0x1F; }
+    else if ((c & 0xF0) == 0xE0) { n = 2; cp = c & 0x0F; }
+    else if ((c & 0xF8) == 0xF0) { n = 3; cp = c & 0x07; }
+    else return false;
+    for (int k = 1; k <= n; ++k) {
+      if (i + k >= s.size()) return false;
+      const unsigned char d = static_cast<unsigned char>(s[i + k]);
+      if ((d & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (d & 0x3F);
+    }
+    if ((n == 1 && cp < 0x80) || (n == 2 && cp < 0x800) || (n == 3 && cp < 0x10000) || cp > 0x10FFFF ||
+        (cp >= 0xD800 && cp <= 0xDFFF)) {
+      return false;
+    }
+    i += static_cast<std::size_t>(n) + 1;
+  }
+  return true;
+}
+
 namespace {
 
 constexpr std::uint64_t kMaxExpandedNodes = 1u << 20;  // ~1 M nodes after alias expansion
@@ -100,6 +128,16 @@ class Builder : public YAML::EventHandler {
     n->kind = Node::Kind::kScalar;
     n->mark = to_mark(file_, mark);
     n->value = value;
+    if (!valid_utf8(value)) throw ConfigError(n->mark, path(), "text is not valid UTF-8; save the file as UTF-8");
+    const bool is_key = !stack_.empty() && stack_.back().node->is_map() && !stack_.back().have_key;
+    if (is_key) {
+      for (const char ch : value) {
+        const unsigned char u = static_cast<unsigned char>(ch);
+        if (u < 0x20 || u == 0x7F) {
+          throw ConfigError(n->mark, path(), "a key contains control characters; keys must be plain names");
+        }
+      }
+    }
     n->plain = !(tag == "!" || tag == "tag:yaml.org,2002:str" || tag == "!!str");
     if (tag == "!") check_quote(mark);
     add(n, anchor, mark);

@@ -68,6 +68,9 @@ std::string describe(const Node& n);
 /// complex keys, several documents, unterminated quotes, expansion bombs.
 NodePtr parse(const std::string& text, const std::string& filename);
 
+/// Well-formed UTF-8 (no overlong forms, no surrogates).
+bool valid_utf8(const std::string& s);
+
 /// Shallow copy (children shared): used for copy-on-write edits.
 NodePtr clone(const NodePtr& n);
 NodePtr make_null(const SourceMark& m);

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include "mppi/config.hpp"
@@ -429,6 +431,62 @@ TEST(Config, NearestMatch) {
   EXPECT_EQ(mppi::nearest_match("quadrotor_navigaton", {"quadrotor_navigation", "quadratic_goal"}),
             "quadrotor_navigation");
   EXPECT_EQ(mppi::nearest_match("x", {}), "");
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Config, EveryShippedConfigLoads) {
+  const std::filesystem::path dir = std::filesystem::path(MPPI_TEST_SOURCE_DIR) / "config";
+  if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "no config/ folder";
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    try {
+      const mppi::PipelineConfig c = mppi::load_pipeline(e.path().string());
+      EXPECT_FALSE(c.dynamics.plugin.empty()) << e.path();
+      EXPECT_FALSE(c.costs.empty()) << e.path();
+      // and its effective configuration loads again to the same thing
+      const mppi::PipelineConfig again = mppi::parse_pipeline(c.effective_yaml, e.path().string());
+      EXPECT_EQ(again.effective_json, c.effective_json) << e.path();
+    } catch (const mppi::ConfigError& err) {
+      ADD_FAILURE() << err.what();
+    }
+  }
+  EXPECT_GT(n, 0);
+}
+
+TEST(Config, RejectsInvalidUtf8AndControlCharactersInKeys) {
+  mppi::ConfigError e = parse_error("dynamics: {plugin: \"d\xff\"}\ncosts: [{plugin: c}]\n");
+  EXPECT_EQ(std::string(e.what()), "inline.yaml:1:20: dynamics.plugin: text is not valid UTF-8; save the file as UTF-8");
+  e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\n\"a\\x01\": 1\n");
+  EXPECT_EQ(e.cause(), "a key contains control characters; keys must be plain names");
+  // Valid multi-byte text is fine.
+  const mppi::PipelineConfig c =
+      mppi::parse_pipeline("dynamics: {plugin: d}\ncosts: [{plugin: c, name: \xc3\xa9t\xc3\xa9}]\n", "u.yaml");
+  EXPECT_EQ(c.costs[0].name, "\xc3\xa9t\xc3\xa9");
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Config, DocumentationListsEveryCoreKey) {
+  const std::string path = std::string(MPPI_TEST_SOURCE_DIR) + "/docs/configuration.md";
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << path;
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* section : {"controller", "mission", "run"}) {
+    const std::size_t at = doc.find(std::string("### `") + section + ":`");
+    ASSERT_NE(at, std::string::npos) << "no table for " << section;
+    for (const auto& s : mppi::core_section_specs(section)) {
+      EXPECT_NE(doc.find("| `" + s.name + "` |", at), std::string::npos)
+          << section << "." << s.name << " is missing from docs/configuration.md "
+          << "(regenerate the tables with build/tests/mppi_config_doc_tables)";
+    }
+  }
 }
 
 }  // namespace
