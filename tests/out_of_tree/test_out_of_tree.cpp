@@ -1,6 +1,7 @@
 // The plugin built by out_of_tree.build_plugin (a separate CMake project that
 // used find_package(mppi) + mppi_add_plugin) is loaded by path from a YAML
 // pipeline, configured through its declared parameters and run.
+#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -98,6 +99,36 @@ TEST(OutOfTree, ParameterOutOfItsDeclaredRangeIsRefusedByTheCore) {
     EXPECT_EQ(std::string(e.what()).rfind("oot.yaml:4:", 0), 0u) << e.what();
     EXPECT_NE(std::string(e.what()).find("gain"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  std::string s;
+  if (!f) return s;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
+  std::fclose(f);
+  return s;
+}
+
+// docs/plugins.md prints this project as its complete example: keep them equal.
+TEST(OutOfTree, TheDocumentedExampleIsTheTestedOne) {
+  const std::string root = MPPI_TEST_SOURCE_DIR;
+  const std::string doc = slurp(root + "/docs/plugins.md");
+  ASSERT_FALSE(doc.empty());
+  const std::string source = slurp(root + "/tests/out_of_tree/project/linear_cost.cpp");
+  ASSERT_FALSE(source.empty());
+  EXPECT_NE(doc.find("```cpp\n" + source + "```"), std::string::npos)
+      << "docs/plugins.md section 1 differs from tests/out_of_tree/project/linear_cost.cpp";
+  std::string cmake = slurp(root + "/tests/out_of_tree/project/CMakeLists.txt");
+  cmake = cmake.substr(cmake.find('\n') + 1);  // without the comment line
+  EXPECT_NE(doc.find("```cmake\n" + cmake + "```"), std::string::npos)
+      << "docs/plugins.md section 1 differs from tests/out_of_tree/project/CMakeLists.txt";
 }
 
 }  // namespace
