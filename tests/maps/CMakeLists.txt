@@ -52,3 +52,10 @@ endif()
 # The plugin libraries themselves, loaded through the registry.
 mppi_add_test(test_map_plugins SOURCES test_map_plugins.cpp LABELS maps unit)
 add_dependencies(test_map_plugins mppi_map_forest mppi_map_basic)
+
+# Timings of the map code, run by hand (docs/maps.md): not a test.
+add_executable(mppi_maps_bench bench_maps.cpp
+  ${MPPI_MAPS_PLUGIN_DIR}/basic/fov_observer.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/forest.cpp
+  ${MPPI_MAPS_PLUGIN_DIR}/forest/cylinder_world.cpp)
+target_include_directories(mppi_maps_bench PRIVATE ${MPPI_MAPS_PLUGIN_DIR}/basic ${MPPI_MAPS_PLUGIN_DIR}/forest)
+target_link_libraries(mppi_maps_bench PRIVATE mppi_core fmt::fmt)

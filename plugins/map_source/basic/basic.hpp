@@ -57,6 +57,9 @@ class FovObserverSource final : public MapSource {
 
   const VoxelGrid* world_ = nullptr;
   std::array<int, 3> mask_{0, 0, 0};
+  enum class Rule { kGoalAngle, kBearing, kYaw };
+  Rule rule_ = Rule::kGoalAngle;
+  bool forward_ = true;
   // goal_angle bookkeeping: the goal the current leg starts from
   bool have_leg_ = false;
   int leg_goal_index_ = -1;

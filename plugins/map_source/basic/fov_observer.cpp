@@ -67,6 +67,8 @@ void FovObserverSource::on_init(const InitContext& ctx) {
                                   "({} x {} x {} cells, {}); reduce `fov`",
                                   fov_[0], fov_[1], fov_[2], units_, mask_[0], mask_[1], mask_[2], g.size[0],
                                   g.size[1], g.size[2], extent_text(g)));
+  forward_ = anchor_ == "forward";
+  rule_ = orientation_ == "goal_angle" ? Rule::kGoalAngle : orientation_ == "bearing" ? Rule::kBearing : Rule::kYaw;
   if (ctx.mission) {
     start_ = ctx.mission->start_position;
     have_start_ = true;
@@ -88,7 +90,7 @@ double FovObserverSource::orientation(const MapUpdateInput& in) {
     return true;
   };
   double a = in.yaw;
-  if (ref && orientation_ == "goal_angle") {
+  if (ref && rule_ == Rule::kGoalAngle) {
     if (!have_leg_) {
       leg_from_ = have_start_ ? start_ : in.position;
       leg_to_ = ref->position;
@@ -102,7 +104,7 @@ double FovObserverSource::orientation(const MapUpdateInput& in) {
     leg_to_ = ref->position;
     if (angle(leg_to_[0] - leg_from_[0], leg_to_[1] - leg_from_[1], &a)) return a;
   }
-  if (ref && (orientation_ == "goal_angle" || orientation_ == "bearing")) {
+  if (ref && rule_ != Rule::kYaw) {
     if (angle(ref->position[0] - in.position[0], ref->position[1] - in.position[1], &a)) return a;
   }
   return in.yaw;
@@ -116,7 +118,7 @@ void FovObserverSource::update(const MapUpdateInput& in, VoxelGrid& grid) {
   const double c = std::cos(theta), s = std::sin(theta);
   const double rx = g.resolution[0], ry = g.resolution[1];
   const double lx = mask_[0] * rx, ly = mask_[1] * ry;
-  const double u0 = anchor_ == "forward" ? -0.5 * rx : -0.5 * lx;
+  const double u0 = forward_ ? -0.5 * rx : -0.5 * lx;
   const double u1 = u0 + lx, v0 = -0.5 * ly, v1 = 0.5 * ly;
   // The vehicle's cell (it may lie outside the grid: the mask is clipped).
   double cell[3], ctr[3];

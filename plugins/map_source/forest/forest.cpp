@@ -240,9 +240,11 @@ void ForestSource::check_mission(const InitContext& ctx) const {
                                     what, p[0], p[1], p[2], extent_text(g)));
     if (grid_.at(ix, iy, iz) == Cell::kOccupied) {
       const double d = world_->obstacle_distance(p.data());
-      throw PluginError(fmt::format("{} ({:g}, {:g}, {:g}) lies in occupied cell ({}, {}, {}) ({:.2f} m from the "
-                                    "nearest cylinder, inflation {:g} m); move it or change `offset`/`spacing`/`inflation`",
-                                    what, p[0], p[1], p[2], ix, iy, iz, d, inflation_));
+      const std::string where = d < 0.0 ? std::string("inside a cylinder")
+                                        : fmt::format("{:.2f} m from the nearest cylinder", d);
+      throw PluginError(fmt::format("{} ({:g}, {:g}, {:g}) lies in occupied cell ({}, {}, {}) ({}, inflation {:g} m); "
+                                    "move it or change `offset`/`spacing`/`inflation`",
+                                    what, p[0], p[1], p[2], ix, iy, iz, where, inflation_));
     }
   };
   check(ctx.mission->start_position, "start position");
