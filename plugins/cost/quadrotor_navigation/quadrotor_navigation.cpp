@@ -20,11 +20,21 @@
 namespace mppi {
 namespace plugins {
 
+// Lane loops are compiled for baseline x86-64 and for AVX2 and picked at load
+// time (GCC function multi-versioning): portable binaries, 8-wide vectors
+// where available, bit-identical results (no FMA in either clone,
+// -ffp-contract=off under ISO C++).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(MPPI_NO_CLONES)
+#define MPPI_NAV_CLONES __attribute__((noinline, target_clones("avx2", "default")))
+#else
+#define MPPI_NAV_CLONES __attribute__((noinline))
+#endif
+
 namespace {
 constexpr float kPi = 3.14159265358979323846f;
 
 // acc[k] += q * (a[k] - des)^2 over n lanes (acc[k] = ... when first).
-void add_sq(int n, bool first, float q, float des, const float* __restrict a,
+MPPI_NAV_CLONES void add_sq(int n, bool first, float q, float des, const float* __restrict a,
             float* __restrict acc) {
   if (first) {
     for (int k = 0; k < n; ++k) {
@@ -40,7 +50,7 @@ void add_sq(int n, bool first, float q, float des, const float* __restrict a,
 }
 
 // Same with the difference wrapped to (-pi, pi] (same formula as quad::wrap_angle).
-void add_sq_wrapped(int n, bool first, float q, float des, const float* __restrict a,
+MPPI_NAV_CLONES void add_sq_wrapped(int n, bool first, float q, float des, const float* __restrict a,
                     float* __restrict acc) {
   if (first) std::fill(acc, acc + n, 0.f);
   const float two_pi = 2.f * kPi;
@@ -59,7 +69,7 @@ void add_sq_wrapped(int n, bool first, float q, float des, const float* __restri
 struct LimitConsts {
   float v_max_sq, acos_min_cos, ceiling, ground, w_limits, w_collision;
 };
-void limits_lanes(int n, const LimitConsts c, const float* __restrict acc,
+MPPI_NAV_CLONES void limits_lanes(int n, const LimitConsts c, const float* __restrict acc,
                   const float* __restrict z, const float* __restrict vx,
                   const float* __restrict vy, const float* __restrict vz,
                   const float* __restrict phi, const float* __restrict theta,
@@ -88,7 +98,7 @@ struct GridConsts {
   float ox, oy, oz, irx, iry, irz, fnx, fny, fnz;
   int nx, ny;
 };
-void grid_index_lanes(int n, const GridConsts g, float dx, float dy, float dz,
+MPPI_NAV_CLONES void grid_index_lanes(int n, const GridConsts g, float dx, float dy, float dz,
                       const float* __restrict px, const float* __restrict py,
                       const float* __restrict pz, int* __restrict idx) {
   for (int k = 0; k < n; ++k) {
@@ -101,6 +111,18 @@ void grid_index_lanes(int n, const GridConsts g, float dx, float dy, float dz,
               iz = static_cast<int>(in ? fz : 0.f);
     const int li = (iz * g.ny + iy) * g.nx + ix;
     idx[k] = in ? li : -1;
+  }
+}
+
+// out[k] = part + w_collision * max(ground, col) + pen (part alone for a bad state).
+MPPI_NAV_CLONES void combine_lanes(int n, float wc, const float* __restrict part,
+                                   const float* __restrict ground, const float* __restrict col,
+                                   const float* __restrict pen, const float* __restrict bad,
+                                   float* __restrict o) {
+  for (int k = 0; k < n; ++k) {
+    const float c1 = std::max(ground[k], col[k]);
+    const float v = (part[k] + wc * c1) + pen[k];
+    o[k] = bad[k] != 0.f ? part[k] : v;
   }
 }
 
@@ -271,11 +293,7 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
           pen[k] = s == 0 ? p : std::max(pen[k], p);
         }
       }
-      for (int k = 0; k < n; ++k) {
-        const float c1 = std::max(ground[k], col[k]);
-        const float v = (part[k] + wc * c1) + pen[k];
-        o[k] = bad[k] != 0.f ? part[k] : v;
-      }
+      combine_lanes(n, wc, part, ground, col, pen, bad, o);
     }
   }
 }

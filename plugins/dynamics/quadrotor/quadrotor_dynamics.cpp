@@ -136,6 +136,17 @@ void QuadrotorDynamics::step(const BatchView<const float>& x, const BatchView<co
   }
 }
 
+// Lane loops are compiled twice, for baseline x86-64 (SSE2) and for AVX2, and
+// picked at load time (GCC function multi-versioning through an ifunc): the
+// binary stays portable (no -march=native) and uses 8-wide vectors where the
+// CPU has them. Neither clone enables FMA, and the build uses
+// -ffp-contract=off (ISO C++), so both give bit-identical results.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(MPPI_NO_CLONES)
+#define MPPI_QUAD_CLONES __attribute__((noinline, target_clones("avx2", "default")))
+#else
+#define MPPI_QUAD_CLONES __attribute__((noinline))
+#endif
+
 namespace {
 struct EulerConsts {
   float dt, inv_m, g, inv_jx, inv_jy, inv_jz, jyz, jzx, jxy;
@@ -144,7 +155,7 @@ struct EulerConsts {
 // One explicit Euler step of n lanes. Every array is its own parameter so that
 // __restrict applies (GCC ignores it on block-scope pointers and then gives up
 // on the ~30 streams of the loop).
-__attribute__((noinline)) void euler_lanes(
+MPPI_QUAD_CLONES void euler_lanes(
     int n, const EulerConsts c, const float* __restrict px, const float* __restrict py,
     const float* __restrict pz, const float* __restrict pphi, const float* __restrict pth,
     const float* __restrict pps, const float* __restrict pvx, const float* __restrict pvy,
@@ -214,31 +225,44 @@ void QuadrotorDynamics::step_euler(const BatchView<const float>& x, const BatchV
   }
 }
 
+namespace {
+struct ClampConsts {
+  float inv_kf, inv_kfl, inv_kfm, kf, kfl, kfm, lo, hi;
+};
+// Rotor-space clamp of n lanes of one step (see quad::clamp_wrench).
+MPPI_QUAD_CLONES void clamp_lanes(int n, const ClampConsts c, float* __restrict F,
+                                  float* __restrict tx, float* __restrict ty,
+                                  float* __restrict tz) {
+  for (int k = 0; k < n; ++k) {
+    const float a = F[k] * c.inv_kf, b = tx[k] * c.inv_kfl, cc = ty[k] * c.inv_kfl,
+                d = tz[k] * c.inv_kfm;
+    const float s13 = 0.5f * (a + d), s24 = 0.5f * (a - d);
+    const float s1 = std::min(std::max(0.5f * (s13 - cc), c.lo), c.hi);
+    const float s3 = std::min(std::max(0.5f * (s13 + cc), c.lo), c.hi);
+    const float s2 = std::min(std::max(0.5f * (s24 + b), c.lo), c.hi);
+    const float s4 = std::min(std::max(0.5f * (s24 - b), c.lo), c.hi);
+    F[k] = c.kf * ((s1 + s2) + (s3 + s4));
+    tx[k] = c.kfl * (s2 - s4);
+    ty[k] = c.kfl * (s3 - s1);
+    tz[k] = c.kfm * ((s1 - s2) + (s3 - s4));
+  }
+}
+}  // namespace
+
 void QuadrotorDynamics::project_controls(const BatchView<float>& u) const {
   const quad::Params<float>& P = params_f_;
-  const float inv_kf = 1.f / P.kF, inv_kfl = 1.f / (P.kF * P.arm_length),
-              inv_kfm = 1.f / (P.kF * P.kM);
-  const float kf = P.kF, kfl = P.kF * P.arm_length, kfm = P.kF * P.kM;
-  const float lo = P.min_rotor_speed * P.min_rotor_speed;
-  const float hi = P.max_rotor_speed * P.max_rotor_speed;
-  for (int t = 0; t < u.steps; ++t) {
-    float* __restrict F = u.at(t, quad::kF);
-    float* __restrict tx = u.at(t, quad::kTauX);
-    float* __restrict ty = u.at(t, quad::kTauY);
-    float* __restrict tz = u.at(t, quad::kTauZ);
-    for (int k = 0; k < u.lanes; ++k) {
-      const float a = F[k] * inv_kf, b = tx[k] * inv_kfl, c = ty[k] * inv_kfl, d = tz[k] * inv_kfm;
-      const float s13 = 0.5f * (a + d), s24 = 0.5f * (a - d);
-      const float s1 = std::min(std::max(0.5f * (s13 - c), lo), hi);
-      const float s3 = std::min(std::max(0.5f * (s13 + c), lo), hi);
-      const float s2 = std::min(std::max(0.5f * (s24 + b), lo), hi);
-      const float s4 = std::min(std::max(0.5f * (s24 - b), lo), hi);
-      F[k] = kf * ((s1 + s2) + (s3 + s4));
-      tx[k] = kfl * (s2 - s4);
-      ty[k] = kfl * (s3 - s1);
-      tz[k] = kfm * ((s1 - s2) + (s3 - s4));
-    }
-  }
+  ClampConsts c;
+  c.inv_kf = 1.f / P.kF;
+  c.inv_kfl = 1.f / (P.kF * P.arm_length);
+  c.inv_kfm = 1.f / (P.kF * P.kM);
+  c.kf = P.kF;
+  c.kfl = P.kF * P.arm_length;
+  c.kfm = P.kF * P.kM;
+  c.lo = P.min_rotor_speed * P.min_rotor_speed;
+  c.hi = P.max_rotor_speed * P.max_rotor_speed;
+  for (int t = 0; t < u.steps; ++t)
+    clamp_lanes(u.lanes, c, u.at(t, quad::kF), u.at(t, quad::kTauX), u.at(t, quad::kTauY),
+                u.at(t, quad::kTauZ));
 }
 
 void QuadrotorDynamics::control_bounds(float* lo, float* hi) const {
