@@ -1,6 +1,10 @@
 if(TARGET mppi_simulator_objs)
   mppi_add_test(test_simulator SOURCES test_simulator.cpp LIBRARIES mppi_simulator_objs LABELS simulator unit)
 endif()
+if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor)
+  mppi_add_test(test_simulator_plugin SOURCES test_simulator_plugin.cpp LABELS simulator integration)
+  add_dependencies(test_simulator_plugin mppi_transport_simulator mppi_dynamics_quadrotor)
+endif()
 
 # scripts/plot_run.py on a complete run folder written by the simulator test
 # (Debian's python3-matplotlib; skipped when /usr/bin/python3 lacks it).
