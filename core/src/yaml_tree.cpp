@@ -473,6 +473,20 @@ NodePtr parse(const std::string& text, const std::string& filename) {
     else if (m.find("end of map flow") != std::string::npos) hint = "; a closing '}' is missing";
     else if (m.find("block sequence") != std::string::npos) hint = "; check the indentation of the '-' items";
     else if (m.find("tab") != std::string::npos) hint = "; indent with spaces, not tabs";
+    // A tab in the indentation of the error's line (or the one before) is the usual cause.
+    for (int l = e.mark.line - 1; l <= e.mark.line && e.mark.line >= 0; ++l) {
+      if (l < 0) continue;
+      std::size_t b = 0;
+      for (int k = 0; k < l && b != std::string::npos; ++k) {
+        b = text.find('\n', b);
+        if (b != std::string::npos) ++b;
+      }
+      if (b == std::string::npos) continue;
+      while (b < text.size() && (text[b] == ' ' || text[b] == '\t')) {
+        if (text[b] == '\t') { hint = "; indent with spaces, not tabs"; break; }
+        ++b;
+      }
+    }
     throw ConfigError(to_mark(filename, e.mark), b.path(), "YAML syntax error: " + m + hint);
   }
   NodePtr root = b.root();

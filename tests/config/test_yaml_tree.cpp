@@ -110,6 +110,17 @@ TEST(YamlTree, UnterminatedQuotes) {
   EXPECT_EQ(root->find("b")->value->value, "it's");
 }
 
+TEST(YamlTree, TabIndentationIsNamed) {
+  EXPECT_EQ(parse_error("a:\n\tb: 1\n"),
+            "t.yaml:2:3: YAML syntax error: illegal map value; indent with spaces, not tabs");
+}
+
+TEST(YamlTree, CrlfLineEndings) {
+  const auto root = mppi::yaml::parse("a: 1\r\nb:\r\n  c: 'x'\r\n", "t.yaml");
+  EXPECT_EQ(root->find("b")->value->find("c")->key_mark.line, 3);
+  EXPECT_EQ(root->find("b")->value->find("c")->value->value, "x");
+}
+
 TEST(YamlTree, ScalarResolution) {
   auto scalar = [](const std::string& text) {
     auto root = mppi::yaml::parse("v: " + text + "\n", "t.yaml");
