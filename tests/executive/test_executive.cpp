@@ -79,7 +79,7 @@ TEST(Executive, DoubleIntegratorReachesGoalAndRecordsTimings) {
   ASSERT_TRUE(exec) << error;
   const mppi::RunResult r = exec->run();
   ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_NE(r.stop_reason.find("mission"), std::string::npos) << r.stop_reason;
+  EXPECT_NE(r.stop_reason.find("reached"), std::string::npos) << r.stop_reason;
   EXPECT_GT(r.iterations, 5u);
   EXPECT_LT(r.iterations, 60u * 20u);  // reached well before the mission timeout
   EXPECT_GT(metric(r, "mppi_ms_mean"), 0.0);

@@ -1,0 +1,515 @@
+#include "mppi/executive.hpp"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "mppi/map_source.hpp"
+#include "mppi/mission.hpp"
+#include "mppi/optimizer.hpp"
+#include "mppi/pipeline.hpp"
+#include "mppi/voxel_grid.hpp"
+
+namespace fs = std::filesystem;
+
+namespace mppi {
+
+// ---------------------------------------------------------------- logging
+void StderrLogger::log(Level level, const std::string& message) {
+  if (level < min_) return;
+  static std::mutex mu;
+  const char* tag = level == Level::kDebug ? "debug" : level == Level::kInfo ? "info"
+                  : level == Level::kWarn  ? "warn"  : "error";
+  std::lock_guard<std::mutex> lock(mu);
+  std::fprintf(stderr, "[mppi %s] %s\n", tag, message.c_str());
+}
+
+Logger::Level StderrLogger::parse(const std::string& n) {
+  if (n == "debug") return Level::kDebug;
+  if (n == "warn") return Level::kWarn;
+  if (n == "error") return Level::kError;
+  return Level::kInfo;
+}
+
+// ---------------------------------------------------------------- signals
+namespace {
+std::atomic<Executive*> g_active{nullptr};
+extern "C" void mppi_on_signal(int) {
+  if (Executive* e = g_active.load()) e->request_stop();
+}
+
+struct TimingRow {
+  std::uint64_t iteration;
+  double time;
+  double sample, rollout, cost, update, smooth, total, cycle;
+  double ess, min_cost, mean_cost;
+  int rejected;
+  int failsafe;
+  int goal;
+};
+
+/// Single-producer single-consumer ring of fixed capacity; the producer never
+/// blocks (a full ring counts a drop; the writer keeps up at 50 Hz easily).
+class TimingRing {
+ public:
+  explicit TimingRing(std::size_t cap) : buf_(cap) {}
+  bool push(const TimingRow& r) {
+    const auto h = head_.load(std::memory_order_relaxed);
+    const auto t = tail_.load(std::memory_order_acquire);
+    if (h - t >= buf_.size()) { dropped_.fetch_add(1, std::memory_order_relaxed); return false; }
+    buf_[h % buf_.size()] = r;
+    head_.store(h + 1, std::memory_order_release);
+    return true;
+  }
+  template <class F> std::size_t drain(F&& f) {
+    auto t = tail_.load(std::memory_order_relaxed);
+    const auto h = head_.load(std::memory_order_acquire);
+    std::size_t n = 0;
+    for (; t < h; ++t, ++n) f(buf_[t % buf_.size()]);
+    tail_.store(t, std::memory_order_release);
+    return n;
+  }
+  std::uint64_t dropped() const { return dropped_.load(); }
+ private:
+  std::vector<TimingRow> buf_;
+  std::atomic<std::uint64_t> head_{0}, tail_{0}, dropped_{0};
+};
+
+bool finite_state(const float* x, int n) {
+  for (int i = 0; i < n; ++i) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &x[i], 4);
+    if ((bits & 0x7f800000u) == 0x7f800000u) return false;  // inf or NaN, immune to -ffast-math
+  }
+  return true;
+}
+}  // namespace
+
+struct Executive::Impl {
+  PipelineConfig config;
+  ExecutiveOptions options;
+  std::unique_ptr<StderrLogger> own_logger;
+  Logger* log = nullptr;
+  std::unique_ptr<Registry> registry;
+  std::unique_ptr<LoadedPipeline> p;
+  std::atomic<bool> stop{false};
+  std::string out;  // output folder ("" = none)
+  double duration = 0.0;
+
+  // loop state (preallocated)
+  std::vector<float> x, u_fail, u_last;
+  std::unique_ptr<MissionTracker> tracker;
+  std::unique_ptr<TimingRing> ring;
+  std::thread writer;
+  std::atomic<bool> writer_done{false};
+  std::ofstream timing;
+  // statistics (Welford)
+  std::uint64_t n_iter = 0;
+  double mean_ms = 0, m2_ms = 0, max_ms = 0;
+  std::uint64_t rejected_states = 0, failsafe_cycles = 0, failsafe_engaged = 0, rejected_goals = 0;
+  std::uint64_t all_rejected_iters = 0;
+  int snapshot_index = 0;
+
+  VoxelGrid* controller_map() const { return p->controller_map(); }
+  void start_writer();
+  void stop_writer();
+  void write_map_snapshot(const std::string& name);
+  RunResult loop();
+};
+
+Executive::Executive() : impl_(std::make_unique<Impl>()) {}
+Executive::~Executive() {
+  if (g_active.load() == this) g_active.store(nullptr);
+  if (impl_) impl_->stop_writer();
+}
+
+void Executive::request_stop() { impl_->stop.store(true); }
+
+std::unique_ptr<Executive> Executive::create(const PipelineConfig& config, const ExecutiveOptions& options,
+                                             std::string* error) {
+  std::unique_ptr<Executive> e(new Executive());
+  Impl& I = *e->impl_;
+  I.config = config;
+  I.options = options;
+  if (options.logger) {
+    I.log = options.logger;
+  } else {
+    I.own_logger = std::make_unique<StderrLogger>(StderrLogger::parse(config.run.log_level));
+    I.log = I.own_logger.get();
+  }
+  if (options.seed >= 0) I.config.controller.seed = options.seed;
+  I.out = options.output_dir.empty() ? config.run.output : options.output_dir;
+  I.duration = options.duration >= 0 ? options.duration : config.run.duration;
+  if (!I.out.empty()) {
+    std::error_code ec;
+    fs::create_directories(I.out, ec);
+    if (ec) {
+      if (error) *error = fmt::format("cannot create output folder '{}': {}", I.out, ec.message());
+      return nullptr;
+    }
+  }
+  RegistryOptions ro;
+  ro.plugin_paths = I.config.plugin_paths;
+  I.registry = std::make_unique<Registry>(ro);
+  BuildOptions bo;
+  bo.with_transport = true;
+  bo.with_optimizer = true;
+  bo.output_dir = I.out;
+  std::string why;
+  I.p = build_pipeline(I.config, *I.registry, bo, I.log, &why);
+  if (!I.p) {
+    if (error) *error = why;
+    return nullptr;
+  }
+  if (!I.p->transport) {
+    if (error) *error = "pipeline has no transport";
+    return nullptr;
+  }
+  const int nx = I.p->dynamics->nx(), nu = I.p->dynamics->nu();
+  I.x.assign(nx, 0.f);
+  I.u_fail.assign(nu, 0.f);
+  I.u_last.assign(nu, 0.f);
+  I.p->dynamics->nominal_control(I.u_last.data());
+  if (I.config.has_mission) I.tracker = std::make_unique<MissionTracker>(I.config.mission);
+  I.ring = std::make_unique<TimingRing>(1 << 14);
+  return e;
+}
+
+void Executive::Impl::start_writer() {
+  if (out.empty()) return;
+  timing.open(fs::path(out) / "timing.csv", std::ios::trunc);
+  timing << "iteration,time,sample_ms,rollout_ms,cost_ms,update_ms,smooth_ms,total_ms,cycle_ms,"
+            "ess,min_cost,mean_cost,rejected,failsafe,goal\n";
+  timing.flush();
+  writer_done.store(false);
+  writer = std::thread([this] {
+    auto emit = [this](const TimingRow& r) {
+      timing << fmt::format("{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.6g},{:.6g},{},{},{}\n",
+                            r.iteration, r.time, r.sample, r.rollout, r.cost, r.update, r.smooth, r.total,
+                            r.cycle, r.ess, r.min_cost, r.mean_cost, r.rejected, r.failsafe, r.goal);
+    };
+    while (!writer_done.load()) {
+      if (ring->drain(emit) > 0) timing.flush();
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ring->drain(emit);
+    timing.flush();
+  });
+}
+
+void Executive::Impl::stop_writer() {
+  if (writer.joinable()) {
+    writer_done.store(true);
+    writer.join();
+  }
+  if (timing.is_open()) timing.close();
+}
+
+void Executive::Impl::write_map_snapshot(const std::string& name) {
+  if (out.empty() || !config.run.save_maps) return;
+  const VoxelGrid* g = controller_map();
+  if (!g) return;
+  std::error_code ec;
+  fs::create_directories(fs::path(out) / "maps", ec);
+  std::string why;
+  if (!g->save((fs::path(out) / "maps" / name).string(), &why)) log->warn("map snapshot: " + why);
+}
+
+RunResult Executive::run() {
+  using SigHandler = void (*)(int);
+  SigHandler old_int = nullptr, old_term = nullptr;
+  if (impl_->options.handle_signals) {
+    g_active.store(this);
+    old_int = std::signal(SIGINT, mppi_on_signal);
+    old_term = std::signal(SIGTERM, mppi_on_signal);
+  }
+  RunResult r = impl_->loop();
+  if (impl_->options.handle_signals) {
+    std::signal(SIGINT, old_int == SIG_ERR ? SIG_DFL : old_int);
+    std::signal(SIGTERM, old_term == SIG_ERR ? SIG_DFL : old_term);
+    g_active.store(nullptr);
+  }
+  return r;
+}
+
+RunResult Executive::Impl::loop() {
+  using clock = std::chrono::steady_clock;
+  RunResult result;
+  Transport& tr = *p->transport;
+  Dynamics& dyn = *p->dynamics;
+  Optimizer& opt = *p->optimizer;
+  const int nx = dyn.nx(), nu = dyn.nu();
+  const ControllerSettings& cs = config.controller;
+  const double period = 1.0 / cs.rate;
+  const bool lockstep = tr.clock_mode() == ClockMode::kSimulated;
+  std::string stop_reason;
+  std::string error;
+
+  start_writer();
+  if (!out.empty()) {
+    if (p->world_grid && config.run.save_maps) {
+      std::error_code ec;
+      fs::create_directories(fs::path(out) / "maps", ec);
+      std::string why;
+      p->world_grid->save((fs::path(out) / "maps" / "world.grid").string(), &why);
+    }
+    if (const WorldGeometry* g = p->geometry) {
+      std::ofstream f(fs::path(out) / "world_primitives.txt");
+      for (const auto& line : g->primitives()) f << line << "\n";
+    }
+  }
+
+  Reference ref;
+  if (tracker) ref = tracker->reference();
+  opt.reset();
+  double last_snapshot = -1e9;
+  double t_start = 0.0;
+  bool failsafe = false;
+  bool external_goal = false;
+  double last_state_time = -1e9;
+  auto wall_start = clock::now();
+  auto next_tick = wall_start;
+  try {
+    tr.start();
+    t_start = tr.now();
+    last_state_time = t_start;
+    while (!stop.load()) {
+      const auto cycle_begin = clock::now();
+      const double now = tr.now();
+      const double elapsed = now - t_start;
+      if (duration > 0 && elapsed >= duration) { stop_reason = "duration"; break; }
+      std::string why;
+      if (tr.finished(&why)) { stop_reason = why.empty() ? "transport finished" : why; break; }
+
+      // ---- state in
+      StateSample s = tr.latest_state();
+      bool have_state = false;
+      if (s.x != nullptr) {
+        if (s.fresh) {
+          if (finite_state(s.x, nx)) {
+            std::copy(s.x, s.x + nx, x.begin());
+            dyn.normalize_state(x.data());
+            last_state_time = s.time;
+          } else {
+            ++rejected_states;
+          }
+        }
+        have_state = (now - last_state_time) <= cs.state_timeout;
+      }
+      const bool want_failsafe = !have_state;
+      if (want_failsafe && !failsafe) {
+        ++failsafe_engaged;
+        log->warn(fmt::format("t={:.2f}s: no fresh state for {:.2f}s: failsafe '{}' engaged", elapsed,
+                              now - last_state_time, cs.failsafe));
+      } else if (!want_failsafe && failsafe) {
+        log->info(fmt::format("t={:.2f}s: state back: failsafe released", elapsed));
+        opt.reset();
+      }
+      failsafe = want_failsafe;
+
+      StageTimes st;
+      double iter_ms = 0.0;
+      const OptimizerDiagnostics* diag = nullptr;
+      if (!failsafe) {
+        // ---- mission and goals
+        double pos[3];
+        dyn.position(x.data(), pos);
+        std::array<double, 3> g;
+        if (tr.poll_goal(&g)) {
+          const VoxelGrid* m = controller_map();
+          if (m && !m->contains_point(g[0], g[1], g[2])) {
+            ++rejected_goals;
+            log->warn(fmt::format("goal ({:.2f}, {:.2f}, {:.2f}) is outside the map: refused", g[0], g[1], g[2]));
+          } else {
+            external_goal = true;  // a goal from outside replaces the mission's goals
+            ref.position = g;
+            ref.next_position = g;
+            ref.landing = false;
+            log->info(fmt::format("new goal ({:.2f}, {:.2f}, {:.2f}) from the transport", g[0], g[1], g[2]));
+          }
+        }
+        if (tracker && !external_goal) ref = tracker->update(pos);
+        opt.set_reference(ref);
+        // ---- map update
+        if (p->map && p->map_grid) {
+          MapUpdateInput in;
+          in.time = elapsed;
+          in.state = x.data();
+          in.position = {pos[0], pos[1], pos[2]};
+          in.yaw = nx >= 6 ? x[5] : 0.0;
+          in.reference = &ref;
+          const auto v0 = p->map_grid->version();
+          p->map->update(in, *p->map_grid);
+          if (p->map_grid->version() != v0) opt.map_changed();
+        }
+        // ---- optimize
+        const auto t0 = clock::now();
+        const float* u0 = opt.iterate(x.data());
+        const auto t1 = clock::now();
+        iter_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+        diag = &opt.diagnostics();
+        if (diag->all_rejected) ++all_rejected_iters;
+        std::copy(u0, u0 + nu, u_last.begin());
+        CommandOut cmd;
+        cmd.time = last_state_time;
+        cmd.computation_time = iter_ms * 1e-3;
+        cmd.u = u_last.data();
+        tr.send_command(cmd);
+        opt.shift();
+        st = opt.last_times();
+        ++n_iter;
+        const double d = iter_ms - mean_ms;
+        mean_ms += d / static_cast<double>(n_iter);
+        m2_ms += d * (iter_ms - mean_ms);
+        max_ms = std::max(max_ms, iter_ms);
+      } else {
+        ++failsafe_cycles;
+        if (cs.failsafe != "stop") {
+          dyn.nominal_control(u_fail.data());
+          if (cs.failsafe == "land") u_fail[0] *= 0.95f;  // gentle descent below the nominal (hover) input
+          CommandOut cmd;
+          cmd.time = now;
+          cmd.u = u_fail.data();
+          cmd.failsafe = true;
+          tr.send_command(cmd);
+        }
+      }
+
+      // ---- diagnostics
+      IterationReport rep;
+      rep.iteration = n_iter;
+      rep.time = elapsed;
+      rep.iteration_ms = iter_ms;
+      rep.failsafe_state = failsafe ? 1 : 0;
+      rep.reference = &ref;
+      if (diag) {
+        rep.effective_sample_size = diag->effective_sample_size;
+        rep.min_cost = diag->min_cost;
+        rep.mean_cost = diag->mean_cost;
+      }
+      rep.horizon = opt.horizon();
+      rep.nx = nx;
+      tr.report(rep);
+      TimingRow row{n_iter, elapsed, st.sample, st.rollout, st.cost, st.update, st.smooth, iter_ms,
+                    std::chrono::duration<double, std::milli>(clock::now() - cycle_begin).count(),
+                    diag ? diag->effective_sample_size : 0.0, diag ? diag->min_cost : 0.0,
+                    diag ? diag->mean_cost : 0.0, diag ? diag->rejected : 0, failsafe ? 1 : 0,
+                    ref.goal_index};
+      ring->push(row);
+
+      if (config.run.save_maps && !out.empty() && p->map && elapsed - last_snapshot >= config.run.map_snapshot_period) {
+        last_snapshot = elapsed;
+        write_map_snapshot(fmt::format("map_{:04d}.grid", snapshot_index++));
+      }
+      if (!options.quiet && n_iter % 500 == 0 && n_iter > 0 && diag) {
+        log->info(fmt::format("t={:.1f}s goal {} iteration {:.2f} ms (mean {:.2f})", elapsed, ref.goal_index + 1,
+                              iter_ms, mean_ms));
+      }
+      // ---- time
+      if (lockstep) {
+        tr.advance_to(now + period);
+      } else {
+        next_tick += std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(period));
+        const auto wake = next_tick;
+        if (wake > clock::now()) std::this_thread::sleep_until(wake);
+        else next_tick = clock::now();  // overrun: do not try to catch up
+      }
+    }
+    if (stop.load() && stop_reason.empty()) stop_reason = "signal";
+  } catch (const std::exception& e) {
+    error = e.what();
+    stop_reason = "error: " + error;
+    log->error(stop_reason);
+  } catch (...) {
+    error = "unknown exception";
+    stop_reason = "error: unknown exception";
+    log->error(stop_reason);
+  }
+
+  // ---- always: stop the transport and write everything
+  try { tr.stop(); } catch (const std::exception& e) { log->error(fmt::format("transport stop: {}", e.what())); }
+  stop_writer();
+  write_map_snapshot("map_final.grid");
+
+  result.ok = error.empty();
+  result.error = error;
+  result.stop_reason = stop_reason;
+  result.iterations = n_iter;
+  try {
+    for (const auto& m : tr.metrics()) result.metrics.push_back(m);
+  } catch (...) {
+  }
+  const double sd = n_iter > 1 ? std::sqrt(m2_ms / static_cast<double>(n_iter - 1)) : 0.0;
+  result.metrics.push_back({"mppi_ms_mean", mean_ms});
+  result.metrics.push_back({"mppi_ms_std", sd});
+  result.metrics.push_back({"mppi_ms_max", max_ms});
+  result.metrics.push_back({"iterations", static_cast<double>(n_iter)});
+  result.metrics.push_back({"rejected_states", static_cast<double>(rejected_states)});
+  result.metrics.push_back({"rejected_goals", static_cast<double>(rejected_goals)});
+  result.metrics.push_back({"failsafe_engagements", static_cast<double>(failsafe_engaged)});
+  result.metrics.push_back({"failsafe_cycles", static_cast<double>(failsafe_cycles)});
+  result.metrics.push_back({"all_rejected_iterations", static_cast<double>(all_rejected_iters)});
+  result.metrics.push_back({"rejected_rollouts_total", static_cast<double>(opt.diagnostics().rejected_total)});
+  result.metrics.push_back({"timing_rows_dropped", static_cast<double>(ring->dropped())});
+  result.metrics.push_back({"wall_time_s", std::chrono::duration<double>(clock::now() - wall_start).count()});
+  if (!out.empty()) {
+    std::string why;
+    if (!write_summary((fs::path(out) / "summary.json").string(), result, config.effective_json, &why))
+      log->error(why);
+  }
+  return result;
+}
+
+bool write_summary(const std::string& path, const RunResult& result, const std::string& config_json,
+                   std::string* error) {
+  nlohmann::ordered_json j;
+  nlohmann::ordered_json metrics = nlohmann::ordered_json::object();
+  for (const auto& m : result.metrics) {
+    if (std::isfinite(m.value)) { j[m.key] = m.value; metrics[m.key] = m.value; }
+    else { j[m.key] = nullptr; metrics[m.key] = nullptr; }
+  }
+  j["stop_reason"] = result.stop_reason;
+  j["ok"] = result.ok;
+  if (!result.error.empty()) j["error"] = result.error;
+  j["metrics"] = metrics;
+  try {
+    j["config"] = config_json.empty() ? nlohmann::ordered_json::object() : nlohmann::ordered_json::parse(config_json);
+  } catch (...) {
+    j["config"] = config_json;
+  }
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    if (!f) {
+      if (error) *error = fmt::format("cannot write '{}'", tmp);
+      return false;
+    }
+    f << j.dump(2) << "\n";
+    if (!f.good()) {
+      if (error) *error = fmt::format("write to '{}' failed", tmp);
+      return false;
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    if (error) *error = fmt::format("cannot rename '{}' to '{}': {}", tmp, path, ec.message());
+    return false;
+  }
+  return true;
+}
+
+}  // namespace mppi
