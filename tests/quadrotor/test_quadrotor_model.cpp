@@ -253,3 +253,14 @@ TEST(QuadModel, FastSinCosIsAccurate) {
   EXPECT_LE(std::fabs(s), 1.01f);
   EXPECT_LE(std::fabs(c), 1.01f);
 }
+
+TEST(QuadModel, WrapAngleFast) {
+  for (double a = -1000.0; a < 1000.0; a += 0.00917) {
+    const float x = static_cast<float>(a);
+    const float w = q::wrap_angle_fast(x);
+    ASSERT_LE(std::fabs(w), M_PI + 2e-4) << x;
+    ASSERT_NEAR(std::remainder(static_cast<double>(x) - w, 2 * M_PI), 0.0, 2e-7) << x;
+  }
+  EXPECT_NEAR(q::wrap_angle_fast(static_cast<float>(2 * M_PI - 0.2)), -0.2f, 1e-6);
+  EXPECT_TRUE(std::isnan(q::wrap_angle_fast(std::nanf(""))));
+}

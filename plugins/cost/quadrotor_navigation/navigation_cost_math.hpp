@@ -5,7 +5,7 @@
 //   C1 = (z < ground_height) or (the map cell at the position counts as occupied)
 //   C2 = (|v| > v_max) or (|cos phi| < min_cos) or (|cos theta| < min_cos) or (z > ceiling)
 //
-// The yaw error is wrapped to (-pi, pi]. The map lookup happens outside this
+// The yaw error is wrapped to [-pi, pi] (quad::wrap_angle_fast; only its square counts). The map lookup happens outside this
 // function: the caller passes the cell value (free 0, occupied 1, unknown -1)
 // and the per-cell tables decide how it counts (unknown_policy).
 #pragma once
@@ -54,7 +54,7 @@ MPPI_HD float nav_goal_term(const NavCostParams& P, const float* x) {
   for (int i = 0; i < kStateDim; ++i) {
     if (P.q[i] == 0.f) continue;  // (the CPU path skips zero weights too)
     float d = x[i] - P.x_des[i];
-    if (i == kPsi) d = wrap_angle(d);
+    if (i == kPsi) d = wrap_angle_fast(d);  // only d^2 matters
     acc += P.q[i] * d * d;
   }
   return acc;

@@ -49,19 +49,12 @@ MPPI_NAV_CLONES void add_sq(int n, bool first, float q, float des, const float* 
   }
 }
 
-// Same with the difference wrapped to (-pi, pi] (same formula as quad::wrap_angle).
+// Same with the difference wrapped to [-pi, pi] (quad::wrap_angle_fast).
 MPPI_NAV_CLONES void add_sq_wrapped(int n, bool first, float q, float des, const float* __restrict a,
-                    float* __restrict acc) {
-  if (first) std::fill(acc, acc + n, 0.f);
-  const float two_pi = 2.f * kPi;
+                                    float* __restrict acc) {
   for (int k = 0; k < n; ++k) {
-    const float d0 = a[k] - des;
-    const float y = std::min(std::max((d0 + kPi) / two_pi, -1e6f), 1e6f);
-    const int ti = static_cast<int>(y);
-    const float fl = static_cast<float>(ti) - (y < static_cast<float>(ti) ? 1.f : 0.f);
-    float d = d0 - two_pi * fl;
-    d = d <= -kPi ? d + two_pi : d;
-    acc[k] += q * d * d;
+    const float d = quad::wrap_angle_fast(a[k] - des);
+    acc[k] = (first ? 0.f : acc[k]) + q * d * d;
   }
 }
 

@@ -117,6 +117,21 @@ MPPI_HD void fast_sincosf(float x, float* s_out, float* c_out) {
   *c_out = ((q + 1) & 2) != 0 ? -c : c;
 }
 
+/// Angle reduced to about [-pi, pi] without a division or floor (vectorises
+/// with SSE2): a - 2 pi round(a / 2 pi), rounding by the 1.5 * 2^23 trick and
+/// a two-part 2 pi. Near +-pi either end may come out (|result| may exceed pi
+/// by the float rounding of a / 2 pi, ~1e-4 at |a| = 1000); use it where only
+/// the magnitude or the square matters (cost terms), wrap_angle() elsewhere.
+/// Needs strict float semantics (no -ffast-math).
+MPPI_HD float wrap_angle_fast(float a) {
+  const float kRound = 12582912.0f;  // 1.5 * 2^23
+  float y = a * 0.159154943091895336f;  // 1 / (2 pi)
+  y = y > 4.0e6f ? 4.0e6f : (y < -4.0e6f ? -4.0e6f : y);
+  const float j = (y + kRound) - kRound;
+  const float r = a - j * 6.28125f;
+  return r - j * 1.93530717958e-3f;  // 2 pi - 6.28125
+}
+
 // ---- rotations -------------------------------------------------------------
 
 /// Body-to-world rotation for ZXY Euler angles, row-major R[3*row + col].
