@@ -160,14 +160,17 @@ class Grid:
     def layer_z(self, iz):
         return self.origin[2] + (iz + 0.5) * self.res[2]
 
-    def top_projection(self):
-        """Per column: occupied if any cell is, else unknown if all are, else free."""
-        occ = (self.cells == 1).any(axis=0)
-        unk = (self.cells == -1).all(axis=0)
-        out = np.zeros((self.ny, self.nx), dtype=np.int8)
-        out[unk] = -1
-        out[occ] = 1
-        return out
+    def top_rgb(self):
+        """Top view as RGB: darker the larger the occupied share of the column
+        (a vertical pole is black, a horizontal bar light grey), tinted blue
+        where the column is unknown."""
+        occ = (self.cells == 1).mean(axis=0)
+        unk = (self.cells == -1).mean(axis=0)
+        grey = 1.0 - 0.9 * np.sqrt(occ)
+        rgb = np.repeat(grey[:, :, None], 3, axis=2)
+        tint = np.array([0.72, 0.76, 0.86])
+        rgb = rgb * (1.0 - unk[:, :, None]) + tint[None, None, :] * unk[:, :, None]
+        return np.clip(rgb, 0.0, 1.0)
 
 
 def load_grid(path):
@@ -306,7 +309,11 @@ def fig_top_view(d, out):
     else:
         axs = []
         for (g, title), ax in zip(panels, axes[0]):
-            show_cells(ax, g, g.top_projection(), f"{title}: top view")
+            ax.imshow(g.top_rgb(), origin="lower", extent=g.extent_xy(), interpolation="nearest")
+            ax.set_title(f"{title}: top view")
+            ax.set_xlabel("x [m]")
+            ax.set_ylabel("y [m]")
+            ax.set_aspect("equal")
             axs.append(ax)
     for ax in axs:
         if traj is not None:
@@ -316,7 +323,8 @@ def fig_top_view(d, out):
         ax.set_xlim(b[0], b[1])
         ax.set_ylim(b[2], b[3])
     axs[0].legend(loc="lower right")
-    fig.suptitle(metrics_text(d["summary"]), fontsize=10)
+    fig.suptitle(metrics_text(d["summary"]) + "\n(darker: larger share of the column occupied; blue: unknown)",
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
