@@ -14,7 +14,6 @@ namespace mppi::plugins {
 
 namespace {
 
-constexpr float kPiF = 3.14159265358979323846f;
 
 struct NavStatic {
   int use_map;
@@ -56,6 +55,25 @@ __device__ __forceinline__ void map_terms(const DeviceMap& m, const quad::NavCos
   *penalty = p;
 }
 
+// quad::wrap_angle_fast and quad::cos_abs_below with every operation rounded
+// separately (no FMA contraction), so that the GPU matches the CPU bit for bit.
+__device__ __forceinline__ float clamp_4e6(float y) { return y > 4.0e6f ? 4.0e6f : (y < -4.0e6f ? -4.0e6f : y); }
+__device__ __forceinline__ float wrap_fast_rn(float a) {
+  const float kRound = 12582912.0f;
+  const float y = clamp_4e6(__fmul_rn(a, 0.159154943091895336f));
+  const float j = __fsub_rn(__fadd_rn(y, kRound), kRound);
+  const float r = __fsub_rn(a, __fmul_rn(j, 6.28125f));
+  return __fsub_rn(r, __fmul_rn(j, 1.93530717958e-3f));
+}
+__device__ __forceinline__ bool cos_abs_below_rn(float a, float acos_threshold) {
+  const float kRound = 12582912.0f;
+  const float y = clamp_4e6(__fmul_rn(a, 0.318309886183790672f));
+  const float j = __fsub_rn(__fadd_rn(y, kRound), kRound);
+  float u = __fsub_rn(a, __fmul_rn(j, 3.140625f));
+  u = __fsub_rn(u, __fmul_rn(j, 9.67653589793e-4f));
+  return fabsf(u) > acos_threshold;
+}
+
 __device__ __forceinline__ float goal_term(const quad::NavCostParams& P, const NavStatic& st, const float* xt,
                                            long long s) {
   // Non-zero weights in ascending index: the CPU's active list, read at replay
@@ -66,14 +84,7 @@ __device__ __forceinline__ float goal_term(const quad::NavCostParams& P, const N
     if (P.q[i] == 0.f) continue;
     const float d0 = __fsub_rn(xt[i * s], P.x_des[i]);
     float d = d0;
-    if (i == quad::kPsi) {
-      const float two_pi = 2.f * kPiF;
-      const float y = fminf(fmaxf(__fdiv_rn(__fadd_rn(d0, kPiF), two_pi), -1e6f), 1e6f);
-      const int ti = static_cast<int>(y);
-      const float fl = static_cast<float>(ti) - (y < static_cast<float>(ti) ? 1.f : 0.f);
-      d = __fsub_rn(d0, __fmul_rn(two_pi, fl));
-      d = d <= -kPiF ? __fadd_rn(d, two_pi) : d;
-    }
+    if (i == quad::kPsi) d = wrap_fast_rn(d0);  // quad::wrap_angle_fast, no FMA
     acc = __fadd_rn(acc, __fmul_rn(__fmul_rn(P.q[i], d), d));
   }
   return acc;
@@ -97,9 +108,11 @@ __global__ void navigation_kernel(DeviceBatch b, NavStatic st, const quad::NavCo
   }
   const float acc = goal_term(P, st, xt, s);
   const float z = xt[quad::kZ * s], vx = xt[quad::kVx * s], vy = xt[quad::kVy * s], vz = xt[quad::kVz * s];
-  const float cph = cosf(xt[quad::kPhi * s]), cth = cosf(xt[quad::kTheta * s]);
   const float v2 = __fadd_rn(__fadd_rn(__fmul_rn(vx, vx), __fmul_rn(vy, vy)), __fmul_rn(vz, vz));
-  const float c2 = (v2 > P.v_max_sq || fabsf(cph) < P.min_cos || fabsf(cth) < P.min_cos || z > P.ceiling) ? 1.f : 0.f;
+  const float c2 = (v2 > P.v_max_sq || cos_abs_below_rn(xt[quad::kPhi * s], P.acos_min_cos) ||
+                    cos_abs_below_rn(xt[quad::kTheta * s], P.acos_min_cos) || z > P.ceiling)
+                       ? 1.f
+                       : 0.f;
   const bool finite = fabsf(acc) <= 3.4e38f;
   const float part = finite ? __fadd_rn(acc, __fmul_rn(c2, P.w_limits)) : P.w_collision + P.w_limits;
   const float ground = z < P.ground_height ? 1.f : 0.f;
