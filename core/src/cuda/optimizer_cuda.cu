@@ -77,25 +77,9 @@ struct ControlTerms {
 
 __device__ __forceinline__ bool is_finite(double v) { return isfinite(v); }
 
-// v = u + eps (eps already in v); rollout 0 unperturbed when asked; padded lanes get u.
-__global__ void perturb_kernel(int K, int S, int nu, bool nominal_rollout, const float* __restrict__ u,
-                               float* __restrict__ v) {
-  const int k = blockIdx.x * blockDim.x + threadIdx.x;
-  const int t = blockIdx.y;
-  if (k >= S) return;
-  for (int j = 0; j < nu; ++j) {
-    const float uj = u[t * nu + j];
-    float* p = v + (static_cast<long long>(t) * nu + j) * S + k;
-    *p = (k >= K || (k == 0 && nominal_rollout)) ? uj : __fadd_rn(*p, uj);
-  }
-}
-
 // Per-step constants of the control terms: Ru_t (float) and c0_t = 1/2 u_t'R u_t (double).
-__global__ void control_constants_kernel(int T, int nu, const ControlTerms* __restrict__ ct,
-                                         const float* __restrict__ u, float* __restrict__ Ru,
-                                         double* __restrict__ c0) {
-  const int t = blockIdx.x * blockDim.x + threadIdx.x;
-  if (t >= T) return;
+__device__ void control_constants(int t, int nu, const ControlTerms* __restrict__ ct, const float* __restrict__ u,
+                                  float* __restrict__ Ru, double* __restrict__ c0) {
   const float* ut = u + t * nu;
   double c = 0.0;
   for (int i = 0; i < nu; ++i) {
@@ -106,6 +90,25 @@ __global__ void control_constants_kernel(int T, int nu, const ControlTerms* __re
   }
   c0[t] = c;
 }
+
+// v = u + eps (eps already in v); rollout 0 unperturbed when asked; padded lanes get u.
+// Also zeroes the step and terminal cost buffers the costs add into (saves two memset nodes).
+__global__ void perturb_kernel(int K, int S, int nu, bool nominal_rollout, const float* __restrict__ u,
+                               float* __restrict__ v, double* __restrict__ cost, double* __restrict__ term,
+                               const ControlTerms* __restrict__ ct, float* __restrict__ Ru, double* __restrict__ c0) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  const int t = blockIdx.y;
+  if (k == 0) control_constants(t, nu, ct, u, Ru, c0);  // once per step (saves a kernel node)
+  if (k >= S) return;
+  cost[static_cast<long long>(t) * S + k] = 0.0;
+  if (t == 0) term[k] = 0.0;
+  for (int j = 0; j < nu; ++j) {
+    const float uj = u[t * nu + j];
+    float* p = v + (static_cast<long long>(t) * nu + j) * S + k;
+    *p = (k >= K || (k == 0 && nominal_rollout)) ? uj : __fadd_rn(*p, uj);
+  }
+}
+
 
 template <class T>
 __device__ void block_reduce_sum(T* sh, T v) {
@@ -712,8 +715,8 @@ class CudaOptimizer final : public Optimizer {
       const DeviceBatch& b = batches_[it];
       p_.sampler->cuda()->enqueue_sample(b, d_v_, vs);
       if (!stage_ok(validate, "sample (" + p_.sampler->instance_name() + ")", error)) return false;
-      perturb_kernel<<<grid_kt, kThreads, 0, s>>>(K, S_, nu, ps_.nominal_rollout, d_u_, d_v_);
-      control_constants_kernel<<<(T + 127) / 128, 128, 0, s>>>(T, nu, d_ct_, d_u_, d_Ru_, d_c0_);
+      perturb_kernel<<<grid_kt, kThreads, 0, s>>>(K, S_, nu, ps_.nominal_rollout, d_u_, d_v_, d_cost_, d_term_,
+                                                  d_ct_, d_Ru_, d_c0_);
       if (!stage_ok(validate, "perturb", error)) return false;
       record(1 + 4 * it);
       p_.dynamics->cuda()->enqueue_clamp(b, d_v_, vs);
@@ -721,8 +724,6 @@ class CudaOptimizer final : public Optimizer {
       p_.dynamics->cuda()->enqueue_rollout(b, d_v_, d_x_, vs);
       if (!stage_ok(validate, "rollout (" + p_.dynamics->instance_name() + ")", error)) return false;
       record(2 + 4 * it);
-      cudaMemsetAsync(d_cost_, 0, sizeof(double) * T * S_, s);
-      cudaMemsetAsync(d_term_, 0, sizeof(double) * S_, s);
       for (auto& c : p_.costs) {
         c.cost->cuda()->enqueue_cost(b, d_x_, d_v_, c.weight, d_cost_, d_term_, vs);
         if (!stage_ok(validate, "cost (" + c.cost->instance_name() + ")", error)) return false;
