@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
   std::string config;
   bool check = false, quiet = false, no_plots = false;
   std::vector<std::string> sets;
-  std::string output, backend;
+  std::string output, backend, faults;
   long long seed = -1;
   int trials = 1, jobs = 0;
   double duration = -1.0;
@@ -86,6 +86,8 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration, "stop after this many seconds of run time");
   app.add_option("--backend", backend, "shortcut for --set controller.backend=...")
       ->check(CLI::IsMember({"cpu", "cuda", "auto"}));
+  app.add_option("--faults", faults, "fault-injection soak: period=S,seed=N,kinds=dropout+late+reorder+duplicate+nan+"
+                 "map_stall+throw+clock_jump,length=S");
   app.add_flag("--no-plots", no_plots, "do not make the PNG figures");
   app.add_flag("--quiet,-q", quiet, "less output");
   CLI11_PARSE(app, argc, argv);
@@ -107,6 +109,7 @@ int main(int argc, char** argv) {
     o.self = self_path(argv[0]);
     o.base_args.push_back(config);
     for (const auto& s : sets) { o.base_args.push_back("--set"); o.base_args.push_back(s); }
+    if (!faults.empty()) { o.base_args.push_back("--faults"); o.base_args.push_back(faults); }
     if (duration >= 0) { o.base_args.push_back("--duration"); o.base_args.push_back(fmt::format("{}", duration)); }
     o.base_args.push_back("--no-plots");
     o.output = !output.empty() ? output : (!cfg.run.output.empty() ? cfg.run.output : "out/trials");
@@ -124,6 +127,7 @@ int main(int argc, char** argv) {
   eo.seed = seed;
   eo.duration = duration;
   eo.quiet = quiet;
+  eo.faults = faults;
   std::string error;
   auto exec = mppi::Executive::create(cfg, eo, &error);
   if (!exec) {

@@ -14,6 +14,9 @@
 #include <mutex>
 #include <thread>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -22,6 +25,7 @@
 #include "mppi/optimizer.hpp"
 #include "mppi/pipeline.hpp"
 #include "mppi/voxel_grid.hpp"
+#include "fault_injection.hpp"
 
 namespace fs = std::filesystem;
 
@@ -96,6 +100,17 @@ bool finite_state(const float* x, int n) {
   }
   return true;
 }
+/// Resident set size in MiB from a pre-opened /proc/self/statm (no allocation).
+double rss_mib(int fd) {
+  if (fd < 0) return 0.0;
+  char buf[128];
+  const ssize_t n = pread(fd, buf, sizeof(buf) - 1, 0);
+  if (n <= 0) return 0.0;
+  buf[n] = 0;
+  unsigned long size = 0, resident = 0;
+  if (std::sscanf(buf, "%lu %lu", &size, &resident) != 2) return 0.0;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
 }  // namespace
 
 struct Executive::Impl {
@@ -105,6 +120,8 @@ struct Executive::Impl {
   Logger* log = nullptr;
   std::unique_ptr<Registry> registry;
   std::unique_ptr<LoadedPipeline> p;
+  std::shared_ptr<Transport> transport;     // p->transport, or the fault injector around it
+  FaultInjector* faults = nullptr;
   std::atomic<bool> stop{false};
   std::string out;  // output folder ("" = none)
   double duration = 0.0;
@@ -121,6 +138,8 @@ struct Executive::Impl {
   double mean_ms = 0, m2_ms = 0, max_ms = 0;
   std::uint64_t rejected_states = 0, failsafe_cycles = 0, failsafe_engaged = 0, rejected_goals = 0;
   std::uint64_t all_rejected_iters = 0;
+  std::uint64_t out_of_order = 0, duplicates = 0, plugin_errors = 0, clock_backwards = 0;
+  int statm_fd = -1;
   int snapshot_index = 0;
 
   VoxelGrid* controller_map() const { return p->controller_map(); }
@@ -133,7 +152,10 @@ struct Executive::Impl {
 Executive::Executive() : impl_(std::make_unique<Impl>()) {}
 Executive::~Executive() {
   if (g_active.load() == this) g_active.store(nullptr);
-  if (impl_) impl_->stop_writer();
+  if (impl_) {
+    impl_->stop_writer();
+    if (impl_->statm_fd >= 0) close(impl_->statm_fd);
+  }
 }
 
 void Executive::request_stop() { impl_->stop.store(true); }
@@ -179,6 +201,19 @@ std::unique_ptr<Executive> Executive::create(const PipelineConfig& config, const
     return nullptr;
   }
   const int nx = I.p->dynamics->nx(), nu = I.p->dynamics->nu();
+  I.transport = I.p->transport;
+  if (!options.faults.empty()) {
+    FaultSpec spec;
+    if (!FaultSpec::parse(options.faults, &spec, &why)) {
+      if (error) *error = why;
+      return nullptr;
+    }
+    auto fi = std::make_shared<FaultInjector>(I.p->transport, spec, nx);
+    I.faults = fi.get();
+    I.transport = fi;
+    I.log->info(fmt::format("fault injection on: {}", options.faults));
+  }
+  I.statm_fd = open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
   I.x.assign(nx, 0.f);
   I.u_fail.assign(nu, 0.f);
   I.u_last.assign(nu, 0.f);
@@ -248,13 +283,14 @@ RunResult Executive::run() {
 RunResult Executive::Impl::loop() {
   using clock = std::chrono::steady_clock;
   RunResult result;
-  Transport& tr = *p->transport;
+  Transport& tr = *transport;
   Dynamics& dyn = *p->dynamics;
   Optimizer& opt = *p->optimizer;
   const int nx = dyn.nx(), nu = dyn.nu();
   const ControllerSettings& cs = config.controller;
   const double period = 1.0 / cs.rate;
   const bool lockstep = tr.clock_mode() == ClockMode::kSimulated;
+  const int max_consecutive_errors = std::max(1, static_cast<int>(cs.rate * 0.5));  // 0.5 s of failures
   std::string stop_reason;
   std::string error;
 
@@ -279,6 +315,10 @@ RunResult Executive::Impl::loop() {
   double t_start = 0.0;
   bool failsafe = false;
   bool external_goal = false;
+  double prev_now = -1e300;
+  int consecutive_errors = 0;
+  const double rss_start = rss_mib(statm_fd);
+  double rss_max = rss_start, rss_after_warmup = 0.0;
   double last_state_time = -1e9;
   auto wall_start = clock::now();
   auto next_tick = wall_start;
@@ -289,6 +329,8 @@ RunResult Executive::Impl::loop() {
     while (!stop.load()) {
       const auto cycle_begin = clock::now();
       const double now = tr.now();
+      if (now < prev_now) ++clock_backwards;
+      prev_now = now;
       const double elapsed = now - t_start;
       if (duration > 0 && elapsed >= duration) { stop_reason = "duration"; break; }
       std::string why;
@@ -298,7 +340,11 @@ RunResult Executive::Impl::loop() {
       StateSample s = tr.latest_state();
       bool have_state = false;
       if (s.x != nullptr) {
-        if (s.fresh) {
+        if (s.fresh && s.time < last_state_time) {
+          ++out_of_order;  // older than what we already used: drop
+        } else if (s.fresh && s.time == last_state_time && last_state_time > t_start) {
+          ++duplicates;
+        } else if (s.fresh) {
           if (finite_state(s.x, nx)) {
             std::copy(s.x, s.x + nx, x.begin());
             dyn.normalize_state(x.data());
@@ -323,7 +369,10 @@ RunResult Executive::Impl::loop() {
       StageTimes st;
       double iter_ms = 0.0;
       const OptimizerDiagnostics* diag = nullptr;
+      bool cycle_failed = false;
       if (!failsafe) {
+       try {
+        if (faults && faults->take_throw()) throw PluginError("injected fault: a plugin threw in the middle of the run");
         // ---- mission and goals
         double pos[3];
         dyn.position(x.data(), pos);
@@ -344,7 +393,7 @@ RunResult Executive::Impl::loop() {
         if (tracker && !external_goal) ref = tracker->update(pos);
         opt.set_reference(ref);
         // ---- map update
-        if (p->map && p->map_grid) {
+        if (p->map && p->map_grid && !(faults && faults->map_stalled())) {
           MapUpdateInput in;
           in.time = elapsed;
           in.state = x.data();
@@ -375,7 +424,21 @@ RunResult Executive::Impl::loop() {
         mean_ms += d / static_cast<double>(n_iter);
         m2_ms += d * (iter_ms - mean_ms);
         max_ms = std::max(max_ms, iter_ms);
-      } else {
+        consecutive_errors = 0;
+       } catch (const std::exception& e) {
+        // A plugin failed inside the cycle: hold the failsafe for this cycle and go on;
+        // give up when it keeps failing (a persistent fault is an error, not a glitch).
+        ++plugin_errors;
+        cycle_failed = true;
+        if (++consecutive_errors == 1 || plugin_errors % 100 == 0)
+          log->error(fmt::format("t={:.2f}s: cycle failed ({}): failsafe for this cycle", elapsed, e.what()));
+        if (consecutive_errors > max_consecutive_errors)
+          throw std::runtime_error(fmt::format("{} consecutive cycles failed; last: {}", consecutive_errors, e.what()));
+        opt.reset();
+        diag = nullptr;
+       }
+      }
+      if (failsafe || cycle_failed) {
         ++failsafe_cycles;
         if (cs.failsafe != "stop") {
           dyn.nominal_control(u_fail.data());
@@ -413,6 +476,11 @@ RunResult Executive::Impl::loop() {
       if (config.run.save_maps && !out.empty() && p->map && elapsed - last_snapshot >= config.run.map_snapshot_period) {
         last_snapshot = elapsed;
         write_map_snapshot(fmt::format("map_{:04d}.grid", snapshot_index++));
+      }
+      if ((n_iter & 1023u) == 0) {
+        const double rss = rss_mib(statm_fd);
+        rss_max = std::max(rss_max, rss);
+        if (rss_after_warmup == 0.0 && n_iter >= 1024) rss_after_warmup = rss;
       }
       if (!options.quiet && n_iter % 500 == 0 && n_iter > 0 && diag) {
         log->info(fmt::format("t={:.1f}s goal {} iteration {:.2f} ms (mean {:.2f})", elapsed, ref.goal_index + 1,
@@ -463,6 +531,15 @@ RunResult Executive::Impl::loop() {
   result.metrics.push_back({"failsafe_cycles", static_cast<double>(failsafe_cycles)});
   result.metrics.push_back({"all_rejected_iterations", static_cast<double>(all_rejected_iters)});
   result.metrics.push_back({"rejected_rollouts_total", static_cast<double>(opt.diagnostics().rejected_total)});
+  result.metrics.push_back({"out_of_order_states", static_cast<double>(out_of_order)});
+  result.metrics.push_back({"duplicate_states", static_cast<double>(duplicates)});
+  result.metrics.push_back({"plugin_errors", static_cast<double>(plugin_errors)});
+  result.metrics.push_back({"clock_backwards", static_cast<double>(clock_backwards)});
+  const double rss_end = rss_mib(statm_fd);
+  result.metrics.push_back({"rss_start_mib", rss_start});
+  result.metrics.push_back({"rss_after_warmup_mib", rss_after_warmup});
+  result.metrics.push_back({"rss_end_mib", rss_end});
+  result.metrics.push_back({"rss_max_mib", std::max(rss_max, rss_end)});
   result.metrics.push_back({"timing_rows_dropped", static_cast<double>(ring->dropped())});
   result.metrics.push_back({"wall_time_s", std::chrono::duration<double>(clock::now() - wall_start).count()});
   if (!out.empty()) {

@@ -35,6 +35,9 @@ struct ExecutiveOptions {
   bool handle_signals = true;      ///< install SIGINT/SIGTERM handlers for the run
   bool quiet = false;              ///< no progress lines on stderr
   Logger* logger = nullptr;        ///< default: stderr logger
+  /// Fault injection for soak tests, e.g. "period=3,seed=1,kinds=dropout+nan"
+  /// (see core/src/fault_injection.hpp); empty = off.
+  std::string faults;
 };
 
 struct RunResult {
