@@ -7,3 +7,9 @@ mppi_add_test(test_quadrotor
   LABELS quadrotor unit)
 target_include_directories(test_quadrotor PRIVATE ${CMAKE_SOURCE_DIR}/plugins/dynamics/quadrotor
                            ${CMAKE_SOURCE_DIR}/plugins/cost/quadrotor_navigation)
+
+# The same plugins loaded from the built libraries through the registry.
+if(TARGET mppi_dynamics_quadrotor AND TARGET mppi_cost_quadrotor_navigation)
+  mppi_add_test(test_quadrotor_registry SOURCES test_quadrotor_registry.cpp LABELS quadrotor integration)
+  add_dependencies(test_quadrotor_registry mppi_dynamics_quadrotor mppi_cost_quadrotor_navigation)
+endif()
