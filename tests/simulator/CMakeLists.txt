@@ -1,5 +1,7 @@
 if(TARGET mppi_simulator_objs)
   mppi_add_test(test_simulator SOURCES test_simulator.cpp LIBRARIES mppi_simulator_objs LABELS simulator unit)
+  mppi_add_test(test_simulator_alloc SOURCES test_simulator_alloc.cpp LIBRARIES mppi_simulator_objs
+                LABELS simulator unit)
 endif()
 if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor)
   mppi_add_test(test_simulator_plugin SOURCES test_simulator_plugin.cpp LABELS simulator integration)
