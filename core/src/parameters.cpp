@@ -26,14 +26,16 @@ bool ParamSpec::has_range() const { return std::isfinite(min) || std::isfinite(m
 
 static std::string num(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return fmt::format("{:g}", v);
+  return fmt::format("{}", v);  // shortest exact form: 16777216, not 1.67772e+07
 }
 
 std::string ParamSpec::constraint_text() const {
   std::string out;
   if (!choices.empty()) out = fmt::format("{{{}}}", fmt::join(choices, ", "));
   if (has_range()) {
-    out += fmt::format("{}{}, {}{}", min_exclusive ? "(" : "[", num(min), num(max), max_exclusive ? ")" : "]");
+    // an infinite bound is never attained: (0, inf), (-inf, 1]
+    out += fmt::format("{}{}, {}{}", min_exclusive || std::isinf(min) ? "(" : "[", num(min), num(max),
+                       max_exclusive || std::isinf(max) ? ")" : "]");
   }
   if (min_size > 0 || max_size >= 0) {
     if (!out.empty()) out += " ";

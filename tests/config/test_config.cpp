@@ -64,7 +64,7 @@ const ErrorCase kCases[] = {
     {"duplicate_key.yaml", 8, 3, "controller.rollouts",
      "duplicate key 'rollouts' (first defined at line 6); remove one of them"},
     {"wrong_type.yaml", 6, 7, "controller.dt", "expected double, got string 'abc'"},
-    {"out_of_range.yaml", 6, 7, "controller.dt", "value 0 is out of range (0, inf]"},
+    {"out_of_range.yaml", 6, 7, "controller.dt", "value 0 is out of range (0, inf)"},
     {"int_expected.yaml", 6, 13, "controller.rollouts", "expected int, got double 2.5"},
     {"bad_choice.yaml", 6, 12, "controller.backend", "'gpu' is not one of {cpu, cuda, auto}"},
     {"missing_dynamics.yaml", 1, 1, "dynamics",
@@ -328,7 +328,7 @@ TEST(Config, CostNamesAndWeights) {
             "inline.yaml:3:23: costs[0]: cost name 'a.b' must not contain '.' nor be a number (names address "
             "costs in --set)");
   e = parse_error("dynamics: {plugin: d}\ncosts:\n  - {plugin: c, weight: -1}\n");
-  EXPECT_EQ(std::string(e.what()), "inline.yaml:3:25: costs[0].weight: value -1 is out of range [0, inf]");
+  EXPECT_EQ(std::string(e.what()), "inline.yaml:3:25: costs[0].weight: value -1 is out of range [0, inf)");
   e = parse_error("dynamics: {plugin: d}\ncosts:\n  - plugin: c\n    name: x\n  - plugin: e\n    name: x\n");
   EXPECT_EQ(std::string(e.what()),
             "inline.yaml:6:11: costs[1]: duplicate cost name 'x' (first at line 3); give each cost a distinct 'name'");

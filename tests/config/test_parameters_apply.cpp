@@ -100,7 +100,7 @@ TEST(ApplyParameters, ErrorsPointAtTheValue) {
   EXPECT_EQ(apply_error(instance("    sigma: [1, 2, 3]\n"), &f),
             "p.yaml:4:12: dynamics.params.sigma: expected 2 elements, got 3");
   EXPECT_EQ(apply_error(instance("    sigma: [1, -2]\n"), &f),
-            "p.yaml:4:12: dynamics.params.sigma: element 1 -2 is out of range [0, inf] size 2");
+            "p.yaml:4:12: dynamics.params.sigma: element 1 -2 is out of range [0, inf) size 2");
   EXPECT_EQ(apply_error(instance("    sigma: 3\n"), &f),
             "p.yaml:4:12: dynamics.params.sigma: expected list of double, got int 3");
   EXPECT_EQ(apply_error(instance("    ids: [1, 2.0]\n"), &f),
@@ -152,7 +152,7 @@ TEST(ApplyParameters, CostInstancesUseTheirName) {
     mppi::apply_parameters(cfg.costs[0], p);
     FAIL();
   } catch (const mppi::ConfigError& e) {
-    EXPECT_EQ(std::string(e.what()), "p.yaml:5:17: costs.nav.params.w: value -1 is out of range [0, inf]");
+    EXPECT_EQ(std::string(e.what()), "p.yaml:5:17: costs.nav.params.w: value -1 is out of range [0, inf)");
   }
 }
 
