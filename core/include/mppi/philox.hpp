@@ -31,6 +31,13 @@
 #else
 #define MPPI_HD inline
 #endif
+// The generator's own functions are always inlined on the host too (GCC -O2
+// would otherwise call box_muller() per lane and leave the loops scalar).
+#if defined(__CUDACC__)
+#define MPPI_PHILOX_FN __host__ __device__ __forceinline__
+#else
+#define MPPI_PHILOX_FN inline __attribute__((always_inline))
+#endif
 
 namespace mppi {
 namespace philox {
@@ -41,7 +48,7 @@ constexpr std::uint32_t kW0 = 0x9E3779B9u;
 constexpr std::uint32_t kW1 = 0xBB67AE85u;
 
 /// Philox4x32 with 10 rounds: out = philox(ctr, key).
-MPPI_HD void philox4x32_10(const std::uint32_t ctr[4], const std::uint32_t key[2],
+MPPI_PHILOX_FN void philox4x32_10(const std::uint32_t ctr[4], const std::uint32_t key[2],
                            std::uint32_t out[4]) {
   std::uint32_t c0 = ctr[0], c1 = ctr[1], c2 = ctr[2], c3 = ctr[3];
   std::uint32_t k0 = key[0], k1 = key[1];
@@ -64,11 +71,11 @@ MPPI_HD void philox4x32_10(const std::uint32_t ctr[4], const std::uint32_t key[2
 
 /// 32 random bits -> uniform in (0, 1): ((r >> 9) * 2 + 1) * 2^-24. Every
 /// value is an exact float (23 significant bits), never 0 nor 1.
-MPPI_HD float uniform_from_bits(std::uint32_t r) {
+MPPI_PHILOX_FN float uniform_from_bits(std::uint32_t r) {
   return static_cast<float>(static_cast<std::int32_t>(((r >> 9) << 1) | 1u)) * 5.9604644775390625e-08f;
 }
 
-MPPI_HD std::uint32_t float_bits(float f) {
+MPPI_PHILOX_FN std::uint32_t float_bits(float f) {
 #if defined(__CUDA_ARCH__)
   return __float_as_uint(f);
 #else
@@ -77,7 +84,7 @@ MPPI_HD std::uint32_t float_bits(float f) {
   return u;
 #endif
 }
-MPPI_HD float bits_float(std::uint32_t u) {
+MPPI_PHILOX_FN float bits_float(std::uint32_t u) {
 #if defined(__CUDA_ARCH__)
   return __uint_as_float(u);
 #else
@@ -88,15 +95,15 @@ MPPI_HD float bits_float(std::uint32_t u) {
 }
 
 /// Natural logarithm for positive normal floats (here u in (0, 1]): exponent
-/// split, mantissa in [sqrt(1/2), sqrt(2)), then 2 atanh(s) with s = f/(2+f)
-/// by its odd series to s^9 (relative error below 1e-7 of the result).
-MPPI_HD float log_unit(float x) {
-  const std::uint32_t b = float_bits(x);
-  std::int32_t e = static_cast<std::int32_t>((b >> 23) & 0xffu) - 127;
-  float m = bits_float((b & 0x007fffffu) | 0x3f800000u);  // [1, 2)
-  const bool big = m > 1.41421356f;
-  m = big ? m * 0.5f : m;
-  e = big ? e + 1 : e;
+/// split, mantissa in [sqrt(1/2), sqrt(2)), then log(m) = 2 atanh(s) with
+/// s = (m-1)/(m+1) by its odd series to s^9 (absolute error below 2e-7).
+MPPI_PHILOX_FN float log_unit(float x) {
+  // Branch-free range reduction: adding (1.0f - sqrt(1/2)) in the bit domain
+  // carries into the exponent exactly when the mantissa is >= sqrt(1/2), so
+  // x = 2^e * m with m in [sqrt(1/2), sqrt(2)).
+  const std::uint32_t b = float_bits(x) + (0x3f800000u - 0x3f3504f3u);
+  const std::int32_t e = static_cast<std::int32_t>(b >> 23) - 127;
+  const float m = bits_float((b & 0x007fffffu) + 0x3f3504f3u);
   const float f = m - 1.0f;
   const float s = f / (2.0f + f);
   const float s2 = s * s;
@@ -107,7 +114,7 @@ MPPI_HD float log_unit(float x) {
 /// sin and cos of 2 pi u for any finite u (used with u in (0, 1)): reduced to
 /// a quarter turn r in [-1/8, 1/8] turn, Taylor polynomials in theta = 2 pi r
 /// to theta^11 / theta^12 (error below 2e-9 before rounding), quadrant rotated.
-MPPI_HD void sincos_2pi(float u, float* s_out, float* c_out) {
+MPPI_PHILOX_FN void sincos_2pi(float u, float* s_out, float* c_out) {
   // q = nearest quarter turn, r = remainder in turns, |r| <= 1/8.
   const float q4 = u * 4.0f;
   const float qf = static_cast<float>(static_cast<std::int32_t>(q4 + (q4 >= 0.f ? 0.5f : -0.5f)));
@@ -127,7 +134,7 @@ MPPI_HD void sincos_2pi(float u, float* s_out, float* c_out) {
 }
 
 /// Box-Muller on two uniforms: z0 = rho cos, z1 = rho sin.
-MPPI_HD void box_muller(float u0, float u1, float* z0, float* z1) {
+MPPI_PHILOX_FN void box_muller(float u0, float u1, float* z0, float* z1) {
   const float rho = std::sqrt(-2.0f * log_unit(u0));
   float s, c;
   sincos_2pi(u1, &s, &c);
@@ -135,13 +142,13 @@ MPPI_HD void box_muller(float u0, float u1, float* z0, float* z1) {
   *z1 = rho * s;
 }
 
-MPPI_HD void make_key(std::uint64_t seed, std::uint32_t key[2]) {
+MPPI_PHILOX_FN void make_key(std::uint64_t seed, std::uint32_t key[2]) {
   key[0] = static_cast<std::uint32_t>(seed);
   key[1] = static_cast<std::uint32_t>(seed >> 32);
 }
 
 /// Four standard normals for rollout k, step t, chunk c (elements 4c..4c+3).
-MPPI_HD void normals4(std::uint64_t seed, std::uint64_t iteration, std::uint32_t k, std::uint32_t t,
+MPPI_PHILOX_FN void normals4(std::uint64_t seed, std::uint64_t iteration, std::uint32_t k, std::uint32_t t,
                       std::uint32_t chunk, float z[4]) {
   const std::uint32_t ctr[4] = {k, t, static_cast<std::uint32_t>(iteration), chunk};
   std::uint32_t key[2];
