@@ -537,11 +537,13 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
     }
   }
 
-  cfg.sampler = default_instance("sampler", "gaussian", root_mark);
-  cfg.smoother = default_instance("smoother", "none", root_mark);
-  cfg.transport = default_instance("transport", "model_sim", root_mark);
-  cfg.world = default_instance("world", "", root_mark);
-  cfg.map = default_instance("map", "", root_mark);
+  // Defaulted sections are in no line of the file: their mark names the file only.
+  const SourceMark file_mark{root_mark.file, 0, 0};
+  cfg.sampler = default_instance("sampler", "gaussian", file_mark);
+  cfg.smoother = default_instance("smoother", "none", file_mark);
+  cfg.transport = default_instance("transport", "model_sim", file_mark);
+  cfg.world = default_instance("world", "", file_mark);
+  cfg.map = default_instance("map", "", file_mark);
   bool have_dynamics = false, have_costs = false;
 
   for (const auto& e : top.entries) {

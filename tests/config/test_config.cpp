@@ -180,6 +180,8 @@ TEST(Config, DefaultsForMissingSections) {
   EXPECT_EQ(c.smoother.plugin, "none");
   EXPECT_EQ(c.transport.plugin, "model_sim");
   EXPECT_TRUE(c.sampler.present);
+  EXPECT_EQ(c.sampler.mark.str(), kData + "/minimal.yaml");  // defaulted: no line
+  EXPECT_EQ(c.sampler.key_path, "sampler");
   EXPECT_FALSE(c.world.present);
   EXPECT_FALSE(c.map.present);
   EXPECT_FALSE(c.has_mission);
