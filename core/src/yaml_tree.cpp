@@ -111,7 +111,7 @@ class Builder : public YAML::EventHandler {
         stack_.back().key_mark.line != n->mark.line) {
       n->mark = stack_.back().key_mark;
     }
-    add(n, anchor, mark);
+    add(n, anchor);
   }
 
   void OnAlias(const YAML::Mark& mark, YAML::anchor_t anchor) override {
@@ -119,7 +119,7 @@ class Builder : public YAML::EventHandler {
     if (it == anchors_.end()) {
       throw ConfigError(to_mark(file_, mark), path(), "alias to an unknown anchor");
     }
-    add(it->second, 0, mark);
+    add(it->second, 0);
   }
 
   void OnScalar(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t anchor,
@@ -140,7 +140,7 @@ class Builder : public YAML::EventHandler {
     }
     n->plain = !(tag == "!" || tag == "tag:yaml.org,2002:str" || tag == "!!str");
     if (tag == "!") check_quote(mark);
-    add(n, anchor, mark);
+    add(n, anchor);
   }
 
   void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
@@ -201,17 +201,15 @@ class Builder : public YAML::EventHandler {
       for (const auto& e : f.node->entries) total += e.value->expanded;
     }
     f.node->expanded = total;
-    YAML::Mark m;
-    add(f.node, f.anchor, m);
+    add(f.node, f.anchor);
   }
 
   // Aliases re-add a whole subtree: its `expanded` count is added to the parent's.
-  void add(const NodePtr& n, YAML::anchor_t anchor, const YAML::Mark& mark) {
+  void add(const NodePtr& n, YAML::anchor_t anchor) {
     if (anchor != 0) anchors_[anchor] = n;
     if (n->expanded > kMaxExpandedNodes) {
       throw ConfigError(n->mark, path(), "the document expands to more than a million nodes (aliases)");
     }
-    (void)mark;
     if (stack_.empty()) {
       root_ = n;
       return;
