@@ -32,3 +32,14 @@ set_target_properties(mppi_dds_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE
 mppi_add_test(test_dds_netns SOURCES test_dds_netns.cpp LIBRARIES mppi_dds_node LABELS dds)
 add_dependencies(test_dds_netns mppi_dds_probe)
 target_compile_definitions(test_dds_netns PRIVATE MPPI_DDS_PROBE="$<TARGET_FILE:mppi_dds_probe>")
+
+# Two processes: mppi_run (dds transport, lock-step) and mppi_sim over loopback DDS.
+if(TARGET mppi_sim AND TARGET mppi_run)
+  mppi_add_test(test_dds_two_process SOURCES test_dds_two_process.cpp
+                LIBRARIES mppi_dds_node nlohmann_json::nlohmann_json LABELS dds PROPERTIES TIMEOUT 600)
+  add_dependencies(test_dds_two_process mppi_sim mppi_run mppi_transport_dds)
+endif()
+
+# The executive's failsafe over the dds transport (lock-step, this test plays the simulator).
+mppi_add_test(test_dds_failsafe SOURCES test_dds_failsafe.cpp LIBRARIES mppi_dds_node LABELS dds)
+add_dependencies(test_dds_failsafe mppi_transport_dds)

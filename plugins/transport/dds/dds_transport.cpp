@@ -142,7 +142,9 @@ class DdsTransport : public Transport {
 
   void send_command(const CommandOut& cmd) override {
     CommandBuf& b = command_slot_.back();
-    b.time = cmd.time;
+    // Lock-step: the stamp names the step (the simulator waits for it), even
+    // when the state it was computed from is older (a dropped state).
+    b.time = lockstep_ ? std::max(cmd.time, clock_.load(std::memory_order_acquire)) : cmd.time;
     b.computation_time = cmd.computation_time;
     b.failsafe = cmd.failsafe;
     std::copy(cmd.u, cmd.u + nu_, b.u.begin());

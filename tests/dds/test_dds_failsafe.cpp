@@ -1,0 +1,131 @@
+// The failsafe with the executive and the dds transport in lock-step: this
+// test plays the simulator (clock + odometry each step, waiting for the
+// command of that step), withholds the odometry for 0.6 s of simulated time
+// and checks that the executive engages the failsafe (hover command) and
+// releases it when the state comes back. Simulated time: no wall-clock rate
+// matters (a withheld state costs lockstep_state_grace of wall time per step).
+#include <thread>
+
+#include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
+#include "dds_test_util.hpp"
+#include "mppi/config.hpp"
+#include "mppi/executive.hpp"
+#include "nav_msgs/msg/OdometryPubSubTypes.h"
+#include "rosgraph_msgs/msg/ClockPubSubTypes.h"
+
+using namespace mppi_test;
+using mppi::dds::QosSpec;
+
+namespace {
+
+struct CommandLog : eprosima::fastdds::dds::DataReaderListener {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::map<long, std::vector<double>> by_step;  // stamp in ms -> rotor speeds
+  double last_ack = -1;
+  void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+    actuator_msgs::msg::dds_::Actuators_ m;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (r->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::lock_guard<std::mutex> lk(mu);
+      by_step[std::lround(mppi::dds::from_wire(m.header().stamp()).seconds() * 1000)] = m.velocity();
+    }
+    cv.notify_all();
+  }
+};
+
+const char* kConfig = R"(
+controller: {rollouts: 64, horizon: 20, dt: 0.02, rate: 50, threads: 1, state_timeout: 0.1, failsafe: hover}
+dynamics: {plugin: quadrotor}
+sampler: {plugin: gaussian, params: {sigma: [1.58, 0.07, 0.07, 0.07]}}
+smoother: {plugin: none}
+costs:
+  - {name: goal, plugin: quadratic_goal, params: {q: [1, 1, 1, 0, 0, 0, 0.1, 0.1, 0.1, 0, 0, 0], reference_dims: 3}}
+transport:
+  plugin: dds
+  params: {domain_id: 91, lockstep: true, lockstep_state_grace: 0.05, lockstep_timeout: 20, wait_for_state: 10}
+mission: {start: [0, 0, 1], goals: [[1, 0, 1]], land: false, timeout: 100}
+run: {duration: 3.0, plots: false, save_maps: false}
+)";
+
+}  // namespace
+
+TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
+  mppi::PipelineConfig cfg;
+  try {
+    cfg = mppi::parse_pipeline(kConfig, "failsafe.yaml");
+  } catch (const std::exception& e) {
+    FAIL() << e.what();
+  }
+  auto peer = make_peer(91, "fake_sim");
+  std::string err;
+  auto* odom_w = peer->make_writer<nav_msgs::msg::dds_::Odometry_PubSubType>("odom", QosSpec{}, &err);
+  auto* clock_w = peer->make_writer<rosgraph_msgs::msg::dds_::Clock_PubSubType>("/clock", QosSpec{}, &err);
+  CommandLog log;
+  auto* cmd_r = peer->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", QosSpec{},
+                                                                                   &log, &err);
+  ASSERT_TRUE(odom_w && clock_w && cmd_r) << err;
+
+  mppi::ExecutiveOptions eo;
+  eo.handle_signals = false;
+  eo.quiet = true;
+  auto exec = mppi::Executive::create(cfg, eo, &err);
+  ASSERT_TRUE(exec) << err;
+  mppi::RunResult result;
+  std::thread runner([&] { result = exec->run(); });
+
+  ASSERT_TRUE(wait_until([&] {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus ss;
+    cmd_r->get_subscription_matched_status(ss);
+    return ss.current_count > 0;
+  }));
+  const double period = 0.02;
+  const int steps = 150, gap_begin = 50, gap_end = 80;  // no odometry for 0.6 s
+  int answered = 0;
+  for (int k = 0; k < steps; ++k) {
+    const double t = 10.0 + k * period;
+    const mppi::Stamp st = mppi::Stamp::from_seconds(t);
+    if (k < gap_begin || k >= gap_end) {
+      mppi::OdometryData od;
+      od.stamp = st;
+      od.position = {0, 0, 1};
+      nav_msgs::msg::dds_::Odometry_ m;
+      mppi::dds::to_wire(od, &m);
+      odom_w->write(&m);
+    }
+    rosgraph_msgs::msg::dds_::Clock_ ck;
+    mppi::dds::to_wire(st, &ck.clock());
+    clock_w->write(&ck);
+    std::unique_lock<std::mutex> lk(log.mu);
+    if (log.cv.wait_for(lk, std::chrono::seconds(10), [&] { return log.by_step.count(std::lround(st.seconds() * 1000)) > 0; }))
+      ++answered;
+  }
+  {
+    // One more tick: the executive sees its duration elapse and ends the run.
+    rosgraph_msgs::msg::dds_::Clock_ ck;
+    mppi::dds::to_wire(mppi::Stamp::from_seconds(10.0 + steps * period), &ck.clock());
+    clock_w->write(&ck);
+  }
+  runner.join();
+  EXPECT_TRUE(result.ok) << result.error << " / " << result.stop_reason;
+  double engaged = -1, cycles = -1;
+  for (const auto& m : result.metrics) {
+    if (m.key == "failsafe_engagements") engaged = m.value;
+    if (m.key == "failsafe_cycles") cycles = m.value;
+  }
+  EXPECT_EQ(engaged, 1.0) << "the failsafe must engage exactly once for one gap";
+  // 0.6 s gap with a 0.1 s timeout: about 25 failsafe cycles, and it released (the run went on nominally).
+  EXPECT_GE(cycles, 20.0);
+  EXPECT_LE(cycles, 32.0);
+  EXPECT_EQ(answered, steps) << "every step got its command (hover during the failsafe)";
+  // During the failsafe the command is the hover input: equal rotor speeds, the same every step.
+  std::lock_guard<std::mutex> lk(log.mu);
+  const auto& a = log.by_step[std::lround((10.0 + 70 * period) * 1000)];
+  const auto& b = log.by_step[std::lround((10.0 + 75 * period) * 1000)];
+  ASSERT_EQ(a.size(), 4u);
+  EXPECT_EQ(a, b);
+  EXPECT_NEAR(a[0], a[1], 1e-6);
+  EXPECT_NEAR(a[0], a[2], 1e-6);
+  EXPECT_GT(a[0], 300.0);  // hover is about 450 rad/s
+}
