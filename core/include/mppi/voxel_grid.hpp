@@ -76,9 +76,13 @@ class VoxelGrid {
     return static_cast<Cell>(cells_[index(ix, iy, iz)]);
   }
 
-  /// Writes one cell; records the change if the value differs.
+  /// Writes one cell; records the change if the value differs. Indices
+  /// outside the grid are ignored. Never allocates: past 4096 separate
+  /// ranges the grid becomes all_dirty() instead.
   void set(int ix, int iy, int iz, Cell c);
-  /// Copies every cell of `src` (same geometry) into this grid, recording changes.
+  /// Copies every cell of `src` into this grid. Same geometry: in place,
+  /// recording only the runs that differ (no allocation). Other geometry:
+  /// takes src's geometry and cells and marks everything dirty.
   void copy_from(const VoxelGrid& src);
 
   const std::int8_t* data() const { return cells_.data(); }
