@@ -15,6 +15,7 @@ skipped with a message):
   maps/world.grid       ground-truth grid (MPPIGRID 1 text format)
   maps/map_NNNN.grid    the controller's map every run.map_snapshot_period seconds
   maps/map_final.grid   the controller's map at the end
+A folder of trials (mppi_run --trials: DIR/trial_NNN/) gets the figures of every trial.
 Writes DIR/trajectory_3d.png, DIR/top_view.png, DIR/map_layer.png, DIR/states.png.
 Exit status: 0, or 1 with --strict when a figure was skipped or failed, 2 on bad usage.
 """
@@ -466,6 +467,14 @@ def main(argv):
         note(f"{a.dir}: not a folder; give the --output folder of mppi_run")
         return 2
     D = a.dir
+    trials = sorted(glob.glob(os.path.join(D, "trial_[0-9]*")))
+    if not os.path.exists(os.path.join(D, "trajectory.csv")) and trials:
+        # a multi-trial folder (mppi_run --trials N): the figures of every trial
+        rc = 0
+        for tdir in trials:
+            if os.path.isdir(tdir):
+                rc = max(rc, main([tdir if x == a.dir else x for x in argv]))
+        return rc
     d = {"traj": load_trajectory(os.path.join(D, "trajectory.csv")),
          "summary": load_summary(os.path.join(D, "summary.json"))}
     d["start"], d["goals"] = mission_of(d["summary"])
