@@ -1,5 +1,6 @@
 // The mppi_plugins command line tool, run as a child process.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <string>
@@ -19,7 +20,9 @@ struct Result {
 
 Result run(const std::string& args, const std::string& env = "") {
   static int n = 0;
-  const std::string err_file = ::testing::TempDir() + "mppi_plugins_err_" + std::to_string(n++);
+  // ctest runs every TEST in its own process, several at once: the pid keeps files apart.
+  const std::string err_file = ::testing::TempDir() + "mppi_plugins_err_" +
+                               std::to_string(::getpid()) + "_" + std::to_string(n++);
   const std::string cmd = env + " '" + kExe + "' " + args + " 2>'" + err_file + "'";
   Result r;
   FILE* p = ::popen(cmd.c_str(), "r");
