@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "gaussian_sampler.hpp"
+#include "mppi/philox.hpp"
 #include "mppi/optimizer.hpp"
 #include "optimizer_internal.hpp"
 #include "quadratic_goal.hpp"
@@ -576,4 +577,34 @@ TEST(Optimizer, MissingPluginsAreRejected) {
   p = di_pipeline(2);
   p.sampler = nullptr;
   EXPECT_NE(create_error(s, p).find("no sampler"), std::string::npos);
+}
+
+// ---- sampler ------------------------------------------------------------------------------------
+
+// The sampler's block fill (AVX2 or baseline clone, whichever this CPU runs)
+// gives exactly the normals of the scalar reference stream, scaled.
+TEST(GaussianSampler, BlockFillEqualsTheScalarPhiloxStream) {
+  GaussianSampler g;
+  g.configure_diagonal({0.5, 2.0, 1.5, 0.1, 3.0}, {0.1, -0.2, 0.0, 0.3, 1.0});
+  const int T = 7, nu = 5, lanes = 32;
+  std::vector<float> eps(T * nu * lanes);
+  BatchView<float> v{eps.data(), T, nu, lanes, lanes};
+  g.sample(NoiseKey{99, 5, 64}, v);
+  const float sd[5] = {0.5f, 2.0f, 1.5f, 0.1f, 3.0f}, mu[5] = {0.1f, -0.2f, 0.0f, 0.3f, 1.0f};
+  for (int t = 0; t < T; ++t)
+    for (int l = 0; l < lanes; ++l)
+      for (int c = 0; c < 2; ++c) {
+        float z[4];
+        mppi::philox::normals4(99, 5, 64 + l, t, c, z);
+        for (int m = 0; m < 4 && 4 * c + m < nu; ++m) {
+          const int j = 4 * c + m;
+          ASSERT_EQ(v(t, j, l), mu[j] + sd[j] * z[m]) << t << " " << j << " " << l;
+        }
+      }
+  // Williams scale: sqrt(nu) times the standard deviations.
+  g.set_scale(4.0);
+  std::vector<float> eps2(eps.size());
+  BatchView<float> v2{eps2.data(), T, nu, lanes, lanes};
+  g.sample(NoiseKey{99, 5, 64}, v2);
+  EXPECT_NEAR(v2(3, 1, 7) - (-0.2f), 2.0f * (v(3, 1, 7) - (-0.2f)), 1e-5);
 }

@@ -23,6 +23,20 @@ void rotate(const std::array<double, 4>& q, const std::array<double, 3>& v, doub
 }
 }  // namespace
 
+// Box clamp written with comparisons (NaN passes through), so GCC vectorises it;
+// std::fmin/fmax are NaN-aware library calls and stay scalar.
+static void clamp_box(const BatchView<float>& u, const float* lo, const float* hi) {
+  for (int t = 0; t < u.steps; ++t)
+    for (int j = 0; j < u.dim; ++j) {
+      float* p = u.at(t, j);
+      const float l = lo[j], h = hi[j];
+      for (int k = 0; k < u.lanes; ++k) {
+        const float v = p[k] < l ? l : p[k];
+        p[k] = v > h ? h : v;
+      }
+    }
+}
+
 // ---- double integrator ---------------------------------------------------------
 DoubleIntegrator::DoubleIntegrator() { build_specs(); }
 
@@ -82,6 +96,12 @@ void DoubleIntegrator::control_bounds(float* lo, float* hi) const {
   const float m = std::isfinite(max_accel_) ? static_cast<float>(max_accel_)
                                             : std::numeric_limits<float>::infinity();
   for (int i = 0; i < dims_; ++i) { lo[i] = -m; hi[i] = m; }
+}
+
+void DoubleIntegrator::project_controls(const BatchView<float>& u) const {
+  float lo[3], hi[3];
+  control_bounds(lo, hi);
+  clamp_box(u, lo, hi);
 }
 
 bool DoubleIntegrator::state_from_odometry(const OdometryData& odom, float* x, std::string*) const {
@@ -158,6 +178,12 @@ void Unicycle::control_bounds(float* lo, float* hi) const {
   hi[0] = static_cast<float>(max_speed_);
   lo[1] = static_cast<float>(-max_turn_rate_);
   hi[1] = static_cast<float>(max_turn_rate_);
+}
+
+void Unicycle::project_controls(const BatchView<float>& u) const {
+  float lo[2], hi[2];
+  control_bounds(lo, hi);
+  clamp_box(u, lo, hi);
 }
 
 void Unicycle::normalize_state(float* x) const {

@@ -19,6 +19,7 @@ class DoubleIntegrator : public Dynamics {
   void step(const BatchView<const float>& x, const BatchView<const float>& u, float dt,
             const BatchView<float>& x_next) const override;
   void control_bounds(float* lo, float* hi) const override;
+  void project_controls(const BatchView<float>& u) const override;  // vectorised box clamp
   bool state_from_odometry(const OdometryData& odom, float* x, std::string* error) const override;
   bool odometry_from_state(const float* x, OdometryData* odom, std::string* error) const override;
   void position(const float* x, double* p3) const override;
@@ -51,6 +52,7 @@ class Unicycle : public Dynamics {
   void step(const BatchView<const float>& x, const BatchView<const float>& u, float dt,
             const BatchView<float>& x_next) const override;
   void control_bounds(float* lo, float* hi) const override;
+  void project_controls(const BatchView<float>& u) const override;  // vectorised box clamp
   void normalize_state(float* x) const override;
   bool state_from_odometry(const OdometryData& odom, float* x, std::string* error) const override;
   bool odometry_from_state(const float* x, OdometryData* odom, std::string* error) const override;

@@ -131,7 +131,19 @@ std::vector<double> GaussianSampler::covariance() const {
   return c;
 }
 
-void GaussianSampler::sample(const NoiseKey& key, const BatchView<float>& eps) const {
+// The block fill, compiled twice (AVX2 and the x86-64 baseline) and picked at
+// load time by the CPU: the same IEEE operations lane by lane (no FMA), so
+// both give bit-identical numbers.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && \
+    !defined(__SANITIZE_THREAD__)
+#define MPPI_GAUSSIAN_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MPPI_GAUSSIAN_CLONES
+#endif
+
+MPPI_GAUSSIAN_CLONES
+void gaussian_fill(const NoiseKey& key, const BatchView<float>& eps, bool diagonal, const float* sd,
+                   const float* mu, const float* chol) {
   constexpr int N = 32;  // lanes per Philox batch (the optimizer's block size)
   const int nu = eps.dim;
   const int chunks = (nu + 3) / 4;
@@ -144,21 +156,25 @@ void GaussianSampler::sample(const NoiseKey& key, const BatchView<float>& eps) c
         philox::normals_lanes<N>(key.seed, key.iteration, k0, static_cast<std::uint32_t>(t),
                                  static_cast<std::uint32_t>(c),
                                  reinterpret_cast<float(*)[N]>(&z[4 * c][0]));
-      if (diagonal_) {
+      if (diagonal) {
         for (int j = 0; j < nu; ++j) {
           float* out = eps.at(t, j) + l0;
-          const float s = sd_[j], m = mu_[j];
+          const float s = sd[j], m = mu[j];
           const float* zj = z[j];
-          for (int l = 0; l < nl; ++l) out[l] = m + s * zj[l];
+          if (nl == N) {
+            for (int l = 0; l < N; ++l) out[l] = m + s * zj[l];
+          } else {
+            for (int l = 0; l < nl; ++l) out[l] = m + s * zj[l];
+          }
         }
       } else {
         for (int i = 0; i < nu; ++i) {
           float* out = eps.at(t, i) + l0;
           float acc[N];
-          const float m = mu_[i];
+          const float m = mu[i];
           for (int l = 0; l < N; ++l) acc[l] = m;
           for (int j = 0; j <= i; ++j) {
-            const float lij = chol_[static_cast<std::size_t>(i) * nu + j];
+            const float lij = chol[static_cast<std::size_t>(i) * nu + j];
             const float* zj = z[j];
             for (int l = 0; l < N; ++l) acc[l] += lij * zj[l];
           }
@@ -167,6 +183,10 @@ void GaussianSampler::sample(const NoiseKey& key, const BatchView<float>& eps) c
       }
     }
   }
+}
+
+void GaussianSampler::sample(const NoiseKey& key, const BatchView<float>& eps) const {
+  gaussian_fill(key, eps, diagonal_, sd_.data(), mu_.data(), chol_.data());
 }
 
 }  // namespace mppi::plugins
