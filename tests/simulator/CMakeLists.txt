@@ -6,9 +6,9 @@ if(TARGET mppi_simulator_objs)
     target_compile_options(test_simulator_alloc PRIVATE -Wno-mismatched-new-delete)
   endif()
 endif()
-if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor)
+if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor AND TARGET mppi_map_forest)
   mppi_add_test(test_simulator_plugin SOURCES test_simulator_plugin.cpp LABELS simulator integration)
-  add_dependencies(test_simulator_plugin mppi_transport_simulator mppi_dynamics_quadrotor)
+  add_dependencies(test_simulator_plugin mppi_transport_simulator mppi_dynamics_quadrotor mppi_map_forest)
 endif()
 
 # scripts/plot_run.py on a complete run folder written by the simulator test

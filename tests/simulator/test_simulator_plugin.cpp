@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mppi/dynamics.hpp"
+#include "mppi/map_source.hpp"
 #include "mppi/mission.hpp"
 #include "mppi/registry.hpp"
 #include "mppi/transport.hpp"
@@ -101,6 +102,59 @@ TEST(SimulatorPlugin, RejectsAnInvalidConfiguration) {
   EXPECT_FALSE(L.init(1));
   EXPECT_NE(L.error.find("gust_duration"), std::string::npos) << L.error;
   EXPECT_NE(L.error.find("transport"), std::string::npos) << "names the instance: " << L.error;
+}
+
+TEST(SimulatorPlugin, CollidesWithTheForestGeometry) {
+  // The paper's 2D forest (poles of r = 0.16 m on a 4 m grid from (2, 2): one at (6, 2)), its
+  // exact geometry handed to the simulator as the pipeline does.
+  Loaded L;
+  ASSERT_TRUE(L.load()) << L.error;
+  auto forest = L.reg.create_as<mppi::MapSource>("forest", mppi::PluginKind::kMapSource, &L.error);
+  ASSERT_TRUE(forest) << L.error;
+  mppi::ParameterDeclarer fp;
+  forest->declare_parameters(fp);
+  mppi::InitContext fc;
+  fc.instance = "world";
+  ASSERT_TRUE(forest->init(fc, &L.error)) << L.error;
+  mppi::VoxelGrid grid;
+  forest->initialize(grid);
+  ASSERT_NE(forest->geometry(), nullptr);
+  L.set("wind", false);
+  L.set("noise", false);
+  L.set("estimator", std::string("truth"));
+  L.set("model_error", 0.0);
+  L.mission.start_position = {6, 2 - 0.16 - 0.27 - 0.05, 1.5};  // 5 cm clear of the pole at (6, 2)
+  L.mission.goals = {{6, 30, 1.5}};
+  mppi::InitContext c;
+  c.instance = "dynamics";
+  ASSERT_TRUE(L.dyn->init(c, &L.error)) << L.error;
+  mppi::InitContext t;
+  t.instance = "transport";
+  t.dynamics = L.dyn.get();
+  t.mission = &L.mission;
+  t.geometry = forest->geometry();
+  t.world = &grid;
+  t.seed = 2;
+  ASSERT_TRUE(L.sim->init(t, &L.error)) << L.error;
+  std::vector<float> u(4);
+  L.dyn->nominal_control(u.data());
+  u[1] = -2e-4f;  // a small roll torque: drift towards +y, into the pole
+  std::string why;
+  double time = 0;
+  for (int i = 0; i < 250 && !L.sim->finished(&why); ++i) {
+    L.sim->advance_to(time);
+    auto s = L.sim->latest_state();
+    mppi::CommandOut cmd;
+    cmd.time = s.time;
+    cmd.u = u.data();
+    L.sim->send_command(cmd);
+    time += 0.02;
+  }
+  EXPECT_EQ(why, "collision");
+  const float* x = L.sim->true_state();
+  EXPECT_GT(x[1], 2 - 0.16 - 0.27 - 0.01) << "stopped at contact, not before";
+  EXPECT_LT(x[1], 2 - 0.16 - 0.27 + 0.01);
+  L.sim->stop();
 }
 
 }  // namespace
