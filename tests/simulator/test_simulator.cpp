@@ -82,6 +82,29 @@ TEST(SimulatorCollision, FlyingIntoThePoleEndsTheTrial) {
   EXPECT_EQ(g.sim.collisions(), 1);
 }
 
+TEST(SimulatorConfig, RefusesADynamicsWithoutRotorSpeeds) {
+  struct NoRotors : TestQuad {
+    bool command_to_actuators(const float*, mppi::ActuatorsData*, std::string* err) const override {
+      *err = "no rotors here";
+      return false;
+    }
+  } dyn;
+  mppi::sim::Simulator sim;
+  mppi::ParameterDeclarer decl;
+  sim.declare_parameters(decl);
+  mppi::MissionSpec mission;
+  mppi::InitContext ctx;
+  ctx.instance = "transport";
+  ctx.dynamics = &dyn;
+  ctx.mission = &mission;
+  std::string err;
+  EXPECT_FALSE(sim.init(ctx, &err));
+  EXPECT_NE(err.find("transport"), std::string::npos) << err;
+  EXPECT_NE(err.find("no rotors here"), std::string::npos) << err;
+  EXPECT_NE(err.find("model_sim"), std::string::npos) << "suggests the fix: " << err;
+  EXPECT_EQ(err.find('\n'), std::string::npos) << "one line";
+}
+
 // ---- energy, hover, lag -------------------------------------------------------
 
 TEST(SimulatorEnergy, HoverPowerAbout194W) {
