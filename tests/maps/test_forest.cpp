@@ -204,6 +204,19 @@ TEST(Forest, GoalsOutsideOrInObstaclesAreRejected) {
     EXPECT_FALSE(f.init(&err));
     EXPECT_NE(err.find("start position (2, 2, 0) lies in occupied cell"), std::string::npos) << err;
   }
+  {  // 3d: landing below G4 would cross a horizontal bar
+    Forest f;
+    ASSERT_TRUE(set_param(f.decl, "mode", S("3d")));
+    f.mission.goals[3] = {1, 24, 5};
+    std::string err;
+    EXPECT_FALSE(f.init(&err));
+    EXPECT_NE(err.find("the landing below goal G4 (1, 24) crosses occupied cell"), std::string::npos) << err;
+    Forest g;  // without landing the same goal is fine
+    ASSERT_TRUE(set_param(g.decl, "mode", S("3d")));
+    g.mission.goals[3] = {1, 24, 5};
+    g.mission.land = false;
+    EXPECT_TRUE(g.init(&err)) << err;
+  }
   {  // 3d: a goal inside a bar's inflated cells
     Forest f;
     ASSERT_TRUE(set_param(f.decl, "mode", S("3d")));

@@ -248,8 +248,22 @@ void ForestSource::check_mission(const InitContext& ctx) const {
     }
   };
   check(ctx.mission->start_position, "start position");
-  for (std::size_t i = 0; i < ctx.mission->goals.size(); ++i)
-    check(ctx.mission->goals[i], fmt::format("goal G{}", i + 1));
+  const auto& goals = ctx.mission->goals;
+  for (std::size_t i = 0; i < goals.size(); ++i) check(goals[i], fmt::format("goal G{}", i + 1));
+  if (ctx.mission->land && !goals.empty()) {
+    // The vertical descent from the last goal to the landing height must be clear.
+    const auto& top = goals.back();
+    const double bottom = std::max(ctx.mission->landing_height, g.origin[2]);
+    const double step = 0.5 * g.resolution[2];
+    for (double z = top[2]; z >= bottom - 1e-9; z -= step) {
+      int ix, iy, iz;
+      if (grid_.world_to_index(top[0], top[1], z, &ix, &iy, &iz) && grid_.at(ix, iy, iz) == Cell::kOccupied)
+        throw PluginError(fmt::format("the landing below goal G{} ({:g}, {:g}) crosses occupied cell ({}, {}, {}) at "
+                                      "z = {:.2f} m; move the last goal, set mission.land: false, or change "
+                                      "`horizontal_offset`/`offset`",
+                                      goals.size(), top[0], top[1], ix, iy, iz, z));
+    }
+  }
 }
 
 void ForestSource::on_init(const InitContext& ctx) {
