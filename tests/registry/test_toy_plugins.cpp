@@ -1,6 +1,10 @@
 // The `empty` map source and the `model_sim` transport, created through the
 // registry from the build tree and driven directly.
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -187,6 +191,46 @@ TEST(ModelSim, RejectsAnInitialStateOfTheWrongSize) {
   auto s2 = make_sim(r);
   EXPECT_FALSE(init(*s2->t, nullptr, nullptr, &err));
   EXPECT_NE(err.find("needs a dynamics plugin"), std::string::npos) << err;
+}
+
+TEST(ModelSim, WritesOneTrajectoryRowPerControlStep) {
+  const std::string dir = ::testing::TempDir() + "model_sim_traj_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  mppi::Registry r(build_tree_only());
+  auto s = make_sim(r);
+  ASSERT_TRUE(s->t);
+  set(s->params, "delay", 0.0);
+  SingleIntegrator dyn;
+  mppi::InitContext ctx;
+  ctx.instance = "transport";
+  ctx.dt = 0.1;
+  ctx.dynamics = &dyn;
+  ctx.output_dir = dir;
+  std::string err;
+  ASSERT_TRUE(s->t->init(ctx, &err)) << err;
+  mppi::Reference ref;
+  ref.goal_index = 1;
+  for (int k = 0; k < 3; ++k) {
+    command(*s->t, 0.1 * k, 0.0, 2.f);
+    mppi::IterationReport rep;
+    rep.iteration_ms = 1.5;
+    rep.min_cost = 7.0;
+    rep.reference = &ref;
+    s->t->report(rep);
+    s->t->advance_to(0.1 * (k + 1));
+  }
+  s->t->stop();
+  std::ifstream in(dir + "/trajectory.csv");
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header, "t,true_x,true_y,true_z,cmd_vx,cmd_vy,cmd_vz,cost,iteration_ms,goal_index,failsafe");
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 3u);
+  // Row k: t = 0.1 k, x = 0.2 k (2 m/s since t = 0), the command 2 m/s.
+  EXPECT_EQ(rows[0], "0.000000,0,0,0,2,0,0,7,1.500000,1,0");
+  EXPECT_EQ(rows[2].rfind("0.200000,0.4", 0), 0u) << rows[2];
+  std::filesystem::remove_all(dir);
 }
 
 TEST(EmptyMap, FillsTheDeclaredGeometryWithFreeCells) {

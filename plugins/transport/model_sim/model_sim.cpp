@@ -4,7 +4,10 @@
 // so the controller's latency is felt by the simulated vehicle.
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,9 +48,30 @@ class ModelSim final : public Transport {
     Pending& p = queue_[(head_ + count_) % kQueue];
     p.time = at;
     std::copy(cmd.u, cmd.u + nu_, p.u.begin());
+    std::copy(cmd.u, cmd.u + nu_, last_cmd_.begin());
     ++count_;
     ++commands_;
   }
+
+  /// One trajectory.csv row per control step: the true state now and the
+  /// command just computed (stdio buffer set once: no allocation here).
+  void report(const IterationReport& r) override {
+    if (!traj_) return;
+    std::fprintf(traj_, "%.6f", t_);
+    for (int i = 0; i < nx_; ++i) std::fprintf(traj_, ",%.9g", static_cast<double>(x_[i]));
+    for (int j = 0; j < nu_; ++j) std::fprintf(traj_, ",%.9g", static_cast<double>(last_cmd_[j]));
+    std::fprintf(traj_, ",%.9g,%.6f,%d,%d\n", r.min_cost, r.iteration_ms,
+                 r.reference ? r.reference->goal_index : 0, r.failsafe_state);
+  }
+
+  void stop() override {
+    if (traj_) {
+      std::fclose(traj_);
+      traj_ = nullptr;
+    }
+  }
+
+  ~ModelSim() override { stop(); }
 
   void advance_to(double t) override {
     const double eps = 1e-12;
@@ -93,6 +117,9 @@ class ModelSim final : public Transport {
         .at_least(-1.0).unit("s")
         .describe("time from a state to its command taking effect; negative: the measured "
                   "computation time");
+    p.add("trajectory", &write_trajectory_, true)
+        .describe("write trajectory.csv (true state and command per control step) in the "
+                  "output folder");
     p.add("step", &step_param_, 0.0)
         .at_least(0.0).unit("s")
         .describe("integration step of the simulator; 0: the controller's dt");
@@ -140,12 +167,14 @@ class ModelSim final : public Transport {
     }
     dyn_->normalize_state(x_.data());
     dyn_->nominal_control(u_.data());
+    std::copy(u_.begin(), u_.end(), last_cmd_.begin());
     if (ctx.mission && !ctx.mission->goals.empty())
       progress_ = std::make_unique<MissionProgress>(*ctx.mission);
     dyn_->position(x_.data(), last_pos_.data());
     if (progress_) progress_->add(last_pos_.data());
     t_ = 0.0;
     fresh_ = true;
+    if (write_trajectory_ && !ctx.output_dir.empty()) open_trajectory(ctx.output_dir);
   }
 
  private:
@@ -162,6 +191,20 @@ class ModelSim final : public Transport {
   }
   void apply_due() {
     while (count_ > 0 && queue_[head_].time <= t_ + 1e-12) pop_into_current();
+  }
+
+  void open_trajectory(const std::string& dir) {
+    const std::string path = dir + "/trajectory.csv";
+    traj_ = std::fopen(path.c_str(), "w");
+    if (!traj_)
+      throw PluginError(fmt::format("cannot write {}: {}", path, std::strerror(errno)));
+    traj_buffer_.resize(1 << 16);
+    std::setvbuf(traj_, traj_buffer_.data(), _IOFBF, traj_buffer_.size());
+    std::string header = "t";
+    for (const auto& e : dyn_->state_spec().elements) header += ",true_" + e.name;
+    for (const auto& e : dyn_->control_spec().elements) header += ",cmd_" + e.name;
+    header += ",cost,iteration_ms,goal_index,failsafe\n";
+    std::fputs(header.c_str(), traj_);
   }
 
   void integrate(double h) {
@@ -192,6 +235,7 @@ class ModelSim final : public Transport {
   std::vector<double> initial_state_;
   double delay_ = -1.0;
   double step_param_ = 0.0;
+  bool write_trajectory_ = true;
   // state
   const Dynamics* dyn_ = nullptr;
   int nx_ = 0, nu_ = 0;
@@ -207,6 +251,9 @@ class ModelSim final : public Transport {
   double distance_ = 0.0;
   std::array<double, 3> last_pos_{};
   std::unique_ptr<MissionProgress> progress_;
+  std::array<float, 16> last_cmd_{};
+  std::FILE* traj_ = nullptr;
+  std::vector<char> traj_buffer_;
 };
 
 }  // namespace mppi::plugins
