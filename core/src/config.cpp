@@ -202,7 +202,7 @@ ParamValue convert(const Node& n, const ParamSpec& spec, const std::string& path
 /// the ones not given. `skip` lists keys handled by the caller.
 void apply_declared(const NodePtr& map, const SourceMark& parent_mark, const std::string& path,
                     const ParameterDeclarer& decl, const std::string& owner,
-                    const std::vector<std::string>& skip = {}) {
+                    const std::vector<std::string>& skip = {}, const std::string& no_match_hint = "") {
   std::vector<std::pair<const ParamSpec*, ParamValue>> given;
   if (map && !map->is_null()) {
     if (!map->is_map()) fail(map->mark, path, type_error("a mapping of keys", *map));
@@ -218,7 +218,8 @@ void apply_declared(const NodePtr& map, const SourceMark& parent_mark, const std
         std::string cause = fmt::format("unknown key '{}'", e.key);
         if (!owner.empty()) cause += " for " + owner;
         if (all.empty()) cause += " (it takes no parameters)";
-        cause += did_you_mean(e.key, all);
+        const std::string suggestion = did_you_mean(e.key, all);
+        cause += suggestion.empty() ? no_match_hint : suggestion;
         fail(e.key_mark, kp, cause);
       }
       ParamValue v = convert(*e.value, *spec, kp);
@@ -327,7 +328,9 @@ InstanceConfig parse_instance(const NodePtr& value, const SourceMark& mark, cons
     decl.add("name", &name, std::string()).describe("instance name (default: the plugin name)");
     decl.add("weight", &weight, 1.0).at_least(0.0).describe("multiplies the cost");
   }
-  apply_declared(value, mark, path, decl, "", {"params"});
+  apply_declared(value, mark, path, decl, "", {"params"},
+                 is_cost ? "; a cost takes plugin, name, weight and params (plugin parameters go under 'params:')"
+                         : "; an instance takes plugin and params (plugin parameters go under 'params:')");
   if (plugin.empty()) {
     const Entry* e = value && value->is_map() ? value->find("plugin") : nullptr;
     fail(e ? e->value->mark : mark, join(path, "plugin"), "the plugin name is empty");

@@ -346,6 +346,14 @@ TEST(Config, CostNamesAndWeights) {
   EXPECT_EQ(std::string(e.what()), "inline.yaml:1:31: dynamics.params: expected a mapping of parameters, got list");
   e = parse_error("dynamics: {plugin: d, param: {}}\ncosts: [{plugin: c}]\n");
   EXPECT_EQ(std::string(e.what()), "inline.yaml:1:23: dynamics.param: unknown key 'param'; did you mean 'params'?");
+  e = parse_error("dynamics: {plugin: d, mass: 1}\ncosts: [{plugin: c}]\n");
+  EXPECT_EQ(std::string(e.what()),
+            "inline.yaml:1:23: dynamics.mass: unknown key 'mass'; an instance takes plugin and params (plugin "
+            "parameters go under 'params:')");
+  e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c, w_goal: 1}]\n");
+  EXPECT_EQ(e.cause(),
+            "unknown key 'w_goal'; a cost takes plugin, name, weight and params (plugin parameters go under "
+            "'params:')");
   e = parse_error("dynamics: {plugin: ''}\ncosts: [{plugin: c}]\n");
   EXPECT_EQ(std::string(e.what()), "inline.yaml:1:20: dynamics.plugin: the plugin name is empty");
 }
