@@ -110,9 +110,15 @@ void print_levels(const mppi::Registry& r) {
 int cmd_list(const std::vector<std::string>& paths) {
   mppi::Registry r(options_from(paths));
   print_levels(r);
+  // By name within a kind; entries of one name stay in search order (winner first).
+  std::vector<const mppi::PluginInfo*> sorted;
+  for (const auto& p : r.plugins()) sorted.push_back(&p);
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const mppi::PluginInfo* a, const mppi::PluginInfo* b) { return a->name < b->name; });
   for (mppi::PluginKind k : kKinds) {
     std::vector<std::vector<std::string>> rows{{"NAME", "VERSION", "LIBRARY", "DESCRIPTION"}};
-    for (const auto& p : r.plugins()) {
+    for (const mppi::PluginInfo* pp : sorted) {
+      const mppi::PluginInfo& p = *pp;
       if (p.kind != k) continue;
       std::string desc = p.description;
       if (p.abi_version != mppi::kAbiVersion)

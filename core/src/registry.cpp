@@ -293,14 +293,18 @@ std::shared_ptr<Plugin> Registry::create(const std::string& name, PluginKind exp
 
   const PluginInfo* info = find(name);
   if (!info) {
-    std::string hint = closest(name, same_kind);
-    if (hint.empty()) {
+    std::string suggestion;
+    if (std::string hint = closest(name, same_kind); !hint.empty()) {
+      suggestion = fmt::format("; did you mean '{}'?", hint);
+    } else {
+      // A near name of another kind is still a useful hint, with its kind.
       std::vector<std::string> all;
       for (const auto& p : d.plugins)
         if (!p.shadowed) all.push_back(p.name);
       hint = closest(name, all);
+      if (const PluginInfo* other = hint.empty() ? nullptr : find(hint))
+        suggestion = fmt::format("; did you mean '{}' (a {} plugin)?", hint, to_string(other->kind));
     }
-    const std::string suggestion = hint.empty() ? "" : fmt::format("; did you mean '{}'?", hint);
     if (same_kind.empty())
       return fail(fmt::format("{} plugin '{}' not found ({}){}; searched: {}", kind, name, known,
                               suggestion, d.searched_text()));

@@ -125,6 +125,16 @@ TEST(Registry, UnknownNameListsKnownPluginsOfTheKindAndTheNearest) {
   EXPECT_FALSE(contains(err, "reg_good_sampler")) << err;
 }
 
+TEST(Registry, NearNameOfAnotherKindIsSuggestedWithItsKind) {
+  mppi::Registry r(only({dir("good"), dir("lifetime")}));
+  std::string err;
+  EXPECT_EQ(r.create("reg_good_sampelr", mppi::PluginKind::kCost, &err), nullptr);
+  EXPECT_TRUE(contains(err, "unknown cost plugin 'reg_good_sampelr'")) << err;
+  EXPECT_TRUE(contains(err, "did you mean 'reg_good_sampler' (a sampler plugin)?")) << err;
+  EXPECT_EQ(r.create("zzzzzzzzzz", mppi::PluginKind::kCost, &err), nullptr);
+  EXPECT_FALSE(contains(err, "did you mean")) << err;
+}
+
 TEST(Registry, NotFoundSaysWhereItLooked) {
   mppi::Registry r(only({dir("good"), "/nonexistent/mppi/dir"}));
   std::string err;
