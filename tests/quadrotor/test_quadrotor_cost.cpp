@@ -338,3 +338,18 @@ TEST(QuadCost, CosThresholdWithoutCosine) {
   EXPECT_GT(checked, 40000);
   EXPECT_FALSE(mppi::quad::cos_abs_below(std::nanf(""), th));
 }
+
+TEST(QuadCost, DynamicParameterChangeTakesEffect) {
+  CostFixture f;
+  auto x = f.at_goal();
+  x[2] = 8.7f;  // above the ceiling
+  f.ref.position = {5, 5, 8.7};
+  f.cost.set_reference(f.ref);
+  EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
+  EXPECT_TRUE(f.decl.find("w_limits")->dynamic);
+  f.decl.find("w_limits")->assign(mppi::ParamValue(42.0));
+  std::string err;
+  ASSERT_TRUE(f.cost.parameter_changed("w_limits", &err)) << err;
+  EXPECT_NEAR(f.eval(x), 42.0, 1e-4);
+  EXPECT_FALSE(f.decl.find("unknown_policy")->dynamic);
+}
