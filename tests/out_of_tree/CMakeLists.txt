@@ -12,4 +12,5 @@ set_tests_properties(out_of_tree.build_plugin PROPERTIES FIXTURES_SETUP mppi_oot
 mppi_add_test(test_out_of_tree SOURCES test_out_of_tree.cpp LABELS out_of_tree
   PROPERTIES FIXTURES_REQUIRED mppi_oot_plugin)
 target_compile_definitions(test_out_of_tree PRIVATE
-  MPPI_OOT_PLUGIN="${_oot_bin}/liboot_linear_cost.so")
+  MPPI_OOT_PLUGIN="${_oot_bin}/liboot_linear_cost.so"
+  MPPI_OOT_INSTALLED_DIR="${_oot_bin}/stage/${MPPI_PLUGIN_INSTALL_DIR}")

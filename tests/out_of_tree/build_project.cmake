@@ -16,3 +16,8 @@ execute_process(COMMAND ${CMAKE_COMMAND} --build ${BIN} RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "out-of-tree plugin: building ${BIN} failed (${rc})")
 endif()
+# The install rule that mppi_add_plugin() wrote: <prefix>/lib/mppi/plugins.
+execute_process(COMMAND ${CMAKE_COMMAND} --install ${BIN} --prefix ${BIN}/stage RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "out-of-tree plugin: installing ${BIN} to ${BIN}/stage failed (${rc})")
+endif()

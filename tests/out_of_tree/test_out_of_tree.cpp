@@ -2,6 +2,7 @@
 // used find_package(mppi) + mppi_add_plugin) is loaded by path from a YAML
 // pipeline, configured through its declared parameters and run.
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 
@@ -35,6 +36,23 @@ TEST(OutOfTree, ManifestIsReadFromTheLibrary) {
   EXPECT_EQ(info->abi_version, mppi::kAbiVersion);
   EXPECT_EQ(info->eigen_max_align, static_cast<std::uint32_t>(EIGEN_MAX_ALIGN_BYTES));
   EXPECT_FALSE(info->has_cuda());
+}
+
+TEST(OutOfTree, InstalledIntoLibMppiPluginsAndFoundThroughTheEnvironment) {
+  const std::string dir = MPPI_OOT_INSTALLED_DIR;
+  ::setenv("MPPI_PLUGIN_PATH", dir.c_str(), 1);
+  mppi::RegistryOptions o;
+  o.use_build_tree = false;
+  o.use_install_prefix = false;
+  mppi::Registry r(o);
+  ::unsetenv("MPPI_PLUGIN_PATH");
+  const mppi::PluginInfo* info = r.find("oot_linear_cost");
+  ASSERT_NE(info, nullptr) << "nothing installed in " << dir;
+  EXPECT_EQ(info->level, 1);
+  EXPECT_EQ(info->library, dir + "/liboot_linear_cost.so");
+  std::string err;
+  EXPECT_NE(r.create_as<mppi::Cost>("oot_linear_cost", mppi::PluginKind::kCost, &err), nullptr)
+      << err;
 }
 
 TEST(OutOfTree, LoadedByPathFromAYamlPipelineAndRun) {
