@@ -144,7 +144,20 @@ __global__ void totals_kernel(int K, int S, int T, int nu, const ControlTerms* _
   const bool diag = ct->diagonal != 0;
   for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < K; k += gridDim.x * blockDim.x) {
     double acc = term[k];
-    for (int t = T - 1; t >= 0; --t) {
+    // The step costs of 8 steps are loaded together (independent loads in
+    // flight at once), then summed in the CPU's order (t descending).
+    constexpr int kChunk = 8;
+    for (int t_hi = T - 1; t_hi >= 0; t_hi -= kChunk) {
+      double cst[kChunk];
+#pragma unroll
+      for (int c = 0; c < kChunk; ++c) {
+        const int t = t_hi - c;
+        cst[c] = t >= 0 ? cost[static_cast<long long>(t) * S + k] : 0.0;
+      }
+#pragma unroll
+      for (int c = 0; c < kChunk; ++c) {
+      const int t = t_hi - c;
+      if (t < 0) break;
       const float* ut = u + t * nu;
       const float* rut = Ru + t * nu;
       float lin = 0.f, quad = 0.f;
@@ -166,9 +179,9 @@ __global__ void totals_kernel(int K, int S, int T, int nu, const ControlTerms* _
           quad = __fadd_rn(quad, __fmul_rn(dui, rdu));
         }
       }
-      const double st = __dadd_rn(cost[static_cast<long long>(t) * S + k],
-                                  __dadd_rn(c0[t], static_cast<double>(__fadd_rn(__fmul_rn(a, quad), lin))));
+      const double st = __dadd_rn(cst[c], __dadd_rn(c0[t], static_cast<double>(__fadd_rn(__fmul_rn(a, quad), lin))));
       acc = __dadd_rn(acc, st);
+      }
     }
     total[k] = acc;
     if (is_finite(acc)) {
@@ -267,9 +280,9 @@ __global__ void update_kernel(int K, int S, int nu, int nparts, bool first, cons
   float uj[kMaxControlDim];
 #pragma unroll
   for (int j = 0; j < kMaxControlDim; ++j) { acc[j] = 0.0; uj[j] = j < nu ? ut[j] : 0.f; }
+#pragma unroll 4
   for (int k = threadIdx.x; k < K; k += blockDim.x) {
     const double wk = w[k] * invW;
-    if (wk == 0.0) continue;
 #pragma unroll
     for (int j = 0; j < kMaxControlDim; ++j)
       if (j < nu) acc[j] += wk * static_cast<double>(__fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], uj[j]));
@@ -368,6 +381,7 @@ class CudaOptimizer final : public Optimizer {
     }
     int ndev = 0;
     cudaError_t e = cudaGetDeviceCount(&ndev);
+    cudaGetLastError();  // start from a clean (non-sticky) error state
     if (e != cudaSuccess || ndev == 0) {
       *error = fmt::format("backend 'cuda': no CUDA device: {}",
                            e != cudaSuccess ? cuda_msg(e) : std::string("no device found"));
@@ -699,7 +713,15 @@ class CudaOptimizer final : public Optimizer {
     return false;
   }
   void record(int i) {
-    if (stage_events_) cudaEventRecord(events_[i], stream_);
+    if (!stage_events_) return;
+    // Inside a capture a plain cudaEventRecord only expresses a dependency;
+    // an event node that records at replay time needs the External flag.
+    cudaStreamCaptureStatus cs = cudaStreamCaptureStatusNone;
+    cudaStreamIsCapturing(stream_, &cs);
+    if (cs == cudaStreamCaptureStatusActive)
+      cudaEventRecordWithFlags(events_[i], stream_, cudaEventRecordExternal);
+    else
+      cudaEventRecord(events_[i], stream_);
   }
 
   bool enqueue_all(bool validate, std::string* error) {
@@ -766,6 +788,7 @@ class CudaOptimizer final : public Optimizer {
       st.update += el(3 + base, 4 + base);
     }
     st.smooth = el(4 * ps_.iterations, 1 + 4 * ps_.iterations);
+    cudaGetLastError();  // a failed timing query must not look like a later stage's error
     const double total = times_.total;
     times_ = st;
     times_.total = total;

@@ -1,9 +1,9 @@
 // GPU half of the quadrotor dynamics: rollout (one thread per rollout, the
-// state in registers, the next step's controls loaded before they are needed,
+// state in registers, the next steps' controls loaded before they are needed,
 // reciprocals instead of divisions) and the rotor-speed-space projection
 // (one thread per (step, rollout)). Same model and order of operations as
 // the CPU path (quadrotor_dynamics.cpp, euler_lanes); sin/cos are the
-// device's (they agree with Eigen's to a few ulp).
+// device's fast ones (see quad_euler_rollout).
 #include <cuda_runtime.h>
 
 #include <memory>
@@ -21,6 +21,26 @@ struct QuadConsts {
   float inv_kf, inv_kfl, inv_kfm, kf, kfl, kfm, s_lo, s_hi;
 };
 
+// The chain of T dependent steps is the floor of this kernel: keep it short.
+// Controls come in chunks of kChunk steps, the next chunk loaded while the
+// current one is integrated (loads never wait on the chain); sin/cos use the
+// special-function unit (__sincosf: ~1e-6 absolute error for the attitude
+// angles, far below the noise), the Euler-rate division a fast reciprocal.
+constexpr int kChunk = 8;
+
+__device__ __forceinline__ void load_chunk(const float* __restrict__ vk, long long s, int t0, int T,
+                                           float (&u)[kChunk][4]) {
+#pragma unroll
+  for (int c = 0; c < kChunk; ++c) {
+    const int t = t0 + c;
+    const float* vt = vk + static_cast<long long>(t < T ? t : T - 1) * 4 * s;
+    u[c][0] = __ldg(vt);
+    u[c][1] = __ldg(vt + s);
+    u[c][2] = __ldg(vt + 2 * s);
+    u[c][3] = __ldg(vt + 3 * s);
+  }
+}
+
 __global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadConsts c,
                                                           const float* __restrict__ v, float* __restrict__ x) {
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
@@ -37,35 +57,42 @@ __global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadCon
     o[6 * s] = vx; o[7 * s] = vy; o[8 * s] = vz; o[9 * s] = p; o[10 * s] = q; o[11 * s] = r;
   }
   const float* vk = v + k;
-  float nF = __ldg(vk), ntx = __ldg(vk + s), nty = __ldg(vk + 2 * s), ntz = __ldg(vk + 3 * s);
-  for (int t = 0; t < T; ++t) {
-    const float uF = nF, utx = ntx, uty = nty, utz = ntz;
-    if (t + 1 < T) {  // prefetch the next step's controls
-      const float* vn = vk + static_cast<long long>(t + 1) * 4 * s;
-      nF = __ldg(vn); ntx = __ldg(vn + s); nty = __ldg(vn + 2 * s); ntz = __ldg(vn + 3 * s);
+  float uc[kChunk][4], un[kChunk][4];
+  load_chunk(vk, s, 0, T, uc);
+  for (int t0 = 0; t0 < T; t0 += kChunk) {
+    if (t0 + kChunk < T) load_chunk(vk, s, t0 + kChunk, T, un);
+#pragma unroll
+    for (int ci = 0; ci < kChunk; ++ci) {
+      const int t = t0 + ci;
+      if (t >= T) break;
+      const float uF = uc[ci][0], utx = uc[ci][1], uty = uc[ci][2], utz = uc[ci][3];
+      float sf, cf, st, ct, ss, cs;
+      __sincosf(phi, &sf, &cf);
+      __sincosf(th, &st, &ct);
+      __sincosf(ps, &ss, &cs);
+      const float cf_safe = copysignf(fmaxf(fabsf(cf), 1e-4f), cf);
+      const float dpsi = (ct * r - st * p) * __fdividef(1.f, cf_safe);
+      const float dphi = ct * p + st * r;
+      const float dth = q - sf * dpsi;
+      const float am = uF * c.inv_m;
+      const float ax = am * (cs * st + ct * sf * ss);
+      const float ay = am * (ss * st - cs * ct * sf);
+      const float az = am * (cf * ct) - c.g;
+      const float dp = (utx + c.jyz * q * r) * c.inv_jx;
+      const float dq = (uty + c.jzx * r * p) * c.inv_jy;
+      const float dr = (utz + c.jxy * p * q) * c.inv_jz;
+      px = px + dt * vx; py = py + dt * vy; pz = pz + dt * vz;
+      phi = phi + dt * dphi; th = th + dt * dth; ps = ps + dt * dpsi;
+      vx = vx + dt * ax; vy = vy + dt * ay; vz = vz + dt * az;
+      p = p + dt * dp; q = q + dt * dq; r = r + dt * dr;
+      float* o = x + static_cast<long long>(t + 1) * 12 * s + k;
+      o[0] = px; o[s] = py; o[2 * s] = pz; o[3 * s] = phi; o[4 * s] = th; o[5 * s] = ps;
+      o[6 * s] = vx; o[7 * s] = vy; o[8 * s] = vz; o[9 * s] = p; o[10 * s] = q; o[11 * s] = r;
     }
-    float sf, cf, st, ct, ss, cs;
-    sincosf(phi, &sf, &cf);
-    sincosf(th, &st, &ct);
-    sincosf(ps, &ss, &cs);
-    const float cf_safe = copysignf(fmaxf(fabsf(cf), 1e-4f), cf);
-    const float dpsi = (ct * r - st * p) * __frcp_rn(cf_safe);
-    const float dphi = ct * p + st * r;
-    const float dth = q - sf * dpsi;
-    const float am = uF * c.inv_m;
-    const float ax = am * (cs * st + ct * sf * ss);
-    const float ay = am * (ss * st - cs * ct * sf);
-    const float az = am * (cf * ct) - c.g;
-    const float dp = (utx + c.jyz * q * r) * c.inv_jx;
-    const float dq = (uty + c.jzx * r * p) * c.inv_jy;
-    const float dr = (utz + c.jxy * p * q) * c.inv_jz;
-    px = px + dt * vx; py = py + dt * vy; pz = pz + dt * vz;
-    phi = phi + dt * dphi; th = th + dt * dth; ps = ps + dt * dpsi;
-    vx = vx + dt * ax; vy = vy + dt * ay; vz = vz + dt * az;
-    p = p + dt * dp; q = q + dt * dq; r = r + dt * dr;
-    float* o = x + static_cast<long long>(t + 1) * 12 * s + k;
-    o[0] = px; o[s] = py; o[2 * s] = pz; o[3 * s] = phi; o[4 * s] = th; o[5 * s] = ps;
-    o[6 * s] = vx; o[7 * s] = vy; o[8 * s] = vz; o[9 * s] = p; o[10 * s] = q; o[11 * s] = r;
+#pragma unroll
+    for (int ci = 0; ci < kChunk; ++ci)
+#pragma unroll
+      for (int j = 0; j < 4; ++j) uc[ci][j] = un[ci][j];
   }
 }
 
