@@ -164,7 +164,7 @@ MPPI_PHILOX_FN void normals4(std::uint64_t seed, std::uint64_t iteration, std::u
 /// rollouts k0 .. k0+N-1; z[m][l] is normal m of rollout k0 + l. Same numbers
 /// as normals4() (same operations, lane by lane).
 template <int N>
-inline void normals_lanes(std::uint64_t seed, std::uint64_t iteration, std::uint32_t k0,
+inline __attribute__((always_inline)) void normals_lanes(std::uint64_t seed, std::uint64_t iteration, std::uint32_t k0,
                           std::uint32_t t, std::uint32_t chunk, float (*z)[N]) {
   alignas(64) std::uint32_t c0[N], c1[N], c2[N], c3[N];
   for (int l = 0; l < N; ++l) {
