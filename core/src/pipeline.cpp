@@ -123,6 +123,7 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
     base.output_dir = options.output_dir;
     base.config_dir = config.dir;
     base.logger = logger;
+    base.mission = config.has_mission ? &P.config.mission : nullptr;  // map sources check goals against it
     auto init = [&](Plugin& p, const InstanceConfig& inst, InitContext ctx) {
       ctx.instance = instance_of(inst);
       std::string why;
