@@ -3,10 +3,10 @@
 //
 // Written to be safe on arbitrary bytes (fuzzed by tests/fuzz/fuzz_manifest):
 // every offset and size is bounds-checked with overflow-free arithmetic before
-// use, and multi-byte values are read with memcpy (no unaligned loads).
+// use, multi-byte values are read with memcpy (no unaligned loads), and files
+// are read with pread, only the headers and the manifest section.
 // Depends on nothing but fmt, so the fuzzer can compile it on its own.
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -114,70 +114,139 @@ bool check_record(const Manifest& m, std::size_t index, std::string* error) {
 
 }  // namespace
 
-bool read_manifests_from_memory(const unsigned char* data, std::size_t size,
-                                std::vector<Manifest>* out, std::string* error) {
+namespace {
+
+/// Bytes to parse: a buffer, or a file read with pread (never mmap: a file
+/// truncated while it is scanned, e.g. by a linker rewriting it, must give an
+/// error, not SIGBUS). read() is only called on ranges checked against size.
+class Source {
+ public:
+  virtual ~Source() = default;
+  virtual bool read(std::uint64_t offset, std::size_t length, void* dst) const = 0;
+  std::uint64_t size = 0;
+};
+
+class MemorySource final : public Source {
+ public:
+  MemorySource(const unsigned char* data, std::size_t n) : data_(data) { size = n; }
+  bool read(std::uint64_t offset, std::size_t length, void* dst) const override {
+    if (!fits(offset, length, size)) return false;
+    std::memcpy(dst, data_ + offset, length);
+    return true;
+  }
+
+ private:
+  const unsigned char* data_;
+};
+
+class FileSource final : public Source {
+ public:
+  FileSource(int fd, std::uint64_t n) : fd_(fd) { size = n; }
+  bool read(std::uint64_t offset, std::size_t length, void* dst) const override {
+    if (!fits(offset, length, size)) return false;
+    auto* p = static_cast<unsigned char*>(dst);
+    while (length > 0) {
+      const ssize_t got = ::pread(fd_, p, length, static_cast<off_t>(offset));
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) return false;  // error, or the file became shorter
+      p += got;
+      offset += static_cast<std::uint64_t>(got);
+      length -= static_cast<std::size_t>(got);
+    }
+    return true;
+  }
+
+ private:
+  int fd_;
+};
+
+bool parse(const Source& src, std::vector<Manifest>* out, std::string* error) {
   auto fail = [&](const std::string& why) {
     if (error) *error = why;
     return false;
   };
-  if (out) out->clear();
-  if (data == nullptr || size == 0) return fail("empty file (not an ELF file)");
-  if (size < 4 || std::memcmp(data, "\x7f" "ELF", 4) != 0) return fail("not an ELF file");
+  const char* const changed = "read error (the file changed while it was read?)";
+  const std::uint64_t size = src.size;
+  if (size == 0) return fail("empty file (not an ELF file)");
+  unsigned char ehdr[kEhdrSize] = {};
+  if (!src.read(0, static_cast<std::size_t>(std::min<std::uint64_t>(size, kEhdrSize)), ehdr))
+    return fail(changed);
+  if (size < 4 || std::memcmp(ehdr, "\x7f" "ELF", 4) != 0) return fail("not an ELF file");
   if (size < kEhdrSize) return fail("truncated ELF header");
-  if (data[4] != 2) return fail("not a 64-bit ELF file");
-  if (data[5] != 1) return fail("not a little-endian ELF file");
+  if (ehdr[4] != 2) return fail("not a 64-bit ELF file");
+  if (ehdr[5] != 1) return fail("not a little-endian ELF file");
 
-  const auto shoff = load_le<std::uint64_t>(data + 0x28);
-  const auto shentsize = load_le<std::uint16_t>(data + 0x3A);
-  std::uint64_t shnum = load_le<std::uint16_t>(data + 0x3C);
-  std::uint32_t shstrndx = load_le<std::uint16_t>(data + 0x3E);
+  const auto shoff = load_le<std::uint64_t>(ehdr + 0x28);
+  const auto shentsize = load_le<std::uint16_t>(ehdr + 0x3A);
+  std::uint64_t shnum = load_le<std::uint16_t>(ehdr + 0x3C);
+  std::uint32_t shstrndx = load_le<std::uint16_t>(ehdr + 0x3E);
   if (shoff == 0) return fail("no section headers (stripped of sections?)");
   if (shentsize < kShdrSize) return fail(fmt::format("bad section header size {}", shentsize));
   if (!fits(shoff, shentsize, size)) return fail("truncated section header table");
+  unsigned char sh[kShdrSize];
+  auto section = [&](std::uint64_t i, Section* s) {
+    if (!src.read(shoff + i * shentsize, kShdrSize, sh)) return false;
+    *s = read_section(sh);
+    return true;
+  };
   // Extended numbering: the real counts live in section 0.
-  const Section s0 = read_section(data + shoff);
+  Section s0;
+  if (!section(0, &s0)) return fail(changed);
   if (shnum == 0) shnum = s0.size;
   if (shstrndx == kShnXindex) shstrndx = s0.link;
   if (shnum == 0) return fail("no sections");
   if (shnum > (size - shoff) / shentsize) return fail("truncated section header table");
   if (shstrndx >= shnum) return fail("bad section name table index");
 
-  const Section strtab = read_section(data + shoff + shstrndx * std::uint64_t{shentsize});
+  Section strtab;
+  if (!section(shstrndx, &strtab)) return fail(changed);
   if (strtab.type == kShtNobits || !fits(strtab.offset, strtab.size, size))
     return fail("truncated section name table");
-  const unsigned char* names = data + strtab.offset;
 
-  const Section* found = nullptr;
-  Section manifest_section;
-  for (std::uint64_t i = 0; i < shnum; ++i) {
-    const Section s = read_section(data + shoff + i * shentsize);
+  bool found = false;
+  Section ms;
+  char name[sizeof kSectionName];
+  for (std::uint64_t i = 0; i < shnum && !found; ++i) {
+    Section s;
+    if (!section(i, &s)) return fail(changed);
     if (s.name >= strtab.size) continue;
-    const std::uint64_t room = strtab.size - s.name;
-    if (room < sizeof kSectionName) continue;  // name plus NUL must fit
-    if (std::memcmp(names + s.name, kSectionName, sizeof kSectionName) == 0) {
-      manifest_section = s;
-      found = &manifest_section;
-      break;
+    if (strtab.size - s.name < sizeof kSectionName) continue;  // name plus NUL must fit
+    if (!src.read(strtab.offset + s.name, sizeof name, name)) return fail(changed);
+    if (std::memcmp(name, kSectionName, sizeof kSectionName) == 0) {
+      ms = s;
+      found = true;
     }
   }
   if (!found) return fail("no .mppi_manifest section (not an mppi plugin)");
-  if (found->type == kShtNobits) return fail("empty .mppi_manifest section");
-  if (!fits(found->offset, found->size, size)) return fail("truncated .mppi_manifest section");
-  if (found->size == 0) return fail("empty .mppi_manifest section");
-  if (found->size % sizeof(Manifest) != 0)
+  if (ms.type == kShtNobits) return fail("empty .mppi_manifest section");
+  if (!fits(ms.offset, ms.size, size)) return fail("truncated .mppi_manifest section");
+  if (ms.size == 0) return fail("empty .mppi_manifest section");
+  if (ms.size % sizeof(Manifest) != 0)
     return fail(fmt::format(".mppi_manifest section size {} is not a multiple of {} bytes",
-                            found->size, sizeof(Manifest)));
-  const std::uint64_t count = found->size / sizeof(Manifest);
+                            ms.size, sizeof(Manifest)));
+  const std::uint64_t count = ms.size / sizeof(Manifest);
   std::vector<Manifest> records;
   records.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(count, 1024)));
   for (std::uint64_t i = 0; i < count; ++i) {
     Manifest m;
-    std::memcpy(&m, data + found->offset + i * sizeof(Manifest), sizeof(Manifest));
+    if (!src.read(ms.offset + i * sizeof(Manifest), sizeof(Manifest), &m)) return fail(changed);
     if (!check_record(m, static_cast<std::size_t>(i), error)) return false;
     records.push_back(m);
   }
   if (out) *out = std::move(records);
   return true;
+}
+
+}  // namespace
+
+bool read_manifests_from_memory(const unsigned char* data, std::size_t size,
+                                std::vector<Manifest>* out, std::string* error) {
+  if (out) out->clear();
+  if (data == nullptr || size == 0) {
+    if (error) *error = "empty file (not an ELF file)";
+    return false;
+  }
+  return parse(MemorySource(data, size), out, error);
 }
 
 bool read_manifests(const std::string& path, std::vector<Manifest>* out, std::string* error) {
@@ -202,12 +271,9 @@ bool read_manifests(const std::string& path, std::vector<Manifest>* out, std::st
     ::close(fd);
     return fail("empty file (not an ELF file)");
   }
-  const auto size = static_cast<std::size_t>(st.st_size);
-  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  const bool ok = parse(FileSource(fd, static_cast<std::uint64_t>(st.st_size)), out, error);
   ::close(fd);
-  if (map == MAP_FAILED) return fail(fmt::format("cannot map: {}", std::strerror(errno)));
-  const bool ok = read_manifests_from_memory(static_cast<const unsigned char*>(map), size, out, error);
-  ::munmap(map, size);
+  if (!ok && out) out->clear();
   return ok;
 }
 

@@ -1,5 +1,8 @@
 // The ELF manifest reader on real libraries, synthetic images and corrupted bytes.
+#include <unistd.h>
+
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <random>
@@ -54,6 +57,21 @@ TEST(ManifestReader, FileErrors) {
   EXPECT_EQ(err, "not a regular file");
   EXPECT_FALSE(mppi::read_manifests(std::string(MPPI_REG_TEST_PLUGINS) + "/junk/libbroken.so", &ms, &err));
   EXPECT_EQ(err, "not an ELF file");
+}
+
+TEST(ManifestReader, TruncatedFileOnDisk) {
+  const auto bytes = slurp(kGood);
+  const std::string path = ::testing::TempDir() + "mppi_truncated_" + std::to_string(::getpid()) + ".so";
+  {
+    std::ofstream f(path, std::ios::binary);
+    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size() / 2));
+  }
+  std::vector<mppi::Manifest> ms;
+  std::string err;
+  EXPECT_FALSE(mppi::read_manifests(path, &ms, &err));
+  EXPECT_EQ(err, "truncated section header table");
+  EXPECT_TRUE(ms.empty());
+  std::remove(path.c_str());
 }
 
 TEST(ManifestReader, SyntheticImages) {
