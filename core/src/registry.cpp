@@ -3,6 +3,8 @@
 // manifest_reader.cpp, before any library code runs.
 #include "mppi/registry.hpp"
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
@@ -114,6 +116,17 @@ std::string dlerror_text(const std::string& what) {
   if (end == std::string::npos || end < start) end = what.rfind(')');
   if (end == std::string::npos || end < start) return what.substr(start);
   return what.substr(start, end - start);
+}
+
+/// "<folder of the loaded libmppi_core>/mppi/plugins", or "".
+std::string core_library_plugin_dir() {
+  Dl_info info{};
+  if (::dladdr(reinterpret_cast<void*>(&core_library_plugin_dir), &info) == 0 || !info.dli_fname)
+    return "";
+  std::error_code ec;
+  fs::path lib = fs::canonical(info.dli_fname, ec);
+  if (ec) return "";
+  return (lib.parent_path() / "mppi" / "plugins").string();
 }
 
 }  // namespace
@@ -253,8 +266,19 @@ Registry::Registry(RegistryOptions options) : impl_(std::make_unique<Impl>()) {
   if (d.options.use_build_tree && std::strlen(MPPI_BUILD_PLUGIN_DIR) > 0)
     build.paths.push_back(MPPI_BUILD_PLUGIN_DIR);
   SearchLevel install{"install prefix", {}};
-  if (d.options.use_install_prefix && std::strlen(MPPI_INSTALL_PLUGIN_DIR) > 0)
-    install.paths.push_back(MPPI_INSTALL_PLUGIN_DIR);
+  if (d.options.use_install_prefix) {
+    if (std::strlen(MPPI_INSTALL_PLUGIN_DIR) > 0) install.paths.push_back(MPPI_INSTALL_PLUGIN_DIR);
+    // A relocated install: plugins sit in <dir of libmppi_core>/mppi/plugins.
+    const std::string here = core_library_plugin_dir();
+    std::error_code ec;
+    auto same = [&](const std::string& a) {
+      return fs::equivalent(a, here, ec) || a == here;
+    };
+    // Never the build tree's folder (that is level 3, even when it is switched off).
+    if (!here.empty() && fs::is_directory(here, ec) && !same(MPPI_BUILD_PLUGIN_DIR) &&
+        std::none_of(install.paths.begin(), install.paths.end(), same))
+      install.paths.push_back(here);
+  }
   d.levels = {yaml, env, build, install};
 
   for (int level = 0; level < static_cast<int>(d.levels.size()); ++level) {

@@ -356,6 +356,18 @@ TEST(Registry, SearchLevelsIncludeBuildTreeAndInstallPrefix) {
   for (const auto& p : r.plugins()) EXPECT_GE(p.level, 2);
 }
 
+TEST(Registry, SwitchingTheBuildTreeOffNeverFindsItsPlugins) {
+  mppi::RegistryOptions o;
+  o.use_environment = false;
+  o.use_build_tree = false;
+  mppi::Registry r(o);
+  EXPECT_TRUE(r.search_levels()[2].paths.empty());
+  for (const auto& path : r.search_levels()[3].paths)
+    EXPECT_FALSE(contains(path, MPPI_TEST_BINARY_DIR)) << path;
+  EXPECT_EQ(r.find("empty") ? r.find("empty")->library.find(MPPI_TEST_BINARY_DIR) : std::string::npos,
+            std::string::npos);
+}
+
 TEST(Registry, FindsTheProjectsOwnPluginsInTheBuildTree) {
   mppi::RegistryOptions o;
   o.use_environment = false;
