@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <sstream>
+#include <unordered_map>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -175,6 +176,7 @@ class Builder : public YAML::EventHandler {
     std::string key;
     SourceMark key_mark;
     std::vector<std::pair<NodePtr, SourceMark>> merges;  // values of `<<` keys
+    std::unordered_map<std::string, int> key_lines;        // explicit keys -> line (duplicates)
   };
 
   void check_not_key(const YAML::Mark& mark, const char* what) {
@@ -233,14 +235,13 @@ class Builder : public YAML::EventHandler {
       top.merges.emplace_back(n, top.key_mark);
       return;
     }
-    for (const auto& e : top.node->entries) {
-      if (e.key == top.key) {
-        std::string p = path();
-        p += p.empty() ? top.key : "." + top.key;
-        throw ConfigError(top.key_mark, p,
-                          fmt::format("duplicate key '{}' (first defined at line {}); remove one of them",
-                                      top.key, e.key_mark.line));
-      }
+    const auto [it, inserted] = top.key_lines.emplace(top.key, top.key_mark.line);
+    if (!inserted) {
+      std::string p = path();
+      p += p.empty() ? top.key : "." + top.key;
+      throw ConfigError(top.key_mark, p,
+                        fmt::format("duplicate key '{}' (first defined at line {}); remove one of them", top.key,
+                                    it->second));
     }
     top.node->entries.push_back(Entry{top.key, top.key_mark, n, false});
   }
@@ -262,7 +263,7 @@ class Builder : public YAML::EventHandler {
           throw ConfigError(s->mark, path(), "'<<' must be followed by a mapping or a list of mappings");
         }
         for (const auto& e : s->entries) {
-          if (f.node->find(e.key)) continue;
+          if (!f.key_lines.emplace(e.key, 0).second) continue;  // explicit (or earlier merged) key wins
           Entry copy = e;
           copy.merged = true;
           f.node->entries.push_back(copy);
@@ -535,34 +536,57 @@ void emit(YAML::Emitter& out, const Node& n) {
   }
 }
 
-nlohmann::ordered_json to_json(const Node& n) {
+// JSON written directly (nlohmann's ordered_json inserts in linear time per key);
+// nlohmann formats the scalars.
+void write_json(std::string& out, const Node& n, int indent, int depth) {
+  auto newline = [&](int d) {
+    if (indent < 0) return;
+    out += '\n';
+    out.append(static_cast<std::size_t>(indent * d), ' ');
+  };
   switch (n.kind) {
-    case Node::Kind::kNull: return nullptr;
+    case Node::Kind::kNull: out += "null"; return;
     case Node::Kind::kScalar: {
       const Scalar s = resolve(n);
       switch (s.type) {
-        case ScalarType::kNull: return nullptr;
-        case ScalarType::kBool: return s.b;
-        case ScalarType::kInt: return s.i;
+        case ScalarType::kNull: out += "null"; return;
+        case ScalarType::kBool: out += s.b ? "true" : "false"; return;
+        case ScalarType::kInt: out += std::to_string(s.i); return;
         case ScalarType::kDouble:
-          if (std::isfinite(s.d)) return s.d;
-          return n.value;
-        case ScalarType::kString: return n.value;
+          if (std::isfinite(s.d)) { out += nlohmann::json(s.d).dump(); return; }
+          break;
+        case ScalarType::kString: break;
       }
-      return n.value;
+      out += nlohmann::json(n.value).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+      return;
     }
     case Node::Kind::kSequence: {
-      auto a = nlohmann::ordered_json::array();
-      for (const auto& c : n.items) a.push_back(to_json(*c));
-      return a;
+      if (n.items.empty()) { out += "[]"; return; }
+      out += '[';
+      for (std::size_t i = 0; i < n.items.size(); ++i) {
+        if (i) out += ',';
+        newline(depth + 1);
+        write_json(out, *n.items[i], indent, depth + 1);
+      }
+      newline(depth);
+      out += ']';
+      return;
     }
     case Node::Kind::kMap: {
-      auto o = nlohmann::ordered_json::object();
-      for (const auto& e : n.entries) o[e.key] = to_json(*e.value);
-      return o;
+      if (n.entries.empty()) { out += "{}"; return; }
+      out += '{';
+      for (std::size_t i = 0; i < n.entries.size(); ++i) {
+        if (i) out += ',';
+        newline(depth + 1);
+        out += nlohmann::json(n.entries[i].key).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+        out += indent < 0 ? ":" : ": ";
+        write_json(out, *n.entries[i].value, indent, depth + 1);
+      }
+      newline(depth);
+      out += '}';
+      return;
     }
   }
-  return nullptr;
 }
 }  // namespace
 
@@ -576,7 +600,9 @@ std::string emit_yaml(const Node& n) {
 }
 
 std::string emit_json(const Node& n, int indent) {
-  return to_json(n).dump(indent, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+  std::string out;
+  write_json(out, n, indent, 0);
+  return out;
 }
 
 }  // namespace yaml
