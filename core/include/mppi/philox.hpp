@@ -159,7 +159,6 @@ MPPI_PHILOX_FN void normals4(std::uint64_t seed, std::uint64_t iteration, std::u
   box_muller(uniform_from_bits(r[2]), uniform_from_bits(r[3]), &z[2], &z[3]);
 }
 
-#if !defined(__CUDA_ARCH__)
 /// Host, vectorisable: the four normals of chunk `chunk` at step t for the N
 /// rollouts k0 .. k0+N-1; z[m][l] is normal m of rollout k0 + l. Same numbers
 /// as normals4() (same operations, lane by lane).
@@ -192,7 +191,6 @@ inline __attribute__((always_inline)) void normals_lanes(std::uint64_t seed, std
     box_muller(uniform_from_bits(c2[l]), uniform_from_bits(c3[l]), &z[2][l], &z[3][l]);
   }
 }
-#endif
 
 }  // namespace philox
 }  // namespace mppi
