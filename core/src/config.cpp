@@ -73,7 +73,8 @@ std::string nearest_match(const std::string& word, const std::vector<std::string
     if (d < best_d) { best_d = d; best = c; }
   }
   const std::size_t limit = std::max<std::size_t>(2, word.size() / 3);
-  if (!best.empty() && best_d <= limit && best_d < std::max(word.size(), best.size())) return best;
+  // (and fewer edits than letters: "a" is not a typo of "map")
+  if (!best.empty() && best_d <= limit && best_d < word.size()) return best;
   // A prefix of a longer name ("quad" for "quadrotor").
   if (word.size() >= 3) {
     for (const auto& c : candidates) {

@@ -441,6 +441,8 @@ TEST(Config, NearestMatch) {
   EXPECT_EQ(mppi::nearest_match("quadrotor_navigaton", {"quadrotor_navigation", "quadratic_goal"}),
             "quadrotor_navigation");
   EXPECT_EQ(mppi::nearest_match("x", {}), "");
+  EXPECT_EQ(mppi::nearest_match("a", {"map", "run"}), "");
+  EXPECT_EQ(mppi::nearest_match("dx", {"dt"}), "dt");
 }
 
 }  // namespace
