@@ -43,7 +43,14 @@ class FaultInjector final : public Transport {
   double now() const override { return inner_->now() + clock_offset_; }
   StateSample latest_state() override;
   bool poll_goal(std::array<double, 3>* g) override { return inner_->poll_goal(g); }
-  void send_command(const CommandOut& c) override { inner_->send_command(c); }
+  void send_command(const CommandOut& c) override {
+    // Commands carry the controller's (jumped) clock: give the inner transport
+    // its own clock back, as advance_to does, or each jump delays every later
+    // command by the jump (model_sim applies a command at its stamp).
+    CommandOut inner = c;
+    inner.time -= clock_offset_;
+    inner_->send_command(inner);
+  }
   void advance_to(double t) override;
   void report(const IterationReport& r) override { inner_->report(r); }
   bool finished(std::string* reason) const override { return inner_->finished(reason); }
