@@ -1,12 +1,24 @@
 #!/usr/bin/env bash
-# AddressSanitizer + UndefinedBehaviorSanitizer build of the whole test suite (CUDA left out).
+# Stage 10: AddressSanitizer + UndefinedBehaviorSanitizer build of everything
+# but CUDA (GCC), the whole test suite under it (tests labelled no_sanitizer
+# excluded, each with its reason next to its label), then LeakSanitizer-clean
+# runs of the apps on their example configs (scripts/leakcheck.sh).
+# One full build (the only full sanitizer build of the CI): ~ the cost of
+# stage 1 without CUDA, x1.5 for the instrumentation.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 JOBS=${JOBS:-$(nproc)}
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMPPI_CUDA=OFF \
-      -DMPPI_SANITIZE="address;undefined"
-cmake --build build-asan -j "$JOBS"
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
+B=${ASAN_BUILD_DIR:-build-asan}
+t0=$SECONDS
+cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMPPI_CUDA=OFF \
+      -DMPPI_SANITIZE="address;undefined" -DMPPI_FUZZ=OFF >/dev/null
+cmake --build "$B" -j "$JOBS"
+echo "asan: build $((SECONDS - t0)) s"
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-export LSAN_OPTIONS=suppressions=$PWD/.ci/lsan.supp
-ctest --test-dir build-asan -j "$JOBS" --output-on-failure --timeout 1200 -LE "no_sanitizer"
+export LSAN_OPTIONS=suppressions=$PWD/.ci/lsan.supp:print_suppressions=0
+t1=$SECONDS
+ctest --test-dir "$B" -j "$JOBS" --output-on-failure --timeout 1200 -LE "no_sanitizer|gpu"
+echo "asan: tests $((SECONDS - t1)) s"
+scripts/leakcheck.sh "$B"
+echo "asan: stage $((SECONDS - t0)) s"
