@@ -606,3 +606,33 @@ TEST(CudaBackend, QuadrotorClosedLoopPaperSettingsStaysWithinCentimetres) {
 }
 
 }  // namespace
+
+namespace {
+
+// controller.iterations = 3: three updates per control step, each with its
+// own noise counter (one IterationBlock per update in the graph).
+TEST(CudaBackend, IterationParityWithSeveralUpdatesPerStep) {
+  REQUIRE_DEVICE();
+  const int K = 500, T = 40;
+  Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
+  ControllerSettings sc = settings("cpu", K, T, 1.0), sg = settings("cuda", K, T, 1.0);
+  sc.iterations = sg.iterations = 3;
+  auto cpu = create(sc, pc);
+  auto gpu = create(sg, pg);
+  ASSERT_TRUE(cpu && gpu);
+  const Reference ref = goal_ref(-1.0, 2.0, 0.0);
+  cpu->set_reference(ref);
+  gpu->set_reference(ref);
+  const float x0[4] = {0.5f, 0.f, 0.f, 0.1f};
+  for (int step = 0; step < 3; ++step) {
+    cpu->iterate(x0);
+    gpu->iterate(x0);
+    EXPECT_EQ(cpu->diagnostics().iteration, gpu->diagnostics().iteration);
+    const double du = max_scaled_diff(cpu->nominal_controls(), gpu->nominal_controls(), T, 2, {1.0, 0.5});
+    EXPECT_LT(du, 1e-3) << "step " << step;
+    cpu->shift();
+    gpu->shift();
+  }
+}
+
+}  // namespace
