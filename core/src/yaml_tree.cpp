@@ -475,15 +475,15 @@ NodePtr parse(const std::string& text, const std::string& filename) {
     // A tab in the indentation of the error's line (or the one before) is the usual cause.
     for (int l = e.mark.line - 1; l <= e.mark.line && e.mark.line >= 0; ++l) {
       if (l < 0) continue;
-      std::size_t b = 0;
-      for (int k = 0; k < l && b != std::string::npos; ++k) {
-        b = text.find('\n', b);
-        if (b != std::string::npos) ++b;
+      std::size_t pos = 0;
+      for (int k = 0; k < l && pos != std::string::npos; ++k) {
+        pos = text.find('\n', pos);
+        if (pos != std::string::npos) ++pos;
       }
-      if (b == std::string::npos) continue;
-      while (b < text.size() && (text[b] == ' ' || text[b] == '\t')) {
-        if (text[b] == '\t') { hint = "; indent with spaces, not tabs"; break; }
-        ++b;
+      if (pos == std::string::npos) continue;
+      while (pos < text.size() && (text[pos] == ' ' || text[pos] == '\t')) {
+        if (text[pos] == '\t') { hint = "; indent with spaces, not tabs"; break; }
+        ++pos;
       }
     }
     throw ConfigError(to_mark(filename, e.mark), b.path(), "YAML syntax error: " + m + hint);
