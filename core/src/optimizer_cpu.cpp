@@ -256,7 +256,7 @@ class CpuOptimizer final : public Optimizer {
     const auto t2 = Clock::now();
     // 5. state costs (weighted, double) and control terms.
     double* step = sc.step.data();
-    for (int i = 0; i < T * L; ++i) step[i] = 0.0;
+    control_terms(V, step);  // initialises step(t, l) with the control terms
     for (int l = 0; l < L; ++l) sc.term_d[l] = 0.0;
     BatchView<const float> xs{x + static_cast<std::size_t>(nx) * L, T, nx, L, L};
     BatchView<const float> us{V, T, nu, L, L};
@@ -269,7 +269,6 @@ class CpuOptimizer final : public Optimizer {
       wc.cost->terminal_cost(xT, sc.term);
       for (int l = 0; l < L; ++l) sc.term_d[l] += w * static_cast<double>(sc.term[l]);
     }
-    control_terms(V, step);
     // 6. S_k (and the cost-to-go) summed backwards from the terminal cost.
     double acc[L];
     for (int l = 0; l < L; ++l) acc[l] = sc.term_d[l];
@@ -289,7 +288,8 @@ class CpuOptimizer final : public Optimizer {
     sc.t_cost += ms_since(t2, t3);
   }
 
-  // step(t, l) += 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du for du = v - u.
+  // step(t, l) = 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du for du = v - u
+  // (written, not added: this initialises the step costs of the block).
   void control_terms(const float* V, double* step) const {
     const int nu = ps_.nu, T = ps_.T;
     const float a = 0.5f * ctrl_a_;
@@ -328,7 +328,7 @@ class CpuOptimizer final : public Optimizer {
       }
       double* st = step + static_cast<std::size_t>(t) * L;
       const double c0 = c0_[t];
-      for (int l = 0; l < L; ++l) st[l] += c0 + static_cast<double>(a * quad[l] + lin[l]);
+      for (int l = 0; l < L; ++l) st[l] = c0 + static_cast<double>(a * quad[l] + lin[l]);
     }
   }
 
