@@ -128,6 +128,7 @@ struct Executive::Impl {
 
   // loop state (preallocated)
   std::vector<float> x, u_fail, u_last;
+  OdometryData odom;  // preallocated (short frame names stay in the small-string buffer)
   std::unique_ptr<MissionTracker> tracker;
   std::unique_ptr<TimingRing> ring;
   std::thread writer;
@@ -390,7 +391,10 @@ RunResult Executive::Impl::loop() {
             log->info(fmt::format("new goal ({:.2f}, {:.2f}, {:.2f}) from the transport", g[0], g[1], g[2]));
           }
         }
-        if (tracker && !external_goal) ref = tracker->update(pos);
+        // speed for the "landed and slow" test: |v| is frame-independent, so the body-frame twist will do
+        const double* vel = nullptr;
+        if (dyn.odometry_from_state(x.data(), &odom, nullptr)) vel = odom.linear_velocity.data();
+        if (tracker && !external_goal) ref = tracker->update(pos, vel);
         opt.set_reference(ref);
         // ---- map update
         if (p->map && p->map_grid && !(faults && faults->map_stalled())) {

@@ -147,3 +147,46 @@ TEST(Executive, SigintLeavesCompleteOutputs) {
   EXPECT_EQ(j.at("stop_reason").get<std::string>(), "signal");
   EXPECT_EQ(j.at("iterations").get<double>(), static_cast<double>(r.iterations));
 }
+
+TEST(Executive, FaultInjectionSoakRecovers) {
+  const fs::path dir = fresh_dir("faults");
+  // Goal far away so the run lasts the whole duration; faults every ~0.5 s of every kind.
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 120.0)));
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = (dir / "out").string();
+  eo.quiet = true;
+  eo.handle_signals = false;
+  eo.faults = "period=0.5,seed=3,length=0.8";
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  ASSERT_TRUE(exec) << error;
+  const mppi::RunResult r = exec->run();
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.stop_reason, "duration");
+  EXPECT_GT(metric(r, "faults_total"), 50.0);
+  EXPECT_GT(metric(r, "faults_nan"), 0.0);
+  EXPECT_GT(metric(r, "rejected_states"), 0.0);        // NaN samples dropped
+  EXPECT_GT(metric(r, "out_of_order_states"), 0.0);    // reordered and late samples dropped
+  EXPECT_GT(metric(r, "duplicate_states"), 0.0);
+  EXPECT_GT(metric(r, "plugin_errors"), 0.0);          // injected exceptions survived
+  EXPECT_GT(metric(r, "failsafe_engagements"), 0.0);   // dropouts engage the failsafe...
+  EXPECT_LT(metric(r, "failsafe_cycles"), 0.5 * static_cast<double>(r.iterations + metric(r, "failsafe_cycles")));
+  EXPECT_GT(r.iterations, 1000u);                      // ...and it releases: most cycles are nominal
+  bool nl = false;
+  const int rows = count_lines(dir / "out" / "timing.csv", &nl);
+  EXPECT_TRUE(nl);
+  EXPECT_GE(rows, static_cast<int>(r.iterations) + 1);  // failsafe cycles have rows too
+  EXPECT_TRUE(fs::exists(dir / "out" / "summary.json"));
+}
+
+TEST(Executive, BadFaultSpecIsAOneLineError) {
+  const fs::path dir = fresh_dir("badfaults");
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1.0, 1.0)));
+  mppi::ExecutiveOptions eo;
+  eo.faults = "period=1,kinds=dropout+meteor";
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  EXPECT_FALSE(exec);
+  EXPECT_NE(error.find("unknown fault kind 'meteor'"), std::string::npos) << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos);
+}
