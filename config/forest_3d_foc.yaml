@@ -45,7 +45,7 @@ map:
 
 transport:
   plugin: simulator
-  params: {wind: true, noise: true, model_error: 0.10}
+  params: {wind: true, noise: true, model_error: 0.10, delay_mode: fixed, delay: 0.02}
 
 mission:
   start: [0.0, 0.0, 1.0]
