@@ -5,7 +5,7 @@
 #                 [TEST_NAME <suffix>])
 #   <files> define `extern "C" int LLVMFuzzerTestOneInput(const uint8_t*, size_t)`.
 #   - always (any compiler): <name>_replay, the same files with replay_main.cpp
-#     linked against mppi_core, and the ctest `<name>_corpus` that feeds every
+#     linked against mppi_core and LIBRARIES, and the ctest `<name>_corpus` that feeds every
 #     file of CORPUS through the target once (a regression test: commit each
 #     input the fuzzer found, once fixed, into the corpus).
 #   - MPPI_FUZZ=ON with clang: the libFuzzer binary build/tests/fuzz/<name>
@@ -30,7 +30,7 @@ function(mppi_add_fuzzer name)
   set(_out ${CMAKE_BINARY_DIR}/tests/fuzz)
 
   add_executable(${name}_replay ${F_SOURCES} ${CMAKE_SOURCE_DIR}/tests/fuzz/replay_main.cpp)
-  target_link_libraries(${name}_replay PRIVATE mppi_core)
+  target_link_libraries(${name}_replay PRIVATE mppi_core ${F_LIBRARIES})
   target_include_directories(${name}_replay PRIVATE ${CMAKE_SOURCE_DIR}/core/src ${CMAKE_SOURCE_DIR}/tests)
   set_target_properties(${name}_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_out})
   if(F_CORPUS)
