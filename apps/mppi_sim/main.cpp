@@ -301,7 +301,7 @@ int main(int argc, char** argv) {
   Reference ref;
   std::vector<float> u(nu, 0.f);
   dyn.nominal_control(u.data());
-  std::uint64_t steps = 0, timeouts = 0, bad_commands = 0, applied = 0;
+  std::uint64_t steps = 0, timeouts = 0, bad_commands = 0, applied = 0, repeats = 0;
   double worst_residual = 0.0;
   std::string stop_reason;
   bool ok = true;
@@ -312,9 +312,14 @@ int main(int argc, char** argv) {
                                         domain, ns, free_run ? "free-run" : "lock-step", rate));
     const auto wait_end = std::chrono::steady_clock::now() + std::chrono::duration<double>(lockstep_timeout);
     while (!g_stop.load()) {
+      // The controller's command writer, and its readers of our odom and clock,
+      // must all be matched: volatile samples written before are lost.
       fdds::SubscriptionMatchedStatus st;
       cmd_r->get_subscription_matched_status(st);
-      if (st.current_count > 0) break;
+      fdds::PublicationMatchedStatus po, pc;
+      odom_w->get_publication_matched_status(po);
+      clock_w->get_publication_matched_status(pc);
+      if (st.current_count > 0 && po.current_count > 0 && pc.current_count > 0) break;
       if (std::chrono::steady_clock::now() > wait_end) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
@@ -358,9 +363,28 @@ int main(int argc, char** argv) {
       {
         std::unique_lock<std::mutex> lk(inbox.mu);
         if (!free_run) {
-          const bool got = inbox.cv.wait_for(lk, std::chrono::duration<double>(lockstep_timeout), [&] {
-            return g_stop.load() || inbox.stamp >= t_wire - 1e-6 || inbox.ack >= t_wire - 1e-6;
-          });
+          // A volatile reader that matches our writer late ignores what was
+          // written before: repeat this step's odometry and clock every
+          // 0.25 s (wall) until the controller answers (it drops duplicates).
+          const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(lockstep_timeout);
+          bool got = false;
+          while (true) {
+            got = inbox.cv.wait_for(lk, std::chrono::milliseconds(250), [&] {
+              return g_stop.load() || inbox.stamp >= t_wire - 1e-6 || inbox.ack >= t_wire - 1e-6;
+            });
+            if (got || std::chrono::steady_clock::now() > give_up) break;
+            lk.unlock();
+            if (s.x && dyn.odometry_from_state(s.x, &od, &error)) {
+              od.stamp = st;
+              od.frame_id = "world";
+              od.child_frame_id = "base_link";
+              to_wire(od, &wire);
+              odom_w->write(&wire);
+            }
+            clock_w->write(&ck);
+            ++repeats;
+            lk.lock();
+          }
           if (!got) {
             ++timeouts;
             stop_reason = fmt::format("error: lock-step: no command for t={:.3f} s within {} s (is the controller "
@@ -437,6 +461,7 @@ int main(int argc, char** argv) {
   rr.metrics.push_back({"sim_commands_rejected", static_cast<double>(bad_commands)});
   rr.metrics.push_back({"sim_command_inversion_residual_max", worst_residual});
   rr.metrics.push_back({"sim_lockstep_timeouts", static_cast<double>(timeouts)});
+  rr.metrics.push_back({"sim_lockstep_repeats", static_cast<double>(repeats)});
   if (!out.empty()) {
     if (!write_summary((fs::path(out) / "summary.json").string(), rr, cfg.effective_json, &error))
       std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());

@@ -120,14 +120,15 @@ TEST(DdsTransport, MalformedSamplesAreCountedAndIgnored) {
   f.send(odom(12.0, 7.0, "map"));                 // wrong frame
   f.send(odom(12.1, 7.0, "world", "imu_link"));   // wrong child frame
   f.send(odom(9.0, 8.0));                         // older than the accepted one
-  f.send(odom(10.0, 8.0));                        // same stamp again
+  f.send(odom(10.0, 8.0));                        // same stamp again (a duplicate)
   auto below = odom(13.0, 1.0);
   below.pose().pose().position().z(-1000.0);      // the model refuses it
   f.send(below);
   ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_received") >= 9; }));
   EXPECT_EQ(metric(*f.tr, "dds_dropped_nan"), 3.0);
   EXPECT_EQ(metric(*f.tr, "dds_dropped_frame"), 2.0);
-  EXPECT_EQ(metric(*f.tr, "dds_dropped_out_of_order"), 2.0);
+  EXPECT_EQ(metric(*f.tr, "dds_dropped_out_of_order"), 1.0);
+  EXPECT_EQ(metric(*f.tr, "dds_dropped_duplicate"), 1.0);
   EXPECT_EQ(metric(*f.tr, "dds_dropped_conversion"), 1.0);
   EXPECT_EQ(metric(*f.tr, "dds_odom_accepted"), 1.0);
   mppi::StateSample s = f.tr->latest_state();

@@ -110,6 +110,14 @@ class DdsTransport : public Transport {
       if (have_state && have_clock) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
+    // Lock-step: the simulator waits for our first command; make sure our
+    // command writer knows its reader before that command goes out.
+    while (lockstep_ && std::chrono::steady_clock::now() < deadline) {
+      fdds::PublicationMatchedStatus st;
+      command_writer_->get_publication_matched_status(st);
+      if (st.current_count > 0) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
     if (lockstep_ && clock_count_.load() == 0) {
       lockstep_failed_.store(true);
       log_warn("lock-step: no clock from the simulator on '" + clock_.name + "' within " +
@@ -188,11 +196,22 @@ class DdsTransport : public Transport {
     const double eps = 1e-6;
     const auto start = std::chrono::steady_clock::now();
     const auto deadline = start + std::chrono::duration<double>(lockstep_timeout_);
-    // 1) the simulator's clock reaches t
+    // 1) the simulator's clock reaches t. Every lockstep_resend seconds (wall)
+    //    without progress the last command (or acknowledgement) goes out again,
+    //    in case it was lost while the peers were still matching; the
+    //    simulator takes the newest command stamped for its step, so a
+    //    duplicate is harmless.
+    auto next_resend = start + std::chrono::duration<double>(lockstep_resend_);
     while (clock_.load(std::memory_order_acquire) < t - eps) {
-      if (sim_finished_.load() || std::chrono::steady_clock::now() > deadline) {
+      const auto now_w = std::chrono::steady_clock::now();
+      if (sim_finished_.load() || now_w > deadline) {
         if (!sim_finished_.load()) lockstep_failed_.store(true);
         return;
+      }
+      if (now_w > next_resend) {
+        resend_.store(true);
+        ring();
+        next_resend = now_w + std::chrono::duration<double>(lockstep_resend_);
       }
       wait_event();
     }
@@ -230,6 +249,7 @@ class DdsTransport : public Transport {
         {"dds_dropped_frame", static_cast<double>(dropped_frame_.load())},
         {"dds_dropped_size", static_cast<double>(dropped_size_.load())},
         {"dds_dropped_out_of_order", static_cast<double>(dropped_order_.load())},
+        {"dds_dropped_duplicate", static_cast<double>(dropped_duplicate_.load())},
         {"dds_dropped_conversion", static_cast<double>(dropped_convert_.load())},
         {"dds_goals_received", static_cast<double>(goals_received_.load())},
         {"dds_goals_refused", static_cast<double>(goals_refused_.load())},
@@ -267,6 +287,7 @@ class DdsTransport : public Transport {
     p.add("lockstep", &lockstep_, false).describe("step together with mppi_sim (ClockMode simulated): no test depends on wall-clock rate");
     p.add("lockstep_timeout", &lockstep_timeout_, 30.0).positive().unit("s").describe("give up when the simulator's clock stops for this long (wall time)");
     p.add("lockstep_state_grace", &lockstep_state_grace_, 0.5).at_least(0).unit("s").describe("wait this long (wall) for the state of a new step before going on without it");
+    p.add("lockstep_resend", &lockstep_resend_, 0.5).positive().unit("s").describe("lock-step: send the last command again after this long (wall) without the next step");
     p.add("wait_for_state", &wait_for_state_, 5.0).at_least(0).unit("s").describe("start(): wait this long (wall) for the first state");
     p.add("frame_id", &frame_id_, std::string("world")).describe("expected odometry header.frame_id (ENU world); empty: any");
     p.add("child_frame_id", &child_frame_id_, std::string("base_link")).describe("expected odometry child_frame_id (FLU body); empty: any");
@@ -491,9 +512,13 @@ class DdsTransport : public Transport {
       return;
     }
     const double stamp = odom_scratch_.stamp.seconds();
-    if (have_stamp_ && stamp <= last_accepted_stamp_) {
+    if (have_stamp_ && stamp == last_accepted_stamp_) {
+      dropped_duplicate_.fetch_add(1);  // a re-sent sample (lock-step peers repeat until answered)
+      return;
+    }
+    if (have_stamp_ && stamp < last_accepted_stamp_) {
       count_drop(&dropped_order_, "odometry dropped: stamp " + std::to_string(stamp) +
-                                      " s is not after the last accepted one");
+                                      " s is older than the last accepted one");
       return;
     }
     if (!dyn_->state_from_odometry(odom_scratch_, scratch_x_.data(), &why)) {
@@ -603,7 +628,11 @@ class DdsTransport : public Transport {
         io_cv_.wait_for(lk, std::chrono::milliseconds(5), [this] { return bell_.load() || !running_.load(); });
         bell_.store(false);
       }
-      if (command_slot_.update()) {
+      const bool resend = resend_.exchange(false);
+      const bool fresh_command = command_slot_.update();
+      if (fresh_command) { have_command_ = true; last_was_ack_ = false; }
+      if (resend && last_was_ack_) ack_pending_.store(true);
+      if (fresh_command || (resend && have_command_ && !last_was_ack_)) {
         const CommandBuf& c = command_slot_.front();
         std::copy(c.u.begin(), c.u.end(), wire_u_.begin());
         const Stamp st = Stamp::from_seconds((lockstep_ || use_sim_time_) ? c.time : wall_seconds());
@@ -625,6 +654,7 @@ class DdsTransport : public Transport {
         rosgraph_msgs::msg::dds_::Clock_ ck;
         to_wire(Stamp::from_seconds(ack_time_.load()), &ck.clock());
         step_writer_->write(&ck);
+        last_was_ack_ = true;
       }
       if (report_slot_.update()) {
         const ReportBuf& r = report_slot_.front();
@@ -754,7 +784,7 @@ class DdsTransport : public Transport {
   double path_rate_ = 10, rollouts_rate_ = 2, diagnostics_rate_ = 1;
   int max_rollouts_ = 20;
   bool use_sim_time_ = false, lockstep_ = false;
-  double lockstep_timeout_ = 30, lockstep_state_grace_ = 0.5, wait_for_state_ = 5;
+  double lockstep_timeout_ = 30, lockstep_state_grace_ = 0.5, lockstep_resend_ = 0.5, wait_for_state_ = 5;
   std::string frame_id_, child_frame_id_, map_frame_id_;
   bool loopback_only_ = true, shared_memory_ = false, multicast_ = true;
   std::vector<std::string> interfaces_, peers_;
@@ -800,7 +830,8 @@ class DdsTransport : public Transport {
   std::mutex io_mutex_;
   std::condition_variable io_cv_;
   std::vector<float> wire_u_;
-  std::atomic<bool> ack_pending_{false};
+  std::atomic<bool> ack_pending_{false}, resend_{false};
+  bool have_command_ = false, last_was_ack_ = false;  // I/O thread only
   std::atomic<double> ack_time_{0.0};
 
   // events for lock-step waits
@@ -813,7 +844,7 @@ class DdsTransport : public Transport {
 
   // counters
   std::atomic<std::uint64_t> odom_received_{0}, state_count_{0}, clock_count_{0}, dropped_nan_{0}, dropped_frame_{0},
-      dropped_size_{0}, dropped_order_{0}, dropped_convert_{0}, goals_received_{0}, goals_refused_{0},
+      dropped_size_{0}, dropped_order_{0}, dropped_duplicate_{0}, dropped_convert_{0}, goals_received_{0}, goals_refused_{0},
       maps_received_{0}, maps_dropped_{0}, commands_published_{0}, command_errors_{0};
 };
 
