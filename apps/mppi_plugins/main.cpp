@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "mppi/config.hpp"
 #include "mppi/parameters.hpp"
@@ -91,6 +92,29 @@ void print_parameters(const mppi::ParameterDeclarer& d) {
   print_table(rows, "  ");
 }
 
+nlohmann::json default_json(const mppi::ParamSpec& s) {
+  if (s.required) return nullptr;
+  return std::visit([](const auto& v) { return nlohmann::json(v); }, s.default_value);
+}
+
+nlohmann::json parameters_json(const mppi::ParameterDeclarer& d) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& s : d.specs())
+    a.push_back({{"name", s->name}, {"type", mppi::to_string(s->type)}, {"default", default_json(*s)},
+                 {"required", s->required}, {"constraint", s->constraint_text()},
+                 {"unit", s->unit}, {"dynamic", s->dynamic}, {"description", s->description}});
+  return a;
+}
+
+nlohmann::json info_json(const mppi::Registry& r, const mppi::PluginInfo& p) {
+  return {{"name", p.name}, {"kind", mppi::to_string(p.kind)}, {"version", p.version},
+          {"library", p.library}, {"level", r.search_levels()[p.level].name},
+          {"compiler", p.compiler}, {"abi_version", p.abi_version},
+          {"eigen_max_align", p.eigen_max_align}, {"cuda", p.has_cuda()},
+          {"description", p.description}, {"shadowed", p.shadowed},
+          {"shadowed_by", p.shadowed_by}, {"duplicate_of", p.duplicate_of}};
+}
+
 mppi::RegistryOptions options_from(const std::vector<std::string>& paths) {
   mppi::RegistryOptions o;
   o.plugin_paths = paths;
@@ -107,8 +131,16 @@ void print_levels(const mppi::Registry& r) {
   }
 }
 
-int cmd_list(const std::vector<std::string>& paths) {
+int cmd_list(const std::vector<std::string>& paths, bool json) {
   mppi::Registry r(options_from(paths));
+  if (json) {
+    nlohmann::json j = {{"levels", nlohmann::json::array()}, {"plugins", nlohmann::json::array()},
+                        {"problems", r.problems()}};
+    for (const auto& l : r.search_levels()) j["levels"].push_back({{"name", l.name}, {"paths", l.paths}});
+    for (const auto& p : r.plugins()) j["plugins"].push_back(info_json(r, p));
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
   print_levels(r);
   // By name within a kind; entries of one name stay in search order (winner first).
   std::vector<const mppi::PluginInfo*> sorted;
@@ -141,11 +173,16 @@ int cmd_list(const std::vector<std::string>& paths) {
   return 0;
 }
 
-int cmd_describe(const std::string& name, const std::vector<std::string>& paths) {
+int cmd_describe(const std::string& name, const std::vector<std::string>& paths, bool json) {
   if (name == "controller") {
     mppi::ControllerSettings cs;
     mppi::ParameterDeclarer d;
     cs.declare(d);
+    if (json) {
+      nlohmann::json j = {{"name", "controller"}, {"kind", "controller"}, {"parameters", parameters_json(d)}};
+      std::printf("%s\n", j.dump(2).c_str());
+      return 0;
+    }
     std::printf("name:        controller\n");
     std::printf("kind:        core settings (YAML section `controller:`)\n");
     print_parameters(d);
@@ -164,6 +201,20 @@ int cmd_describe(const std::string& name, const std::vector<std::string>& paths)
     std::fprintf(stderr, "mppi_plugins: unknown plugin '%s' (known: %s)%s\n", name.c_str(),
                  known.c_str(), hint.empty() ? "" : fmt::format("; did you mean '{}'?", hint).c_str());
     return 2;
+  }
+  if (json) {
+    std::string err;
+    auto obj = r.create(name, info->kind, &err);
+    if (!obj) {
+      std::fprintf(stderr, "mppi_plugins: %s\n", err.c_str());
+      return 1;
+    }
+    mppi::ParameterDeclarer d;
+    obj->declare_parameters(d);
+    nlohmann::json j = info_json(r, *info);
+    j["parameters"] = parameters_json(d);
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
   }
   std::printf("name:        %s\n", info->name.c_str());
   std::printf("kind:        %s\n", mppi::to_string(info->kind));
@@ -202,21 +253,24 @@ int main(int argc, char** argv) {
   CLI::App app{"List and describe the plugins the mppi registry finds"};
   app.require_subcommand(1);
   std::vector<std::string> paths;
+  bool json = false;
   auto* list = app.add_subcommand("list", "table of every plugin found, grouped by kind");
   list->add_option("--plugin-path,-p", paths, "extra directory or library, searched first (repeatable)");
+  list->add_flag("--json", json, "machine-readable output");
   auto* describe = app.add_subcommand("describe", "one plugin's manifest and parameters");
   std::string name;
   describe->add_option("name", name, "plugin name, or 'controller' for the controller settings")
       ->required();
   describe->add_option("--plugin-path,-p", paths, "extra directory or library, searched first (repeatable)");
+  describe->add_flag("--json", json, "machine-readable output");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
   try {
-    if (*list) return cmd_list(paths);
-    return cmd_describe(name, paths);
+    if (*list) return cmd_list(paths, json);
+    return cmd_describe(name, paths, json);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mppi_plugins: %s\n", e.what());
     return 1;

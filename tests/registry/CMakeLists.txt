@@ -55,7 +55,8 @@ foreach(_p mppi_map_source_empty mppi_transport_model_sim)
 endforeach()
 
 if(TARGET mppi_plugins)
-  mppi_add_test(test_mppi_plugins SOURCES test_mppi_plugins.cpp LABELS registry)
+  mppi_add_test(test_mppi_plugins SOURCES test_mppi_plugins.cpp LIBRARIES nlohmann_json::nlohmann_json
+    LABELS registry)
   target_compile_definitions(test_mppi_plugins PRIVATE MPPI_REG_TEST_PLUGINS="${_reg_plugins}"
                              MPPI_PLUGINS_EXE="$<TARGET_FILE:mppi_plugins>")
   add_dependencies(test_mppi_plugins mppi_plugins ${_reg_libs})

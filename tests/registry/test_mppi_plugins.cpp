@@ -6,6 +6,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace {
 
@@ -119,6 +120,42 @@ TEST(MppiPlugins, BadCommandLine) {
   EXPECT_NE(run("").code, 0);
   EXPECT_NE(run("frobnicate").code, 0);
   EXPECT_NE(run("describe").code, 0);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(MppiPlugins, JsonOutput) {
+  const Result d = run("describe reg_good_cost --json -p " + kPlugins + "/good");
+  ASSERT_EQ(d.code, 0) << d.err;
+  const auto j = nlohmann::json::parse(d.out);
+  EXPECT_EQ(j["name"], "reg_good_cost");
+  EXPECT_EQ(j["kind"], "cost");
+  EXPECT_EQ(j["version"], "1.2.3");
+  EXPECT_EQ(j["cuda"], false);
+  ASSERT_EQ(j["parameters"].size(), 1u);
+  EXPECT_EQ(j["parameters"][0]["name"], "value");
+  EXPECT_EQ(j["parameters"][0]["type"], "double");
+  EXPECT_DOUBLE_EQ(j["parameters"][0]["default"].get<double>(), 3.0);
+  EXPECT_EQ(j["parameters"][0]["unit"], "1");
+
+  const Result l = run("list --json -p " + kPlugins + "/good -p " + kPlugins + "/junk");
+  ASSERT_EQ(l.code, 0) << l.err;
+  const auto k = nlohmann::json::parse(l.out);
+  ASSERT_EQ(k["levels"].size(), 4u);
+  EXPECT_EQ(k["levels"][0]["name"], "plugin_paths");
+  int good = 0;
+  for (const auto& p : k["plugins"]) good += p["library"].get<std::string>().find("/good/") != std::string::npos;
+  EXPECT_EQ(good, 2);
+  EXPECT_EQ(k["problems"].size(), 2u);
+
+  const Result c = run("describe controller --json");
+  ASSERT_EQ(c.code, 0) << c.err;
+  const auto cj = nlohmann::json::parse(c.out);
+  bool rollouts = false;
+  for (const auto& p : cj["parameters"]) rollouts |= p["name"] == "rollouts" && p["default"] == 2700;
+  EXPECT_TRUE(rollouts) << c.out;
 }
 
 }  // namespace
