@@ -336,3 +336,72 @@ TEST(DdsTransport, BadConfigurationIsAOneLineError) {
   EXPECT_FALSE(tr2);
   EXPECT_NE(err.find("make_test_certs.sh"), std::string::npos) << err;
 }
+
+// ENU/FLU quaternion <-> the paper's ZXY Euler state, through the wire: the
+// quadrotor plugin converts, the transport carries. States go out as
+// odometry (odometry_from_state), cross DDS and come back as states.
+TEST(DdsTransport, QuadrotorStateCrossesTheWireInZxyAngles) {
+  static mppi::Registry registry;
+  std::string err;
+  auto dyn = registry.create_as<mppi::Dynamics>("quadrotor", mppi::PluginKind::kDynamics, &err);
+  if (!dyn) GTEST_SKIP() << "quadrotor plugin not built: " << err;
+  mppi::ParameterDeclarer d;
+  dyn->declare_parameters(d);
+  for (const auto& s : d.specs()) s->assign(s->default_value);
+  mppi::InitContext dctx;
+  dctx.instance = "dynamics";
+  ASSERT_TRUE(dyn->init(dctx, &err)) << err;
+  ASSERT_EQ(dyn->nx(), 12);
+  mppi::InitContext ctx;
+  ctx.dynamics = dyn.get();
+  auto tr = make_dds({{"domain_id", std::int64_t(49)}, {"wait_for_state", 0.0}}, ctx);
+  ASSERT_TRUE(tr);
+  auto peer = make_peer(49);
+  auto* w = peer->make_writer<msgs::Odometry_PubSubType>("odom", QosSpec{}, &err);
+  ASSERT_TRUE(wait_until([&] {
+    eprosima::fastdds::dds::PublicationMatchedStatus ps;
+    w->get_publication_matched_status(ps);
+    return ps.current_count > 0;
+  }));
+  auto send_quat = [&](double t, std::array<double, 4> q) {
+    mppi::OdometryData od;
+    od.stamp = mppi::Stamp::from_seconds(t);
+    od.orientation = q;
+    msgs::Odometry_ m;
+    mppi::dds::to_wire(od, &m);
+    const double n0 = metric(*tr, "dds_odom_accepted");
+    w->write(&m);
+    EXPECT_TRUE(wait_until([&] { return metric(*tr, "dds_odom_accepted") > n0; }));
+    return tr->latest_state();
+  };
+  // ENU yaw of 90 degrees (x forward turned to +y): psi = pi/2, no roll or pitch.
+  const double h = std::sqrt(0.5);
+  mppi::StateSample s = send_quat(1.0, {0, 0, h, h});
+  ASSERT_NE(s.x, nullptr);
+  EXPECT_NEAR(s.x[5], M_PI / 2, 1e-5);
+  EXPECT_NEAR(s.x[3], 0.0, 1e-5);
+  EXPECT_NEAR(s.x[4], 0.0, 1e-5);
+  // A roll of 0.3 rad about the body x axis (FLU): phi = 0.3.
+  s = send_quat(2.0, {std::sin(0.15), 0, 0, std::cos(0.15)});
+  EXPECT_NEAR(s.x[3], 0.3, 1e-5);
+  EXPECT_NEAR(s.x[4], 0.0, 1e-5);
+  EXPECT_NEAR(s.x[5], 0.0, 1e-5);
+  // General states round-trip: state -> odometry -> wire -> odometry -> state.
+  const float cases[3][12] = {{1, 2, 3, 0.2f, -0.1f, 2.5f, 0.5f, -0.2f, 0.1f, 0.3f, -0.2f, 0.1f},
+                              {-4, 0.5f, 7, -0.4f, 0.3f, -3.0f, 1.2f, 0.0f, -0.7f, 0.0f, 0.5f, -0.9f},
+                              {0, 0, 1, 0.0f, 0.0f, 0.0f, 0, 0, 0, 0, 0, 0}};
+  double t = 3.0;
+  for (const auto& x : cases) {
+    mppi::OdometryData od;
+    ASSERT_TRUE(dyn->odometry_from_state(x, &od, &err)) << err;
+    od.stamp = mppi::Stamp::from_seconds(t += 1.0);
+    msgs::Odometry_ m;
+    mppi::dds::to_wire(od, &m);
+    const double n0 = metric(*tr, "dds_odom_accepted");
+    w->write(&m);
+    ASSERT_TRUE(wait_until([&] { return metric(*tr, "dds_odom_accepted") > n0; }));
+    s = tr->latest_state();
+    for (int i = 0; i < 12; ++i) EXPECT_NEAR(s.x[i], x[i], 2e-5) << "element " << i;
+  }
+  tr->stop();
+}
