@@ -2,6 +2,7 @@
 // loopback only (127.0.0.1 unicast, no multicast, no shared memory). Each test
 // has its own domain id so that ctest -j runs them side by side.
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -17,6 +18,7 @@
 #include "nav_msgs/msg/PathPubSubTypes.h"
 #include "rmw_dds_common/msg/ParticipantEntitiesInfoPubSubTypes.h"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
+#include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
 
 using namespace mppi_test;
 namespace msgs = nav_msgs::msg::dds_;
@@ -403,5 +405,57 @@ TEST(DdsTransport, QuadrotorStateCrossesTheWireInZxyAngles) {
     s = tr->latest_state();
     for (int i = 0; i < 12; ++i) EXPECT_NEAR(s.x[i], x[i], 2e-5) << "element " << i;
   }
+  tr->stop();
+}
+
+// The optional map input: a PointCloud2 of occupied voxel centres marks its
+// cells occupied in the controller's map; a cloud whose data size does not
+// match row_step * height is dropped and counted.
+TEST(DdsTransport, MapCloudMarksOccupiedCellsAndBadCloudsAreDropped) {
+  PointDynamics dyn;
+  mppi::GridGeometry g;
+  g.size = {10, 10, 5};
+  mppi::VoxelGrid grid(g, mppi::Cell::kFree);
+  mppi::InitContext ctx;
+  ctx.dynamics = &dyn;
+  ctx.map = &grid;
+  auto tr = make_dds({{"domain_id", std::int64_t(50)}, {"wait_for_state", 0.0}, {"map_topic", std::string("map")}}, ctx);
+  ASSERT_TRUE(tr);
+  auto peer = make_peer(50);
+  std::string err;
+  auto* w = peer->make_writer<sensor_msgs::msg::dds_::PointCloud2_PubSubType>("map", QosSpec{}, &err);
+  ASSERT_TRUE(wait_until([&] {
+    eprosima::fastdds::dds::PublicationMatchedStatus ps;
+    w->get_publication_matched_status(ps);
+    return ps.current_count > 0;
+  }));
+  sensor_msgs::msg::dds_::PointCloud2_ pc;
+  pc.header().frame_id("world");
+  pc.height(1);
+  pc.width(2);
+  for (int i = 0; i < 3; ++i) {
+    sensor_msgs::msg::dds_::PointField_ f;
+    f.name(std::string(1, "xyz"[i]));
+    f.offset(4 * i);
+    f.datatype(7);  // FLOAT32
+    f.count(1);
+    pc.fields().push_back(f);
+  }
+  pc.point_step(12);
+  pc.row_step(24);
+  const float pts[6] = {3.5f, 4.5f, 2.5f, 7.2f, 1.1f, 0.3f};
+  pc.data().resize(24);
+  std::memcpy(pc.data().data(), pts, 24);
+  auto bad = pc;
+  bad.data().resize(20);  // data size != row_step * height
+  w->write(&bad);
+  w->write(&pc);
+  ASSERT_TRUE(wait_until([&] { return metric(*tr, "dds_maps_received") == 2; }));
+  EXPECT_EQ(metric(*tr, "dds_maps_dropped"), 1.0);
+  EXPECT_EQ(grid.count(mppi::Cell::kOccupied), 0u) << "the map changes on the control thread only";
+  tr->latest_state();  // applies the newest cloud
+  EXPECT_EQ(grid.at(3, 4, 2), mppi::Cell::kOccupied);
+  EXPECT_EQ(grid.at(7, 1, 0), mppi::Cell::kOccupied);
+  EXPECT_EQ(grid.count(mppi::Cell::kOccupied), 2u);
   tr->stop();
 }
