@@ -70,7 +70,10 @@ class VoxelGrid {
   /// Hot path lookup of a world point.
   Cell at_point(float x, float y, float z) const {
     const float fx = (x - ox_) * inv_r_[0], fy = (y - oy_) * inv_r_[1], fz = (z - oz_) * inv_r_[2];
-    if (!(fx >= 0.f && fy >= 0.f && fz >= 0.f)) return outside_;
+    // Bounds in float first: converting a huge or infinite value to int is undefined.
+    if (!(fx >= 0.f && fy >= 0.f && fz >= 0.f && fx < static_cast<float>(geom_.size[0]) &&
+          fy < static_cast<float>(geom_.size[1]) && fz < static_cast<float>(geom_.size[2])))
+      return outside_;
     const int ix = static_cast<int>(fx), iy = static_cast<int>(fy), iz = static_cast<int>(fz);
     if (ix >= geom_.size[0] || iy >= geom_.size[1] || iz >= geom_.size[2]) return outside_;
     return static_cast<Cell>(cells_[index(ix, iy, iz)]);
