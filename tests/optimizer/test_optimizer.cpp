@@ -226,6 +226,22 @@ TEST(Optimizer, TwoSampleExampleByHand) {
   EXPECT_NEAR(opt->diagnostics().effective_sample_size, 1.0 / (w0 * w0 + (1 - w0) * (1 - w0)), 1e-9);
 }
 
+TEST(Optimizer, LambdaToZeroTakesTheBestRolloutsControls) {
+  auto dyn = std::make_shared<Line>();
+  auto smp = std::make_shared<TableSampler>();
+  smp->table_ = {1.0f, -0.5f, 0.2f, -0.25f};
+  auto cost = std::make_shared<LinearCost>();
+  PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
+  ControllerSettings s;
+  s.rollouts = 4; s.horizon = 1; s.dt = 1.0; s.lambda = 1e-9; s.nu = 1.0;
+  s.nominal_rollout = false; s.tail_init = "zero"; s.threads = 1;
+  auto opt = make_opt(s, p);
+  const float x0 = 0.f;
+  EXPECT_EQ(opt->iterate(&x0)[0], -0.5f);  // S = eps: rollout 1 is the best
+  EXPECT_EQ(opt->weights()[1], 1.0);
+  EXPECT_DOUBLE_EQ(opt->diagnostics().effective_sample_size, 1.0);
+}
+
 TEST(Optimizer, ClampedControlsAreWhatTheCostAndUpdateSee) {
   auto dyn = std::make_shared<Line>();
   dyn->lo_ = -0.25f;
