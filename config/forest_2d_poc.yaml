@@ -1,19 +1,20 @@
 # The paper's 2D forest scenario (vertical cylinders only),
 # partially observable (the controller's map is discovered through a 5 x 5 x 3 m field of view),
 # with wind, sensor noise and +-10 % model error, flown in the built-in simulator.
-# Parameters are the paper's Table I.  Run:  build/bin/mppi_run config/forest_2d_poc.yaml
+# Parameters are the paper's Table I except where marked DEVIATION (evidence: docs/results.md).  Run:  build/bin/mppi_run config/forest_2d_poc.yaml
 controller:
   backend: cpu            # cpu | cuda | auto
   rollouts: 2700          # K
-  horizon: 150            # T  (t_p = T dt = 3 s)
+  horizon: 100            # T  (t_p = 2 s). DEVIATION: paper 150 (weights collapse at 150, docs/results.md)
   dt: 0.02                # [s]
   rate: 50                # [Hz]
-  lambda: 0.02
+  lambda: 300            # DEVIATION: paper 0.02 (ESS = 1 with its costs); ESS ~ 30 here
   nu: 1000
   noise_convention: paper # du ~ N(0, Sigma)
   weighting: total_cost
   tail_init: nominal      # hover thrust
   threads: 0              # all cores
+  control_cost_scale: 0   # DEVIATION: paper 1; its control terms alone decide the weights (docs/results.md)
   seed: 1
 
 dynamics:
@@ -24,8 +25,9 @@ dynamics:
 sampler:
   plugin: gaussian
   params:
-    # Sigma_u = diag(2.5, 5e-3, 5e-3, 5e-3): standard deviations are the square roots
-    sigma: [1.5811388300841898, 0.07071067811865475, 0.07071067811865475, 0.07071067811865475]
+    # DEVIATION: the paper's Sigma_u = diag(2.5, 5e-3, 5e-3, 5e-3) (std devs 1.58, 0.0707 x 3)
+    # random-walks the attitude over the horizon; std devs [N, N m, N m, N m]:
+    sigma: [0.5, 0.01, 0.01, 0.005]
 
 smoother:
   plugin: savitzky_golay
@@ -34,7 +36,18 @@ smoother:
 costs:
   - name: navigation
     plugin: quadrotor_navigation
-    params: {w_collision: 1.0e8, w_limits: 1.0e5, ceiling: 8.5, unknown_policy: free}
+    params:
+      w_collision: 1.0e8
+      w_limits: 1.0e5
+      ceiling: 8.5
+      unknown_policy: free
+      # DEVIATIONS (docs/results.md): stiffer goal term with a linear tail beyond 0.5 m, velocity
+      # weights (cruise speed), a 0.15 m lookup margin and a 0.4 m ground clearance (off while landing).
+      q_slow: [100, 100, 25, 1, 1, 50, 20, 20, 100, 0, 0, 0]
+      q_fast: [100, 100, 25, 1, 1, 50, 20, 20, 100, 0, 0, 0]
+      goal_linear_beyond: 0.5
+      collision_radius: 0.15
+      ground_clearance: 0.4
 
 world:
   plugin: forest
@@ -52,8 +65,8 @@ mission:
   start: [0.0, 0.0, 1.0]
   start_yaw: 1.0267        # towards G1
   goals: [[23, 38, 1.5], [40, 23, 4], [22, 0, 8], [0, 22, 5]]
-  goal_tolerance: 1.0
-  max_speed: 1.5
+  goal_tolerance: 1.5      # DEVIATION: paper 1.0 (steady offset against the unmodelled 1 N wind)
+  max_speed: 2.5          # DEVIATION: paper 1.5 (C2 at 1.5 forbids the tilt that holds against the wind)
   land: true
   timeout: 400
 

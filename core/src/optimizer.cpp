@@ -103,7 +103,8 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
   if (llt.info() != Eigen::Success || !(llt.matrixL().toDenseMatrix().diagonal().minCoeff() > 0))
     return fail(error, fmt::format("{}: covariance is not positive definite; use positive sigma values "
                                    "(variances) or a symmetric positive definite matrix", sname));
-  const Eigen::MatrixXd Rm = s.lambda * llt.solve(Eigen::MatrixXd::Identity(nu, nu));
+  const Eigen::MatrixXd Rm =
+      s.control_cost_scale * s.lambda * llt.solve(Eigen::MatrixXd::Identity(nu, nu));
 
   o.lo.assign(nu, 0.f);
   o.hi.assign(nu, 0.f);

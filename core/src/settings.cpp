@@ -29,6 +29,9 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
       .describe("no fresh state for this long engages the failsafe");
   p.add("failsafe", &failsafe, failsafe).choices({"hover", "land", "stop"})
       .describe("failsafe action: hold the nominal input, descend, or stop publishing");
+  p.add("control_cost_scale", &control_cost_scale, control_cost_scale).at_least(0.0)
+      .describe("factor on the control terms (1 = the paper's 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du, "
+                "0 = weights from the state costs only)");
 }
 
 bool ControllerSettings::IsValid(std::string* error) const {

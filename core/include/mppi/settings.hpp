@@ -32,6 +32,11 @@ struct ControllerSettings {
   /// hover (nominal input), land, or stop (publish nothing).
   double state_timeout = 0.5;
   std::string failsafe = "hover";
+  /// Factor on the control terms 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du (R = lambda Sigma^-1).
+  /// 1 = the paper. Their spread over rollouts does not scale with lambda (in the exponent it is
+  /// u'Sigma^-1 du etc.), so with a large nominal input (hover thrust) it can decide the weights
+  /// alone; 0 drops them (weights from the state costs only).
+  double control_cost_scale = 1.0;
 
   /// Declares every field with its default, range, unit and description
   /// (the same machinery plugins use; `mppi_plugins describe controller`).

@@ -33,7 +33,16 @@ struct NavCostParams {
   /// collision (0/1), and what extra penalty it adds.
   float cell_collides[3] = {0.f, 0.f, 1.f};
   float cell_penalty[3] = {0.f, 0.f, 0.f};
+  /// Horizontal part p = q_x e_x^2 + q_y e_y^2 above this turns linear in the
+  /// distance (pseudo-Huber: 2 sqrt(p * pos_linear_sq) - pos_linear_sq; C1-continuous).
+  /// 0 = off (the paper's quadratic goal term).
+  float pos_linear_sq = 0.f;
 };
+
+/// The goal term's position part after the optional linear tail.
+MPPI_HD float nav_position_tail(float p, float lin_sq) {
+  return (lin_sq > 0.f && p > lin_sq) ? 2.f * std::sqrt(p * lin_sq) - lin_sq : p;
+}
 
 /// |cos a| < cos(acos_threshold), evaluated without a cosine: reduce a to
 /// [-pi/2, pi/2] (Cody-Waite, rounding by the 1.5 * 2^23 trick; needs strict
@@ -52,10 +61,12 @@ MPPI_HD bool cos_abs_below(float a, float acos_threshold) {
 MPPI_HD float nav_goal_term(const NavCostParams& P, const float* x) {
   float acc = 0.f;
   for (int i = 0; i < kStateDim; ++i) {
-    if (P.q[i] == 0.f) continue;  // (the CPU path skips zero weights too)
-    float d = x[i] - P.x_des[i];
-    if (i == kPsi) d = wrap_angle_fast(d);  // only d^2 matters
-    acc += P.q[i] * d * d;
+    if (P.q[i] != 0.f) {  // (the CPU path skips zero weights too)
+      float d = x[i] - P.x_des[i];
+      if (i == kPsi) d = wrap_angle_fast(d);  // only d^2 matters
+      acc += P.q[i] * d * d;
+    }
+    if (i == kY) acc = nav_position_tail(acc, P.pos_linear_sq);  // x, y come first
   }
   return acc;
 }

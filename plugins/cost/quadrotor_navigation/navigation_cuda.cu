@@ -81,11 +81,15 @@ __device__ __forceinline__ float goal_term(const quad::NavCostParams& P, const N
   (void)st;
   float acc = 0.f;
   for (int i = 0; i < quad::kStateDim; ++i) {
-    if (P.q[i] == 0.f) continue;
-    const float d0 = __fsub_rn(xt[i * s], P.x_des[i]);
-    float d = d0;
-    if (i == quad::kPsi) d = wrap_fast_rn(d0);  // quad::wrap_angle_fast, no FMA
-    acc = __fadd_rn(acc, __fmul_rn(__fmul_rn(P.q[i], d), d));
+    if (P.q[i] != 0.f) {
+      const float d0 = __fsub_rn(xt[i * s], P.x_des[i]);
+      float d = d0;
+      if (i == quad::kPsi) d = wrap_fast_rn(d0);  // quad::wrap_angle_fast, no FMA
+      acc = __fadd_rn(acc, __fmul_rn(__fmul_rn(P.q[i], d), d));
+    }
+    // The optional linear tail of the horizontal part (quad::nav_position_tail).
+    if (i == quad::kY && P.pos_linear_sq > 0.f && acc > P.pos_linear_sq)
+      acc = __fsub_rn(__fmul_rn(2.f, __fsqrt_rn(__fmul_rn(acc, P.pos_linear_sq))), P.pos_linear_sq);
   }
   return acc;
 }

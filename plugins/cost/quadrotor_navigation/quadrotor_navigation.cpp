@@ -58,6 +58,15 @@ MPPI_NAV_CLONES void add_sq_wrapped(int n, bool first, float q, float des, const
   }
 }
 
+// acc[k] = quad::nav_position_tail(acc[k], lin_sq) (lin_sq > 0).
+MPPI_NAV_CLONES void position_tail_lanes(int n, float lin_sq, float* __restrict acc) {
+  for (int k = 0; k < n; ++k) {
+    const float p = acc[k];
+    const float lin = 2.f * std::sqrt(std::max(p, 0.f) * lin_sq) - lin_sq;
+    acc[k] = p > lin_sq ? lin : p;
+  }
+}
+
 // part[k] = goal + w_limits * C2, ground[k] = (z < ground), bad[k] = non-finite goal.
 struct LimitConsts {
   float v_max_sq, acos_min_cos, ceiling, ground, w_limits, w_collision;
@@ -136,6 +145,9 @@ void QuadrotorNavigationCost::on_declare_parameters(ParameterDeclarer& p) {
   p.add("w_limits", &w_limits_, 1e5).at_least(0.0).dynamic()
       .describe("weight of C2 (speed above v_max, |cos phi| or |cos theta| small, above the ceiling)");
   p.add("ground_height", &ground_height_, 0.0).unit("m").describe("C1: z below this collides");
+  p.add("ground_clearance", &ground_clearance_, 0.0).at_least(0.0).unit("m").dynamic()
+      .describe("C1 also below ground_height + this, except while landing (the vehicle's radius "
+                "plus a margin keeps the rollouts' centres clear of the ground; the paper: 0)");
   p.add("ceiling", &ceiling_, 8.5).unit("m").describe("C2: z above this violates the limits");
   p.add("min_cos_attitude", &min_cos_, 0.1).range(0.0, 1.0)
       .describe("C2: |cos phi| or |cos theta| below this violates the limits");
@@ -147,6 +159,10 @@ void QuadrotorNavigationCost::on_declare_parameters(ParameterDeclarer& p) {
   p.add("collision_radius", &collision_radius_, 0.0).at_least(0.0).unit("m")
       .describe("0: look up the map at the centre only (the world source inflates obstacles); "
                 "> 0: also at +-radius along x, y, z");
+  p.add("goal_linear_beyond", &goal_linear_beyond_, 0.0).at_least(0.0).unit("m").dynamic()
+      .describe("0: the paper's quadratic goal term; D > 0: its horizontal part q_x e_x^2 + q_y e_y^2 "
+                "turns linear beyond q_x D^2 (pseudo-Huber), so that the spread of the "
+                "rollout costs no longer grows with the distance to the goal");
   p.add("terminal_weight", &terminal_weight_, 0.0).at_least(0.0).dynamic()
       .describe("terminal cost = terminal_weight * goal term of x_T (the paper: 0)");
 }
@@ -200,9 +216,10 @@ void QuadrotorNavigationCost::rebuild() {
   nav_.x_des[quad::kY] = static_cast<float>(reference_.position[1]);
   nav_.x_des[quad::kZ] = static_cast<float>(reference_.position[2]);
   nav_.x_des[quad::kPsi] = static_cast<float>(reference_.yaw);
+  nav_.pos_linear_sq = static_cast<float>(nav_.q[quad::kX] * goal_linear_beyond_ * goal_linear_beyond_);
   nav_.w_collision = static_cast<float>(w_collision_);
   nav_.w_limits = static_cast<float>(w_limits_);
-  nav_.ground_height = static_cast<float>(ground_height_);
+  nav_.ground_height = static_cast<float>(ground_height_ + (reference_.landing ? 0.0 : ground_clearance_));
   nav_.ceiling = static_cast<float>(ceiling_);
   const double vmax = reference_.max_speed;
   nav_.v_max_sq = static_cast<float>(vmax * vmax);
@@ -235,14 +252,23 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
     for (int l0 = 0; l0 < x.lanes; l0 += kChunk) {
       const int n = std::min(kChunk, x.lanes - l0);
       auto X = [&](int i) { return x.at(t, i) + l0; };
-      if (n_active_ == 0) std::fill(acc, acc + n, 0.f);
-      for (int a = 0; a < n_active_; ++a) {
+      bool first = true;
+      int a = 0;
+      for (; a < n_active_ && active_[a] <= quad::kY; ++a, first = false)
+        add_sq(n, first, nav_.q[active_[a]], nav_.x_des[active_[a]], X(active_[a]), acc);
+      if (nav_.pos_linear_sq > 0.f) {
+        if (first) std::fill(acc, acc + n, 0.f);
+        first = false;
+        position_tail_lanes(n, nav_.pos_linear_sq, acc);
+      }
+      for (; a < n_active_; ++a, first = false) {
         const int i = active_[a];
         if (i == quad::kPsi)
-          add_sq_wrapped(n, a == 0, nav_.q[i], nav_.x_des[i], X(i), acc);
+          add_sq_wrapped(n, first, nav_.q[i], nav_.x_des[i], X(i), acc);
         else
-          add_sq(n, a == 0, nav_.q[i], nav_.x_des[i], X(i), acc);
+          add_sq(n, first, nav_.q[i], nav_.x_des[i], X(i), acc);
       }
+      if (first) std::fill(acc, acc + n, 0.f);
       limits_lanes(n, lc, acc, X(quad::kZ), X(quad::kVx), X(quad::kVy), X(quad::kVz),
                    X(quad::kPhi), X(quad::kTheta), part, ground, bad);
       float* o = out_t + l0;

@@ -63,6 +63,8 @@ class QuadrotorNavigationCost : public Cost {
   double unknown_penalty_ = 1e4;
   double collision_radius_ = 0.0;
   double terminal_weight_ = 0.0;
+  double goal_linear_beyond_ = 0.0;
+  double ground_clearance_ = 0.0;
 
   // derived
   const VoxelGrid* map_ = nullptr;

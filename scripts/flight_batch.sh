@@ -1,0 +1,32 @@
+#!/bin/bash
+# Table II + Table III batch for a many-core machine: every trial is its own
+# mppi_run process (threads=1), run N at a time, so the finished ones survive a
+# time limit. Usage: scripts/flight_batch.sh BIN OUTDIR JOBS [LIMIT_S]
+# (docs/results.md gives the exact call.)
+BIN=$1; OUT=$2; JOBS=${3:-16}; LIMIT=${4:-220}
+mkdir -p "$OUT"
+jobs_file=$(mktemp)
+for sc in 2d_foc 2d_poc 3d_foc 3d_poc; do
+  for s in 1 2 3 4 5; do
+    echo "tableII_${sc}_s$s config/forest_${sc}.yaml --seed $s" >> "$jobs_file"
+  done
+done
+G1="--set mission.goals=[[23,38,1.5]] --set mission.land=false"
+for s in 1 2 3; do
+  for T in 75 100 125; do
+    echo "tableIII_T${T}_s$s config/forest_3d_poc.yaml --seed $s --set controller.horizon=$T --set controller.nu=1000 $G1" >> "$jobs_file"
+  done
+  for nu in 300 500 800; do
+    echo "tableIII_nu${nu}_s$s config/forest_3d_poc.yaml --seed $s --set controller.horizon=150 --set controller.nu=$nu $G1" >> "$jobs_file"
+  done
+done
+export BIN OUT
+run_one() {
+  name=$1; shift
+  timeout --signal=INT "$LIMIT" "$BIN" "$@" --no-plots -q --set controller.threads=1 -o "$OUT/$name" > "$OUT/$name.log" 2>&1
+  echo "$name rc=$?"
+}
+export -f run_one; export LIMIT
+# Table II first (longest), then Table III.
+xargs -P "$JOBS" -L 1 bash -c 'run_one "$@"' _ < "$jobs_file"
+rm -f "$jobs_file"
