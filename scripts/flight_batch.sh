@@ -1,7 +1,9 @@
 #!/bin/bash
 # Table II + Table III batch for a many-core machine: every trial is its own
 # mppi_run process (threads=1), run N at a time, so the finished ones survive a
-# time limit. Usage: scripts/flight_batch.sh BIN OUTDIR JOBS [LIMIT_S]
+# time limit (LIMIT_S: deadline for the whole batch; trials still running get SIGINT and
+# write their summary). EXTRA (env) is appended to every call, e.g.
+# EXTRA='--set controller.rollouts=512'. Usage: scripts/flight_batch.sh BIN OUTDIR JOBS [LIMIT_S]
 # (docs/results.md gives the exact call.)
 BIN=$1; OUT=$2; JOBS=${3:-16}; LIMIT=${4:-220}
 mkdir -p "$OUT"
@@ -21,12 +23,17 @@ for s in 1 2 3; do
   done
 done
 export BIN OUT
+DEADLINE=$(( $(date +%s) + LIMIT ))
 run_one() {
   name=$1; shift
-  timeout --signal=INT "$LIMIT" "$BIN" "$@" --no-plots -q --set controller.threads=1 -o "$OUT/$name" > "$OUT/$name.log" 2>&1
-  echo "$name rc=$?"
+  left=$(( DEADLINE - $(date +%s) ))
+  if [ "$left" -lt 10 ]; then echo "$name skipped (deadline)"; return; fi
+  t0=$(date +%s.%N)
+  timeout --signal=INT "$left" "$BIN" "$@" $EXTRA --no-plots -q --set controller.threads=1 -o "$OUT/$name" > "$OUT/$name.log" 2>&1
+  rc=$?
+  echo "$name rc=$rc wall_s=$(awk "BEGIN{print $(date +%s.%N) - $t0}")"
 }
-export -f run_one; export LIMIT
+export -f run_one; export LIMIT DEADLINE EXTRA
 # Table II first (longest), then Table III.
 xargs -P "$JOBS" -L 1 bash -c 'run_one "$@"' _ < "$jobs_file"
 rm -f "$jobs_file"

@@ -353,3 +353,52 @@ TEST(QuadCost, DynamicParameterChangeTakesEffect) {
   EXPECT_NEAR(f.eval(x), 42.0, 1e-4);
   EXPECT_FALSE(f.decl.find("unknown_policy")->dynamic);
 }
+
+// goal_linear_beyond: the horizontal goal part is quadratic up to D, then grows
+// linearly (value and slope continuous); z and the other terms stay quadratic.
+TEST(QuadCost, GoalLinearTailBeyondD) {
+  CostFixture f;
+  auto x = f.at_goal();
+  x[0] += 10.f;  // 10 m along x: paper 2.5 * 100
+  EXPECT_NEAR(f.eval(x), 250.0, 1e-3);
+  f.set("goal_linear_beyond", mppi::ParamValue(2.0));
+  f.cost.set_reference(f.ref);
+  const double lin = 2.5 * 4.0;  // q_x D^2
+  EXPECT_NEAR(f.eval(x), 2.0 * std::sqrt(250.0 * lin) - lin, 1e-3);  // 90, not 250
+  auto y = f.at_goal();
+  y[0] += 1.f;  // inside D: unchanged
+  EXPECT_NEAR(f.eval(y), 2.5, 1e-5);
+  y = f.at_goal();
+  y[2] += 2.f;  // z is not part of the tail
+  EXPECT_NEAR(f.eval(y), 5.0 * 4.0, 1e-4);
+  // Continuity at the knee and a slope of 2 q_x D per metre beyond it.
+  auto a = f.at_goal(), b = f.at_goal();
+  a[0] += 2.f; b[0] += 2.001f;
+  EXPECT_NEAR(f.eval(a), 10.0, 1e-3);
+  EXPECT_NEAR((f.eval(b) - f.eval(a)) / 0.001, 2 * 2.5 * 2.0, 0.2);
+  // The vectorised path equals the scalar reference.
+  float xs[12];
+  for (int i = 0; i < 12; ++i) xs[i] = x[i];
+  EXPECT_EQ(f.eval(x), mppi::quad::nav_state_cost(f.cost.nav_params(), xs, 0));
+}
+
+// ground_clearance: C1 below ground_height + clearance, except on the landing leg.
+TEST(QuadCost, GroundClearanceExceptWhileLanding) {
+  CostFixture f;
+  f.ref.position = {5, 5, 0.3};
+  f.cost.set_reference(f.ref);
+  auto x = f.at_goal();
+  x[2] = 0.3f;
+  EXPECT_LT(f.eval(x), 1.0);
+  f.set("ground_clearance", mppi::ParamValue(0.4));
+  f.cost.set_reference(f.ref);
+  EXPECT_GE(f.eval(x), 1e8f);
+  x[2] = 0.45f;
+  EXPECT_LT(f.eval(x), 1.0);
+  f.ref.landing = true;
+  f.cost.set_reference(f.ref);
+  x[2] = 0.3f;
+  EXPECT_LT(f.eval(x), 1.0);
+  x[2] = -0.01f;
+  EXPECT_GE(f.eval(x), 1e8f);
+}
