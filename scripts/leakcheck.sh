@@ -23,7 +23,7 @@ if grep -q '^MPPI_SANITIZE:STRING=.*address' "$BUILD/CMakeCache.txt" 2>/dev/null
   export LSAN_OPTIONS=suppressions=$ROOT/.ci/lsan.supp:print_suppressions=0
 elif command -v valgrind >/dev/null; then
   MODE=valgrind
-  RUNNER=(valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect
+  RUNNER=(valgrind -q --keep-debuginfo=yes --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect
           --error-exitcode=23 --suppressions=$ROOT/.ci/valgrind.supp)
 else
   echo "leakcheck: $BUILD is not an ASan build and valgrind is not installed: configure with -DMPPI_SANITIZE='address;undefined'" >&2
@@ -32,15 +32,19 @@ fi
 echo "leakcheck: $MODE on $BUILD"
 
 fail=0
+EXPECT_FAIL=0
+check_fails() { EXPECT_FAIL=1; check "$@"; EXPECT_FAIL=0; }  # an error path: must exit non-zero, cleanly
 check() {  # name, command...
   local name=$1; shift
   local log=$OUT/$name.log
   local t0=$SECONDS rc=0
   "${RUNNER[@]}" "$@" >"$log" 2>&1 || rc=$?
-  if ((rc == 23)) || grep -qE 'ERROR: (LeakSanitizer|AddressSanitizer)|runtime error:|definitely lost: [1-9]|indirectly lost: [1-9]' "$log"; then
-    echo "leakcheck: FAIL $name (finding, see $log)"; grep -E 'ERROR|runtime error|lost:|#[0-9] ' "$log" | head -40 >&2; fail=1
-  elif ((rc != 0)); then
-    echo "leakcheck: FAIL $name (exit $rc, see $log)"; tail -5 "$log" >&2; fail=1
+  if ((rc == 23)) || grep -qE 'ERROR: (LeakSanitizer|AddressSanitizer)|runtime error:|definitely lost: [1-9]|indirectly lost: [1-9]|^==[0-9]+== [A-Z][a-z]' "$log"; then
+    echo "leakcheck: FAIL $name (finding, see $log)"; { grep -E "ERROR|runtime error|lost:|uninitialised|Invalid|at 0x|by 0x" "$log" | head -40 >&2 || true; }; fail=1
+  elif ((EXPECT_FAIL && rc == 0)); then
+    echo "leakcheck: FAIL $name (exit 0 on an error path, see $log)"; fail=1
+  elif ((!EXPECT_FAIL && rc != 0)); then
+    echo "leakcheck: FAIL $name (exit $rc, see $log)"; tail -5 "$log" >&2 || true; fail=1
   else
     echo "leakcheck: ok   $name ($((SECONDS - t0)) s)"
   fi
@@ -49,13 +53,15 @@ check() {  # name, command...
 check plugins_list      "$BIN/mppi_plugins" list
 check plugins_describe  "$BIN/mppi_plugins" describe quadrotor
 check plugins_describe_controller "$BIN/mppi_plugins" describe controller
-check plugins_unknown_is_error_only bash -c "! '$BIN/mppi_plugins' describe no_such_plugin"
+check_fails plugins_unknown_name "$BIN/mppi_plugins" describe no_such_plugin
 check run_double_integrator "$BIN/mppi_run" config/double_integrator.yaml -q --no-plots -o "$OUT/double_integrator"
 check run_faults        "$BIN/mppi_run" config/double_integrator.yaml -q --no-plots -o "$OUT/faults" \
                         --duration 20 --set mission.timeout=30 --faults period=1,seed=3
 check run_forest        "$BIN/mppi_run" config/forest_2d_foc.yaml -q --no-plots -o "$OUT/forest" \
-                        --duration 1 --set controller.rollouts=256 --set controller.horizon=50
-check run_bad_config    bash -c "! '$BIN/mppi_run' '$ROOT/tests/fuzz/corpus/config/out_of_range.yaml' --check"
+                        --duration 1 --set controller.rollouts=256 --set controller.horizon=60
+check_fails run_bad_config "$BIN/mppi_run" "$ROOT/tests/fuzz/corpus/config/out_of_range.yaml" --check
+check_fails run_plugin_init_error "$BIN/mppi_run" config/forest_2d_foc.yaml -q --no-plots -o "$OUT/forest_bad" \
+                        --set controller.horizon=40
 if [[ -x $BIN/mppi_bench ]]; then
   check bench_short     "$BIN/mppi_bench" config/bench_double_integrator.yaml --iterations 20 --warmup 2 \
                         --json "$OUT/bench.json"
