@@ -226,6 +226,28 @@ TEST(Optimizer, TwoSampleExampleByHand) {
   EXPECT_NEAR(opt->diagnostics().effective_sample_size, 1.0 / (w0 * w0 + (1 - w0) * (1 - w0)), 1e-9);
 }
 
+// control_cost_scale scales every control term: 0 leaves S_k = state costs only
+// (S_0 = 1, S_1 = -0.5), 2 doubles them (S_0 = 1 + 0.5, S_1 = -0.5 + 0.125).
+TEST(Optimizer, ControlCostScale) {
+  for (double scale : {0.0, 2.0}) {
+    auto dyn = std::make_shared<Line>();
+    auto smp = std::make_shared<TableSampler>();
+    smp->table_ = {1.0f, -0.5f};
+    auto cost = std::make_shared<LinearCost>();
+    PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
+    ControllerSettings s;
+    s.rollouts = 2; s.horizon = 1; s.dt = 1.0; s.lambda = 1.0; s.nu = 2.0;
+    s.nominal_rollout = false; s.tail_init = "zero"; s.threads = 1;
+    s.control_cost_scale = scale;
+    auto opt = make_opt(s, p);
+    const float x0 = 0.f;
+    opt->iterate(&x0);
+    const auto& S = opt->costs();
+    EXPECT_NEAR(S[0], 1.0 + scale * 0.25, 1e-7) << scale;
+    EXPECT_NEAR(S[1], -0.5 + scale * 0.0625, 1e-7) << scale;
+  }
+}
+
 TEST(Optimizer, LambdaToZeroTakesTheBestRolloutsControls) {
   auto dyn = std::make_shared<Line>();
   auto smp = std::make_shared<TableSampler>();
