@@ -16,6 +16,7 @@
 
 #include <array>
 #include <cstdint>
+#include <exception>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -30,6 +31,8 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/SerializedPayload.h>
+#include <fastcdr/exceptions/Exception.h>
 
 #include "mppi/types.hpp"
 
@@ -73,6 +76,26 @@ bool parse_reliability(const std::string& word, bool* reliable);
 /// The DDS topic for a ROS 2 topic name in a namespace: "rt/ns/name".
 std::string ros_topic(const std::string& node_namespace, const std::string& name);
 
+/// The generated PubSubType with a deserialize that never throws: fastddsgen's
+/// code catches only NotEnoughMemoryException, so a sample with a bad CDR
+/// encapsulation (BadParamException) or any other decoding error would escape
+/// from Fast DDS's reception thread and terminate the process (found by
+/// tests/fuzz/fuzz_dds.cpp). Such a sample is refused instead. Used by
+/// make_reader and make_writer (a type registered once under its name serves both).
+template <class PubSubT>
+class SafePubSubType final : public PubSubT {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return PubSubT::deserialize(payload, data);
+    } catch (const eprosima::fastcdr::exception::Exception&) {
+      return false;
+    } catch (const std::exception&) {
+      return false;
+    }
+  }
+};
+
 using Gid = std::array<std::uint8_t, 16>;
 
 class Node {
@@ -89,12 +112,12 @@ class Node {
   /// Writer on "rt/<ns>/<name>" of the type T (fastddsgen PubSubType).
   template <class PubSubT>
   fdds::DataWriter* make_writer(const std::string& name, const QosSpec& q, std::string* error) {
-    return make_writer_raw(ros_topic(options_.node_namespace, name), new PubSubT(), q, error);
+    return make_writer_raw(ros_topic(options_.node_namespace, name), new SafePubSubType<PubSubT>(), q, error);
   }
   template <class PubSubT>
   fdds::DataReader* make_reader(const std::string& name, const QosSpec& q,
                                 fdds::DataReaderListener* listener, std::string* error) {
-    return make_reader_raw(ros_topic(options_.node_namespace, name), new PubSubT(), q, listener, error);
+    return make_reader_raw(ros_topic(options_.node_namespace, name), new SafePubSubType<PubSubT>(), q, listener, error);
   }
   fdds::DataWriter* make_writer_raw(const std::string& dds_topic, fdds::TopicDataType* type,
                                     const QosSpec& q, std::string* error);
