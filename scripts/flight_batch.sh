@@ -3,7 +3,7 @@
 # mppi_run process (threads=1), run N at a time, so the finished ones survive a
 # time limit (LIMIT_S: deadline for the whole batch; trials still running get SIGINT and
 # write their summary). EXTRA (env) is appended to every call, e.g.
-# EXTRA='--set controller.rollouts=512'. Usage: scripts/flight_batch.sh BIN OUTDIR JOBS [LIMIT_S]
+# EXTRA='--set controller.rollouts=512'. A trial with a finished summary.json is not run again. Usage: scripts/flight_batch.sh BIN OUTDIR JOBS [LIMIT_S]
 # (docs/results.md gives the exact call.)
 BIN=$1; OUT=$2; JOBS=${3:-16}; LIMIT=${4:-220}
 mkdir -p "$OUT"
@@ -13,7 +13,7 @@ for sc in 2d_foc 2d_poc 3d_foc 3d_poc; do
     echo "tableII_${sc}_s$s config/forest_${sc}.yaml --seed $s" >> "$jobs_file"
   done
 done
-G1="--set mission.goals=[[23,38,1.5]] --set mission.land=false"
+G1="--set mission.goals=[[23,38,1.5]] --set mission.land=false --set mission.timeout=150"
 for s in 1 2 3; do
   for T in 75 100 125; do
     echo "tableIII_T${T}_s$s config/forest_3d_poc.yaml --seed $s --set controller.horizon=$T --set controller.nu=1000 $G1" >> "$jobs_file"
@@ -26,6 +26,9 @@ export BIN OUT
 DEADLINE=$(( $(date +%s) + LIMIT ))
 run_one() {
   name=$1; shift
+  if [ -f "$OUT/$name/summary.json" ] && ! grep -q '"stop_reason": "signal"' "$OUT/$name/summary.json"; then
+    echo "$name done already"; return
+  fi
   left=$(( DEADLINE - $(date +%s) ))
   if [ "$left" -lt 10 ]; then echo "$name skipped (deadline)"; return; fi
   t0=$(date +%s.%N)
