@@ -67,6 +67,8 @@ mission:
   goal_tolerance: 1.5      # DEVIATION: paper 1.0 (steady offset against the unmodelled 1 N wind)
   max_speed: 2.5          # DEVIATION: paper 1.5 (C2 at 1.5 forbids the tilt that holds against the wind)
   land: true
+  landed_tolerance: 0.4     # DEVIATION: default 0.15; the C1 ground test keeps predicted centres above 0
+  reference_integral: 0.002  # DEVIATION (paper: none): integral action on the reference, 0.1 /s at 50 Hz
   timeout: 400
 
 run:

@@ -255,6 +255,7 @@ struct MissionFields {
   Matrix goals;
   double goal_tolerance = 0, max_speed = 0, landing_height = 0, landed_tolerance = 0, landed_speed = 0;
   double timeout = 0;
+  double reference_integral = 0, reference_integral_limit = 0;
   bool land = true;
   std::string yaw_mode;
 };
@@ -279,6 +280,11 @@ void declare_mission(ParameterDeclarer& p, MissionFields* f) {
   p.add("yaw_mode", &f->yaw_mode, d.yaw_mode).choices({"next_goal", "fixed"})
       .describe("desired yaw: bearing to the current goal, or start_yaw");
   p.add("timeout", &f->timeout, d.timeout).positive().unit("s").describe("give up after this much mission time");
+  p.add("reference_integral", &f->reference_integral, d.reference_integral).range(0.0, 1.0)
+      .describe("integral action: fraction of the position error added to the reference offset per "
+                "control cycle (0 = off, the paper)");
+  p.add("reference_integral_limit", &f->reference_integral_limit, d.reference_integral_limit).at_least(0.0)
+      .unit("m").describe("bound of the integral offset per axis");
 }
 
 void declare_run(ParameterDeclarer& p, RunSettings* r) {
@@ -590,6 +596,8 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
       m.landed_speed = f.landed_speed;
       m.yaw_mode = f.yaw_mode;
       m.timeout = f.timeout;
+      m.reference_integral = f.reference_integral;
+      m.reference_integral_limit = f.reference_integral_limit;
       cfg.has_mission = true;
     } else if (k == "run") {
       check_section_type(e);

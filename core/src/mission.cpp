@@ -57,6 +57,18 @@ void MissionTracker::update_yaw(const double* position) {
   ref_.yaw = std::atan2(dy, dx);
 }
 
+void MissionTracker::integrate(const double* position) {
+  const double k = spec_.reference_integral;
+  if (!(k > 0.0) || spec_.goals.empty() || complete_) return;
+  const std::array<double, 3>& g = spec_.goals[static_cast<std::size_t>(index_)];
+  const double lim = spec_.reference_integral_limit;
+  for (int i = 0; i < 3; ++i) {
+    const double target = (landing_ && i == 2) ? spec_.landing_height : g[i];
+    offset_[i] = std::clamp(offset_[i] + k * (target - position[i]), -lim, lim);
+    ref_.position[i] = target + offset_[i];
+  }
+}
+
 void MissionTracker::set_goal(int i, const double* position) {
   const int n = goal_count();
   index_ = i;
@@ -86,7 +98,10 @@ const Reference& MissionTracker::update(const double* position, const double* ve
         complete_ = true;
       }
     }
+    integrate(position);
     update_yaw(position);
+  } else if (!complete_) {
+    integrate(position);  // towards (goal x, y, landing height)
   }
   if (landing_ && !complete_) {
     bool slow = true;

@@ -178,3 +178,33 @@ TEST(MissionProgress, ProgressOnLaterLegOnlyAfterReachingEarlierGoal) {
 }
 
 }  // namespace
+
+namespace {
+// reference_integral: a vehicle held 2 m short of the goal (x 8, tolerance 1) sees the
+// reference move past the goal by k * 2 m per update, up to the limit; off by default.
+TEST(MissionTracker, ReferenceIntegralShiftsTheReferenceAndIsBounded) {
+  mppi::MissionSpec s = two_goals();
+  {
+    mppi::MissionTracker t(s);
+    const double held[3] = {8, 0, 1};
+    for (int i = 0; i < 100; ++i) t.update(held);
+    EXPECT_DOUBLE_EQ(t.reference().position[0], 10.0);  // off: the goal itself
+  }
+  s.reference_integral = 0.01;
+  s.reference_integral_limit = 1.5;
+  mppi::MissionTracker t(s);
+  const double held[3] = {8, 0.5, 1};
+  t.update(held);
+  EXPECT_NEAR(t.reference().position[0], 10.0 + 0.02, 1e-12);
+  EXPECT_NEAR(t.reference().position[1], 0.0 - 0.005, 1e-12);
+  for (int i = 0; i < 10; ++i) t.update(held);
+  EXPECT_NEAR(t.reference().position[0], 10.0 + 11 * 0.02, 1e-9);
+  for (int i = 0; i < 1000; ++i) t.update(held);
+  EXPECT_NEAR(t.reference().position[0], 11.5, 1e-12);  // clamped
+  EXPECT_NEAR(t.reference().position[1], -1.5, 1e-12);
+  EXPECT_EQ(t.goal_index(), 0);  // reaching is judged against the goal, not the reference
+  const double at_goal[3] = {9.6, 0, 1};
+  t.update(at_goal);
+  EXPECT_EQ(t.goal_index(), 1);
+}
+}  // namespace

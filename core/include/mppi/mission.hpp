@@ -27,6 +27,12 @@ struct MissionSpec {
   /// the paper's "pointing to the next goal") or "fixed" (start_yaw).
   std::string yaw_mode = "next_goal";
   double timeout = 400.0;                    ///< give up after this much mission time [s]
+  /// Integral action on the reference (0 = off, the paper): each update (control cycle) adds
+  /// this fraction of the position error (goal - position) to an offset, clamped to
+  /// +-reference_integral_limit per axis, and the reference is goal + offset. Removes the steady
+  /// offset an unmodelled constant force (wind, mass error) leaves; kept across goals.
+  double reference_integral = 0.0;
+  double reference_integral_limit = 2.0;     ///< [m]
 };
 
 /// Goal sequencing; no allocation after construction.
@@ -49,11 +55,13 @@ class MissionTracker {
  private:
   void set_goal(int i, const double* position);
   void update_yaw(const double* position);
+  void integrate(const double* position);
   MissionSpec spec_;
   Reference ref_;
   int index_ = 0;
   bool landing_ = false;
   bool complete_ = false;
+  std::array<double, 3> offset_{0.0, 0.0, 0.0};  ///< integral action (reference_integral)
 };
 
 /// Completion along the straight legs start->G1->...->Gn (BOARR): the sum of
