@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# ci-minutes: 35
 # Stage 10: AddressSanitizer + UndefinedBehaviorSanitizer build of everything
 # but CUDA (GCC), the whole test suite under it (tests labelled no_sanitizer
 # excluded, each with its reason next to its label), then LeakSanitizer-clean

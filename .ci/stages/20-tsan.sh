@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# ci-minutes: 12
 # Stage 20: ThreadSanitizer build of only what the multi-threaded tests need,
 # and those tests: the executive (control loop, trial runner, fault
 # injection), the CPU backend (its std::thread pool and the optimizer with

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# ci-minutes: 10
 # Stage 30: a clang build of only the libFuzzer targets (MPPI_FUZZ=ON; each
 # compiles the parser it fuzzes with coverage + ASan + UBSan), then a bounded
 # session of each on a copy of its seed corpus tests/fuzz/corpus/<name>/:
