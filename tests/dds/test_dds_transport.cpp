@@ -218,8 +218,12 @@ TEST(DdsTransport, WrenchCommandAndNamespace) {
   const float u[4] = {7.f, 0.f, 0.f, 0.25f};
   mppi::CommandOut c;
   c.u = u;
-  tr->send_command(c);
-  ASSERT_TRUE(wait_until([&] { return wr.count.load() >= 1; }));
+  // Volatile durability: a sample written before the writer has matched the reader is lost,
+  // and the reader can see the match first. Resend until one arrives.
+  ASSERT_TRUE(wait_until([&] {
+    tr->send_command(c);
+    return wr.count.load() >= 1;
+  }));
   EXPECT_DOUBLE_EQ(wr.get().wrench().force().x(), 7.0);
   EXPECT_DOUBLE_EQ(wr.get().wrench().torque().x(), 0.25);
   tr->stop();

@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string toy_yaml(double goal_x, double duration) {
+std::string toy_yaml(double goal_x, double duration, double timeout = 60.0) {
   std::ostringstream s;
   s << "controller: {rollouts: 256, horizon: 30, dt: 0.05, rate: 20, lambda: 1.0, nu: 1000, "
        "tail_init: zero, threads: 2, seed: 7}\n"
@@ -31,7 +31,8 @@ std::string toy_yaml(double goal_x, double duration) {
        "  - {name: goal, plugin: quadratic_goal, weight: 1.0, params: {q: [4, 4, 4, 0.2, 0.2, 0.2], reference_dims: 3}}\n"
        "transport: {plugin: model_sim}\n"
        "mission: {start: [0, 0, 0], goals: [["
-    << goal_x << ", 1, 0.5]], goal_tolerance: 0.3, max_speed: 2.0, land: false, yaw_mode: fixed, timeout: 60}\n"
+    << goal_x << ", 1, 0.5]], goal_tolerance: 0.3, max_speed: 2.0, land: false, yaw_mode: fixed, timeout: "
+    << timeout << "}\n"
        "run: {duration: "
     << duration << ", plots: false}\n";
   return s.str();
@@ -120,9 +121,9 @@ TEST(Executive, DoubleIntegratorReachesGoalAndRecordsTimings) {
 
 TEST(Executive, SigintLeavesCompleteOutputs) {
   const fs::path dir = fresh_dir("sigint");
-  // A goal that is never reached (tolerance tiny and far away) and a long duration:
+  // A goal that cannot be reached in any reasonable time and a long duration:
   // only the signal stops the run.
-  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 100000.0)));
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1.0e9, 100000.0, 100000.0)));
   mppi::ExecutiveOptions eo;
   eo.output_dir = (dir / "out").string();
   eo.quiet = true;
@@ -130,8 +131,13 @@ TEST(Executive, SigintLeavesCompleteOutputs) {
   std::string error;
   auto exec = mppi::Executive::create(cfg, eo, &error);
   ASSERT_TRUE(exec) << error;
-  std::thread killer([] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  // Signal only once run() is under way (its handler is installed before timing.csv is
+  // created): on a loaded machine create() and start-up can take longer than any fixed delay.
+  const fs::path timing = dir / "out" / "timing.csv";
+  std::thread killer([timing] {
+    for (int i = 0; i < 6000 && !fs::exists(timing); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
     kill(getpid(), SIGINT);
   });
   const mppi::RunResult r = exec->run();
@@ -151,7 +157,7 @@ TEST(Executive, SigintLeavesCompleteOutputs) {
 TEST(Executive, FaultInjectionSoakRecovers) {
   const fs::path dir = fresh_dir("faults");
   // Goal far away so the run lasts the whole duration; faults every ~0.5 s of every kind.
-  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 120.0)));
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 120.0, 100000.0)));
   mppi::ExecutiveOptions eo;
   eo.output_dir = (dir / "out").string();
   eo.quiet = true;
