@@ -15,7 +15,9 @@ cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMPPI_CUDA=OFF \
       -DMPPI_SANITIZE="address;undefined" -DMPPI_FUZZ=OFF >/dev/null
 cmake --build "$B" -j "$JOBS"
 echo "asan: build $((SECONDS - t0)) s"
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1
+# new_delete_type_mismatch=0: Debian's libfastrtps.so.2.9 (not instrumented) frees its own RTPSReader objects
+# with a sized delete of the wrong size inside ~RTPSReader(); every DDS test aborts on it otherwise.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:new_delete_type_mismatch=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/.ci/lsan.supp:print_suppressions=0
 # liboctomap (linked by the map_basic plugin) allocates a tree-type registry in its

@@ -35,8 +35,10 @@ target_compile_definitions(test_dds_netns PRIVATE MPPI_DDS_PROBE="$<TARGET_FILE:
 
 # Two processes: mppi_run (dds transport, lock-step) and mppi_sim over loopback DDS.
 if(TARGET mppi_sim AND TARGET mppi_run)
+  # no_sanitizer: under ASan the two child processes (mppi_sim, mppi_run) report LeakSanitizer leaks at
+  # exit from Fast DDS's process-wide state; the in-process DDS tests stay in the sanitizer stage.
   mppi_add_test(test_dds_two_process SOURCES test_dds_two_process.cpp
-                LIBRARIES mppi_dds_node nlohmann_json::nlohmann_json LABELS dds PROPERTIES TIMEOUT 600)
+                LIBRARIES mppi_dds_node nlohmann_json::nlohmann_json LABELS dds no_sanitizer PROPERTIES TIMEOUT 600)
   add_dependencies(test_dds_two_process mppi_sim mppi_run mppi_transport_dds)
 endif()
 
