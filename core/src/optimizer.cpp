@@ -55,6 +55,9 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
   if (s.tail_init != "zero" && s.tail_init != "repeat" && s.tail_init != "nominal")
     return fail(error, fmt::format("controller.tail_init: '{}' is not one of zero, repeat, nominal",
                                    s.tail_init));
+  if (s.visualize_rollouts < 0 || s.visualize_rollouts > s.rollouts)
+    return fail(error, fmt::format("controller.visualize_rollouts: {} is outside 0..rollouts ({}); set it to "
+                                   "at most controller.rollouts (0 = off)", s.visualize_rollouts, s.rollouts));
   if (s.threads < 0)
     return fail(error, fmt::format("controller.threads: {} must be >= 0 (0 = all cores)", s.threads));
   if (!p.dynamics) return fail(error, "optimizer: no dynamics plugin given");
@@ -145,6 +148,9 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
       o.R[static_cast<std::size_t>(i) * nu + j] = v;
       if (i != j && v != 0.0) o.r_diagonal = false;
     }
+  o.vis_index.resize(static_cast<std::size_t>(s.visualize_rollouts));
+  for (int r = 0; r < s.visualize_rollouts; ++r)
+    o.vis_index[r] = static_cast<int>(static_cast<long long>(r) * s.rollouts / s.visualize_rollouts);
   o.history_length = p.smoother ? p.smoother->history_length() : 0;
   if (o.history_length < 0) o.history_length = 0;
   return true;

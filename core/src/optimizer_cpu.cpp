@@ -84,6 +84,14 @@ class CpuOptimizer final : public Optimizer {
     nom_states_.assign(static_cast<std::size_t>(T + 1) * nx, 0.f);
     std::fill(std::begin(x0_), std::end(x0_), 0.f);
     ctrl_a_ = 1.0f - 1.0f / static_cast<float>(ps_.nu_factor);
+    // Recorded rollouts (visualize_rollouts): ascending indices, so the ones of
+    // block b are vis_begin_[b] .. vis_begin_[b + 1] - 1.
+    vis_x_.assign(ps_.vis_index.size() * static_cast<std::size_t>(T + 1) * nx, 0.f);
+    vis_begin_.assign(ps_.blocks + 1, 0);
+    for (int b = 0, r = 0; b <= ps_.blocks; ++b) {
+      while (r < static_cast<int>(ps_.vis_index.size()) && ps_.vis_index[r] < b * L) ++r;
+      vis_begin_[b] = r;
+    }
     p_.sampler->set_scale(ps_.williams ? ps_.nu_factor : 1.0);
     reset(nullptr);
   }
@@ -132,6 +140,7 @@ class CpuOptimizer final : public Optimizer {
         c0_[t] = c0;
       }
       noise_iteration_ = diag_.iteration;
+      record_ = it == ps_.iterations - 1 && !vis_x_.empty();
       pool_.run(&CpuOptimizer::block_task, this, ps_.blocks);
       const auto t_u0 = Clock::now();
       any_update |= weights_and_update();
@@ -206,6 +215,12 @@ class CpuOptimizer final : public Optimizer {
   const OptimizerDiagnostics& diagnostics() const override { return diag_; }
   const StageTimes& last_times() const override { return times_; }
 
+  const float* rollout_states(int* count) override {
+    const int n = static_cast<int>(ps_.vis_index.size());
+    if (count) *count = n;
+    return n > 0 ? vis_x_.data() : nullptr;
+  }
+
  private:
   static void block_task(void* self, int b, int worker) {
     static_cast<CpuOptimizer*>(self)->process_block(b, worker);
@@ -253,6 +268,7 @@ class CpuOptimizer final : public Optimizer {
     // 4. roll out.
     float* x = sc.x.data();
     rollout(V, x);
+    if (record_) record_rollouts(b, x);
     const auto t2 = Clock::now();
     // 5. state costs (weighted, double) and control terms.
     double* step = sc.step.data();
@@ -286,6 +302,19 @@ class CpuOptimizer final : public Optimizer {
     sc.t_sample += ms_since(t0, t1);
     sc.t_rollout += ms_since(t1, t2);
     sc.t_cost += ms_since(t2, t3);
+  }
+
+  // Copies the recorded lanes of block b from its SoA states x ((T+1) x nx x L)
+  // into vis_x_ (per rollout (T+1) x nx). Each block writes only its own rollouts.
+  void record_rollouts(int b, const float* x) {
+    const int nx = ps_.nx, steps = ps_.T + 1;
+    for (int r = vis_begin_[b]; r < vis_begin_[b + 1]; ++r) {
+      const int l = ps_.vis_index[r] - b * L;
+      float* dst = &vis_x_[static_cast<std::size_t>(r) * steps * nx];
+      for (int t = 0; t < steps; ++t)
+        for (int i = 0; i < nx; ++i)
+          dst[static_cast<std::size_t>(t) * nx + i] = x[(static_cast<std::size_t>(t) * nx + i) * L + l];
+    }
   }
 
   // step(t, l) = 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du for du = v - u
@@ -414,6 +443,9 @@ class CpuOptimizer final : public Optimizer {
   std::vector<float> history_;
   int hist_len_ = 0;
   std::vector<float> nom_v_, nom_x_, nom_states_;
+  std::vector<float> vis_x_;    // recorded rollouts, N x (T+1) x nx
+  std::vector<int> vis_begin_;  // first recorded rollout of each block (blocks + 1)
+  bool record_ = false;         // this update records (the last of iterate())
   float x0_[kMaxStateDim];
   OptimizerDiagnostics diag_;
   StageTimes times_;

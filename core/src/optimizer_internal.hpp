@@ -35,6 +35,7 @@ struct ProblemSetup {
   std::vector<float> lo, hi;  ///< dynamics' control bounds
   std::vector<float> nominal_u;  ///< dynamics' nominal input
   int history_length = 0;     ///< smoother->history_length()
+  std::vector<int> vis_index; ///< recorded rollouts (visualize_rollouts): floor(r K / N), ascending
 };
 
 /// Validates settings and plugins (one line in *error on failure) and fills *out.

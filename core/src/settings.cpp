@@ -32,6 +32,9 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
   p.add("control_cost_scale", &control_cost_scale, control_cost_scale).at_least(0.0)
       .describe("factor on the control terms (1 = the paper's 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du, "
                 "0 = weights from the state costs only)");
+  p.add("visualize_rollouts", &visualize_rollouts, visualize_rollouts).range(0, 1 << 24)
+      .describe("record this many sampled rollouts (evenly spaced over K) for visualisation "
+                "(transport rollout markers); 0 = off, at most rollouts");
 }
 
 bool ControllerSettings::IsValid(std::string* error) const {
@@ -41,6 +44,12 @@ bool ControllerSettings::IsValid(std::string* error) const {
   }
   if (!(dt > 0) || !(lambda > 0) || !(nu > 0) || !(rate > 0)) {
     if (error) *error = "dt, lambda, nu and rate must be positive";
+    return false;
+  }
+  if (visualize_rollouts < 0 || visualize_rollouts > rollouts) {
+    if (error)
+      *error = fmt::format("visualize_rollouts ({}) must be between 0 and rollouts ({})", visualize_rollouts,
+                           rollouts);
     return false;
   }
   return true;

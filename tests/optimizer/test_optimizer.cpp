@@ -646,3 +646,157 @@ TEST(GaussianSampler, BlockFillEqualsTheScalarPhiloxStream) {
   g.sample(NoiseKey{99, 5, 64}, v2);
   EXPECT_NEAR(v2(3, 1, 7) - (-0.2f), 2.0f * (v(3, 1, 7) - (-0.2f)), 1e-5);
 }
+
+// ---- recorded rollouts (controller.visualize_rollouts) --------------------------------------
+
+// Line dynamics, eps_k from a table, bounds [-0.5, 0.5]: rollout r of the
+// record is sampled rollout k = floor(r K / N), and its states are x0 rolled
+// forward with the applied (clamped) control, rollout 0 unperturbed.
+TEST(RecordedRollouts, AreTheSampledRolloutsStates) {
+  const int K = 10, N = 4, T = 5;
+  auto dyn = std::make_shared<Line>();
+  dyn->lo_ = -0.5f;
+  dyn->hi_ = 0.5f;
+  auto smp = std::make_shared<TableSampler>();
+  for (int k = 0; k < K; ++k) smp->table_.push_back(0.15f * static_cast<float>(k) - 0.6f);
+  auto cost = std::make_shared<LinearCost>();
+  PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
+  ControllerSettings s;
+  s.rollouts = K; s.horizon = T; s.dt = 0.5; s.lambda = 1.0; s.nu = 2.0;
+  s.nominal_rollout = true; s.tail_init = "zero"; s.threads = 1;
+  s.visualize_rollouts = N;
+  auto opt = make_opt(s, p);
+  int count = -1;
+  ASSERT_NE(opt->rollout_states(&count), nullptr);
+  EXPECT_EQ(count, N);
+  const float x0 = 0.25f;
+  opt->iterate(&x0);
+  const float* xs = opt->rollout_states(&count);
+  ASSERT_NE(xs, nullptr);
+  ASSERT_EQ(count, N);
+  const int expect_k[N] = {0, 2, 5, 7};  // floor(r * 10 / 4)
+  for (int r = 0; r < N; ++r) {
+    const int k = expect_k[r];
+    const float v = k == 0 ? 0.f : std::min(0.5f, std::max(-0.5f, smp->table_[k]));
+    float x = x0;
+    for (int t = 0; t <= T; ++t) {
+      EXPECT_EQ(xs[r * (T + 1) + t], x) << "rollout " << r << " (k " << k << ") step " << t;
+      x = x + v * 0.5f;
+    }
+  }
+  // Off by default: null and a count of 0.
+  s.visualize_rollouts = 0;
+  auto off = make_opt(s, p);
+  off->iterate(&x0);
+  count = -1;
+  EXPECT_EQ(off->rollout_states(&count), nullptr);
+  EXPECT_EQ(count, 0);
+}
+
+// Double integrator with Gaussian noise over several blocks (K not a multiple
+// of 32): every recorded trajectory equals a re-simulation of that rollout
+// (the sampler's noise for its block and iteration, plus the nominal sequence,
+// projected, rolled out from x0 with the dynamics), bit for bit.
+TEST(RecordedRollouts, EqualAResimulationOfTheirControls) {
+  const int K = 100, T = 25, N = 9, L = kBlockLanes;
+  auto p = di_pipeline(2);
+  ControllerSettings s = small_settings(K, T);
+  s.threads = 2;
+  s.visualize_rollouts = N;
+  auto opt = make_opt(s, p);
+  std::vector<float> x = {0.1f, -0.2f, 0.3f, 0.05f};
+  for (int step = 0; step < 3; ++step) {  // a non-trivial nominal sequence first
+    const float* u0 = opt->iterate(x.data());
+    opt->shift();
+    x[2] += u0[0] * 0.05f;
+    x[3] += u0[1] * 0.05f;
+  }
+  const int nx = 4, nu = 2;
+  const std::vector<float> u(opt->nominal_controls(), opt->nominal_controls() + T * nu);
+  const std::uint64_t iteration = opt->diagnostics().iteration;
+  opt->iterate(x.data());
+  int count = 0;
+  const float* rec = opt->rollout_states(&count);
+  ASSERT_EQ(count, N);
+  ASSERT_NE(rec, nullptr);
+  std::vector<float> v(static_cast<std::size_t>(T) * nu * L), xs(static_cast<std::size_t>(T + 1) * nx * L);
+  int differing = 0;
+  for (int r = 0; r < N; ++r) {
+    const int k = r * K / N, b = k / L, lane = k % L;
+    BatchView<float> vv{v.data(), T, nu, L, L};
+    p.sampler->sample(NoiseKey{static_cast<std::uint64_t>(s.seed), iteration, b * L}, vv);
+    for (int t = 0; t < T; ++t)
+      for (int j = 0; j < nu; ++j)
+        for (int l = 0; l < L; ++l) vv(t, j, l) += u[t * nu + j];
+    if (b == 0 && s.nominal_rollout)
+      for (int t = 0; t < T; ++t)
+        for (int j = 0; j < nu; ++j) vv(t, j, 0) = u[t * nu + j];
+    p.dynamics->project_controls(vv);
+    for (int i = 0; i < nx; ++i)
+      for (int l = 0; l < L; ++l) xs[i * L + l] = x[i];
+    for (int t = 0; t < T; ++t) {
+      BatchView<const float> xv{xs.data() + t * nx * L, 1, nx, L, L};
+      BatchView<const float> uv{v.data() + t * nu * L, 1, nu, L, L};
+      BatchView<float> xn{xs.data() + (t + 1) * nx * L, 1, nx, L, L};
+      p.dynamics->step(xv, uv, static_cast<float>(s.dt), xn);
+    }
+    for (int t = 0; t <= T; ++t)
+      for (int i = 0; i < nx; ++i)
+        ASSERT_EQ(rec[(r * (T + 1) + t) * nx + i], xs[(t * nx + i) * L + lane])
+            << "rollout " << r << " (k " << k << ") step " << t << " state " << i;
+    if (r > 0 && rec[(r * (T + 1) + T) * nx] != rec[((r - 1) * (T + 1) + T) * nx]) ++differing;
+  }
+  EXPECT_GE(differing, N - 2) << "the recorded rollouts should be different samples";
+}
+
+std::vector<float> recorded_di(int threads, int N) {
+  auto p = di_pipeline(2);
+  auto sg = std::make_shared<SavitzkyGolaySmoother>();
+  sg->configure(9, 2, "history", 30);
+  p.smoother = sg;
+  ControllerSettings s = small_settings(100, 30);
+  s.threads = threads;
+  s.seed = 11;
+  s.iterations = 2;
+  s.visualize_rollouts = N;
+  auto opt = make_opt(s, p);
+  std::vector<float> x = {0.f, 0.f, 0.f, 0.f}, out;
+  for (int step = 0; step < 4; ++step) {
+    const float* u0 = opt->iterate(x.data());
+    out.insert(out.end(), u0, u0 + 2);
+    int count = 0;
+    const float* rec = opt->rollout_states(&count);
+    EXPECT_EQ(count, N);
+    if (rec) out.insert(out.end(), rec, rec + static_cast<std::size_t>(count) * 31 * 4);
+    opt->shift();
+    x[2] += u0[0] * 0.05f; x[3] += u0[1] * 0.05f;
+  }
+  return out;
+}
+
+TEST(RecordedRollouts, BitIdenticalWhateverTheThreadCountAndTheyDoNotChangeTheResult) {
+  const auto a = recorded_di(1, 100);  // N == K: every rollout
+  const auto b = recorded_di(2, 100);
+  const auto c = recorded_di(3, 100);
+  ASSERT_EQ(a.size(), static_cast<std::size_t>(4 * (2 + 100 * 31 * 4)));
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a, c);
+  // The commands are the same with and without recording.
+  const auto off = recorded_di(2, 0);
+  ASSERT_EQ(off.size(), 8u);
+  for (int step = 0; step < 4; ++step)
+    for (int j = 0; j < 2; ++j)
+      EXPECT_EQ(off[step * 2 + j], a[step * (2 + 100 * 31 * 4) + j]);
+}
+
+TEST(RecordedRollouts, MoreThanKIsRejectedWithOneLine) {
+  ControllerSettings s = small_settings(50, 10);
+  s.visualize_rollouts = 51;
+  const std::string err = create_error(s, di_pipeline(2));
+  EXPECT_NE(err.find("controller.visualize_rollouts"), std::string::npos) << err;
+  std::string why;
+  EXPECT_FALSE(s.IsValid(&why));
+  EXPECT_NE(why.find("visualize_rollouts"), std::string::npos) << why;
+  s.visualize_rollouts = -1;
+  EXPECT_NE(create_error(s, di_pipeline(2)).find("visualize_rollouts"), std::string::npos);
+}

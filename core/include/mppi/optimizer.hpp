@@ -102,6 +102,18 @@ class Optimizer {
   virtual const std::vector<double>& costs() = 0;
   virtual const OptimizerDiagnostics& diagnostics() const = 0;
   virtual const StageTimes& last_times() const = 0;
+
+  /// Recorded subsample of the sampled rollouts (controller.visualize_rollouts
+  /// = N > 0): N x (T+1) x nx states, contiguous per rollout (then per step),
+  /// rollout r being sampled rollout floor(r K / N) (fixed at create()) of the
+  /// last update of the last iterate(). Sets *count = N; null and 0 when off.
+  /// CPU: copied from the rollout blocks while they run. CUDA: gathered on the
+  /// device inside the graph, copied to pinned host memory by this call only.
+  /// Valid until the next iterate(). Not hot path.
+  virtual const float* rollout_states(int* count) {
+    if (count) *count = 0;
+    return nullptr;
+  }
 };
 
 }  // namespace mppi

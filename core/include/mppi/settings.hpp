@@ -37,6 +37,9 @@ struct ControllerSettings {
   /// u'Sigma^-1 du etc.), so with a large nominal input (hover thrust) it can decide the weights
   /// alone; 0 drops them (weights from the state costs only).
   double control_cost_scale = 1.0;
+  /// Record the states of this many sampled rollouts (evenly spaced over K,
+  /// fixed at create()) for visualisation; 0 = off. See Optimizer::rollout_states().
+  int visualize_rollouts = 0;
 
   /// Declares every field with its default, range, unit and description
   /// (the same machinery plugins use; `mppi_plugins describe controller`).

@@ -12,6 +12,8 @@
 //     totals                           S_k = terminal + sum_t (cost + control terms), backwards
 //     weights                          exp(-(S_k - S_min)/lambda), block partial sums
 //     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k
+//   gather_rollouts                  visualize_rollouts > 0: the recorded lanes of x
+//                                    (copied to pinned memory only by rollout_states())
 //   smoother->enqueue_smooth, dynamics->enqueue_clamp on u (1 lane)
 //   finish                           restore u if every rollout was rejected, pack the output
 //   copy output block (device -> pinned host)     the only host round trip
@@ -312,6 +314,19 @@ __global__ void finish_kernel(int T, int nu, const float* __restrict__ keep, flo
   }
 }
 
+// Recorded rollouts (visualize_rollouts): out[(r (T+1) + t) nx + i] = x(t, i, idx[r]).
+__global__ void gather_rollouts_kernel(int n, int steps, int nx, int S, const int* __restrict__ idx,
+                                       const float* __restrict__ x, float* __restrict__ out) {
+  const long long per = static_cast<long long>(steps) * nx;
+  const long long total = per * n;
+  for (long long e = blockIdx.x * static_cast<long long>(blockDim.x) + threadIdx.x; e < total;
+       e += static_cast<long long>(gridDim.x) * blockDim.x) {
+    const int r = static_cast<int>(e / per);
+    const long long ti = e - r * per;  // t * nx + i
+    out[e] = x[ti * S + idx[r]];
+  }
+}
+
 // shift(): push the executed u_0 into the history, shift u, re-initialise the tail.
 __global__ void shift_kernel(int T, int nu, int H, int tail, const float* __restrict__ nominal,
                              const float* __restrict__ executed, float* __restrict__ u,
@@ -412,6 +427,17 @@ class CudaOptimizer final : public Optimizer {
     char* dout = nullptr;
     char* hout = nullptr;
     if (!alloc(&dout, out_bytes_, "output block", error) || !pin(&hout, out_bytes_, "output block", error)) return false;
+    vis_n_ = static_cast<int>(ps_.vis_index.size());
+    if (vis_n_ > 0) {
+      const std::size_t nvis = static_cast<std::size_t>(vis_n_) * (T + 1) * nx;
+      if (!alloc(&d_vis_idx_, vis_n_, "recorded rollout indices", error) ||
+          !alloc(&d_vis_, nvis, "recorded rollouts (visualize_rollouts x (T+1) x nx)", error) ||
+          !pin(&h_vis_, nvis, "recorded rollouts", error) ||
+          !check(cudaMemcpy(d_vis_idx_, ps_.vis_index.data(), sizeof(int) * vis_n_, cudaMemcpyHostToDevice),
+                 "uploading the recorded rollout indices", error))
+        return false;
+      std::memset(h_vis_, 0, sizeof(float) * nvis);
+    }
     d_out_ = dout;
     h_out_ = hout;
     d_diag_ = reinterpret_cast<DeviceDiag*>(dout);
@@ -664,6 +690,22 @@ class CudaOptimizer final : public Optimizer {
   const OptimizerDiagnostics& diagnostics() const override { return diag_; }
   const StageTimes& last_times() const override { return times_; }
 
+  // Requested diagnostics: one asynchronous copy of the gathered states into
+  // pinned memory, then a wait on the stream (only when asked).
+  const float* rollout_states(int* count) override {
+    if (count) *count = 0;
+    if (vis_n_ == 0) return nullptr;
+    const std::size_t bytes = sizeof(float) * static_cast<std::size_t>(vis_n_) * (ps_.T + 1) * ps_.nx;
+    cudaError_t e = cudaMemcpyAsync(h_vis_, d_vis_, bytes, cudaMemcpyDeviceToHost, stream_);
+    if (e == cudaSuccess) e = cudaStreamSynchronize(stream_);
+    if (e != cudaSuccess) {
+      cudaGetLastError();
+      return nullptr;
+    }
+    if (count) *count = vis_n_;
+    return h_vis_;
+  }
+
  private:
   template <class T>
   bool alloc(T** p, std::size_t n, const char* what, std::string* error) {
@@ -760,6 +802,13 @@ class CudaOptimizer final : public Optimizer {
       if (!stage_ok(validate, "update", error)) return false;
       record(4 + 4 * it);
     }
+    if (vis_n_ > 0) {
+      // States of the last update's rollouts: d_x_ is not written after the loop.
+      const long long n = static_cast<long long>(vis_n_) * (T + 1) * ps_.nx;
+      const int grid = static_cast<int>(std::min<long long>((n + kThreads - 1) / kThreads, 1024));
+      gather_rollouts_kernel<<<grid, kThreads, 0, s>>>(vis_n_, T + 1, ps_.nx, S_, d_vis_idx_, d_x_, d_vis_);
+      if (!stage_ok(validate, "gather of the recorded rollouts", error)) return false;
+    }
     if (p_.smoother) {
       p_.smoother->cuda()->enqueue_smooth(d_u_, T, nu, d_hist_, d_hist_len_, ps_.history_length, vs);
       if (!stage_ok(validate, "smooth (" + p_.smoother->instance_name() + ")", error)) return false;
@@ -850,6 +899,10 @@ class CudaOptimizer final : public Optimizer {
   void* h_out_ = nullptr;
   DeviceDiag* d_diag_ = nullptr;
   const DeviceDiag* h_diag_ = nullptr;
+  int vis_n_ = 0;                 // recorded rollouts (visualize_rollouts)
+  int* d_vis_idx_ = nullptr;      // their indices
+  float* d_vis_ = nullptr;        // gathered states, N x (T+1) x nx
+  float* h_vis_ = nullptr;        // pinned copy (on request)
   float* h_u_ = nullptr;
   float* d_out_u_ = nullptr;
   std::int8_t* d_map_ = nullptr;
