@@ -321,6 +321,7 @@ RunResult Executive::Impl::loop() {
   const double rss_start = rss_mib(statm_fd);
   double rss_max = rss_start, rss_after_warmup = 0.0;
   double last_state_time = -1e9;
+  bool have_u_last = false;  // u_last holds a command sent by the optimizer (for Dynamics::observe)
   auto wall_start = clock::now();
   auto next_tick = wall_start;
   try {
@@ -364,7 +365,9 @@ RunResult Executive::Impl::loop() {
       } else if (!want_failsafe && failsafe) {
         log->info(fmt::format("t={:.2f}s: state back: failsafe released", elapsed));
         opt.reset();
+        dyn.reset_observer();
       }
+      if (want_failsafe) have_u_last = false;
       failsafe = want_failsafe;
 
       StageTimes st;
@@ -408,6 +411,8 @@ RunResult Executive::Impl::loop() {
           p->map->update(in, *p->map_grid);
           if (p->map_grid->version() != v0) opt.map_changed();
         }
+        // ---- model observer (e.g. the quadrotor's external-force estimate)
+        dyn.observe(x.data(), last_state_time, have_u_last ? u_last.data() : nullptr);
         // ---- optimize
         const auto t0 = clock::now();
         const float* u0 = opt.iterate(x.data());
@@ -416,6 +421,7 @@ RunResult Executive::Impl::loop() {
         diag = &opt.diagnostics();
         if (diag->all_rejected) ++all_rejected_iters;
         std::copy(u0, u0 + nu, u_last.begin());
+        have_u_last = true;
         CommandOut cmd;
         cmd.time = last_state_time;
         cmd.computation_time = iter_ms * 1e-3;

@@ -343,3 +343,98 @@ TEST(QuadDynamics, RejectsInconsistentParameters) {
   EXPECT_FALSE(f.decl.find("mass")->IsValid(mppi::ParamValue(0.0), &why));
   EXPECT_FALSE(f.decl.find("inertia")->IsValid(mppi::ParamValue(std::vector<double>{1, 2}), &why));
 }
+
+// ---- external-force observer ----------------------------------------------------
+
+namespace {
+// A plant: the model itself plus a constant external acceleration a (world
+// frame), stepped at 500 Hz; the observer sees its state at 50 Hz.
+struct ObserverRig {
+  Fixture f;
+  q::Params<double> P;
+  ObserverRig(bool on, double tau = 0.5) {
+    f.decl.find("disturbance_observer")->assign(mppi::ParamValue(on));
+    f.decl.find("disturbance_time_constant")->assign(mppi::ParamValue(tau));
+    std::string err;
+    EXPECT_TRUE(f.dyn.init(mppi::InitContext{}, &err)) << err;
+    P = f.dyn.params();
+  }
+  // Flies `seconds` under the hover command with a constant disturbance.
+  void fly(double seconds, const double* a, double* x, double* t) {
+    double u[4];
+    float uf[4];
+    f.dyn.nominal_control(uf);
+    for (int j = 0; j < 4; ++j) u[j] = uf[j];
+    const int cycles = static_cast<int>(seconds * 50.0 + 0.5);
+    for (int c = 0; c < cycles; ++c) {
+      float xf[12];
+      for (int i = 0; i < 12; ++i) xf[i] = static_cast<float>(x[i]);
+      f.dyn.observe(xf, *t, uf);
+      for (int s = 0; s < 10; ++s) {
+        double dx[12];
+        q::state_derivative(P, x, u, dx);
+        for (int i = 0; i < 12; ++i) x[i] += 0.002 * dx[i];
+        for (int k = 0; k < 3; ++k) {
+          x[q::kX + k] += 0.5 * a[k] * 0.002 * 0.002;  // exact for the added constant
+          x[q::kVx + k] += a[k] * 0.002;
+        }
+      }
+      *t += 0.02;
+    }
+  }
+};
+}  // namespace
+
+TEST(QuadDynamics, ObserverConvergesToAConstantExternalAcceleration) {
+  ObserverRig r(true, 0.5);
+  double x[12] = {0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0}, t = 0.0;
+  const double a[3] = {1.4, -0.6, -0.9};  // e.g. a 1 N wind on 0.716 kg and a heavier vehicle
+  r.fly(5.0, a, x, &t);  // 10 time constants
+  const float* e = r.f.dyn.disturbance();
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(e[k], a[k], 0.02 * std::fabs(a[k]) + 1e-3) << "axis " << k;
+}
+
+TEST(QuadDynamics, ObserverEstimateEntersTheStepAndResets) {
+  ObserverRig r(true);
+  const double a[3] = {0.5, 0.25, -1.0};
+  r.f.dyn.set_disturbance(a);
+  for (const char* integ : {"euler", "rk4"}) {
+    r.f.decl.find("integrator")->assign(mppi::ParamValue(std::string(integ)));
+    std::string err;
+    ASSERT_TRUE(r.f.dyn.init(mppi::InitContext{}, &err)) << err;
+    r.f.dyn.set_disturbance(a);
+    float x[12] = {0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0}, u[4];
+    r.f.dyn.nominal_control(u);
+    r.f.integrate(x, u, 50);  // 1 s at hover: only the external acceleration moves it
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(x[q::kVx + k], a[k] * 1.0, 1e-4) << integ << " axis " << k;
+      const double p_exact = 0.5 * a[k];  // Euler lags by a[k] dt / 2 per second
+      EXPECT_NEAR(x[q::kX + k] - (k == 2 ? 2.0 : 0.0), p_exact, std::string(integ) == "rk4" ? 1e-4 : 0.011)
+          << integ << " axis " << k;
+    }
+  }
+  r.f.dyn.reset_observer();
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(r.f.dyn.disturbance()[k], 0.f);
+}
+
+TEST(QuadDynamics, ObserverOffKeepsThePaperModel) {
+  ObserverRig r(false);
+  double x[12] = {0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0}, t = 0.0;
+  const double a[3] = {1.0, 1.0, 1.0};
+  r.fly(2.0, a, x, &t);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(r.f.dyn.disturbance()[k], 0.f);
+}
+
+TEST(QuadDynamics, ObserverIgnoresGapsAndNonFiniteStates) {
+  ObserverRig r(true, 0.5);
+  float x[12] = {0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0}, u[4];
+  r.f.dyn.nominal_control(u);
+  r.f.dyn.observe(x, 0.0, u);
+  x[q::kVx] = 5.f;  // a jump after a 1 s gap (a state dropout) is not a disturbance
+  r.f.dyn.observe(x, 1.0, u);
+  EXPECT_EQ(r.f.dyn.disturbance()[0], 0.f);
+  x[q::kVx] = std::nanf("");
+  r.f.dyn.observe(x, 1.02, u);
+  EXPECT_EQ(r.f.dyn.disturbance()[0], 0.f);
+  EXPECT_TRUE(std::isfinite(r.f.dyn.disturbance()[1]));
+}

@@ -43,6 +43,20 @@ class Dynamics : public Plugin {
   /// Wrap or normalise a state in place (e.g. angles); identity by default.
   virtual void normalize_state(float* x) const { (void)x; }
 
+  /// Once per control cycle, before the optimizer runs: the state just
+  /// received (normalised), its time [s], and the command sent in the previous
+  /// cycle (null before the first and after a failsafe). A model may estimate
+  /// an unmodelled disturbance from the stream (the quadrotor's optional
+  /// external-force observer) and include it in step() and in its CUDA half
+  /// until the next call. Control thread, not concurrent with step(); must
+  /// not allocate, lock or log. Default: nothing.
+  virtual void observe(const float* x, double time, const float* u_prev) {
+    (void)x; (void)time; (void)u_prev;
+  }
+  /// Forget whatever observe() has estimated (the executive calls it when
+  /// the state stream returns after a failsafe). Default: nothing.
+  virtual void reset_observer() {}
+
   // ---- conversions for transports (not hot path) ----
   /// Odometry (ENU world pose, FLU body twist) -> state. False + reason if
   /// the model cannot use it.

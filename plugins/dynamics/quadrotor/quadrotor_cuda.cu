@@ -19,6 +19,8 @@ struct QuadConsts {
   float inv_m, g, inv_jx, inv_jy, inv_jz, jyz, jzx, jxy;
   // projection
   float inv_kf, inv_kfl, inv_kfm, kf, kfl, kfm, s_lo, s_hi;
+  // external acceleration of the observer (device, 3 floats, refreshed per replay)
+  const float* ext;
 };
 
 // The chain of T dependent steps is the floor of this kernel: keep it short.
@@ -49,6 +51,7 @@ __global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadCon
   const int T = b.horizon;
   const float dt = b.dt;
   const float* x0 = b.iter->x0;
+  const float ex = c.ext[0], ey = c.ext[1], ez = c.ext[2];
   float px = x0[0], py = x0[1], pz = x0[2], phi = x0[3], th = x0[4], ps = x0[5];
   float vx = x0[6], vy = x0[7], vz = x0[8], p = x0[9], q = x0[10], r = x0[11];
   {
@@ -75,9 +78,9 @@ __global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadCon
       const float dphi = ct * p + st * r;
       const float dth = q - sf * dpsi;
       const float am = uF * c.inv_m;
-      const float ax = am * (cs * st + ct * sf * ss);
-      const float ay = am * (ss * st - cs * ct * sf);
-      const float az = am * (cf * ct) - c.g;
+      const float ax = am * (cs * st + ct * sf * ss) + ex;
+      const float ay = am * (ss * st - cs * ct * sf) + ey;
+      const float az = (am * (cf * ct) - c.g) + ez;
       const float dp = (utx + c.jyz * q * r) * c.inv_jx;
       const float dq = (uty + c.jzx * r * p) * c.inv_jy;
       const float dr = (utz + c.jxy * p * q) * c.inv_jz;
@@ -105,6 +108,10 @@ __global__ void quad_rk4_rollout(DeviceBatch b, QuadConsts c, const float* __res
   for (int t = 0; t < b.horizon; ++t) {
     for (int j = 0; j < quad::kControlDim; ++j) us[j] = v[(static_cast<long long>(t) * 4 + j) * s + k];
     quad::rk4_step(c.P, xs, us, b.dt, xn);
+    for (int a = 0; a < 3; ++a) {  // as the CPU path: exact for a constant acceleration
+      xn[quad::kX + a] += 0.5f * c.ext[a] * b.dt * b.dt;
+      xn[quad::kVx + a] += c.ext[a] * b.dt;
+    }
     for (int i = 0; i < quad::kStateDim; ++i) {
       xs[i] = xn[i];
       x[(static_cast<long long>(t + 1) * 12 + i) * s + k] = xn[i];
@@ -137,6 +144,10 @@ __global__ void quad_clamp(DeviceBatch b, QuadConsts c, float* __restrict__ v) {
 class QuadrotorCuda final : public DynamicsCuda {
  public:
   explicit QuadrotorCuda(const QuadrotorDynamics* d) : d_(d) {}
+  ~QuadrotorCuda() override {
+    if (d_ext_) cudaFree(d_ext_);
+    if (h_ext_) cudaFreeHost(h_ext_);
+  }
 
   QuadConsts consts() const {
     const quad::Params<float>& P = d_->params_f_;
@@ -158,6 +169,7 @@ class QuadrotorCuda final : public DynamicsCuda {
     c.kfm = P.kF * P.kM;
     c.s_lo = P.min_rotor_speed * P.min_rotor_speed;
     c.s_hi = P.max_rotor_speed * P.max_rotor_speed;
+    c.ext = d_ext_;
     return c;
   }
   bool prepare(const DeviceBatch& b, std::string* error) override {
@@ -165,7 +177,27 @@ class QuadrotorCuda final : public DynamicsCuda {
       *error = "the quadrotor kernels need nx = 12 and nu = 4";
       return false;
     }
+    if (!d_ext_) {
+      if (cudaMalloc(&d_ext_, 3 * sizeof(float)) != cudaSuccess ||
+          cudaMallocHost(&h_ext_, 3 * sizeof(float)) != cudaSuccess) {
+        *error = "quadrotor: cannot allocate the observer's 12-byte device/pinned buffers";
+        return false;
+      }
+      for (int i = 0; i < 3; ++i) h_ext_[i] = d_->ext_[i];
+      if (cudaMemcpy(d_ext_, h_ext_, 3 * sizeof(float), cudaMemcpyHostToDevice) != cudaSuccess) {
+        *error = "quadrotor: cannot initialise the observer's device buffer";
+        return false;
+      }
+    }
     return true;
+  }
+  // The observer's estimate changes between iterations: written to pinned
+  // memory before each replay, copied to the device inside the graph.
+  void before_replay(CudaStream) override {
+    for (int i = 0; i < 3; ++i) h_ext_[i] = d_->ext_[i];
+  }
+  void enqueue_refresh(CudaStream stream) override {
+    cudaMemcpyAsync(d_ext_, h_ext_, 3 * sizeof(float), cudaMemcpyHostToDevice, static_cast<cudaStream_t>(stream));
   }
   void enqueue_clamp(const DeviceBatch& b, float* v, CudaStream stream) override {
     const int threads = 128;
@@ -182,6 +214,8 @@ class QuadrotorCuda final : public DynamicsCuda {
 
  private:
   const QuadrotorDynamics* d_;
+  float* d_ext_ = nullptr;  // device
+  float* h_ext_ = nullptr;  // pinned host
 };
 
 DynamicsCuda* QuadrotorDynamics::cuda() {

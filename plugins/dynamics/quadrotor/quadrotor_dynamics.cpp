@@ -66,6 +66,15 @@ void QuadrotorDynamics::on_declare_parameters(ParameterDeclarer& p) {
   p.add("gravity", &gravity_, 9.81).positive().unit("m/s^2").describe("gravitational acceleration");
   p.add("integrator", &integrator_, std::string("euler")).choices({"euler", "rk4"})
       .describe("explicit Euler (the paper, vectorised) or classical RK4 (scalar per lane)");
+  p.add("disturbance_observer", &observer_on_, false)
+      .describe("estimate an unmodelled external acceleration (wind, mass error) from the state stream and "
+                "add it, constant over the horizon, to every rollout (offset-free MPC); off: the paper's model");
+  p.add("disturbance_time_constant", &observer_tau_, 1.0).range(0.02, 60.0).unit("s")
+      .describe("low-pass time constant of the observer (longer: less estimator noise, slower to follow gusts)");
+  p.add("disturbance_max", &observer_max_, 5.0).range(0.0, 50.0).unit("m/s^2")
+      .describe("bound on each axis of the estimated acceleration");
+  p.add("disturbance_max_gap", &observer_max_gap_, 0.2).range(0.001, 10.0).unit("s")
+      .describe("a longer gap between two observed states restarts the observer's residual (estimate kept)");
 }
 
 bool QuadrotorDynamics::on_validate(std::string* error) const {
@@ -132,7 +141,57 @@ void QuadrotorDynamics::step(const BatchView<const float>& x, const BatchView<co
     for (int i = 0; i < quad::kStateDim; ++i) xs[i] = x(0, i, k);
     for (int j = 0; j < quad::kControlDim; ++j) us[j] = u(0, j, k);
     quad::rk4_step(params_f_, xs, us, dt, xn);
+    // A constant acceleration enters only the translational states (the
+    // model has no drag), so adding its exact contribution is RK4-exact.
+    for (int a = 0; a < 3; ++a) {
+      xn[quad::kX + a] += 0.5f * ext_[a] * dt * dt;
+      xn[quad::kVx + a] += ext_[a] * dt;
+    }
     for (int i = 0; i < quad::kStateDim; ++i) x_next(0, i, k) = xn[i];
+  }
+}
+
+// ---- disturbance observer (control thread, once per cycle) --------------------
+
+void QuadrotorDynamics::observe(const float* x, double time, const float* u_prev) {
+  if (!observer_on_) return;
+  const double gap = time - obs_time_;
+  if (obs_have_ && u_prev != nullptr && gap > 0.0 && gap <= observer_max_gap_) {
+    // Velocity predicted from the previous state under the previous command and
+    // the current estimate; the residual is what the model misses.
+    const quad::Params<double>& P = params_d_;
+    double xd[quad::kStateDim], ud[quad::kControlDim], dx[quad::kStateDim];
+    for (int i = 0; i < quad::kStateDim; ++i) xd[i] = obs_x_[i];
+    for (int j = 0; j < quad::kControlDim; ++j) ud[j] = u_prev[j];
+    quad::clamp_wrench(P, ud);
+    quad::state_derivative(P, xd, ud, dx);
+    const double alpha = gap / (observer_tau_ + gap);
+    for (int a = 0; a < 3; ++a) {
+      const double v_pred = xd[quad::kVx + a] + gap * (dx[quad::kVx + a] + ext_d_[a]);
+      const double resid = (static_cast<double>(x[quad::kVx + a]) - v_pred) / gap;
+      if (std::isfinite(resid)) {
+        ext_d_[a] = std::clamp(ext_d_[a] + alpha * resid, -observer_max_, observer_max_);
+        ext_[a] = static_cast<float>(ext_d_[a]);
+      }
+    }
+  }
+  for (int i = 0; i < quad::kStateDim; ++i) obs_x_[i] = x[i];
+  obs_time_ = time;
+  obs_have_ = true;
+}
+
+void QuadrotorDynamics::reset_observer() {
+  obs_have_ = false;
+  for (int a = 0; a < 3; ++a) {
+    ext_d_[a] = 0.0;
+    ext_[a] = 0.f;
+  }
+}
+
+void QuadrotorDynamics::set_disturbance(const double* a) {
+  for (int i = 0; i < 3; ++i) {
+    ext_d_[i] = a[i];
+    ext_[i] = static_cast<float>(a[i]);
   }
 }
 
@@ -150,6 +209,7 @@ void QuadrotorDynamics::step(const BatchView<const float>& x, const BatchView<co
 namespace {
 struct EulerConsts {
   float dt, inv_m, g, inv_jx, inv_jy, inv_jz, jyz, jzx, jxy;
+  float ex, ey, ez;  // external acceleration (observer), world frame; 0 when off
 };
 
 // One explicit Euler step of n lanes. Every array is its own parameter so that
@@ -179,9 +239,9 @@ MPPI_QUAD_CLONES void euler_lanes(
     const float dphi = ct * p + st * r;
     const float dth = q - sf * dpsi;
     const float am = uF[k] * c.inv_m;
-    const float ax = am * (cs * st + ct * sf * ss);
-    const float ay = am * (ss * st - cs * ct * sf);
-    const float az = am * (cf * ct) - c.g;
+    const float ax = am * (cs * st + ct * sf * ss) + c.ex;
+    const float ay = am * (ss * st - cs * ct * sf) + c.ey;
+    const float az = (am * (cf * ct) - c.g) + c.ez;
     const float dp = (utx[k] + c.jyz * q * r) * c.inv_jx;
     const float dq = (uty[k] + c.jzx * r * p) * c.inv_jy;
     const float dr = (utz[k] + c.jxy * p * q) * c.inv_jz;
@@ -214,6 +274,9 @@ void QuadrotorDynamics::step_euler(const BatchView<const float>& x, const BatchV
   c.jyz = P.Jyy - P.Jzz;
   c.jzx = P.Jzz - P.Jxx;
   c.jxy = P.Jxx - P.Jyy;
+  c.ex = ext_[0];
+  c.ey = ext_[1];
+  c.ez = ext_[2];
   for (int l0 = 0; l0 < x.lanes; l0 += kChunk) {
     const int n = std::min(kChunk, x.lanes - l0);
     auto X = [&](int i) { return x.at(0, i) + l0; };

@@ -31,6 +31,14 @@ class QuadrotorDynamics : public Dynamics {
   void control_bounds(float* lo, float* hi) const override;
   void nominal_control(float* u) const override;
   void normalize_state(float* x) const override;
+  void observe(const float* x, double time, const float* u_prev) override;
+  void reset_observer() override;
+
+  /// The observer's current external-acceleration estimate (world frame, m/s^2).
+  const float* disturbance() const { return ext_; }
+  /// Set the external acceleration directly (tests, tools; the observer, when
+  /// on, goes on from this value).
+  void set_disturbance(const double* a);
 
   bool state_from_odometry(const OdometryData& odom, float* x, std::string* error) const override;
   bool odometry_from_state(const float* x, OdometryData* odom, std::string* error) const override;
@@ -67,6 +75,14 @@ class QuadrotorDynamics : public Dynamics {
   double arm_length_ = 0.17, kF_ = 8.54858e-6, kM_ = 0.016;
   double max_rotor_speed_ = 838.0, min_rotor_speed_ = 0.0, gravity_ = 9.81;
   std::string integrator_ = "euler";
+  bool observer_on_ = false;
+  double observer_tau_ = 1.0, observer_max_ = 5.0, observer_max_gap_ = 0.2;
+  // observer state (control thread); ext_ is read by step() and the CUDA half
+  float ext_[3] = {0.f, 0.f, 0.f};
+  double ext_d_[3] = {0.0, 0.0, 0.0};
+  float obs_x_[quad::kStateDim] = {};
+  double obs_time_ = 0.0;
+  bool obs_have_ = false;
   // derived
   quad::Params<double> params_d_;
   quad::Params<float> params_f_;
