@@ -1,9 +1,14 @@
 // The controller (mppi_run with the dds transport, lock-step) and mppi_sim in
-// two processes fly towards G1 over loopback DDS (reduced K and T, 10 s). Lock-step
-// makes the run independent of the machine's speed, so it can be compared with
-// the same pipeline run in one process (mppi_run with the simulator transport,
-// same YAML, same seed): the two trajectories must agree, and so must the
-// outcome (goals reached, collisions). Every step must have had its command.
+// two processes over loopback DDS fly the paper's main scenario (3D forest,
+// partially observable, wind, sensor noise, model error: config/forest_3d_poc.yaml,
+// the config that flies, see docs/results.md) to its first goal G1 with reduced
+// K (512; T stays 100). Lock-step makes the run independent of the machine's
+// speed: no assertion depends on wall-clock time (the `timeout` wrappers are
+// only a safety net against a hung child). Asserted from mppi_sim's
+// summary.json: G1 reached, no collision, a plausible flown distance; from the
+// controller's: no failsafe after the start, nothing dropped. The same pipeline
+// in one process (mppi_run with the simulator transport, same YAML, same seed)
+// must fly the same trajectory for the first seconds.
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -31,40 +36,55 @@ double num(const nlohmann::json& j, const char* key) {
   if (j.contains("metrics") && j["metrics"].contains(key)) return j["metrics"][key].get<double>();
   return -1;
 }
-/// trajectory.csv rows: t, true x y z ...
-std::vector<std::array<double, 4>> read_xyz(const fs::path& p) {
-  std::vector<std::array<double, 4>> rows;
-  std::ifstream f(p);
-  std::string line;
-  std::getline(f, line);  // header
-  while (std::getline(f, line)) {
-    std::stringstream ss(line);
-    std::array<double, 4> r{};
-    char comma;
-    ss >> r[0] >> comma >> r[1] >> comma >> r[2] >> comma >> r[3];
-    if (ss) rows.push_back(r);
+
+/// The numeric columns of a CSV file with a header, by column name.
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  int col(const std::string& name) const {
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return static_cast<int>(i);
+    ADD_FAILURE() << "no column " << name;
+    return -1;
   }
-  return rows;
+};
+Csv read_csv(const fs::path& p) {
+  Csv c;
+  std::ifstream f(p);
+  std::string line, cell;
+  if (!std::getline(f, line)) return c;
+  for (std::stringstream ss(line); std::getline(ss, cell, ',');) c.header.push_back(cell);
+  while (std::getline(f, line)) {
+    std::vector<double> r;
+    for (std::stringstream ss(line); std::getline(ss, cell, ',');) r.push_back(std::atof(cell.c_str()));
+    if (r.size() == c.header.size()) c.rows.push_back(std::move(r));
+  }
+  return c;
 }
+
+// config/forest_3d_poc.yaml's mission: start and the first goal.
+constexpr double kStart[3] = {0.0, 0.0, 1.0};
+constexpr double kG1[3] = {23.0, 38.0, 1.5};
+constexpr double kGoalTolerance = 1.5;
 }  // namespace
 
-TEST(DdsTwoProcess, ControllerAndSimulatorFlyTowardsG1LikeTheInProcessRun) {
+TEST(DdsTwoProcess, ControllerAndSimulatorFlyToG1) {
   const std::string src = MPPI_TEST_SOURCE_DIR, bin = MPPI_TEST_BINARY_DIR;
   const fs::path out = fs::path(bin) / "tests" / "dds_two_process";
   fs::remove_all(out);
   const std::string domain = "81";
+  const std::string config = " " + src + "/config/forest_3d_poc.yaml";
+  // The real mission, G1 only, no landing; mission.timeout bounds the simulated time.
   const std::string common = " --no-plots --quiet --set 'mission.goals=[[23, 38, 1.5]]' --set mission.land=false"
-                             " --set controller.rollouts=256 --set controller.horizon=60";
-  const std::string duration = " --duration 10";
-  // The same pipeline in one process (the simulator plugin driven by the executive).
-  Child ref(bin + "/bin/mppi_run " + src + "/config/dds_sim.yaml --output " + (out / "ref").string() + common +
-            duration);
-  ASSERT_EQ(ref.wait(), 0) << ref.output();
-  // Two processes over DDS.
-  Child sim(bin + "/bin/mppi_sim " + src + "/config/dds_sim.yaml --domain " + domain + " --output " +
-            (out / "sim").string() + " --lockstep-timeout 60" + common + duration);
-  Child ctl(bin + "/bin/mppi_run " + src + "/config/dds_controller.yaml --output " + (out / "ctl").string() +
-            " --set transport.params.domain_id=" + domain + common);
+                             " --set mission.timeout=120 --set controller.rollouts=512 --set controller.horizon=100";
+  // Safety net only (a hung child must not hang ctest): far above the ~10-30 s it takes.
+  const std::string guard = "timeout -k 10 400 ";
+  // Two processes over DDS (127.0.0.1 only: mppi_sim's default, the transport's loopback_only).
+  Child sim(guard + bin + "/bin/mppi_sim" + config + " --domain " + domain + " --output " + (out / "sim").string() +
+            " --lockstep-timeout 60" + common);
+  Child ctl(guard + bin + "/bin/mppi_run" + config + " --output " + (out / "ctl").string() + common +
+            " --set 'transport={plugin: dds, params: {domain_id: " + domain +
+            ", lockstep: true, loopback_only: true, command_type: actuators}}'");
   ASSERT_TRUE(sim.started() && ctl.started());
   const int sim_rc = sim.wait();
   const int ctl_rc = ctl.wait();
@@ -72,42 +92,94 @@ TEST(DdsTwoProcess, ControllerAndSimulatorFlyTowardsG1LikeTheInProcessRun) {
   EXPECT_EQ(ctl_rc, 0) << "mppi_run:\n" << ctl.output();
 
   const auto s = read_json(out / "sim" / "summary.json");
-  const auto r = read_json(out / "ref" / "summary.json");
   const auto c = read_json(out / "ctl" / "summary.json");
   ASSERT_FALSE(s.is_null()) << "mppi_sim wrote no summary.json\n" << sim.output();
-  ASSERT_FALSE(r.is_null()) << "the in-process run wrote no summary.json\n" << ref.output();
   ASSERT_FALSE(c.is_null()) << "mppi_run (dds) wrote no summary.json\n" << ctl.output();
+
+  // The mission: G1 reached, without a collision.
+  EXPECT_EQ(s.value("stop_reason", std::string()), "mission complete") << s.dump(1);
+  EXPECT_GE(num(s, "goals_reached"), 1.0) << s.dump(1);
+  EXPECT_EQ(num(s, "n_collisions"), 0.0) << s.dump(1);
+  // Flown distance (true trajectory) plausible: at least 0.9 of the straight line
+  // start -> G1 (the goal counts as reached 1.5 m out), and not a wandering flight.
+  const double straight = std::hypot(kG1[0] - kStart[0], kG1[1] - kStart[1], kG1[2] - kStart[2]);
+  const double flown = num(s, "distance_m");
+  EXPECT_GT(flown, 0.9 * straight) << s.dump(1);
+  EXPECT_LT(flown, 2.5 * straight) << s.dump(1);
+  // ... and the summary's distance is the one of the trajectory the simulator wrote.
+  const Csv traj = read_csv(out / "sim" / "trajectory.csv");
+  ASSERT_GT(traj.rows.size(), 100u);
+  const int tx = traj.col("true_x"), ty = traj.col("true_y"), tz = traj.col("true_z"), tt = traj.col("t");
+  ASSERT_TRUE(tx >= 0 && ty >= 0 && tz >= 0 && tt >= 0);
+  double path = 0.0;
+  for (std::size_t i = 1; i < traj.rows.size(); ++i) {
+    const auto &a = traj.rows[i - 1], &b = traj.rows[i];
+    path += std::hypot(b[tx] - a[tx], b[ty] - a[ty], b[tz] - a[tz]);
+  }
+  EXPECT_NEAR(path, flown, 0.01 * flown);
+  const auto& first = traj.rows.front();
+  EXPECT_NEAR(std::hypot(first[tx] - kStart[0], first[ty] - kStart[1], first[tz] - kStart[2]), 0.0, 1e-3);
+  const auto& last = traj.rows.back();
+  EXPECT_LT(std::hypot(last[tx] - kG1[0], last[ty] - kG1[1], last[tz] - kG1[2]), kGoalTolerance + 0.1)
+      << "ends at " << last[tx] << ", " << last[ty] << ", " << last[tz];
+
   // Lock-step held: every step had its command, none was refused, no timeout.
-  EXPECT_EQ(num(s, "sim_steps"), 501.0) << s.dump(1);
-  EXPECT_EQ(num(s, "sim_commands_applied"), num(s, "sim_steps")) << s.dump(1);
+  const double steps = num(s, "sim_steps");
+  EXPECT_GT(steps, 500.0) << s.dump(1);
+  EXPECT_EQ(num(s, "sim_commands_applied"), steps) << s.dump(1);
   EXPECT_EQ(num(s, "sim_commands_rejected"), 0.0);
   EXPECT_EQ(num(s, "sim_lockstep_timeouts"), 0.0);
   EXPECT_LT(num(s, "sim_command_inversion_residual_max"), 1e-5);
-  EXPECT_GE(num(c, "dds_odom_accepted"), 500.0) << c.dump(1);
-  EXPECT_EQ(num(c, "dds_dropped_nan") + num(c, "dds_dropped_frame") + num(c, "dds_dropped_out_of_order") +
-                num(c, "dds_dropped_conversion"),
+  // The controller: every state accepted, none dropped, one iteration per step.
+  EXPECT_EQ(num(c, "dds_odom_accepted"), steps) << c.dump(1);
+  EXPECT_EQ(num(c, "iterations"), steps) << c.dump(1);
+  EXPECT_EQ(num(c, "dds_dropped_nan") + num(c, "dds_dropped_frame") + num(c, "dds_dropped_size") +
+                num(c, "dds_dropped_out_of_order") + num(c, "dds_dropped_conversion"),
             0.0)
       << c.dump(1);
-  EXPECT_EQ(num(c, "failsafe_engagements"), 0.0);
-  EXPECT_EQ(num(s, "n_collisions"), num(r, "n_collisions"));
-  // The trajectories agree (the only differences are float round trips through
-  // the messages); MPPI is chaotic, so small differences grow after a while:
-  // compare the first 8 s.
-  const auto a = read_xyz(out / "sim" / "trajectory.csv");
-  const auto b = read_xyz(out / "ref" / "trajectory.csv");
-  ASSERT_GT(a.size(), 450u);
-  ASSERT_GT(b.size(), 450u);
+  // No failsafe after the start: in the controller's per-cycle timing.csv no
+  // cycle is in failsafe once the first state has been used, and the summary
+  // counts at most the start-up engagement (measured: none at all).
+  EXPECT_LE(num(c, "failsafe_engagements"), 1.0) << c.dump(1);
+  EXPECT_EQ(num(c, "timing_rows_dropped"), 0.0);
+  const Csv timing = read_csv(out / "ctl" / "timing.csv");
+  ASSERT_EQ(static_cast<double>(timing.rows.size()), num(c, "iterations"));
+  const int fs_col = timing.col("failsafe");
+  ASSERT_GE(fs_col, 0);
+  bool started = false;
+  int failsafe_after_start = 0;
+  for (const auto& r : timing.rows) {
+    if (r[fs_col] == 0.0) started = true;
+    else if (started) ++failsafe_after_start;
+  }
+  EXPECT_TRUE(started);
+  EXPECT_EQ(failsafe_after_start, 0);
+  std::printf("two-process flight to G1: %s, %.0f steps (%.2f s simulated), %.2f m flown (straight line %.2f m), "
+              "%g collisions, controller wall time %.2f s, failsafe engagements %g\n",
+              s.value("stop_reason", std::string("?")).c_str(), steps, num(s, "time_s"), flown, straight,
+              num(s, "n_collisions"), num(c, "wall_time_s"), num(c, "failsafe_engagements"));
+
+  // The same pipeline in one process (the simulator plugin driven by the
+  // executive) flies the same trajectory: the only differences are the float
+  // round trips through the messages. MPPI is chaotic, so small differences
+  // grow after a while: compare the first 8 s.
+  Child ref(guard + bin + "/bin/mppi_run" + config + " --output " + (out / "ref").string() + common +
+            " --duration 8.5");
+  ASSERT_EQ(ref.wait(), 0) << ref.output();
+  const Csv in_process = read_csv(out / "ref" / "trajectory.csv");
+  ASSERT_EQ(in_process.header, traj.header);
+  ASSERT_GT(in_process.rows.size(), 400u);
   double worst = 0.0;
   std::size_t compared = 0;
-  for (std::size_t i = 0; i < std::min(a.size(), b.size()) && a[i][0] <= 8.0 + 1e-9; ++i, ++compared) {
-    ASSERT_NEAR(a[i][0], b[i][0], 1e-6) << "row " << i;
-    worst = std::max(worst, std::hypot(a[i][1] - b[i][1], a[i][2] - b[i][2], a[i][3] - b[i][3]));
+  for (std::size_t i = 0; i < std::min(traj.rows.size(), in_process.rows.size()); ++i) {
+    const auto &a = traj.rows[i], &b = in_process.rows[i];
+    if (a[tt] > 8.0 + 1e-9) break;
+    ASSERT_NEAR(a[tt], b[tt], 1e-6) << "row " << i;
+    worst = std::max(worst, std::hypot(a[tx] - b[tx], a[ty] - b[ty], a[tz] - b[tz]));
+    ++compared;
   }
   EXPECT_EQ(compared, 401u);
   EXPECT_LT(worst, 0.01) << "DDS and in-process trajectories differ by " << worst << " m within 8 s";
-  // And it flew: towards G1, from the start (0, 0, 1).
-  const auto& end = a[400];
-  const double d0 = std::hypot(23.0, 38.0, 0.5), d1 = std::hypot(23.0 - end[1], 38.0 - end[2], 1.5 - end[3]);
-  EXPECT_LT(d1, d0 - 3.0) << "no progress towards G1: " << end[1] << ", " << end[2] << ", " << end[3];
-  std::printf("two-process vs in-process: worst position difference %.6f m over the first %zu steps\n", worst, compared);
+  std::printf("two-process vs in-process: worst position difference %.6f m over the first %zu steps\n", worst,
+              compared);
 }
