@@ -1,14 +1,12 @@
 // ground_truth, fov_observer and grid_file map sources.
 #include <gtest/gtest.h>
 
-// The counting operator new below pairs malloc with free on purpose.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+// update() must not allocate: this file emits the binary's counting operator new.
+#define MPPI_TEST_ALLOC_COUNTER_DEFINE_OPERATORS
+#include "common/alloc_counter.hpp"
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
-#include <new>
 #include <string>
 
 #include "basic.hpp"
@@ -18,18 +16,6 @@
 #ifdef MPPI_MAPS_WITH_OCTOMAP
 #include "tiny_octree.hpp"
 #endif
-
-// ---- allocation counter (update() must not allocate) ------------------------
-namespace {
-std::atomic<long> g_allocs{0};
-}
-void* operator new(std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using mppi::Cell;
 using mppi::GridGeometry;
@@ -109,12 +95,12 @@ TEST(GroundTruth, CopiesWorldAndFollowsChanges) {
   EXPECT_EQ(map.outside(), Cell::kOccupied);
   map.clear_changes();
   // No world change: nothing happens, and nothing is allocated.
-  const long a0 = g_allocs.load();
+  mppi_test::AllocationScope allocs;
   gt.src.update(at(world, 1, 1, 1), map);
   EXPECT_TRUE(map.changes().empty());
   world.set(4, 4, 4, world.at(4, 4, 4) == Cell::kFree ? Cell::kOccupied : Cell::kFree);
   gt.src.update(at(world, 1, 1, 1), map);
-  EXPECT_EQ(g_allocs.load(), a0);
+  EXPECT_EQ(allocs.stop(), 0);
   ASSERT_EQ(map.changes().size(), 1u);
   EXPECT_EQ(map.changes()[0].first, map.index(4, 4, 4));
   EXPECT_EQ(std::memcmp(map.data(), world.data(), world.cell_count()), 0);
@@ -200,9 +186,9 @@ TEST(FovObserver, FullMaskInTheMiddleAndCentredAnchor) {
   VoxelGrid c;
   ctr.src.initialize(c);
   c.clear_changes();
-  const long a0 = g_allocs.load();
+  mppi_test::AllocationScope allocs;
   ctr.src.update(at(world, 5, 5, 4), c);  // x 4..6, y 4..6, z 3..5
-  EXPECT_EQ(g_allocs.load(), a0) << "update() allocated";
+  EXPECT_EQ(allocs.stop(), 0) << "update() allocated";
   EXPECT_EQ(known_cells(c, world), 27);
   EXPECT_NE(c.at(4, 4, 3), Cell::kUnknown);
   EXPECT_NE(c.at(6, 6, 5), Cell::kUnknown);
@@ -289,7 +275,7 @@ TEST(FovObserver, PaperSettingsOnTheForest) {
   ref.position = {23, 38, 1.5};
   MapUpdateInput in;
   in.reference = &ref;
-  const long a0 = g_allocs.load();
+  mppi_test::AllocationScope allocs;
   std::size_t last_unknown = map.count(Cell::kUnknown);
   for (int k = 0; k <= 40; ++k) {
     const double s = k / 40.0;
@@ -297,7 +283,7 @@ TEST(FovObserver, PaperSettingsOnTheForest) {
     map.clear_changes();
     fov.src.update(in, map);
   }
-  EXPECT_EQ(g_allocs.load(), a0) << "update() allocated";
+  EXPECT_EQ(allocs.stop(), 0) << "update() allocated";
   EXPECT_LT(map.count(Cell::kUnknown), last_unknown);
   const int known = known_cells(map, world);
   EXPECT_GT(known, 20 * 5 * 9);

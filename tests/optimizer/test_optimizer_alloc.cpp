@@ -1,7 +1,6 @@
 // iterate() and shift() must not allocate: a counting global operator new.
-#include <atomic>
-#include <cstdlib>
-#include <new>
+#define MPPI_TEST_ALLOC_COUNTER_DEFINE_OPERATORS  // this file emits the binary's replacement operators
+#include "common/alloc_counter.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,22 +9,6 @@
 #include "quadratic_goal.hpp"
 #include "savitzky_golay.hpp"
 #include "toy_dynamics.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
-void operator delete[](void* p, std::size_t) noexcept { operator delete[](p); }
 
 using namespace mppi;
 using namespace mppi::plugins;
@@ -58,22 +41,19 @@ TEST(OptimizerAllocation, IterateAndShiftDoNotAllocate) {
       opt->shift();
       Reference ref;
       ref.position = {1, 1, 1};
-      g_allocations = 0;
-      g_counting = true;
+      mppi_test::AllocationScope loop;
       for (int i = 0; i < 20; ++i) {
         opt->set_reference(ref);
         const float* u = opt->iterate(x);
         opt->shift();
         x[3] += u[0] * 0.05f;
       }
-      g_counting = false;
-      EXPECT_EQ(g_allocations.load(), 0) << weighting << " " << mode;
+      EXPECT_EQ(loop.stop(), 0) << weighting << " " << mode;
       // sanity: the counter works
-      g_counting = true;
+      mppi_test::AllocationScope probe_scope;
       auto* probe = new int(3);
-      g_counting = false;
+      EXPECT_EQ(probe_scope.stop(), 1);
       delete probe;
-      EXPECT_EQ(g_allocations.load(), 1);
     }
   }
 }

@@ -2,9 +2,6 @@ if(TARGET mppi_simulator_objs)
   mppi_add_test(test_simulator SOURCES test_simulator.cpp LIBRARIES mppi_simulator_objs LABELS simulator unit)
   mppi_add_test(test_simulator_alloc SOURCES test_simulator_alloc.cpp LIBRARIES mppi_simulator_objs
                 LABELS simulator unit)
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")  # malloc-backed replacement operator new/delete
-    target_compile_options(test_simulator_alloc PRIVATE -Wno-mismatched-new-delete)
-  endif()
 endif()
 if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor AND TARGET mppi_map_forest)
   mppi_add_test(test_simulator_plugin SOURCES test_simulator_plugin.cpp LABELS simulator integration)

@@ -1,10 +1,10 @@
 // The simulator's per-cycle calls (advance_to, latest_state, send_command,
 // report, trajectory flushes included) must not allocate once running:
 // a counting global operator new.
-#include <atomic>
-#include <cstdlib>
+#define MPPI_TEST_ALLOC_COUNTER_DEFINE_OPERATORS  // this file emits the binary's replacement operators
+#include "common/alloc_counter.hpp"
+
 #include <filesystem>
-#include <new>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -12,30 +12,12 @@
 #include "sim_test_util.hpp"
 
 namespace {
-std::atomic<long> g_allocs{0};
-std::atomic<bool> g_count{false};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_count.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
-void operator delete[](void* p, std::size_t) noexcept { operator delete[](p); }
-
-namespace {
 
 TEST(SimulatorAllocation, ControlCyclesDoNotAllocate) {
   {  // the counter itself works
-    g_allocs = 0;
-    g_count = true;
+    mppi_test::AllocationScope scope;
     std::vector<double> probe(16);
-    g_count = false;
-    ASSERT_EQ(g_allocs.load(), 1);
+    ASSERT_EQ(scope.stop(), 1);
   }
   const std::string dir = std::string(MPPI_TEST_BINARY_DIR) + "/tests/sim_alloc_out";
   std::filesystem::remove_all(dir);
@@ -50,11 +32,9 @@ TEST(SimulatorAllocation, ControlCyclesDoNotAllocate) {
     g.dyn.nominal_control(u);
     double t = 0;
     for (int i = 0; i < 50; ++i) g.cycle(t += 0.02, u, 0.012);  // warm up (first flushes)
-    g_allocs = 0;
-    g_count = true;
+    mppi_test::AllocationScope cycles;
     for (int i = 0; i < 200; ++i) g.cycle(t += 0.02, u, 0.012);  // 10 flushes inside
-    g_count = false;
-    EXPECT_EQ(g_allocs.load(), 0) << "estimator " << est;
+    EXPECT_EQ(cycles.stop(), 0) << "estimator " << est;
     g.sim.stop();
   }
 }
