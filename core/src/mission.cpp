@@ -157,8 +157,10 @@ void MissionProgress::add(const double* position) {
     if (leg.length > 0.0) {
       double s = 0.0;
       for (int i = 0; i < 3; ++i) s += (position[i] - leg.a[i]) * (leg.b[i] - leg.a[i]);
-      s = std::clamp(s / leg.length, 0.0, leg.length);
-      best_on_leg_ = std::max(best_on_leg_, s);
+      // Progress along the leg, but never more than the distance closed towards
+      // its goal: hovering beside (or past) an unreached goal is not 100 %.
+      s = std::min(s / leg.length, leg.length - dist3(position, leg.b));
+      best_on_leg_ = std::max(best_on_leg_, std::clamp(s, 0.0, leg.length));
     }
     if (dist3(position, leg.b) < tolerance_) {
       ++reached_;

@@ -157,10 +157,14 @@ TEST(MissionProgress, LegsAccumulateAndReach100) {
   const double half[3] = {10, 5, 1};
   p.add(half);
   EXPECT_NEAR(p.percent(), 75.0, 1e-9);
-  const double beyond[3] = {10, 30, 1};  // projection clamped at the leg's end
+  const double beyond[3] = {10, 30, 1};  // past the goal, 20 m away from it: no progress
   p.add(beyond);
-  EXPECT_NEAR(p.percent(), 100.0, 1e-9);
+  EXPECT_NEAR(p.percent(), 75.0, 1e-9);
   EXPECT_FALSE(p.all_reached()) << "passing the goal far away is not reaching it";
+  const double beside[3] = {11.5, 10, 1};  // 1.5 m beside G2 (tolerance 1): 8.5 m of leg 2
+  p.add(beside);
+  EXPECT_NEAR(p.percent(), 50.0 + 100.0 * 8.5 / 20.0, 1e-9);
+  EXPECT_LT(p.percent(), 100.0) << "a stall beside an unreached goal is not a complete mission";
   const double g1[3] = {10, 10.4, 1.3};
   p.add(g1);
   EXPECT_TRUE(p.all_reached());
@@ -169,11 +173,11 @@ TEST(MissionProgress, LegsAccumulateAndReach100) {
 
 TEST(MissionProgress, ProgressOnLaterLegOnlyAfterReachingEarlierGoal) {
   mppi::MissionProgress p(two_goals());
-  // Standing on leg 2's midpoint without having reached G1 projects onto
-  // leg 1 (x = 10 -> 10 m of 20) but does not count leg 2.
+  // Standing on leg 2's midpoint without having reached G1 counts what was
+  // closed towards G1 (5 m of its 10: 5 m away from it) and nothing of leg 2.
   const double half2[3] = {10, 5, 1};
   p.add(half2);
-  EXPECT_NEAR(p.percent(), 50.0, 1e-9);
+  EXPECT_NEAR(p.percent(), 25.0, 1e-9);
   EXPECT_EQ(p.goals_reached(), 0);
 }
 
