@@ -118,6 +118,19 @@ inline bool wait_until(const std::function<bool()>& pred, double seconds = 10.0)
   return pred();
 }
 
+/// Remote endpoints matched now by a writer / a reader (for wait_until before
+/// writing: volatile samples written before the match are lost).
+inline int matched_count(eprosima::fastdds::dds::DataWriter* w) {
+  eprosima::fastdds::dds::PublicationMatchedStatus st;
+  w->get_publication_matched_status(st);
+  return st.current_count;
+}
+inline int matched_count(eprosima::fastdds::dds::DataReader* r) {
+  eprosima::fastdds::dds::SubscriptionMatchedStatus st;
+  r->get_subscription_matched_status(st);
+  return st.current_count;
+}
+
 inline double metric(const mppi::Transport& t, const std::string& key) {
   for (const auto& m : t.metrics()) if (m.key == key) return m.value;
   ADD_FAILURE() << "no metric " << key;

@@ -75,11 +75,7 @@ TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
   mppi::RunResult result;
   std::thread runner([&] { result = exec->run(); });
 
-  ASSERT_TRUE(wait_until([&] {
-    eprosima::fastdds::dds::SubscriptionMatchedStatus ss;
-    cmd_r->get_subscription_matched_status(ss);
-    return ss.current_count > 0;
-  }));
+  ASSERT_TRUE(wait_until([&] { return matched_count(cmd_r) > 0; }));
   const double period = 0.02;
   const int steps = 150, gap_begin = 50, gap_end = 80;  // no odometry for 0.6 s
   int answered = 0;

@@ -88,13 +88,8 @@ TEST(DdsSecurity, OnlyAuthenticatedParticipantsReadAndWrite) {
   ASSERT_TRUE(sw && sr) << err;
 
   // Secure discovery and matching work for the authenticated pair.
-  ASSERT_TRUE(wait_until([&] {
-    eprosima::fastdds::dds::PublicationMatchedStatus ps;
-    sw->get_publication_matched_status(ps);
-    eprosima::fastdds::dds::SubscriptionMatchedStatus ss;
-    sr->get_subscription_matched_status(ss);
-    return ps.current_count > 0 && ss.current_count > 0;
-  }, 15.0)) << "the authenticated participants did not match";
+  ASSERT_TRUE(wait_until([&] { return matched_count(sw) > 0 && matched_count(sr) > 0; }, 15.0))
+      << "the authenticated participants did not match";
   auto good = odom(1.0, 3.0);
   sw->write(&good);
   ASSERT_TRUE(wait_until([&] { return metric(*tr, "dds_odom_accepted") >= 1; }));
@@ -119,9 +114,7 @@ TEST(DdsSecurity, OnlyAuthenticatedParticipantsReadAndWrite) {
   EXPECT_EQ(metric(*tr, "dds_odom_received"), accepted_before) << "unauthenticated odometry reached the controller";
   EXPECT_FLOAT_EQ(tr->latest_state().x[0], 3.0f);
   EXPECT_EQ(stolen.count.load(), 0) << "an unauthenticated participant read the command";
-  eprosima::fastdds::dds::PublicationMatchedStatus ips;
-  iw->get_publication_matched_status(ips);
-  EXPECT_EQ(ips.current_count, 0) << "the intruder's writer matched the secure reader";
+  EXPECT_EQ(matched_count(iw), 0) << "the intruder's writer matched the secure reader";
   EXPECT_GT(cmd.count.load(), 10) << "the legitimate reader kept receiving meanwhile";
   tr->stop();
 }

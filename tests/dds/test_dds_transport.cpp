@@ -62,13 +62,7 @@ struct Fixture {
     cmd_r = peer->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", QosSpec{}, &cmd, &err);
   }
   bool matched() {
-    return wait_until([&] {
-      eprosima::fastdds::dds::PublicationMatchedStatus ps;
-      odom_w->get_publication_matched_status(ps);
-      eprosima::fastdds::dds::SubscriptionMatchedStatus ss;
-      cmd_r->get_subscription_matched_status(ss);
-      return ps.current_count > 0 && ss.current_count > 0;
-    });
+    return wait_until([&] { return matched_count(odom_w) > 0 && matched_count(cmd_r) > 0; });
   }
   void send(msgs::Odometry_ m) { odom_w->write(&m); }
 };
@@ -179,11 +173,7 @@ TEST(DdsTransport, SimTimeFollowsTheClockTopic) {
   auto* clock_w = f.peer->make_writer<rosgraph_msgs::msg::dds_::Clock_PubSubType>("/clock", QosSpec{}, &err);
   ASSERT_TRUE(clock_w) << err;
   ASSERT_TRUE(f.matched());
-  ASSERT_TRUE(wait_until([&] {
-    eprosima::fastdds::dds::PublicationMatchedStatus ps;
-    clock_w->get_publication_matched_status(ps);
-    return ps.current_count > 0;
-  }));
+  ASSERT_TRUE(wait_until([&] { return matched_count(clock_w) > 0; }));
   rosgraph_msgs::msg::dds_::Clock_ ck;
   ck.clock().sec(123);
   ck.clock().nanosec(500000000);
@@ -210,11 +200,7 @@ TEST(DdsTransport, WrenchCommandAndNamespace) {
   auto* r = peer->make_reader_raw("rt/uav1/command/wrench", new geometry_msgs::msg::dds_::WrenchStamped_PubSubType(),
                                   QosSpec{}, &wr, &err);
   ASSERT_TRUE(r) << err;
-  ASSERT_TRUE(wait_until([&] {
-    eprosima::fastdds::dds::SubscriptionMatchedStatus ss;
-    r->get_subscription_matched_status(ss);
-    return ss.current_count > 0;
-  }));
+  ASSERT_TRUE(wait_until([&] { return matched_count(r) > 0; }));
   const float u[4] = {7.f, 0.f, 0.f, 0.25f};
   mppi::CommandOut c;
   c.u = u;
@@ -302,11 +288,7 @@ TEST(DdsTransport, GoalsInsideTheMapAcceptedOutsideRefused) {
   auto peer = make_peer(47);
   std::string err;
   auto* w = peer->make_writer<geometry_msgs::msg::dds_::PoseStamped_PubSubType>("goal_pose", QosSpec{}, &err);
-  ASSERT_TRUE(wait_until([&] {
-    eprosima::fastdds::dds::PublicationMatchedStatus ps;
-    w->get_publication_matched_status(ps);
-    return ps.current_count > 0;
-  }));
+  ASSERT_TRUE(wait_until([&] { return matched_count(w) > 0; }));
   geometry_msgs::msg::dds_::PoseStamped_ ps;
   ps.header().frame_id("world");
   ps.pose().position().x(50.0);  // outside the 10 x 10 x 5 m map
@@ -364,11 +346,7 @@ TEST(DdsTransport, QuadrotorStateCrossesTheWireInZxyAngles) {
   ASSERT_TRUE(tr);
   auto peer = make_peer(49);
   auto* w = peer->make_writer<msgs::Odometry_PubSubType>("odom", QosSpec{}, &err);
-  ASSERT_TRUE(wait_until([&] {
-    eprosima::fastdds::dds::PublicationMatchedStatus ps;
-    w->get_publication_matched_status(ps);
-    return ps.current_count > 0;
-  }));
+  ASSERT_TRUE(wait_until([&] { return matched_count(w) > 0; }));
   auto send_quat = [&](double t, std::array<double, 4> q) {
     mppi::OdometryData od;
     od.stamp = mppi::Stamp::from_seconds(t);
@@ -428,11 +406,7 @@ TEST(DdsTransport, MapCloudMarksOccupiedCellsAndBadCloudsAreDropped) {
   auto peer = make_peer(50);
   std::string err;
   auto* w = peer->make_writer<sensor_msgs::msg::dds_::PointCloud2_PubSubType>("map", QosSpec{}, &err);
-  ASSERT_TRUE(wait_until([&] {
-    eprosima::fastdds::dds::PublicationMatchedStatus ps;
-    w->get_publication_matched_status(ps);
-    return ps.current_count > 0;
-  }));
+  ASSERT_TRUE(wait_until([&] { return matched_count(w) > 0; }));
   sensor_msgs::msg::dds_::PointCloud2_ pc;
   pc.header().frame_id("world");
   pc.height(1);
