@@ -26,6 +26,8 @@
 #include "mppi/pipeline.hpp"
 #include "mppi/voxel_grid.hpp"
 #include "fault_injection.hpp"
+#include "loop_records.hpp"
+#include "map_watch.hpp"
 
 namespace fs = std::filesystem;
 
@@ -54,43 +56,6 @@ std::atomic<Executive*> g_active{nullptr};
 extern "C" void mppi_on_signal(int) {
   if (Executive* e = g_active.load()) e->request_stop();
 }
-
-struct TimingRow {
-  std::uint64_t iteration;
-  double time;
-  double sample, rollout, cost, update, smooth, total, cycle;
-  double ess, min_cost, mean_cost;
-  int rejected;
-  int failsafe;
-  int goal;
-};
-
-/// Single-producer single-consumer ring of fixed capacity; the producer never
-/// blocks (a full ring counts a drop; the writer keeps up at 50 Hz easily).
-class TimingRing {
- public:
-  explicit TimingRing(std::size_t cap) : buf_(cap) {}
-  bool push(const TimingRow& r) {
-    const auto h = head_.load(std::memory_order_relaxed);
-    const auto t = tail_.load(std::memory_order_acquire);
-    if (h - t >= buf_.size()) { dropped_.fetch_add(1, std::memory_order_relaxed); return false; }
-    buf_[h % buf_.size()] = r;
-    head_.store(h + 1, std::memory_order_release);
-    return true;
-  }
-  template <class F> std::size_t drain(F&& f) {
-    auto t = tail_.load(std::memory_order_relaxed);
-    const auto h = head_.load(std::memory_order_acquire);
-    std::size_t n = 0;
-    for (; t < h; ++t, ++n) f(buf_[t % buf_.size()]);
-    tail_.store(t, std::memory_order_release);
-    return n;
-  }
-  std::uint64_t dropped() const { return dropped_.load(); }
- private:
-  std::vector<TimingRow> buf_;
-  std::atomic<std::uint64_t> head_{0}, tail_{0}, dropped_{0};
-};
 
 bool finite_state(const float* x, int n) {
   for (int i = 0; i < n; ++i) {
@@ -225,24 +190,56 @@ std::unique_ptr<Executive> Executive::create(const PipelineConfig& config, const
 }
 
 void Executive::Impl::start_writer() {
-  if (out.empty()) return;
-  timing.open(fs::path(out) / "timing.csv", std::ios::trunc);
-  timing << "iteration,time,sample_ms,rollout_ms,cost_ms,update_ms,smooth_ms,total_ms,cycle_ms,"
-            "ess,min_cost,mean_cost,rejected,failsafe,goal\n";
-  timing.flush();
+  // The writer thread formats the timing rows (timing.csv, when there is an
+  // output folder) and logs the loop's events, in the order the loop pushed them.
+  if (!out.empty()) {
+    timing.open(fs::path(out) / "timing.csv", std::ios::trunc);
+    timing << "iteration,time,sample_ms,rollout_ms,cost_ms,update_ms,smooth_ms,total_ms,cycle_ms,"
+              "ess,min_cost,mean_cost,rejected,failsafe,goal\n";
+    timing.flush();
+  }
   writer_done.store(false);
   writer = std::thread([this] {
-    auto emit = [this](const TimingRow& r) {
-      timing << fmt::format("{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.6g},{:.6g},{},{},{}\n",
-                            r.iteration, r.time, r.sample, r.rollout, r.cost, r.update, r.smooth, r.total,
-                            r.cycle, r.ess, r.min_cost, r.mean_cost, r.rejected, r.failsafe, r.goal);
+    const bool rows = timing.is_open();
+    EventAssembler events;
+    auto log_event = [this](const EventRecord& e, const std::string& text) {
+      switch (e.code) {
+        case EventCode::kFailsafeEngaged:
+          log->warn(fmt::format("t={:.2f}s: no fresh state for {:.2f}s: failsafe '{}' engaged", e.v[0], e.v[1],
+                                config.controller.failsafe));
+          break;
+        case EventCode::kFailsafeReleased:
+          log->info(fmt::format("t={:.2f}s: state back: failsafe released", e.v[0]));
+          break;
+        case EventCode::kCycleFailed:
+          log->error(fmt::format("t={:.2f}s: cycle failed ({}): failsafe for this cycle", e.v[0], text));
+          break;
+        case EventCode::kGoalRefused:
+          log->warn(fmt::format("goal ({:.2f}, {:.2f}, {:.2f}) is outside the map: refused", e.v[0], e.v[1], e.v[2]));
+          break;
+        case EventCode::kGoalAccepted:
+          log->info(fmt::format("new goal ({:.2f}, {:.2f}, {:.2f}) from the transport", e.v[0], e.v[1], e.v[2]));
+          break;
+        case EventCode::kProgress:
+          log->info(fmt::format("t={:.1f}s goal {} iteration {:.2f} ms (mean {:.2f})", e.v[0],
+                                static_cast<int>(e.v[1]), e.v[2], e.v[3]));
+          break;
+      }
     };
+    auto write_row = [this, rows](const TimingRow& t) {
+      if (!rows) return;
+      timing << fmt::format("{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.6g},{:.6g},{},{},{}\n",
+                            t.iteration, t.time, t.sample, t.rollout, t.cost, t.update, t.smooth, t.total,
+                            t.cycle, t.ess, t.min_cost, t.mean_cost, t.rejected, t.failsafe, t.goal);
+    };
+    auto emit = [&](const LoopRecord& r) { events.feed(r, log_event, write_row); };
     while (!writer_done.load()) {
-      if (ring->drain(emit) > 0) timing.flush();
+      if (ring->drain(emit) > 0 && rows) timing.flush();
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ring->drain(emit);
-    timing.flush();
+    events.flush(log_event);
+    if (rows) timing.flush();
   });
 }
 
@@ -309,6 +306,7 @@ RunResult Executive::Impl::loop() {
     }
   }
 
+  MapWatch map_watch(controller_map());
   Reference ref;
   if (tracker) ref = tracker->reference();
   opt.reset();
@@ -360,10 +358,9 @@ RunResult Executive::Impl::loop() {
       const bool want_failsafe = !have_state;
       if (want_failsafe && !failsafe) {
         ++failsafe_engaged;
-        log->warn(fmt::format("t={:.2f}s: no fresh state for {:.2f}s: failsafe '{}' engaged", elapsed,
-                              now - last_state_time, cs.failsafe));
+        push_event(*ring, EventCode::kFailsafeEngaged, elapsed, now - last_state_time);
       } else if (!want_failsafe && failsafe) {
-        log->info(fmt::format("t={:.2f}s: state back: failsafe released", elapsed));
+        push_event(*ring, EventCode::kFailsafeReleased, elapsed);
         opt.reset();
         dyn.reset_observer();
       }
@@ -372,6 +369,9 @@ RunResult Executive::Impl::loop() {
 
       StageTimes st;
       double iter_ms = 0.0;
+      const float* nominal_states = nullptr;
+      const float* rollout_states = nullptr;
+      int rollout_count = 0;
       const OptimizerDiagnostics* diag = nullptr;
       bool cycle_failed = false;
       if (!failsafe) {
@@ -385,13 +385,13 @@ RunResult Executive::Impl::loop() {
           const VoxelGrid* m = controller_map();
           if (m && !m->contains_point(g[0], g[1], g[2])) {
             ++rejected_goals;
-            log->warn(fmt::format("goal ({:.2f}, {:.2f}, {:.2f}) is outside the map: refused", g[0], g[1], g[2]));
+            push_event(*ring, EventCode::kGoalRefused, g[0], g[1], g[2]);
           } else {
             external_goal = true;  // a goal from outside replaces the mission's goals
             ref.position = g;
             ref.next_position = g;
             ref.landing = false;
-            log->info(fmt::format("new goal ({:.2f}, {:.2f}, {:.2f}) from the transport", g[0], g[1], g[2]));
+            push_event(*ring, EventCode::kGoalAccepted, g[0], g[1], g[2]);
           }
         }
         // speed for the "landed and slow" test: |v| is frame-independent, so the body-frame twist will do
@@ -407,10 +407,11 @@ RunResult Executive::Impl::loop() {
           in.position = {pos[0], pos[1], pos[2]};
           in.yaw = nx >= 6 ? x[5] : 0.0;
           in.reference = &ref;
-          const auto v0 = p->map_grid->version();
           p->map->update(in, *p->map_grid);
-          if (p->map_grid->version() != v0) opt.map_changed();
         }
+        // ---- the optimizer hears of every change of the controller's map, whoever
+        // made it (the map source above, a transport's map cloud in latest_state(), ...)
+        map_watch.sync(opt);
         // ---- model observer (e.g. the quadrotor's external-force estimate)
         dyn.observe(x.data(), last_state_time, have_u_last ? u_last.data() : nullptr);
         // ---- optimize
@@ -427,6 +428,11 @@ RunResult Executive::Impl::loop() {
         cmd.computation_time = iter_ms * 1e-3;
         cmd.u = u_last.data();
         tr.send_command(cmd);
+        // For the transport's report (after the command went out, before the shift):
+        // the optimal trajectory from x0 and the recorded rollouts (visualize_rollouts).
+        nominal_states = opt.nominal_states();
+        rollout_count = 0;
+        rollout_states = cs.visualize_rollouts > 0 ? opt.rollout_states(&rollout_count) : nullptr;
         opt.shift();
         st = opt.last_times();
         ++n_iter;
@@ -441,7 +447,7 @@ RunResult Executive::Impl::loop() {
         ++plugin_errors;
         cycle_failed = true;
         if (++consecutive_errors == 1 || plugin_errors % 100 == 0)
-          log->error(fmt::format("t={:.2f}s: cycle failed ({}): failsafe for this cycle", elapsed, e.what()));
+          push_event(*ring, EventCode::kCycleFailed, elapsed, 0, 0, 0, e.what());
         if (consecutive_errors > max_consecutive_errors)
           throw std::runtime_error(fmt::format("{} consecutive cycles failed; last: {}", consecutive_errors, e.what()));
         opt.reset();
@@ -472,16 +478,21 @@ RunResult Executive::Impl::loop() {
         rep.effective_sample_size = diag->effective_sample_size;
         rep.min_cost = diag->min_cost;
         rep.mean_cost = diag->mean_cost;
+        rep.nominal_states = nominal_states;
+        rep.rollout_states = rollout_states;
+        rep.rollout_count = rollout_states ? rollout_count : 0;
       }
       rep.horizon = opt.horizon();
       rep.nx = nx;
       tr.report(rep);
-      TimingRow row{n_iter, elapsed, st.sample, st.rollout, st.cost, st.update, st.smooth, iter_ms,
-                    std::chrono::duration<double, std::milli>(clock::now() - cycle_begin).count(),
-                    diag ? diag->effective_sample_size : 0.0, diag ? diag->min_cost : 0.0,
-                    diag ? diag->mean_cost : 0.0, diag ? diag->rejected : 0, failsafe ? 1 : 0,
-                    ref.goal_index};
-      ring->push(row);
+      LoopRecord rec;
+      rec.kind = LoopRecord::kRow;
+      rec.row = TimingRow{n_iter, elapsed, st.sample, st.rollout, st.cost, st.update, st.smooth, iter_ms,
+                          std::chrono::duration<double, std::milli>(clock::now() - cycle_begin).count(),
+                          diag ? diag->effective_sample_size : 0.0, diag ? diag->min_cost : 0.0,
+                          diag ? diag->mean_cost : 0.0, diag ? diag->rejected : 0, failsafe ? 1 : 0,
+                          ref.goal_index};
+      ring->push(rec);
 
       if (config.run.save_maps && !out.empty() && p->map && elapsed - last_snapshot >= config.run.map_snapshot_period) {
         last_snapshot = elapsed;
@@ -493,8 +504,7 @@ RunResult Executive::Impl::loop() {
         if (rss_after_warmup == 0.0 && n_iter >= 1024) rss_after_warmup = rss;
       }
       if (!options.quiet && n_iter % 500 == 0 && n_iter > 0 && diag) {
-        log->info(fmt::format("t={:.1f}s goal {} iteration {:.2f} ms (mean {:.2f})", elapsed, ref.goal_index + 1,
-                              iter_ms, mean_ms));
+        push_event(*ring, EventCode::kProgress, elapsed, ref.goal_index + 1, iter_ms, mean_ms);
       }
       // ---- time
       if (lockstep) {
@@ -510,16 +520,16 @@ RunResult Executive::Impl::loop() {
   } catch (const std::exception& e) {
     error = e.what();
     stop_reason = "error: " + error;
-    log->error(stop_reason);
   } catch (...) {
     error = "unknown exception";
     stop_reason = "error: unknown exception";
-    log->error(stop_reason);
   }
 
-  // ---- always: stop the transport and write everything
-  try { tr.stop(); } catch (const std::exception& e) { log->error(fmt::format("transport stop: {}", e.what())); }
+  // ---- always: write everything (the writer logs the loop's last events
+  // first, so the log stays in order), stop the transport
   stop_writer();
+  if (!error.empty()) log->error(stop_reason);
+  try { tr.stop(); } catch (const std::exception& e) { log->error(fmt::format("transport stop: {}", e.what())); }
   write_map_snapshot("map_final.grid");
 
   result.ok = error.empty();
@@ -550,7 +560,8 @@ RunResult Executive::Impl::loop() {
   result.metrics.push_back({"rss_after_warmup_mib", rss_after_warmup});
   result.metrics.push_back({"rss_end_mib", rss_end});
   result.metrics.push_back({"rss_max_mib", std::max(rss_max, rss_end)});
-  result.metrics.push_back({"timing_rows_dropped", static_cast<double>(ring->dropped())});
+  result.metrics.push_back({"timing_rows_dropped", static_cast<double>(ring->dropped())});  // rows and events
+  result.metrics.push_back({"map_notifications", static_cast<double>(map_watch.notifications())});
   result.metrics.push_back({"wall_time_s", std::chrono::duration<double>(clock::now() - wall_start).count()});
   if (!out.empty()) {
     std::string why;

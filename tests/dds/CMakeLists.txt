@@ -45,3 +45,7 @@ endif()
 # The executive's failsafe over the dds transport (lock-step, this test plays the simulator).
 mppi_add_test(test_dds_failsafe SOURCES test_dds_failsafe.cpp LIBRARIES mppi_dds_node LABELS dds)
 add_dependencies(test_dds_failsafe mppi_transport_dds)
+
+# Rollout markers, optimal path and a map cloud through the executive (lock-step, this test plays the simulator).
+mppi_add_test(test_dds_viz SOURCES test_dds_viz.cpp LIBRARIES mppi_dds_node LABELS dds)
+add_dependencies(test_dds_viz mppi_transport_dds)

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -15,6 +17,8 @@
 
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "loop_records.hpp"
+#include "map_watch.hpp"
 
 namespace fs = std::filesystem;
 
@@ -195,4 +199,169 @@ TEST(Executive, BadFaultSpecIsAOneLineError) {
   EXPECT_FALSE(exec);
   EXPECT_NE(error.find("unknown fault kind 'meteor'"), std::string::npos) << error;
   EXPECT_EQ(error.find('\n'), std::string::npos);
+}
+
+// ---- events off the loop, map-change notification ---------------------------------------
+
+namespace {
+
+class LinesLogger : public mppi::Logger {
+ public:
+  void log(Level, const std::string& m) override {
+    std::lock_guard<std::mutex> lk(mu_);
+    lines_.push_back(m);
+  }
+  std::vector<std::string> lines() {
+    std::lock_guard<std::mutex> lk(mu_);
+    return lines_;
+  }
+
+ private:
+  std::mutex mu_;
+  std::vector<std::string> lines_;
+};
+
+}  // namespace
+
+// Dropouts engage the failsafe and it releases: the log has the same lines as
+// before (now written by the writer thread), engaged and released alternating,
+// one engaged line per engagement, and the injected plugin errors' lines.
+TEST(Executive, LoopEventsAreLoggedInOrderByTheWriter) {
+  const fs::path dir = fresh_dir("events");
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 20.0, 100000.0)));
+  LinesLogger logger;
+  mppi::ExecutiveOptions eo;
+  eo.quiet = true;
+  eo.handle_signals = false;
+  eo.logger = &logger;
+  eo.faults = "period=0.5,seed=5,length=0.8,kinds=dropout+throw";
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  ASSERT_TRUE(exec) << error;
+  const mppi::RunResult r = exec->run();
+  ASSERT_TRUE(r.ok) << r.error;
+  const std::regex engaged(R"(^t=\d+\.\d\ds: no fresh state for \d+\.\d\ds: failsafe 'hover' engaged$)");
+  const std::regex released(R"(^t=\d+\.\d\ds: state back: failsafe released$)");
+  const std::regex failed(
+      R"(^t=\d+\.\d\ds: cycle failed \(injected fault: a plugin threw in the middle of the run\): failsafe for this cycle$)");
+  int n_engaged = 0, n_released = 0, n_failed = 0;
+  bool in_failsafe = false;
+  double last_t = -1;
+  for (const auto& line : logger.lines()) {
+    const bool e = std::regex_match(line, engaged), rel = std::regex_match(line, released);
+    if (std::regex_match(line, failed)) ++n_failed;
+    if (!e && !rel) continue;
+    EXPECT_NE(e, in_failsafe) << "out of order: " << line;
+    in_failsafe = e;
+    (e ? n_engaged : n_released) += 1;
+    const double t = std::stod(line.substr(2));
+    EXPECT_GE(t, last_t) << line;
+    last_t = t;
+  }
+  EXPECT_GT(n_engaged, 3);
+  EXPECT_EQ(n_engaged, static_cast<int>(metric(r, "failsafe_engagements")));
+  EXPECT_GE(n_released, n_engaged - 1);
+  EXPECT_GT(n_failed, 0);
+  EXPECT_LE(n_failed, static_cast<int>(metric(r, "plugin_errors")));
+  EXPECT_EQ(metric(r, "timing_rows_dropped"), 0.0);
+}
+
+// The writer side reassembles an event's text from its records (long texts
+// span several), cuts beyond the limit, and keeps the order with timing rows.
+TEST(LoopRecords, EventTextSurvivesTheRingInOrder) {
+  mppi::TimingRing ring(64);
+  std::string long_text;
+  for (int i = 0; i < 200; ++i) long_text += static_cast<char>('a' + i % 26);
+  mppi::LoopRecord row;
+  row.kind = mppi::LoopRecord::kRow;
+  row.row.iteration = 7;
+  mppi::push_event(ring, mppi::EventCode::kFailsafeReleased, 1.5);
+  ASSERT_TRUE(ring.push(row));
+  mppi::push_event(ring, mppi::EventCode::kCycleFailed, 2.5, 0, 0, 0, long_text.c_str());
+  const std::string huge(2000, 'x');
+  mppi::push_event(ring, mppi::EventCode::kCycleFailed, 3.5, 0, 0, 0, huge.c_str());
+  mppi::push_event(ring, mppi::EventCode::kGoalAccepted, 1, 2, 3);
+  std::vector<std::string> seen;
+  mppi::EventAssembler as;
+  auto on_event = [&](const mppi::EventRecord& e, const std::string& text) {
+    seen.push_back(std::to_string(static_cast<int>(e.code)) + ":" + std::to_string(e.v[0]) + ":" + text);
+  };
+  auto on_row = [&](const mppi::TimingRow& t) { seen.push_back("row " + std::to_string(t.iteration)); };
+  ring.drain([&](const mppi::LoopRecord& r) { as.feed(r, on_event, on_row); });
+  as.flush(on_event);
+  ASSERT_EQ(seen.size(), 5u);
+  EXPECT_EQ(seen[0], "1:1.500000:");
+  EXPECT_EQ(seen[1], "row 7");
+  EXPECT_EQ(seen[2], "2:2.500000:" + long_text);
+  EXPECT_EQ(seen[3], "2:3.500000:" + std::string(mppi::kEventText * mppi::kEventMaxChunks, 'x') + "...");
+  EXPECT_EQ(seen[4], "4:1.000000:");
+  // A full ring drops the continuation: the event still comes out, marked cut.
+  mppi::TimingRing small(2);
+  mppi::push_event(small, mppi::EventCode::kCycleFailed, 4.0, 0, 0, 0, long_text.c_str());
+  EXPECT_EQ(small.dropped(), 1u);
+  seen.clear();
+  small.drain([&](const mppi::LoopRecord& r) { as.feed(r, on_event, on_row); });
+  as.flush(on_event);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0], "2:4.000000:" + long_text.substr(0, 2 * mppi::kEventText) + "...");
+}
+
+namespace {
+
+// An optimizer that only counts map_changed().
+class CountingOptimizer : public mppi::Optimizer {
+ public:
+  mppi::Backend backend() const override { return mppi::Backend::kCpu; }
+  int rollouts() const override { return 1; }
+  int horizon() const override { return 1; }
+  int nx() const override { return 1; }
+  int nu() const override { return 1; }
+  void reset(const float*) override {}
+  void set_reference(const mppi::Reference&) override {}
+  void map_changed() override { ++changes; }
+  const float* iterate(const float*) override { return &u_; }
+  void shift() override {}
+  const float* nominal_controls() const override { return &u_; }
+  const float* nominal_states() override { return &u_; }
+  const std::vector<double>& weights() override { return w_; }
+  const std::vector<double>& costs() override { return w_; }
+  const mppi::OptimizerDiagnostics& diagnostics() const override { return d_; }
+  const mppi::StageTimes& last_times() const override { return t_; }
+  int changes = 0;
+
+ private:
+  float u_ = 0.f;
+  std::vector<double> w_{1.0};
+  mppi::OptimizerDiagnostics d_;
+  mppi::StageTimes t_;
+};
+
+}  // namespace
+
+// Whoever writes the grid (a map source, a transport, a test), the optimizer
+// is told once before its next iteration, and not when nothing changed.
+TEST(MapWatch, NotifiesTheOptimizerOfEveryChangeWhoeverMadeIt) {
+  mppi::GridGeometry g;
+  g.size = {4, 4, 2};
+  g.resolution = {1.0, 1.0, 1.0};
+  g.origin = {0.0, 0.0, 0.0};
+  mppi::VoxelGrid grid(g, mppi::Cell::kFree);
+  CountingOptimizer opt;
+  mppi::MapWatch watch(&grid);
+  EXPECT_FALSE(watch.sync(opt));
+  EXPECT_EQ(opt.changes, 0);
+  grid.set(1, 1, 0, mppi::Cell::kOccupied);
+  grid.set(2, 1, 0, mppi::Cell::kOccupied);
+  EXPECT_TRUE(watch.sync(opt));   // two writes, one notification
+  EXPECT_EQ(opt.changes, 1);
+  EXPECT_FALSE(watch.sync(opt));  // nothing new
+  grid.set(2, 1, 0, mppi::Cell::kOccupied);  // same value: no change
+  EXPECT_FALSE(watch.sync(opt));
+  grid.mutable_data()[0] = static_cast<std::int8_t>(mppi::Cell::kOccupied);  // raw write marks all dirty
+  EXPECT_TRUE(watch.sync(opt));
+  EXPECT_EQ(opt.changes, 2);
+  EXPECT_EQ(watch.notifications(), 2u);
+  EXPECT_EQ(watch.seen_version(), grid.version());
+  mppi::MapWatch none(nullptr);
+  EXPECT_FALSE(none.sync(opt));
 }

@@ -12,8 +12,12 @@
 //   timing.csv     one row per iteration: stage times [ms], ESS, costs, failsafe
 //   maps/world.grid, maps/map_<NNNN>.grid, maps/map_final.grid (MPPIGRID text)
 //   world_primitives.txt (exact obstacles, when the world has geometry)
-// Rows are handed from the loop to a writer thread through a preallocated
-// ring: the loop itself does no I/O, allocation or locking.
+// Rows and the loop's rare events (failsafe engaged/released, plugin errors,
+// goals, progress) are handed from the loop to a writer thread through a
+// preallocated ring of fixed-size records; the writer writes timing.csv and
+// logs the events: the loop itself does no I/O, formatting, allocation or
+// locking for them. Any change of the controller's map (map source,
+// transport) is passed to Optimizer::map_changed() before the next iteration.
 #pragma once
 
 #include <atomic>
