@@ -20,7 +20,10 @@ controller:
 dynamics:
   plugin: quadrotor
   params: {mass: 0.716, inertia: [0.007, 0.007, 0.012], arm_length: 0.17, kF: 8.54858e-6, kM: 0.016,
-           max_rotor_speed: 838}
+           max_rotor_speed: 838,
+           # ADDITION (paper: none): external-force observer (wind, mass error) in the prediction
+           # model; it lets the paper's v_max and goal tolerance work (docs/results.md).
+           disturbance_observer: true, disturbance_time_constant: 1.0}
 
 sampler:
   plugin: gaussian
@@ -65,11 +68,10 @@ mission:
   start: [0.0, 0.0, 1.0]
   start_yaw: 1.0267        # towards G1
   goals: [[23, 38, 1.5], [40, 23, 4], [22, 0, 8], [0, 22, 5]]
-  goal_tolerance: 1.5      # DEVIATION: paper 1.0 (steady offset against the unmodelled 1 N wind)
-  max_speed: 2.5          # DEVIATION: paper 1.5 (C2 at 1.5 forbids the tilt that holds against the wind)
+  goal_tolerance: 1.0      # [m] the paper's
+  max_speed: 1.5          # [m/s] the paper's v_max (C2)
   land: true
   landed_tolerance: 0.4     # DEVIATION: default 0.15; the C1 ground test keeps predicted centres above 0
-  reference_integral: 0.002  # DEVIATION (paper: none): integral action on the reference, 0.1 /s at 50 Hz
   timeout: 400
 
 run:

@@ -7,6 +7,14 @@ if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor AND TARGET
   mppi_add_test(test_simulator_plugin SOURCES test_simulator_plugin.cpp LABELS simulator integration)
   add_dependencies(test_simulator_plugin mppi_transport_simulator mppi_dynamics_quadrotor mppi_map_forest)
 endif()
+# MPPI flies config/forest_3d_poc.yaml to G1 at reduced K in the built-in simulator.
+if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor AND TARGET mppi_map_forest
+   AND TARGET mppi_cost_quadrotor_navigation AND TARGET mppi_map_basic AND TARGET mppi_sampler_gaussian
+   AND TARGET mppi_smoother_savitzky_golay)
+  mppi_add_test(test_closed_loop_flight SOURCES test_closed_loop_flight.cpp LABELS simulator integration flight)
+  add_dependencies(test_closed_loop_flight mppi_transport_simulator mppi_dynamics_quadrotor mppi_map_forest
+                   mppi_cost_quadrotor_navigation mppi_map_basic mppi_sampler_gaussian mppi_smoother_savitzky_golay)
+endif()
 
 # scripts/plot_run.py on a complete run folder written by the simulator test
 # (Debian's python3-matplotlib; skipped when /usr/bin/python3 lacks it).
