@@ -9,6 +9,7 @@
 // controller's: no failsafe after the start, nothing dropped. The same pipeline
 // in one process (mppi_run with the simulator transport, same YAML, same seed)
 // must fly the same trajectory for the first seconds.
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -62,10 +63,13 @@ Csv read_csv(const fs::path& p) {
   return c;
 }
 
-// config/forest_3d_poc.yaml's mission: start and the first goal.
-constexpr double kStart[3] = {0.0, 0.0, 1.0};
-constexpr double kG1[3] = {23.0, 38.0, 1.5};
-constexpr double kGoalTolerance = 1.5;
+/// A 3-vector from the effective configuration in summary.json (NaNs if absent).
+std::array<double, 3> vec3(const nlohmann::json& j) {
+  std::array<double, 3> v{NAN, NAN, NAN};
+  if (j.is_array() && j.size() == 3)
+    for (int i = 0; i < 3; ++i) v[i] = j[i].get<double>();
+  return v;
+}
 }  // namespace
 
 TEST(DdsTwoProcess, ControllerAndSimulatorFlyToG1) {
@@ -96,13 +100,22 @@ TEST(DdsTwoProcess, ControllerAndSimulatorFlyToG1) {
   ASSERT_FALSE(s.is_null()) << "mppi_sim wrote no summary.json\n" << sim.output();
   ASSERT_FALSE(c.is_null()) << "mppi_run (dds) wrote no summary.json\n" << ctl.output();
 
+  // Start, G1 and the goal tolerance as mppi_sim ran them (its effective configuration).
+  ASSERT_TRUE(s.contains("config") && s["config"].contains("mission")) << s.dump(1);
+  const auto& mission = s["config"]["mission"];
+  const std::array<double, 3> start = vec3(mission.value("start", nlohmann::json()));
+  const std::array<double, 3> g1 = vec3(mission.value("goals", nlohmann::json::array({nullptr}))[0]);
+  const double tolerance = mission.value("goal_tolerance", NAN);
+  ASSERT_TRUE(std::isfinite(start[0] + g1[0] + tolerance)) << mission.dump();
+  EXPECT_EQ(g1, (std::array<double, 3>{23.0, 38.0, 1.5}));  // the paper's G1
+
   // The mission: G1 reached, without a collision.
   EXPECT_EQ(s.value("stop_reason", std::string()), "mission complete") << s.dump(1);
   EXPECT_GE(num(s, "goals_reached"), 1.0) << s.dump(1);
   EXPECT_EQ(num(s, "n_collisions"), 0.0) << s.dump(1);
   // Flown distance (true trajectory) plausible: at least 0.9 of the straight line
-  // start -> G1 (the goal counts as reached 1.5 m out), and not a wandering flight.
-  const double straight = std::hypot(kG1[0] - kStart[0], kG1[1] - kStart[1], kG1[2] - kStart[2]);
+  // start -> G1 (the goal counts as reached goal_tolerance out), and not a wandering flight.
+  const double straight = std::hypot(g1[0] - start[0], g1[1] - start[1], g1[2] - start[2]);
   const double flown = num(s, "distance_m");
   EXPECT_GT(flown, 0.9 * straight) << s.dump(1);
   EXPECT_LT(flown, 2.5 * straight) << s.dump(1);
@@ -118,9 +131,10 @@ TEST(DdsTwoProcess, ControllerAndSimulatorFlyToG1) {
   }
   EXPECT_NEAR(path, flown, 0.01 * flown);
   const auto& first = traj.rows.front();
-  EXPECT_NEAR(std::hypot(first[tx] - kStart[0], first[ty] - kStart[1], first[tz] - kStart[2]), 0.0, 1e-3);
+  EXPECT_NEAR(std::hypot(first[tx] - start[0], first[ty] - start[1], first[tz] - start[2]), 0.0, 1e-3);
   const auto& last = traj.rows.back();
-  EXPECT_LT(std::hypot(last[tx] - kG1[0], last[ty] - kG1[1], last[tz] - kG1[2]), kGoalTolerance + 0.1)
+  // The mission judges the estimate (GPS noise 0.05 m): the truth may be a little further out.
+  EXPECT_LT(std::hypot(last[tx] - g1[0], last[ty] - g1[1], last[tz] - g1[2]), tolerance + 0.25)
       << "ends at " << last[tx] << ", " << last[ty] << ", " << last[tz];
 
   // Lock-step held: every step had its command, none was refused, no timeout.
@@ -162,24 +176,26 @@ TEST(DdsTwoProcess, ControllerAndSimulatorFlyToG1) {
   // The same pipeline in one process (the simulator plugin driven by the
   // executive) flies the same trajectory: the only differences are the float
   // round trips through the messages. MPPI is chaotic, so small differences
-  // grow after a while: compare the first 8 s.
+  // grow after a while (measured: 1e-5 m for 6 s, then one sample decides
+  // differently and the paths part at about 7 s): compare the first 4 s.
+  const double window = 4.0;
   Child ref(guard + bin + "/bin/mppi_run" + config + " --output " + (out / "ref").string() + common +
-            " --duration 8.5");
+            " --duration 4.5");
   ASSERT_EQ(ref.wait(), 0) << ref.output();
   const Csv in_process = read_csv(out / "ref" / "trajectory.csv");
   ASSERT_EQ(in_process.header, traj.header);
-  ASSERT_GT(in_process.rows.size(), 400u);
+  ASSERT_GT(in_process.rows.size(), 200u);
   double worst = 0.0;
   std::size_t compared = 0;
   for (std::size_t i = 0; i < std::min(traj.rows.size(), in_process.rows.size()); ++i) {
     const auto &a = traj.rows[i], &b = in_process.rows[i];
-    if (a[tt] > 8.0 + 1e-9) break;
+    if (a[tt] > window + 1e-9) break;
     ASSERT_NEAR(a[tt], b[tt], 1e-6) << "row " << i;
     worst = std::max(worst, std::hypot(a[tx] - b[tx], a[ty] - b[ty], a[tz] - b[tz]));
     ++compared;
   }
-  EXPECT_EQ(compared, 401u);
-  EXPECT_LT(worst, 0.01) << "DDS and in-process trajectories differ by " << worst << " m within 8 s";
+  EXPECT_EQ(compared, 201u);
+  EXPECT_LT(worst, 0.01) << "DDS and in-process trajectories differ by " << worst << " m within " << window << " s";
   std::printf("two-process vs in-process: worst position difference %.6f m over the first %zu steps\n", worst,
               compared);
 }
