@@ -8,6 +8,7 @@
 #include "mppi/map_source.hpp"
 #include "mppi/mission.hpp"
 #include "mppi/registry.hpp"
+#include "common/registry_options.hpp"
 
 using mppi::Cell;
 using mppi::InitContext;
@@ -17,10 +18,7 @@ using mppi::PluginKind;
 using maps_test::set_param;
 
 TEST(MapPlugins, RegistryFindsAllFour) {
-  mppi::RegistryOptions opt;
-  opt.use_environment = false;
-  opt.use_install_prefix = false;
-  mppi::Registry reg(opt);
+  mppi::Registry reg(mppi_test::build_tree_only());
   for (const char* name : {"forest", "ground_truth", "fov_observer", "grid_file"}) {
     const mppi::PluginInfo* info = reg.find(name);
     ASSERT_NE(info, nullptr) << name << " not found in the build tree";
@@ -35,10 +33,7 @@ TEST(MapPlugins, RegistryFindsAllFour) {
 }
 
 TEST(MapPlugins, ForestWorldFeedsFovMap) {
-  mppi::RegistryOptions opt;
-  opt.use_environment = false;
-  opt.use_install_prefix = false;
-  mppi::Registry reg(opt);
+  mppi::Registry reg(mppi_test::build_tree_only());
   std::string err;
   auto world = reg.create_as<MapSource>("forest", PluginKind::kMapSource, &err);
   ASSERT_NE(world, nullptr) << err;

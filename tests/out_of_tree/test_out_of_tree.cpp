@@ -11,22 +11,16 @@
 #include "mppi/config.hpp"
 #include "mppi/cost.hpp"
 #include "mppi/registry.hpp"
+#include "common/registry_options.hpp"
 
 namespace {
 
 const std::string kLib = MPPI_OOT_PLUGIN;
 
-mppi::RegistryOptions only(std::vector<std::string> paths) {
-  mppi::RegistryOptions o;
-  o.plugin_paths = std::move(paths);
-  o.use_environment = false;
-  o.use_build_tree = false;
-  o.use_install_prefix = false;
-  return o;
-}
+using mppi_test::only_paths;
 
 TEST(OutOfTree, ManifestIsReadFromTheLibrary) {
-  mppi::Registry r(only({kLib}));
+  mppi::Registry r(only_paths({kLib}));
   EXPECT_TRUE(r.problems().empty()) << r.problems().front();
   const mppi::PluginInfo* info = r.find("oot_linear_cost");
   ASSERT_NE(info, nullptr);
@@ -104,7 +98,7 @@ TEST(OutOfTree, ParameterOutOfItsDeclaredRangeIsRefusedByTheCore) {
       "costs:\n"
       "  - {plugin: oot_linear_cost, params: {gain: -1}}\n";
   const mppi::PipelineConfig cfg = mppi::parse_pipeline(yaml, "oot.yaml");
-  mppi::Registry r(only(cfg.plugin_paths));
+  mppi::Registry r(only_paths(cfg.plugin_paths));
   std::string err;
   auto cost = r.create_as<mppi::Cost>("oot_linear_cost", mppi::PluginKind::kCost, &err);
   ASSERT_NE(cost, nullptr) << err;

@@ -7,6 +7,7 @@
 #include "mppi/config.hpp"
 #include "mppi/pipeline.hpp"
 #include "mppi/registry.hpp"
+#include "common/registry_options.hpp"
 
 using namespace mppi;
 
@@ -20,12 +21,7 @@ costs:
   - {name: goal, plugin: quadratic_goal, weight: 2.0, params: {q: [4, 4, 0.4, 0.4], reference_dims: 2, terminal_weight: 5}}
 )";
 
-RegistryOptions build_tree_only() {
-  RegistryOptions o;
-  o.use_environment = false;
-  o.use_install_prefix = false;
-  return o;
-}
+using mppi_test::build_tree_only;
 
 std::string build_error(const std::string& yaml, const std::vector<std::string>& overrides = {}) {
   Registry reg(build_tree_only());

@@ -16,6 +16,7 @@
 #include "mppi/registry.hpp"
 #include "mppi/sampler.hpp"
 #include "mppi/transport.hpp"
+#include "common/registry_options.hpp"
 
 namespace {
 
@@ -23,15 +24,7 @@ const std::string kPlugins = MPPI_REG_TEST_PLUGINS;
 
 std::string dir(const std::string& name) { return kPlugins + "/" + name; }
 
-/// Options that look only at the given paths (no environment, no build tree).
-mppi::RegistryOptions only(std::vector<std::string> paths) {
-  mppi::RegistryOptions o;
-  o.plugin_paths = std::move(paths);
-  o.use_environment = false;
-  o.use_build_tree = false;
-  o.use_install_prefix = false;
-  return o;
-}
+using mppi_test::only_paths;
 
 bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
@@ -70,7 +63,7 @@ float first_cost(const mppi::Cost& cost) {
 }
 
 TEST(Registry, ListsEveryPluginOfALibraryWithItsManifest) {
-  mppi::Registry r(only({dir("good")}));
+  mppi::Registry r(only_paths({dir("good")}));
   EXPECT_TRUE(r.problems().empty()) << r.problems().front();
   ASSERT_EQ(r.plugins().size(), 2u);
   const mppi::PluginInfo* c = r.find("reg_good_cost");
@@ -93,7 +86,7 @@ TEST(Registry, ListsEveryPluginOfALibraryWithItsManifest) {
 }
 
 TEST(Registry, CreatesObjectsOfTheRightKind) {
-  mppi::Registry r(only({dir("good")}));
+  mppi::Registry r(only_paths({dir("good")}));
   std::string err;
   auto cost = r.create_as<mppi::Cost>("reg_good_cost", mppi::PluginKind::kCost, &err);
   ASSERT_NE(cost, nullptr) << err;
@@ -108,14 +101,14 @@ TEST(Registry, CreatesObjectsOfTheRightKind) {
 }
 
 TEST(Registry, LibraryFileGivenDirectly) {
-  mppi::Registry r(only({dir("good") + "/libtest_reg_good.so"}));
+  mppi::Registry r(only_paths({dir("good") + "/libtest_reg_good.so"}));
   EXPECT_NE(r.find("reg_good_cost"), nullptr);
   std::string err;
   EXPECT_NE(r.create("reg_good_sampler", mppi::PluginKind::kSampler, &err), nullptr) << err;
 }
 
 TEST(Registry, UnknownNameListsKnownPluginsOfTheKindAndTheNearest) {
-  mppi::Registry r(only({dir("good"), dir("lifetime")}));
+  mppi::Registry r(only_paths({dir("good"), dir("lifetime")}));
   std::string err;
   EXPECT_EQ(r.create("reg_good_cots", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
@@ -126,7 +119,7 @@ TEST(Registry, UnknownNameListsKnownPluginsOfTheKindAndTheNearest) {
 }
 
 TEST(Registry, NearNameOfAnotherKindIsSuggestedWithItsKind) {
-  mppi::Registry r(only({dir("good"), dir("lifetime")}));
+  mppi::Registry r(only_paths({dir("good"), dir("lifetime")}));
   std::string err;
   EXPECT_EQ(r.create("reg_good_sampelr", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(contains(err, "unknown cost plugin 'reg_good_sampelr'")) << err;
@@ -136,7 +129,7 @@ TEST(Registry, NearNameOfAnotherKindIsSuggestedWithItsKind) {
 }
 
 TEST(Registry, NotFoundSaysWhereItLooked) {
-  mppi::Registry r(only({dir("good"), "/nonexistent/mppi/dir"}));
+  mppi::Registry r(only_paths({dir("good"), "/nonexistent/mppi/dir"}));
   std::string err;
   EXPECT_EQ(r.create("foo", mppi::PluginKind::kDynamics, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
@@ -150,7 +143,7 @@ TEST(Registry, NotFoundSaysWhereItLooked) {
 }
 
 TEST(Registry, WrongKindInARole) {
-  mppi::Registry r(only({dir("good")}));
+  mppi::Registry r(only_paths({dir("good")}));
   std::string err;
   EXPECT_EQ(r.create("reg_good_sampler", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
@@ -160,7 +153,7 @@ TEST(Registry, WrongKindInARole) {
 }
 
 TEST(Registry, FilesThatAreNotPluginsAreSkippedWithAReason) {
-  mppi::Registry r(only({dir("junk"), dir("good")}));
+  mppi::Registry r(only_paths({dir("junk"), dir("good")}));
   EXPECT_EQ(r.plugins().size(), 2u);  // junk contributes nothing, good still works
   ASSERT_EQ(r.problems().size(), 2u);
   // Sorted: libbroken.so, libtest_reg_plain.so; README.txt is never read.
@@ -172,7 +165,7 @@ TEST(Registry, FilesThatAreNotPluginsAreSkippedWithAReason) {
 }
 
 TEST(Registry, UnresolvedSymbolFailsAtLoadWithTheDlerrorText) {
-  mppi::Registry r(only({dir("unresolved")}));
+  mppi::Registry r(only_paths({dir("unresolved")}));
   ASSERT_NE(r.find("reg_unresolved"), nullptr);
   std::string err;
   EXPECT_EQ(r.create("reg_unresolved", mppi::PluginKind::kCost, &err), nullptr);
@@ -185,7 +178,7 @@ TEST(Registry, UnresolvedSymbolFailsAtLoadWithTheDlerrorText) {
 }
 
 TEST(Registry, AbiMismatchIsRefusedBeforeLoading) {
-  mppi::Registry r(only({dir("abi")}));
+  mppi::Registry r(only_paths({dir("abi")}));
   const mppi::PluginInfo* info = r.find("reg_abi");
   ASSERT_NE(info, nullptr);
   EXPECT_EQ(info->abi_version, mppi::kAbiVersion + 1);
@@ -204,7 +197,7 @@ TEST(Registry, AbiMismatchIsRefusedBeforeLoading) {
 }
 
 TEST(Registry, EigenAlignmentMismatchIsRefusedBeforeLoading) {
-  mppi::Registry r(only({dir("eigen")}));
+  mppi::Registry r(only_paths({dir("eigen")}));
   std::string err;
   EXPECT_EQ(r.create("reg_eigen", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
@@ -217,7 +210,7 @@ TEST(Registry, EigenAlignmentMismatchIsRefusedBeforeLoading) {
 }
 
 TEST(Registry, TwoLibrariesExportingOneNameAtOneLevel) {
-  mppi::Registry r(only({dir("dup")}));
+  mppi::Registry r(only_paths({dir("dup")}));
   // Both are listed; the second one is marked.
   const auto* a = entry(r, "reg_dup", 0);
   ASSERT_NE(a, nullptr);
@@ -238,7 +231,7 @@ TEST(Registry, TwoLibrariesExportingOneNameAtOneLevel) {
 }
 
 TEST(Registry, SameDirectoryTwiceIsNotADuplicate) {
-  mppi::Registry r(only({dir("good"), dir("good") + "/libtest_reg_good.so", dir("good") + "/."}));
+  mppi::Registry r(only_paths({dir("good"), dir("good") + "/libtest_reg_good.so", dir("good") + "/."}));
   EXPECT_EQ(r.plugins().size(), 2u);
   std::string err;
   EXPECT_NE(r.create("reg_good_cost", mppi::PluginKind::kCost, &err), nullptr) << err;
@@ -246,7 +239,7 @@ TEST(Registry, SameDirectoryTwiceIsNotADuplicate) {
 
 TEST(Registry, HigherLevelShadowsLowerLevel) {
   ::setenv("MPPI_PLUGIN_PATH", (dir("nonexistent_env_dir") + ":" + dir("shadow_low")).c_str(), 1);
-  mppi::RegistryOptions o = only({dir("shadow_high")});
+  mppi::RegistryOptions o = only_paths({dir("shadow_high")});
   o.use_environment = true;
   mppi::Registry r(o);
   ::unsetenv("MPPI_PLUGIN_PATH");
@@ -270,14 +263,14 @@ TEST(Registry, HigherLevelShadowsLowerLevel) {
   EXPECT_EQ(first_cost(*cost), 2.f);  // the winner's code runs
 
   // Without the higher level, the lower one is used.
-  mppi::Registry low_only(only({dir("shadow_low")}));
+  mppi::Registry low_only(only_paths({dir("shadow_low")}));
   auto low_cost = low_only.create_as<mppi::Cost>("reg_shadow", mppi::PluginKind::kCost, &err);
   ASSERT_NE(low_cost, nullptr) << err;
   EXPECT_EQ(first_cost(*low_cost), 1.f);
 }
 
 TEST(Registry, ThrowingConstructor) {
-  mppi::Registry r(only({dir("factories")}));
+  mppi::Registry r(only_paths({dir("factories")}));
   std::string err;
   EXPECT_EQ(r.create("reg_throws", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
@@ -286,7 +279,7 @@ TEST(Registry, ThrowingConstructor) {
 }
 
 TEST(Registry, FactoryReturningNull) {
-  mppi::Registry r(only({dir("factories")}));
+  mppi::Registry r(only_paths({dir("factories")}));
   std::string err;
   EXPECT_EQ(r.create("reg_null", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
@@ -294,7 +287,7 @@ TEST(Registry, FactoryReturningNull) {
 }
 
 TEST(Registry, MissingFactorySymbol) {
-  mppi::Registry r(only({dir("factories")}));
+  mppi::Registry r(only_paths({dir("factories")}));
   std::string err;
   EXPECT_EQ(r.create("reg_nofactory", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
@@ -302,7 +295,7 @@ TEST(Registry, MissingFactorySymbol) {
 }
 
 TEST(Registry, ObjectWhoseKindContradictsItsManifest) {
-  mppi::Registry r(only({dir("factories")}));
+  mppi::Registry r(only_paths({dir("factories")}));
   std::string err;
   EXPECT_EQ(r.create("reg_liar", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
@@ -314,7 +307,7 @@ TEST(Registry, LibraryStaysLoadedWhileAnObjectLivesAndIsUnloadedAfter) {
   ASSERT_FALSE(library_loaded(lib));
   std::shared_ptr<mppi::Cost> a, b;
   {
-    mppi::Registry r(only({dir("lifetime")}));
+    mppi::Registry r(only_paths({dir("lifetime")}));
     EXPECT_FALSE(library_loaded(lib)) << "scanning must not load the library";
     std::string err;
     a = r.create_as<mppi::Cost>("reg_lifetime", mppi::PluginKind::kCost, &err);
@@ -335,7 +328,7 @@ TEST(Registry, LibraryStaysLoadedWhileAnObjectLivesAndIsUnloadedAfter) {
   EXPECT_FALSE(library_loaded(lib));
 #endif
   // Loading again after unloading works.
-  mppi::Registry r2(only({dir("lifetime")}));
+  mppi::Registry r2(only_paths({dir("lifetime")}));
   std::string err;
   auto c = r2.create_as<mppi::Cost>("reg_lifetime", mppi::PluginKind::kCost, &err);
   ASSERT_NE(c, nullptr) << err;

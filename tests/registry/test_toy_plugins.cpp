@@ -15,6 +15,7 @@
 #include "mppi/mission.hpp"
 #include "mppi/registry.hpp"
 #include "mppi/transport.hpp"
+#include "common/registry_options.hpp"
 
 namespace {
 
@@ -37,12 +38,7 @@ class SingleIntegrator final : public mppi::Dynamics {
   mppi::VectorSpec xs_, us_;
 };
 
-mppi::RegistryOptions build_tree_only() {
-  mppi::RegistryOptions o;
-  o.use_environment = false;
-  o.use_install_prefix = false;
-  return o;
-}
+using mppi_test::build_tree_only;
 
 void set(mppi::ParameterDeclarer& d, const std::string& name, const mppi::ParamValue& v) {
   const mppi::ParamSpec* s = d.find(name);
