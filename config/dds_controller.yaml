@@ -19,6 +19,7 @@ controller:
   seed: 1
   state_timeout: 0.5        # no fresh state for 0.5 s -> failsafe
   failsafe: hover           # hover | land | stop
+  visualize_rollouts: 20    # sampled rollouts recorded for mppi/rollouts (0 = only the nominal line)
 
 dynamics:
   plugin: quadrotor

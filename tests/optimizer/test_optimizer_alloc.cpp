@@ -33,6 +33,7 @@ TEST(OptimizerAllocation, IterateAndShiftDoNotAllocate) {
       s.threads = 2;
       s.weighting = weighting;
       s.iterations = 2;
+      s.visualize_rollouts = 9;  // the recorded rollouts too
       std::string err;
       auto opt = Optimizer::create(s, p, &err);
       ASSERT_TRUE(opt) << err;
@@ -45,6 +46,9 @@ TEST(OptimizerAllocation, IterateAndShiftDoNotAllocate) {
       for (int i = 0; i < 20; ++i) {
         opt->set_reference(ref);
         const float* u = opt->iterate(x);
+        int recorded = 0;  // what the executive reads for the transport's report every cycle
+        EXPECT_NE(opt->rollout_states(&recorded), nullptr);
+        EXPECT_NE(opt->nominal_states(), nullptr);
         opt->shift();
         x[3] += u[0] * 0.05f;
       }
