@@ -31,20 +31,15 @@
 #include "mppi/optimizer.hpp"
 #include "mppi/registry.hpp"
 #include "mppi/voxel_grid.hpp"
+#include "cuda_test_util.hpp"
 
 using namespace mppi;
 using Clock = std::chrono::steady_clock;
-using Params = std::map<std::string, ParamValue>;
+using mppi_cuda_test::exe_dir;
+using mppi_cuda_test::Params;
+using mppi_cuda_test::Pipeline;
 
 namespace {
-
-std::string exe_dir() {
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  buf[n] = 0;
-  return std::filesystem::path(buf).parent_path().string();
-}
 
 Registry* g_reg = nullptr;
 
@@ -52,31 +47,13 @@ template <class T>
 std::shared_ptr<T> make(const std::string& name, PluginKind kind, const Params& params, InitContext ctx,
                         const std::string& instance) {
   std::string err;
-  auto p = g_reg->create_as<T>(name, kind, &err);
+  auto p = mppi_cuda_test::make_plugin<T>(*g_reg, name, kind, params, ctx, instance, &err);
   if (!p) {
-    std::fprintf(stderr, "cuda_bench: %s\n", err.c_str());
-    std::exit(2);
-  }
-  ParameterDeclarer d;
-  p->declare_parameters(d);
-  for (const auto& s : d.specs())
-    if (!s->required) s->assign(s->default_value);
-  for (const auto& [k, v] : params) d.find(k)->assign(v);
-  ctx.instance = instance;
-  if (!p->init(ctx, &err)) {
     std::fprintf(stderr, "cuda_bench: %s\n", err.c_str());
     std::exit(2);
   }
   return p;
 }
-
-struct Pipeline {
-  std::shared_ptr<Dynamics> dyn;
-  std::shared_ptr<Sampler> sampler;
-  std::shared_ptr<Smoother> smoother;
-  std::shared_ptr<Cost> cost;
-  std::unique_ptr<VoxelGrid> map;
-};
 
 Pipeline make_pipeline(int K, int T) {
   Pipeline p;
@@ -95,15 +72,13 @@ Pipeline make_pipeline(int K, int T) {
   ctx.map = p.map.get();
   p.dyn = make<Dynamics>("quadrotor", PluginKind::kDynamics, {}, ctx, "dynamics");
   ctx.dynamics = p.dyn.get();
-  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler,
-                            {{"sigma", std::vector<double>{std::sqrt(2.5), std::sqrt(5e-3), std::sqrt(5e-3),
-                                                           std::sqrt(5e-3)}}},
-                            ctx, "sampler");
-  const int w = T >= 51 ? 51 : (T % 2 ? T : T - 1);
+  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler, {{"sigma", mppi_cuda_test::paper_sigma()}}, ctx,
+                            "sampler");
+  const int w = mppi_cuda_test::sg_window(T);
   p.smoother = make<Smoother>("savitzky_golay", PluginKind::kSmoother,
                               {{"window", std::int64_t(w)}, {"order", std::int64_t(std::min(3, w - 1))}}, ctx,
                               "smoother");
-  p.cost = make<Cost>("quadrotor_navigation", PluginKind::kCost, {}, ctx, "costs.navigation");
+  p.costs.push_back({make<Cost>("quadrotor_navigation", PluginKind::kCost, {}, ctx, "costs.navigation"), 1.0});
   return p;
 }
 
@@ -242,14 +217,8 @@ int main(int argc, char** argv) {
       for (int pass = 0; pass < 2; ++pass) {
         if (pass == 1) setenv("MPPI_CUDA_STAGE_EVENTS", "1", 1);
         Pipeline p = make_pipeline(K, T);
-        PipelinePlugins pp;
-        pp.dynamics = p.dyn;
-        pp.sampler = p.sampler;
-        pp.smoother = p.smoother;
-        pp.costs.push_back({p.cost, 1.0});
-        pp.map = p.map.get();
         std::string err;
-        auto opt = Optimizer::create(s, pp, &err);
+        auto opt = Optimizer::create(s, p.plugins(), &err);
         unsetenv("MPPI_CUDA_STAGE_EVENTS");
         if (!opt) {
           note = err;
@@ -314,14 +283,8 @@ int main(int argc, char** argv) {
     s.horizon = 150;
     s.threads = 0;
     Pipeline p = make_pipeline(2700, 150);
-    PipelinePlugins pp;
-    pp.dynamics = p.dyn;
-    pp.sampler = p.sampler;
-    pp.smoother = p.smoother;
-    pp.costs.push_back({p.cost, 1.0});
-    pp.map = p.map.get();
     std::string err;
-    auto opt = Optimizer::create(s, pp, &err);
+    auto opt = Optimizer::create(s, p.plugins(), &err);
     if (opt) {
       float x0[12] = {1.0f, 1.0f, 1.5f, 0, 0, 0.9f, 0.3f, 0.3f, 0, 0, 0, 0};
       std::vector<double> t;

@@ -26,29 +26,17 @@
 #include "mppi/sampler.hpp"
 #include "mppi/smoother.hpp"
 #include "mppi/voxel_grid.hpp"
+#include "common/registry_options.hpp"
+#include "cuda_test_util.hpp"
 
 namespace {
 
 using namespace mppi;
-using Params = std::map<std::string, ParamValue>;
-
-std::string exe_dir() {
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  buf[n] = 0;
-  return std::filesystem::path(buf).parent_path().string();
-}
+using mppi_cuda_test::Params;
+using mppi_cuda_test::Pipeline;
 
 Registry& registry() {
-  static Registry reg([] {
-    RegistryOptions o;
-    o.plugin_paths = {exe_dir() + "/../lib/mppi/plugins"};
-    o.use_environment = false;
-    o.use_build_tree = false;
-    o.use_install_prefix = false;
-    return o;
-  }());
+  static Registry reg(mppi_test::only_paths({mppi_cuda_test::exe_dir() + "/../lib/mppi/plugins"}));
   return reg;
 }
 
@@ -70,44 +58,14 @@ template <class T>
 std::shared_ptr<T> make(const std::string& name, PluginKind kind, const Params& params, InitContext ctx,
                         const std::string& instance) {
   std::string err;
-  auto p = registry().create_as<T>(name, kind, &err);
+  auto p = mppi_cuda_test::make_plugin<T>(registry(), name, kind, params, ctx, instance, &err);
   EXPECT_NE(p, nullptr) << err;
-  if (!p) return nullptr;
-  ParameterDeclarer d;
-  p->declare_parameters(d);
-  for (const auto& s : d.specs())
-    if (!s->required) s->assign(s->default_value);
-  for (const auto& [k, v] : params) {
-    const ParamSpec* s = d.find(k);
-    EXPECT_NE(s, nullptr) << name << ": no parameter " << k;
-    if (s) s->assign(v);
-  }
-  ctx.instance = instance;
-  EXPECT_TRUE(p->init(ctx, &err)) << err;
   return p;
 }
 
 struct CaptureLogger : Logger {
   std::vector<std::string> lines;
   void log(Level, const std::string& m) override { lines.push_back(m); }
-};
-
-/// A pipeline of real plugins (one instance set per backend, so both see the same state).
-struct Pipeline {
-  std::shared_ptr<Dynamics> dyn;
-  std::shared_ptr<Sampler> sampler;
-  std::shared_ptr<Smoother> smoother;
-  std::vector<WeightedCost> costs;
-  std::unique_ptr<VoxelGrid> map;
-  PipelinePlugins plugins() const {
-    PipelinePlugins p;
-    p.dynamics = dyn;
-    p.sampler = sampler;
-    p.smoother = smoother;
-    p.costs = costs;
-    p.map = map.get();
-    return p;
-  }
 };
 
 ControllerSettings settings(const std::string& backend, int K, int T, double lambda) {
@@ -163,11 +121,9 @@ Pipeline quadrotor(int K, int T, const std::string& sg_mode) {
   p.dyn = make<Dynamics>("quadrotor", PluginKind::kDynamics, {}, ctx, "dynamics");
   ctx.dynamics = p.dyn.get();
   p.sampler = make<Sampler>("gaussian", PluginKind::kSampler,
-                            {{"sigma", std::vector<double>{std::sqrt(2.5), std::sqrt(5e-3), std::sqrt(5e-3),
-                                                           std::sqrt(5e-3)}}},
-                            ctx, "sampler");
+                            {{"sigma", mppi_cuda_test::paper_sigma()}}, ctx, "sampler");
   p.smoother = make<Smoother>("savitzky_golay", PluginKind::kSmoother,
-                              {{"window", std::int64_t(T >= 51 ? 51 : (T % 2 ? T : T - 1))},
+                              {{"window", std::int64_t(mppi_cuda_test::sg_window(T))},
                                {"order", std::int64_t(3)},
                                {"mode", sg_mode}},
                               ctx, "smoother");
@@ -442,7 +398,7 @@ TEST(CudaBackend, IterationParityQuadrotorNavigation) {
     cpu->set_reference(ref);
     gpu->set_reference(ref);
     float x0[12] = {0, 0, 2.0f, 0, 0, 0.1f, 0.5f, 0, 0, 0, 0, 0};
-    const std::vector<double> sigma = {std::sqrt(2.5), std::sqrt(5e-3), std::sqrt(5e-3), std::sqrt(5e-3)};
+    const std::vector<double> sigma = mppi_cuda_test::paper_sigma();
     for (int step = 0; step < 3; ++step) {  // three cycles, so the history mode sees a history
       cpu->iterate(x0);
       gpu->iterate(x0);

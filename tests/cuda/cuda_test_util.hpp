@@ -1,0 +1,97 @@
+// cuda_test_util.hpp - pipeline setup shared by the CUDA backend tests
+// (test_cuda_backend.cpp) and the GPU timing sweep (cuda_bench.cpp): real
+// plugins from the build tree, created with parameters through the registry,
+// and the paper's quadrotor problem pieces. Host code only (g++ or nvcc).
+#pragma once
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mppi/cost.hpp"
+#include "mppi/dynamics.hpp"
+#include "mppi/optimizer.hpp"
+#include "mppi/registry.hpp"
+#include "mppi/sampler.hpp"
+#include "mppi/smoother.hpp"
+#include "mppi/voxel_grid.hpp"
+
+namespace mppi_cuda_test {
+
+using Params = std::map<std::string, mppi::ParamValue>;
+
+/// The folder of the running executable ("." if unknown).
+inline std::string exe_dir() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  buf[n] = 0;
+  return std::filesystem::path(buf).parent_path().string();
+}
+
+/// Creates plugin `name` of `kind` from `registry`, assigns every optional
+/// parameter its default, then `params`, and initialises it as `instance`.
+/// Null with a one-line reason in *error on failure (unknown plugin or
+/// parameter, invalid value, init error).
+template <class T>
+std::shared_ptr<T> make_plugin(mppi::Registry& registry, const std::string& name, mppi::PluginKind kind,
+                               const Params& params, mppi::InitContext ctx, const std::string& instance,
+                               std::string* error) {
+  auto p = registry.create_as<T>(name, kind, error);
+  if (!p) return nullptr;
+  mppi::ParameterDeclarer d;
+  p->declare_parameters(d);
+  for (const auto& s : d.specs())
+    if (!s->required) s->assign(s->default_value);
+  for (const auto& [k, v] : params) {
+    const mppi::ParamSpec* s = d.find(k);
+    if (!s) {
+      *error = instance + " (" + name + "): no parameter '" + k + "'";
+      return nullptr;
+    }
+    std::string why;
+    if (!s->IsValid(v, &why)) {
+      *error = instance + "." + k + ": " + why;
+      return nullptr;
+    }
+    s->assign(v);
+  }
+  ctx.instance = instance;
+  if (!p->init(ctx, error)) return nullptr;
+  return p;
+}
+
+/// Plugin instances of one optimizer (one set per backend, so that a CPU and
+/// a GPU optimizer start from the same state).
+struct Pipeline {
+  std::shared_ptr<mppi::Dynamics> dyn;
+  std::shared_ptr<mppi::Sampler> sampler;
+  std::shared_ptr<mppi::Smoother> smoother;
+  std::vector<mppi::WeightedCost> costs;
+  std::unique_ptr<mppi::VoxelGrid> map;
+  mppi::PipelinePlugins plugins() const {
+    mppi::PipelinePlugins p;
+    p.dynamics = dyn;
+    p.sampler = sampler;
+    p.smoother = smoother;
+    p.costs = costs;
+    p.map = map.get();
+    return p;
+  }
+};
+
+/// The paper's Sigma_u = diag(2.5, 5e-3, 5e-3, 5e-3) as standard deviations [N, N m, N m, N m].
+inline std::vector<double> paper_sigma() {
+  return {std::sqrt(2.5), std::sqrt(5e-3), std::sqrt(5e-3), std::sqrt(5e-3)};
+}
+
+/// The Savitzky-Golay window for horizon T: the paper's 51, or the largest odd window that fits.
+inline int sg_window(int T) { return T >= 51 ? 51 : (T % 2 ? T : T - 1); }
+
+}  // namespace mppi_cuda_test
