@@ -592,3 +592,58 @@ TEST(CudaBackend, IterationParityWithSeveralUpdatesPerStep) {
 }
 
 }  // namespace
+
+namespace {
+
+// controller.visualize_rollouts: the states gathered on the device inside the
+// graph (copied to pinned memory on request) are the CPU backend's recorded
+// rollouts to rounding, for the same rollout indices (several updates per step,
+// K not a multiple of 32, and every rollout when N = K).
+TEST(CudaBackend, RecordedRolloutsMatchTheCpuBackend) {
+  REQUIRE_DEVICE();
+  const std::vector<std::pair<int, int>> cases = {{1000, 7}, {97, 97}};  // K, N
+  for (auto [K, N] : cases) {
+    const int T = 40, nx = 4;
+    Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
+    ControllerSettings sc = settings("cpu", K, T, 1.0), sg = settings("cuda", K, T, 1.0);
+    sc.iterations = sg.iterations = 2;
+    sc.visualize_rollouts = sg.visualize_rollouts = N;
+    auto cpu = create(sc, pc);
+    auto gpu = create(sg, pg);
+    ASSERT_TRUE(cpu && gpu);
+    ASSERT_EQ(gpu->backend(), Backend::kCuda);
+    const Reference ref = goal_ref(1.0, -2.0, 0.0);
+    cpu->set_reference(ref);
+    gpu->set_reference(ref);
+    const float x0[4] = {0.2f, -0.1f, 0.3f, 0.0f};
+    for (int step = 0; step < 3; ++step) {
+      cpu->iterate(x0);
+      gpu->iterate(x0);
+      int nc = -1, ng = -1;
+      const float* rc = cpu->rollout_states(&nc);
+      const float* rg = gpu->rollout_states(&ng);
+      ASSERT_EQ(nc, N);
+      ASSERT_EQ(ng, N);
+      ASSERT_TRUE(rc && rg);
+      double worst = 0;
+      for (int i = 0; i < N * (T + 1) * nx; ++i)
+        worst = std::max(worst, std::abs(double(rc[i]) - double(rg[i])) / (1.0 + std::abs(double(rc[i]))));
+      EXPECT_LT(worst, 1e-4) << "K=" << K << " N=" << N << " step " << step;
+      for (int r = 0; r < N; ++r) EXPECT_EQ(rg[r * (T + 1) * nx], x0[0]) << "rollout " << r << " starts at x0";
+      std::printf("[ record   ] double integrator K=%d N=%d step %d: max rel |dx| %.3g\n", K, N, step, worst);
+      cpu->shift();
+      gpu->shift();
+    }
+  }
+  // Off: nothing gathered, null and 0.
+  Pipeline p = double_integrator(64, 10, false);
+  auto off = create(settings("cuda", 64, 10, 1.0), p);
+  ASSERT_TRUE(off);
+  const float x0[4] = {0, 0, 0, 0};
+  off->iterate(x0);
+  int n = -1;
+  EXPECT_EQ(off->rollout_states(&n), nullptr);
+  EXPECT_EQ(n, 0);
+}
+
+}  // namespace
