@@ -5,7 +5,11 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstring>
 #include <functional>
 #include <map>
 #include <memory>
@@ -16,10 +20,12 @@
 #include <mutex>
 #include <vector>
 
+#include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
 #include "dds_node.hpp"
 #include "mppi/dynamics.hpp"
 #include "mppi/registry.hpp"
 #include "mppi/transport.hpp"
+#include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
 
 namespace mppi_test {
 
@@ -155,6 +161,57 @@ struct Collector : eprosima::fastdds::dds::DataReaderListener {
   }
   Msg get() { std::lock_guard<std::mutex> lk(mu); return last; }
 };
+
+/// The commands (actuator_msgs/Actuators) a test playing the simulator in
+/// lock-step receives, by the step they answer (header stamp, to the ms).
+struct CommandsByStep : eprosima::fastdds::dds::DataReaderListener {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::map<long, std::vector<double>> by_step;  // stamp in ms -> rotor speeds
+  static long key(double t) { return std::lround(t * 1000); }
+  void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+    actuator_msgs::msg::dds_::Actuators_ m;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (r->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::lock_guard<std::mutex> lk(mu);
+      by_step[key(mppi::dds::from_wire(m.header().stamp()).seconds())] = m.velocity();
+    }
+    cv.notify_all();
+  }
+  /// Waits for the command of the step at t [s]; `seconds` is a safety limit only.
+  bool wait_for(double t, double seconds = 10.0) {
+    std::unique_lock<std::mutex> lk(mu);
+    return cv.wait_for(lk, std::chrono::duration<double>(seconds), [&] { return by_step.count(key(t)) > 0; });
+  }
+  /// The command of the step at t (empty if none came).
+  std::vector<double> at(double t) {
+    std::lock_guard<std::mutex> lk(mu);
+    const auto it = by_step.find(key(t));
+    return it == by_step.end() ? std::vector<double>{} : it->second;
+  }
+};
+
+/// A sensor_msgs/PointCloud2 of x, y, z FLOAT32 points (one row, frame "world").
+inline sensor_msgs::msg::dds_::PointCloud2_ xyz_cloud(const std::vector<std::array<float, 3>>& pts) {
+  sensor_msgs::msg::dds_::PointCloud2_ pc;
+  pc.header().frame_id("world");
+  pc.height(1);
+  pc.width(static_cast<std::uint32_t>(pts.size()));
+  for (int i = 0; i < 3; ++i) {
+    sensor_msgs::msg::dds_::PointField_ f;
+    f.name(std::string(1, "xyz"[i]));
+    f.offset(4 * i);
+    f.datatype(7);  // FLOAT32
+    f.count(1);
+    pc.fields().push_back(f);
+  }
+  pc.point_step(12);
+  pc.row_step(static_cast<std::uint32_t>(12 * pts.size()));
+  pc.data().resize(12 * pts.size());
+  if (!pts.empty()) std::memcpy(pc.data().data(), pts.data(), 12 * pts.size());
+  return pc;
+}
 
 inline std::unique_ptr<mppi::dds::Node> make_peer(int domain, const std::string& name = "peer",
                                                   const std::string& ns = "") {

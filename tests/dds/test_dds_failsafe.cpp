@@ -18,23 +18,6 @@ using mppi::dds::QosSpec;
 
 namespace {
 
-struct CommandLog : eprosima::fastdds::dds::DataReaderListener {
-  std::mutex mu;
-  std::condition_variable cv;
-  std::map<long, std::vector<double>> by_step;  // stamp in ms -> rotor speeds
-  double last_ack = -1;
-  void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
-    actuator_msgs::msg::dds_::Actuators_ m;
-    eprosima::fastdds::dds::SampleInfo info;
-    while (r->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      std::lock_guard<std::mutex> lk(mu);
-      by_step[std::lround(mppi::dds::from_wire(m.header().stamp()).seconds() * 1000)] = m.velocity();
-    }
-    cv.notify_all();
-  }
-};
-
 const char* kConfig = R"(
 controller: {rollouts: 64, horizon: 20, dt: 0.02, rate: 50, threads: 1, state_timeout: 0.1, failsafe: hover}
 dynamics: {plugin: quadrotor}
@@ -62,7 +45,7 @@ TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
   std::string err;
   auto* odom_w = peer->make_writer<nav_msgs::msg::dds_::Odometry_PubSubType>("odom", QosSpec{}, &err);
   auto* clock_w = peer->make_writer<rosgraph_msgs::msg::dds_::Clock_PubSubType>("/clock", QosSpec{}, &err);
-  CommandLog log;
+  CommandsByStep log;
   auto* cmd_r = peer->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", QosSpec{},
                                                                                    &log, &err);
   ASSERT_TRUE(odom_w && clock_w && cmd_r) << err;
@@ -93,9 +76,7 @@ TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
     rosgraph_msgs::msg::dds_::Clock_ ck;
     mppi::dds::to_wire(st, &ck.clock());
     clock_w->write(&ck);
-    std::unique_lock<std::mutex> lk(log.mu);
-    if (log.cv.wait_for(lk, std::chrono::seconds(10), [&] { return log.by_step.count(std::lround(st.seconds() * 1000)) > 0; }))
-      ++answered;
+    if (log.wait_for(st.seconds())) ++answered;
   }
   {
     // One more tick: the executive sees its duration elapse and ends the run.
@@ -116,9 +97,8 @@ TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
   EXPECT_LE(cycles, 32.0);
   EXPECT_EQ(answered, steps) << "every step got its command (hover during the failsafe)";
   // During the failsafe the command is the hover input: equal rotor speeds, the same every step.
-  std::lock_guard<std::mutex> lk(log.mu);
-  const auto& a = log.by_step[std::lround((10.0 + 70 * period) * 1000)];
-  const auto& b = log.by_step[std::lround((10.0 + 75 * period) * 1000)];
+  const auto a = log.at(10.0 + 70 * period);
+  const auto b = log.at(10.0 + 75 * period);
   ASSERT_EQ(a.size(), 4u);
   EXPECT_EQ(a, b);
   EXPECT_NEAR(a[0], a[1], 1e-6);

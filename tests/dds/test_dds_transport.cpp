@@ -407,23 +407,7 @@ TEST(DdsTransport, MapCloudMarksOccupiedCellsAndBadCloudsAreDropped) {
   std::string err;
   auto* w = peer->make_writer<sensor_msgs::msg::dds_::PointCloud2_PubSubType>("map", QosSpec{}, &err);
   ASSERT_TRUE(wait_until([&] { return matched_count(w) > 0; }));
-  sensor_msgs::msg::dds_::PointCloud2_ pc;
-  pc.header().frame_id("world");
-  pc.height(1);
-  pc.width(2);
-  for (int i = 0; i < 3; ++i) {
-    sensor_msgs::msg::dds_::PointField_ f;
-    f.name(std::string(1, "xyz"[i]));
-    f.offset(4 * i);
-    f.datatype(7);  // FLOAT32
-    f.count(1);
-    pc.fields().push_back(f);
-  }
-  pc.point_step(12);
-  pc.row_step(24);
-  const float pts[6] = {3.5f, 4.5f, 2.5f, 7.2f, 1.1f, 0.3f};
-  pc.data().resize(24);
-  std::memcpy(pc.data().data(), pts, 24);
+  auto pc = xyz_cloud({{3.5f, 4.5f, 2.5f}, {7.2f, 1.1f, 0.3f}});
   auto bad = pc;
   bad.data().resize(20);  // data size != row_step * height
   w->write(&bad);

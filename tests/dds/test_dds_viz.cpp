@@ -25,22 +25,6 @@ using mppi::dds::QosSpec;
 
 namespace {
 
-struct StepLog : eprosima::fastdds::dds::DataReaderListener {
-  std::mutex mu;
-  std::condition_variable cv;
-  std::set<long> steps;  // command stamps in ms
-  void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
-    actuator_msgs::msg::dds_::Actuators_ m;
-    eprosima::fastdds::dds::SampleInfo info;
-    while (r->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      std::lock_guard<std::mutex> lk(mu);
-      steps.insert(std::lround(mppi::dds::from_wire(m.header().stamp()).seconds() * 1000));
-    }
-    cv.notify_all();
-  }
-};
-
 constexpr int kN = 5, kT = 20;
 
 const char* kConfig = R"(
@@ -58,26 +42,6 @@ transport:
 mission: {start: [0, 0, 1], goals: [[1, 0, 1]], land: false, timeout: 100}
 run: {duration: 2.0, plots: false, save_maps: false}
 )";
-
-sensor_msgs::msg::dds_::PointCloud2_ cloud(const std::vector<std::array<float, 3>>& pts) {
-  sensor_msgs::msg::dds_::PointCloud2_ pc;
-  pc.header().frame_id("world");
-  pc.height(1);
-  pc.width(static_cast<std::uint32_t>(pts.size()));
-  for (int i = 0; i < 3; ++i) {
-    sensor_msgs::msg::dds_::PointField_ f;
-    f.name(std::string(1, "xyz"[i]));
-    f.offset(4 * i);
-    f.datatype(7);  // FLOAT32
-    f.count(1);
-    pc.fields().push_back(f);
-  }
-  pc.point_step(12);
-  pc.row_step(static_cast<std::uint32_t>(12 * pts.size()));
-  pc.data().resize(12 * pts.size());
-  std::memcpy(pc.data().data(), pts.data(), 12 * pts.size());
-  return pc;
-}
 
 double metric_of(const mppi::RunResult& r, const std::string& key) {
   for (const auto& m : r.metrics)
@@ -100,7 +64,7 @@ TEST(DdsViz, RolloutMarkersPathAndMapCloudNotification) {
   auto* odom_w = peer->make_writer<nav_msgs::msg::dds_::Odometry_PubSubType>("odom", QosSpec{}, &err);
   auto* clock_w = peer->make_writer<rosgraph_msgs::msg::dds_::Clock_PubSubType>("/clock", QosSpec{}, &err);
   auto* map_w = peer->make_writer<sensor_msgs::msg::dds_::PointCloud2_PubSubType>("map", QosSpec{}, &err);
-  StepLog log;
+  CommandsByStep log;
   auto* cmd_r = peer->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", QosSpec{},
                                                                                    &log, &err);
   Collector<visualization_msgs::msg::dds_::MarkerArray_> markers;
@@ -119,13 +83,8 @@ TEST(DdsViz, RolloutMarkersPathAndMapCloudNotification) {
   std::thread runner([&] { result = exec->run(); });
 
   ASSERT_TRUE(wait_until([&] {
-    eprosima::fastdds::dds::SubscriptionMatchedStatus ss;
-    eprosima::fastdds::dds::PublicationMatchedStatus pm, po, pc;
-    cmd_r->get_subscription_matched_status(ss);
-    map_w->get_publication_matched_status(pm);
-    odom_w->get_publication_matched_status(po);
-    clock_w->get_publication_matched_status(pc);
-    return ss.current_count > 0 && pm.current_count > 0 && po.current_count > 0 && pc.current_count > 0;
+    return matched_count(cmd_r) > 0 && matched_count(map_w) > 0 && matched_count(odom_w) > 0 &&
+           matched_count(clock_w) > 0;
   }));
   const double period = 0.02;
   const int steps = 100;  // 2.0 s: the run's duration, then one more tick ends it
@@ -134,7 +93,7 @@ TEST(DdsViz, RolloutMarkersPathAndMapCloudNotification) {
     const double t = 10.0 + k * period;
     const mppi::Stamp st = mppi::Stamp::from_seconds(t);
     if (k == 20) {
-      auto pc = cloud({{3.5f, 2.5f, 1.5f}, {-4.5f, 0.5f, 2.5f}});  // two free cells of the controller's map
+      auto pc = xyz_cloud({{3.5f, 2.5f, 1.5f}, {-4.5f, 0.5f, 2.5f}});  // two free cells of the controller's map
       map_w->write(&pc);
     }
     mppi::OdometryData od;
@@ -146,9 +105,7 @@ TEST(DdsViz, RolloutMarkersPathAndMapCloudNotification) {
     rosgraph_msgs::msg::dds_::Clock_ ck;
     mppi::dds::to_wire(st, &ck.clock());
     clock_w->write(&ck);
-    std::unique_lock<std::mutex> lk(log.mu);
-    if (log.cv.wait_for(lk, std::chrono::seconds(10), [&] { return log.steps.count(std::lround(t * 1000)) > 0; }))
-      ++answered;
+    if (log.wait_for(t)) ++answered;
   }
   {
     rosgraph_msgs::msg::dds_::Clock_ ck;
