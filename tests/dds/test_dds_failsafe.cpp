@@ -10,6 +10,7 @@
 #include "dds_test_util.hpp"
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "common/run_metrics.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 
@@ -86,11 +87,7 @@ TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
   }
   runner.join();
   EXPECT_TRUE(result.ok) << result.error << " / " << result.stop_reason;
-  double engaged = -1, cycles = -1;
-  for (const auto& m : result.metrics) {
-    if (m.key == "failsafe_engagements") engaged = m.value;
-    if (m.key == "failsafe_cycles") cycles = m.value;
-  }
+  const double engaged = metric(result, "failsafe_engagements"), cycles = metric(result, "failsafe_cycles");
   EXPECT_EQ(engaged, 1.0) << "the failsafe must engage exactly once for one gap";
   // 0.6 s gap with a 0.1 s timeout: about 25 failsafe cycles, and it released (the run went on nominally).
   EXPECT_GE(cycles, 20.0);

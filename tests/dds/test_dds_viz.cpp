@@ -14,6 +14,7 @@
 #include "dds_test_util.hpp"
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "common/run_metrics.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "nav_msgs/msg/PathPubSubTypes.h"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
@@ -43,12 +44,6 @@ mission: {start: [0, 0, 1], goals: [[1, 0, 1]], land: false, timeout: 100}
 run: {duration: 2.0, plots: false, save_maps: false}
 )";
 
-double metric_of(const mppi::RunResult& r, const std::string& key) {
-  for (const auto& m : r.metrics)
-    if (m.key == key) return m.value;
-  ADD_FAILURE() << "no metric " << key;
-  return -1;
-}
 
 }  // namespace
 
@@ -146,6 +141,6 @@ TEST(DdsViz, RolloutMarkersPathAndMapCloudNotification) {
   EXPECT_EQ(path.get().poses().size(), static_cast<std::size_t>(kT + 1));
 
   // The cloud changed the grid from inside the transport: one notification.
-  EXPECT_EQ(metric_of(result, "dds_maps_received"), 1.0);
-  EXPECT_EQ(metric_of(result, "map_notifications"), 1.0);
+  EXPECT_EQ(metric(result, "dds_maps_received"), 1.0);
+  EXPECT_EQ(metric(result, "map_notifications"), 1.0);
 }

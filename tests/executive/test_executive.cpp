@@ -17,6 +17,7 @@
 
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "common/run_metrics.hpp"
 #include "loop_records.hpp"
 #include "map_watch.hpp"
 
@@ -64,11 +65,7 @@ int count_lines(const fs::path& f, bool* ends_with_newline) {
   return n;
 }
 
-double metric(const mppi::RunResult& r, const std::string& k) {
-  for (const auto& m : r.metrics)
-    if (m.key == k) return m.value;
-  return NAN;
-}
+using mppi_test::metric;
 
 }  // namespace
 

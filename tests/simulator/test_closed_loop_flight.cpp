@@ -12,17 +12,13 @@
 
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "common/run_metrics.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-double metric(const mppi::RunResult& r, const std::string& k) {
-  for (const auto& m : r.metrics)
-    if (m.key == k) return m.value;
-  ADD_FAILURE() << "metric " << k << " missing";
-  return std::nan("");
-}
+using mppi_test::metric;
 
 class ClosedLoopFlight : public ::testing::TestWithParam<int> {};
 
