@@ -36,49 +36,28 @@
 using namespace mppi;
 using Clock = std::chrono::steady_clock;
 using mppi_cuda_test::exe_dir;
-using mppi_cuda_test::Params;
 using mppi_cuda_test::Pipeline;
 
 namespace {
 
 Registry* g_reg = nullptr;
 
-template <class T>
-std::shared_ptr<T> make(const std::string& name, PluginKind kind, const Params& params, InitContext ctx,
-                        const std::string& instance) {
-  std::string err;
-  auto p = mppi_cuda_test::make_plugin<T>(*g_reg, name, kind, params, ctx, instance, &err);
-  if (!p) {
-    std::fprintf(stderr, "cuda_bench: %s\n", err.c_str());
-    std::exit(2);
-  }
-  return p;
-}
-
+// The paper's quadrotor problem on a 40 x 40 x 43 voxel forest (vertical cylinders on a 4 m grid).
 Pipeline make_pipeline(int K, int T) {
-  Pipeline p;
   GridGeometry g;
   g.size = {40, 40, 43};
   g.resolution = {1.0, 1.0, 0.2};
   g.origin = {0, 0, 0};
-  p.map = std::make_unique<VoxelGrid>(g, Cell::kFree);
+  auto map = std::make_unique<VoxelGrid>(g, Cell::kFree);
   for (int ix = 2; ix < 40; ix += 4)  // vertical cylinders on a 4 m grid
     for (int iy = 2; iy < 40; iy += 4)
-      for (int iz = 0; iz < 43; ++iz) p.map->set(ix, iy, iz, Cell::kOccupied);
-  InitContext ctx;
-  ctx.rollouts = K;
-  ctx.horizon = T;
-  ctx.dt = 0.02;
-  ctx.map = p.map.get();
-  p.dyn = make<Dynamics>("quadrotor", PluginKind::kDynamics, {}, ctx, "dynamics");
-  ctx.dynamics = p.dyn.get();
-  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler, {{"sigma", mppi_cuda_test::paper_sigma()}}, ctx,
-                            "sampler");
-  const int w = mppi_cuda_test::sg_window(T);
-  p.smoother = make<Smoother>("savitzky_golay", PluginKind::kSmoother,
-                              {{"window", std::int64_t(w)}, {"order", std::int64_t(std::min(3, w - 1))}}, ctx,
-                              "smoother");
-  p.costs.push_back({make<Cost>("quadrotor_navigation", PluginKind::kCost, {}, ctx, "costs.navigation"), 1.0});
+      for (int iz = 0; iz < 43; ++iz) map->set(ix, iy, iz, Cell::kOccupied);
+  std::string err;
+  Pipeline p = mppi_cuda_test::quadrotor_pipeline(*g_reg, K, T, std::move(map), "mirror", &err);
+  if (!p.dyn) {
+    std::fprintf(stderr, "cuda_bench: %s\n", err.c_str());
+    std::exit(2);
+  }
   return p;
 }
 

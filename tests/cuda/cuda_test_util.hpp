@@ -94,4 +94,45 @@ inline std::vector<double> paper_sigma() {
 /// The Savitzky-Golay window for horizon T: the paper's 51, or the largest odd window that fits.
 inline int sg_window(int T) { return T >= 51 ? 51 : (T % 2 ? T : T - 1); }
 
+/// The paper's quadrotor problem on `map`: quadrotor dynamics, Gaussian noise
+/// with the paper's Sigma_u, Savitzky-Golay (window sg_window(T), order 3 or
+/// less, `sg_mode`) and the quadrotor_navigation cost, K rollouts of T steps of
+/// 0.02 s. On failure the pipeline has no dynamics and *error says why.
+inline Pipeline quadrotor_pipeline(mppi::Registry& registry, int K, int T, std::unique_ptr<mppi::VoxelGrid> map,
+                                   const std::string& sg_mode, std::string* error) {
+  using mppi::PluginKind;
+  Pipeline p;
+  p.map = std::move(map);
+  // Something failed: no half-made pipeline (the others were made against its dynamics).
+  auto failed = [&p] {
+    p.costs.clear();
+    p.smoother.reset();
+    p.sampler.reset();
+    p.dyn.reset();
+    return std::move(p);
+  };
+  mppi::InitContext ctx;
+  ctx.rollouts = K;
+  ctx.horizon = T;
+  ctx.dt = 0.02;
+  ctx.map = p.map.get();
+  p.dyn = make_plugin<mppi::Dynamics>(registry, "quadrotor", PluginKind::kDynamics, {}, ctx, "dynamics", error);
+  if (!p.dyn) return failed();
+  ctx.dynamics = p.dyn.get();
+  p.sampler = make_plugin<mppi::Sampler>(registry, "gaussian", PluginKind::kSampler, {{"sigma", paper_sigma()}}, ctx,
+                                         "sampler", error);
+  if (!p.sampler) return failed();
+  const int w = sg_window(T);
+  p.smoother = make_plugin<mppi::Smoother>(
+      registry, "savitzky_golay", PluginKind::kSmoother,
+      {{"window", std::int64_t(w)}, {"order", std::int64_t(w > 3 ? 3 : w - 1)}, {"mode", sg_mode}}, ctx, "smoother",
+      error);
+  if (!p.smoother) return failed();
+  auto cost =
+      make_plugin<mppi::Cost>(registry, "quadrotor_navigation", PluginKind::kCost, {}, ctx, "costs.navigation", error);
+  if (!cost) return failed();
+  p.costs.push_back({cost, 1.0});
+  return p;
+}
+
 }  // namespace mppi_cuda_test

@@ -105,30 +105,16 @@ Pipeline double_integrator(int K, int T, bool smooth) {
 
 // The paper's quadrotor with the navigation cost on a small forest-like map and SG smoothing.
 Pipeline quadrotor(int K, int T, const std::string& sg_mode) {
-  Pipeline p;
   GridGeometry g;
   g.size = {20, 20, 20};
   g.resolution = {1.0, 1.0, 0.5};
   g.origin = {-10, -10, 0};
-  p.map = std::make_unique<VoxelGrid>(g, Cell::kFree);
+  auto map = std::make_unique<VoxelGrid>(g, Cell::kFree);
   for (int iz = 0; iz < 20; ++iz)  // a wall of pillars ahead of the start
-    for (int iy = 0; iy < 20; iy += 3) p.map->set(13, iy, iz, Cell::kOccupied);
-  InitContext ctx;
-  ctx.rollouts = K;
-  ctx.horizon = T;
-  ctx.dt = 0.02;
-  ctx.map = p.map.get();
-  p.dyn = make<Dynamics>("quadrotor", PluginKind::kDynamics, {}, ctx, "dynamics");
-  ctx.dynamics = p.dyn.get();
-  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler,
-                            {{"sigma", mppi_cuda_test::paper_sigma()}}, ctx, "sampler");
-  p.smoother = make<Smoother>("savitzky_golay", PluginKind::kSmoother,
-                              {{"window", std::int64_t(mppi_cuda_test::sg_window(T))},
-                               {"order", std::int64_t(3)},
-                               {"mode", sg_mode}},
-                              ctx, "smoother");
-  auto c = make<Cost>("quadrotor_navigation", PluginKind::kCost, {}, ctx, "costs.navigation");
-  p.costs.push_back({c, 1.0});
+    for (int iy = 0; iy < 20; iy += 3) map->set(13, iy, iz, Cell::kOccupied);
+  std::string err;
+  Pipeline p = mppi_cuda_test::quadrotor_pipeline(registry(), K, T, std::move(map), sg_mode, &err);
+  EXPECT_NE(p.dyn, nullptr) << err;
   return p;
 }
 
