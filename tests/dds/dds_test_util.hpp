@@ -25,6 +25,8 @@
 #include "mppi/dynamics.hpp"
 #include "mppi/registry.hpp"
 #include "mppi/transport.hpp"
+#include "nav_msgs/msg/OdometryPubSubTypes.h"
+#include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
 
 namespace mppi_test {
@@ -224,6 +226,53 @@ inline std::unique_ptr<mppi::dds::Node> make_peer(int domain, const std::string&
   EXPECT_TRUE(n) << err;
   return n;
 }
+
+/// Plays the simulator for an executive whose dds transport runs in lock-step:
+/// each step publishes the odometry (unless withheld) and the clock, then waits
+/// for the command stamped with that step's time. More endpoints can be made on
+/// `node` (map clouds, visualisation readers).
+struct LockstepPeer {
+  std::unique_ptr<mppi::dds::Node> node;
+  eprosima::fastdds::dds::DataWriter* odom = nullptr;
+  eprosima::fastdds::dds::DataWriter* clock = nullptr;
+  eprosima::fastdds::dds::DataReader* command = nullptr;
+  CommandsByStep commands;
+  std::string error;
+
+  explicit LockstepPeer(int domain) : node(make_peer(domain, "fake_sim")) {
+    if (!node) return;
+    const mppi::dds::QosSpec q;
+    odom = node->make_writer<nav_msgs::msg::dds_::Odometry_PubSubType>("odom", q, &error);
+    clock = node->make_writer<rosgraph_msgs::msg::dds_::Clock_PubSubType>("/clock", q, &error);
+    command = node->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", q, &commands,
+                                                                                &error);
+  }
+  bool ok() const { return node && odom && clock && command; }
+  /// The controller's readers and its command writer have matched ours (volatile
+  /// samples written before are lost).
+  bool matched() const { return matched_count(odom) > 0 && matched_count(clock) > 0 && matched_count(command) > 0; }
+  /// One step at t [s]: odometry at `position` (if `with_odom`), the clock, then
+  /// the wait for that step's command (`seconds` a safety limit). True if it came.
+  bool step(double t, bool with_odom = true, std::array<double, 3> position = {0, 0, 1}, double seconds = 10.0) {
+    const mppi::Stamp st = mppi::Stamp::from_seconds(t);
+    if (with_odom) {
+      mppi::OdometryData od;
+      od.stamp = st;
+      od.position = position;
+      nav_msgs::msg::dds_::Odometry_ m;
+      mppi::dds::to_wire(od, &m);
+      odom->write(&m);
+    }
+    tick(t);
+    return commands.wait_for(st.seconds(), seconds);
+  }
+  /// The clock alone (e.g. the tick after the last step that ends a run of fixed duration).
+  void tick(double t) {
+    rosgraph_msgs::msg::dds_::Clock_ ck;
+    mppi::dds::to_wire(mppi::Stamp::from_seconds(t), &ck.clock());
+    clock->write(&ck);
+  }
+};
 
 /// A child process started through the shell; its stdout+stderr is collected
 /// line by line. The child must end by itself (bounded run time).

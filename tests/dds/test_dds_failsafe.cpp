@@ -6,16 +6,12 @@
 // matters (a withheld state costs lockstep_state_grace of wall time per step).
 #include <thread>
 
-#include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
 #include "dds_test_util.hpp"
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
 #include "common/run_metrics.hpp"
-#include "nav_msgs/msg/OdometryPubSubTypes.h"
-#include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 
 using namespace mppi_test;
-using mppi::dds::QosSpec;
 
 namespace {
 
@@ -42,14 +38,9 @@ TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
   } catch (const std::exception& e) {
     FAIL() << e.what();
   }
-  auto peer = make_peer(91, "fake_sim");
+  LockstepPeer sim(91);
+  ASSERT_TRUE(sim.ok()) << sim.error;
   std::string err;
-  auto* odom_w = peer->make_writer<nav_msgs::msg::dds_::Odometry_PubSubType>("odom", QosSpec{}, &err);
-  auto* clock_w = peer->make_writer<rosgraph_msgs::msg::dds_::Clock_PubSubType>("/clock", QosSpec{}, &err);
-  CommandsByStep log;
-  auto* cmd_r = peer->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", QosSpec{},
-                                                                                   &log, &err);
-  ASSERT_TRUE(odom_w && clock_w && cmd_r) << err;
 
   mppi::ExecutiveOptions eo;
   eo.handle_signals = false;
@@ -59,32 +50,13 @@ TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
   mppi::RunResult result;
   std::thread runner([&] { result = exec->run(); });
 
-  ASSERT_TRUE(wait_until([&] { return matched_count(cmd_r) > 0; }));
+  ASSERT_TRUE(wait_until([&] { return sim.matched(); }));
   const double period = 0.02;
   const int steps = 150, gap_begin = 50, gap_end = 80;  // no odometry for 0.6 s
   int answered = 0;
-  for (int k = 0; k < steps; ++k) {
-    const double t = 10.0 + k * period;
-    const mppi::Stamp st = mppi::Stamp::from_seconds(t);
-    if (k < gap_begin || k >= gap_end) {
-      mppi::OdometryData od;
-      od.stamp = st;
-      od.position = {0, 0, 1};
-      nav_msgs::msg::dds_::Odometry_ m;
-      mppi::dds::to_wire(od, &m);
-      odom_w->write(&m);
-    }
-    rosgraph_msgs::msg::dds_::Clock_ ck;
-    mppi::dds::to_wire(st, &ck.clock());
-    clock_w->write(&ck);
-    if (log.wait_for(st.seconds())) ++answered;
-  }
-  {
-    // One more tick: the executive sees its duration elapse and ends the run.
-    rosgraph_msgs::msg::dds_::Clock_ ck;
-    mppi::dds::to_wire(mppi::Stamp::from_seconds(10.0 + steps * period), &ck.clock());
-    clock_w->write(&ck);
-  }
+  for (int k = 0; k < steps; ++k)
+    if (sim.step(10.0 + k * period, k < gap_begin || k >= gap_end)) ++answered;
+  sim.tick(10.0 + steps * period);  // one more tick: the executive sees its duration elapse and ends the run
   runner.join();
   EXPECT_TRUE(result.ok) << result.error << " / " << result.stop_reason;
   const double engaged = metric(result, "failsafe_engagements"), cycles = metric(result, "failsafe_cycles");
@@ -94,8 +66,8 @@ TEST(DdsFailsafe, EngagesWithoutStateAndReleasesWhenItReturns) {
   EXPECT_LE(cycles, 32.0);
   EXPECT_EQ(answered, steps) << "every step got its command (hover during the failsafe)";
   // During the failsafe the command is the hover input: equal rotor speeds, the same every step.
-  const auto a = log.at(10.0 + 70 * period);
-  const auto b = log.at(10.0 + 75 * period);
+  const auto a = sim.commands.at(10.0 + 70 * period);
+  const auto b = sim.commands.at(10.0 + 75 * period);
   ASSERT_EQ(a.size(), 4u);
   EXPECT_EQ(a, b);
   EXPECT_NEAR(a[0], a[1], 1e-6);

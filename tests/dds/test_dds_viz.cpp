@@ -54,20 +54,17 @@ TEST(DdsViz, RolloutMarkersPathAndMapCloudNotification) {
   } catch (const std::exception& e) {
     FAIL() << e.what();
   }
-  auto peer = make_peer(93, "fake_sim");
+  LockstepPeer sim(93);
+  ASSERT_TRUE(sim.ok()) << sim.error;
+  auto& peer = sim.node;
   std::string err;
-  auto* odom_w = peer->make_writer<nav_msgs::msg::dds_::Odometry_PubSubType>("odom", QosSpec{}, &err);
-  auto* clock_w = peer->make_writer<rosgraph_msgs::msg::dds_::Clock_PubSubType>("/clock", QosSpec{}, &err);
   auto* map_w = peer->make_writer<sensor_msgs::msg::dds_::PointCloud2_PubSubType>("map", QosSpec{}, &err);
-  CommandsByStep log;
-  auto* cmd_r = peer->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", QosSpec{},
-                                                                                   &log, &err);
   Collector<visualization_msgs::msg::dds_::MarkerArray_> markers;
   auto* mk_r = peer->make_reader<visualization_msgs::msg::dds_::MarkerArray_PubSubType>("mppi/rollouts", QosSpec{},
                                                                                         &markers, &err);
   Collector<nav_msgs::msg::dds_::Path_> path;
   auto* path_r = peer->make_reader<nav_msgs::msg::dds_::Path_PubSubType>("mppi/optimal_path", QosSpec{}, &path, &err);
-  ASSERT_TRUE(odom_w && clock_w && map_w && cmd_r && mk_r && path_r) << err;
+  ASSERT_TRUE(map_w && mk_r && path_r) << err;
 
   mppi::ExecutiveOptions eo;
   eo.handle_signals = false;
@@ -77,36 +74,18 @@ TEST(DdsViz, RolloutMarkersPathAndMapCloudNotification) {
   mppi::RunResult result;
   std::thread runner([&] { result = exec->run(); });
 
-  ASSERT_TRUE(wait_until([&] {
-    return matched_count(cmd_r) > 0 && matched_count(map_w) > 0 && matched_count(odom_w) > 0 &&
-           matched_count(clock_w) > 0;
-  }));
+  ASSERT_TRUE(wait_until([&] { return sim.matched() && matched_count(map_w) > 0; }));
   const double period = 0.02;
   const int steps = 100;  // 2.0 s: the run's duration, then one more tick ends it
   int answered = 0;
   for (int k = 0; k < steps; ++k) {
-    const double t = 10.0 + k * period;
-    const mppi::Stamp st = mppi::Stamp::from_seconds(t);
     if (k == 20) {
       auto pc = xyz_cloud({{3.5f, 2.5f, 1.5f}, {-4.5f, 0.5f, 2.5f}});  // two free cells of the controller's map
       map_w->write(&pc);
     }
-    mppi::OdometryData od;
-    od.stamp = st;
-    od.position = {0, 0, 1};
-    nav_msgs::msg::dds_::Odometry_ m;
-    mppi::dds::to_wire(od, &m);
-    odom_w->write(&m);
-    rosgraph_msgs::msg::dds_::Clock_ ck;
-    mppi::dds::to_wire(st, &ck.clock());
-    clock_w->write(&ck);
-    if (log.wait_for(t)) ++answered;
+    if (sim.step(10.0 + k * period)) ++answered;
   }
-  {
-    rosgraph_msgs::msg::dds_::Clock_ ck;
-    mppi::dds::to_wire(mppi::Stamp::from_seconds(10.0 + steps * period), &ck.clock());
-    clock_w->write(&ck);
-  }
+  sim.tick(10.0 + steps * period);
   runner.join();
   ASSERT_TRUE(result.ok) << result.error << " / " << result.stop_reason;
   EXPECT_EQ(answered, steps);
