@@ -2,20 +2,23 @@
 # Two processes (see docs/dds.md):
 #   build/bin/mppi_sim config/dds_sim.yaml --domain 7 &
 #   build/bin/mppi_run config/dds_controller.yaml --set transport.params.domain_id=7
-# Same controller as config/forest_2d_foc.yaml (the paper's Table I); the world
-# and the mission are given here too because the controller's map and its goal
-# sequence are its own (the simulator has the same ones in dds_sim.yaml).
+# Same controller as config/forest_2d_foc.yaml (the settings that fly, with their
+# DEVIATION notes; evidence in docs/results.md); the world and the mission are
+# given here too because the controller's map and its goal sequence are its own
+# (the simulator has the same ones in dds_sim.yaml).
 controller:
-  backend: cpu
-  rollouts: 2700
-  horizon: 150
-  dt: 0.02
-  rate: 50
-  lambda: 0.02
+  backend: cpu            # cpu | cuda | auto
+  rollouts: 2700          # K
+  horizon: 100            # T  (t_p = 2 s). DEVIATION: paper 150 (weights collapse at 150, docs/results.md)
+  dt: 0.02                # [s]
+  rate: 50                # [Hz]
+  lambda: 300            # DEVIATION: paper 0.02 (ESS = 1 with its costs); ESS ~ 30 here
   nu: 1000
-  noise_convention: paper
+  noise_convention: paper # du ~ N(0, Sigma)
   weighting: total_cost
-  tail_init: nominal
+  tail_init: nominal      # hover thrust
+  threads: 0              # all cores
+  control_cost_scale: 0   # DEVIATION: paper 1; its control terms alone decide the weights (docs/results.md)
   seed: 1
   state_timeout: 0.5        # no fresh state for 0.5 s -> failsafe
   failsafe: hover           # hover | land | stop
@@ -24,12 +27,17 @@ controller:
 dynamics:
   plugin: quadrotor
   params: {mass: 0.716, inertia: [0.007, 0.007, 0.012], arm_length: 0.17, kF: 8.54858e-6, kM: 0.016,
-           max_rotor_speed: 838}
+           max_rotor_speed: 838,
+           # ADDITION (paper: none): external-force observer (wind, mass error) in the prediction
+           # model; it lets the paper's v_max and goal tolerance work (docs/results.md).
+           disturbance_observer: true, disturbance_time_constant: 1.0}
 
 sampler:
   plugin: gaussian
   params:
-    sigma: [1.5811388300841898, 0.07071067811865475, 0.07071067811865475, 0.07071067811865475]
+    # DEVIATION: the paper's Sigma_u = diag(2.5, 5e-3, 5e-3, 5e-3) (std devs 1.58, 0.0707 x 3)
+    # random-walks the attitude over the horizon; std devs [N, N m, N m, N m]:
+    sigma: [0.5, 0.01, 0.01, 0.005]
 
 smoother:
   plugin: savitzky_golay
@@ -38,7 +46,18 @@ smoother:
 costs:
   - name: navigation
     plugin: quadrotor_navigation
-    params: {w_collision: 1.0e8, w_limits: 1.0e5, ceiling: 8.5, unknown_policy: free}
+    params:
+      w_collision: 1.0e8
+      w_limits: 1.0e5
+      ceiling: 8.5
+      unknown_policy: free
+      # DEVIATIONS (docs/results.md): stiffer goal term with a linear tail beyond 0.5 m, velocity
+      # weights (cruise speed), a 0.15 m lookup margin and a 0.4 m ground clearance (off while landing).
+      q_slow: [100, 100, 25, 1, 1, 50, 20, 20, 100, 0, 0, 0]
+      q_fast: [100, 100, 25, 1, 1, 50, 20, 20, 100, 0, 0, 0]
+      goal_linear_beyond: 0.5
+      collision_radius: 0.15
+      ground_clearance: 0.4
 
 world:
   plugin: forest
@@ -65,11 +84,12 @@ transport:
 
 mission:
   start: [0.0, 0.0, 1.0]
-  start_yaw: 1.0267
+  start_yaw: 1.0267        # towards G1
   goals: [[23, 38, 1.5], [40, 23, 4], [22, 0, 8], [0, 22, 5]]
-  goal_tolerance: 1.0
-  max_speed: 1.5
+  goal_tolerance: 1.0      # [m] the paper's
+  max_speed: 1.5          # [m/s] the paper's v_max (C2)
   land: true
+  landed_tolerance: 0.4     # DEVIATION: default 0.15; the C1 ground test keeps predicted centres above 0
   timeout: 400
 
 run:
