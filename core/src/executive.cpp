@@ -107,6 +107,16 @@ struct Executive::Impl {
   std::uint64_t out_of_order = 0, duplicates = 0, plugin_errors = 0, clock_backwards = 0;
   int statm_fd = -1;
   int snapshot_index = 0;
+  // Periodic map snapshots: the control thread copies the grid into snap_grid
+  // (same geometry, allocated before the loop: no allocation) and raises
+  // snap_pending; the writer thread saves it as maps/map_<snap_name_index>.grid
+  // and lowers the flag. A snapshot due while the previous one is still being
+  // written is skipped (counted), never waited for.
+  VoxelGrid snap_grid;
+  std::atomic<bool> snap_pending{false};
+  int snap_name_index = 0;
+  std::uint64_t snapshots_skipped = 0;
+  void save_pending_snapshot();
 
   VoxelGrid* controller_map() const { return p->controller_map(); }
   void start_writer();
@@ -235,9 +245,11 @@ void Executive::Impl::start_writer() {
     auto emit = [&](const LoopRecord& r) { events.feed(r, log_event, write_row); };
     while (!writer_done.load()) {
       if (ring->drain(emit) > 0 && rows) timing.flush();
+      save_pending_snapshot();
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ring->drain(emit);
+    save_pending_snapshot();
     events.flush(log_event);
     if (rows) timing.flush();
   });
@@ -249,6 +261,14 @@ void Executive::Impl::stop_writer() {
     writer.join();
   }
   if (timing.is_open()) timing.close();
+}
+
+void Executive::Impl::save_pending_snapshot() {
+  if (!snap_pending.load(std::memory_order_acquire)) return;
+  std::string why;
+  const std::string path = (fs::path(out) / "maps" / fmt::format("map_{:04d}.grid", snap_name_index)).string();
+  if (!snap_grid.save(path, &why)) log->warn("map snapshot: " + why);
+  snap_pending.store(false, std::memory_order_release);
 }
 
 void Executive::Impl::write_map_snapshot(const std::string& name) {
@@ -292,6 +312,15 @@ RunResult Executive::Impl::loop() {
   std::string stop_reason;
   std::string error;
 
+  // Map snapshots: the buffer and the folder are made here, before the loop.
+  const VoxelGrid* snap_src = (config.run.save_maps && !out.empty() && p->map) ? controller_map() : nullptr;
+  const bool snapshots = snap_src != nullptr;
+  if (snapshots) {
+    snap_grid.copy_from(*snap_src);
+    snap_grid.clear_changes();
+    std::error_code ec;
+    fs::create_directories(fs::path(out) / "maps", ec);
+  }
   start_writer();
   if (!out.empty()) {
     if (p->world_grid && config.run.save_maps) {
@@ -494,9 +523,16 @@ RunResult Executive::Impl::loop() {
                           ref.goal_index};
       ring->push(rec);
 
-      if (config.run.save_maps && !out.empty() && p->map && elapsed - last_snapshot >= config.run.map_snapshot_period) {
+      if (snapshots && elapsed - last_snapshot >= config.run.map_snapshot_period) {
         last_snapshot = elapsed;
-        write_map_snapshot(fmt::format("map_{:04d}.grid", snapshot_index++));
+        if (!snap_pending.load(std::memory_order_acquire)) {
+          snap_grid.copy_from(*snap_src);  // same geometry: in place, no allocation
+          snap_grid.clear_changes();
+          snap_name_index = snapshot_index++;
+          snap_pending.store(true, std::memory_order_release);
+        } else {
+          ++snapshots_skipped;
+        }
       }
       if ((n_iter & 1023u) == 0) {
         const double rss = rss_mib(statm_fd);
@@ -561,6 +597,7 @@ RunResult Executive::Impl::loop() {
   result.metrics.push_back({"rss_end_mib", rss_end});
   result.metrics.push_back({"rss_max_mib", std::max(rss_max, rss_end)});
   result.metrics.push_back({"timing_rows_dropped", static_cast<double>(ring->dropped())});  // rows and events
+  result.metrics.push_back({"map_snapshots_skipped", static_cast<double>(snapshots_skipped)});
   result.metrics.push_back({"map_notifications", static_cast<double>(map_watch.notifications())});
   result.metrics.push_back({"wall_time_s", std::chrono::duration<double>(clock::now() - wall_start).count()});
   if (!out.empty()) {

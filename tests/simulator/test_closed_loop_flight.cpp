@@ -12,6 +12,7 @@
 
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "mppi/voxel_grid.hpp"
 #include "common/run_metrics.hpp"
 
 namespace fs = std::filesystem;
@@ -52,6 +53,19 @@ TEST_P(ClosedLoopFlight, ReachesG1WithoutCollisionInThePartiallyObservable3DFore
   EXPECT_LT(d, straight * 1.4) << "a detour of more than 40 %";
   EXPECT_LT(metric(r, "time_s"), 80.0);
   EXPECT_TRUE(fs::exists(out / "summary.json"));
+  // The discovered map over time: periodic snapshots (written by the writer
+  // thread from a copy the control thread made) and the final map; the
+  // partially observable map only gains known cells.
+  int snapshots = 0;
+  for (const auto& e : fs::directory_iterator(out / "maps"))
+    if (e.path().filename().string().rfind("map_0", 0) == 0) ++snapshots;
+  EXPECT_GE(snapshots, 3);
+  mppi::VoxelGrid first, last;
+  ASSERT_TRUE(mppi::VoxelGrid::load((out / "maps" / "map_0000.grid").string(), &first, &error)) << error;
+  ASSERT_TRUE(mppi::VoxelGrid::load((out / "maps" / "map_final.grid").string(), &last, &error)) << error;
+  EXPECT_TRUE(first.geometry() == last.geometry());
+  EXPECT_LT(last.count(mppi::Cell::kUnknown), first.count(mppi::Cell::kUnknown));
+  EXPECT_GT(last.count(mppi::Cell::kOccupied), 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, ClosedLoopFlight, ::testing::Values(1, 2));
