@@ -3,18 +3,21 @@
 # mppi_run process (threads=1), run N at a time, so the finished ones survive a
 # time limit (LIMIT_S: deadline for the whole batch; trials still running get SIGINT and
 # write their summary). EXTRA (env) is appended to every call, e.g.
-# EXTRA='--set controller.rollouts=512'. A trial with a finished summary.json is not run again. Usage: scripts/flight_batch.sh BIN OUTDIR JOBS [LIMIT_S]
+# EXTRA='--set controller.rollouts=512'. SEEDS (env, default "1 2 3 4 5") are Table II's seeds;
+# TABLE3=0 leaves Table III out. A trial with a finished summary.json is not run again.
+# Usage: scripts/flight_batch.sh BIN OUTDIR JOBS [LIMIT_S]
 # (docs/results.md gives the exact call.)
 BIN=$1; OUT=$2; JOBS=${3:-16}; LIMIT=${4:-220}
 mkdir -p "$OUT"
 jobs_file=$(mktemp)
-for sc in 2d_foc 2d_poc 3d_foc 3d_poc; do
-  for s in 1 2 3 4 5; do
+# Seed-major order: a batch cut short by LIMIT_S has as many seeds of every scenario.
+for s in ${SEEDS:-1 2 3 4 5}; do
+  for sc in 2d_foc 2d_poc 3d_foc 3d_poc; do
     echo "tableII_${sc}_s$s config/forest_${sc}.yaml --seed $s" >> "$jobs_file"
   done
 done
 G1="--set mission.goals=[[23,38,1.5]] --set mission.land=false --set mission.timeout=150"
-for s in 1 2 3; do
+for s in $([ "${TABLE3:-1}" = 0 ] || echo 1 2 3); do
   for T in 75 100 125; do
     echo "tableIII_T${T}_s$s config/forest_3d_poc.yaml --seed $s --set controller.horizon=$T --set controller.nu=1000 $G1" >> "$jobs_file"
   done
