@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "mppi/abi.hpp"
+
 namespace {
 
 const std::string kExe = MPPI_PLUGINS_EXE;
@@ -77,7 +79,8 @@ TEST(MppiPlugins, DescribePrintsTheManifestAndEveryParameter) {
   EXPECT_TRUE(has(r.out, "library:     " + kPlugins + "/good/libtest_reg_good.so")) << r.out;
   EXPECT_TRUE(has(r.out, "version:     1.2.3")) << r.out;
   EXPECT_TRUE(has(r.out, "CUDA:        no")) << r.out;
-  EXPECT_TRUE(has(r.out, "ABI:         1")) << r.out;
+  EXPECT_TRUE(has(r.out, "ABI:         " + std::to_string(mppi::kAbiVersion) + " (this core: " +
+                             std::to_string(mppi::kAbiVersion) + ")")) << r.out;
   EXPECT_TRUE(has(r.out, "compiler:    ")) << r.out;
   // value: double, default 3 (this plugin's constructor), range [0, 100], unit "1".
   bool found = false;
