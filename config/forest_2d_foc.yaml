@@ -5,7 +5,7 @@
 controller:
   backend: cpu            # cpu | cuda | auto
   rollouts: 2700          # K
-  horizon: 100            # T  (t_p = 2 s). DEVIATION: paper 150 (weights collapse at 150, docs/results.md)
+  horizon: 150            # T (t_p = 3 s), the paper's (T 100 flies too: docs/results.md)
   dt: 0.02                # [s]
   rate: 50                # [Hz]
   lambda: 300            # DEVIATION: paper 0.02 (ESS = 1 with its costs); ESS ~ 30 here

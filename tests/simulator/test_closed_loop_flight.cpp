@@ -1,6 +1,6 @@
 // The closed-loop test: the paper's main scenario (config/forest_3d_poc.yaml:
 // 3D forest, partially observable map, wind, sensor noise and estimator, +-10 % model
-// error, motor lag, delayed commands) flown by MPPI at reduced K (256) in the built-in
+// error, motor lag, delayed commands) flown by MPPI at reduced K (256) and T (100) in the built-in
 // simulator, in lock-step, to its first goal G1. It must arrive without a collision and
 // along a sensible path; two seeds (different wind, noise and model-error draws).
 #include <cmath>
@@ -27,7 +27,9 @@ TEST_P(ClosedLoopFlight, ReachesG1WithoutCollisionInThePartiallyObservable3DFore
   const int seed = GetParam();
   const std::string config = std::string(MPPI_TEST_SOURCE_DIR) + "/config/forest_3d_poc.yaml";
   const std::vector<std::string> overrides = {
-      "controller.rollouts=256", "controller.threads=2", "mission.goals=[[23, 38, 1.5]]",
+      // Reduced K and T: at K 256 the config's T 150 is not reliable (seed 1 wandered for 90 s);
+      // K 2700 and T 150 are the Table II runs (docs/results.md).
+      "controller.rollouts=256", "controller.horizon=100", "controller.threads=2", "mission.goals=[[23, 38, 1.5]]",
       "mission.land=false", "mission.timeout=90", "run.plots=false"};
   mppi::PipelineConfig cfg = mppi::load_pipeline(config, overrides);
   const fs::path out = fs::path(MPPI_TEST_BINARY_DIR) / "tests" / "closed_loop" / ("s" + std::to_string(seed));
