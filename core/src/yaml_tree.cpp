@@ -138,6 +138,16 @@ class Builder : public YAML::EventHandler {
           throw ConfigError(n->mark, path(), "a key contains control characters; keys must be plain names");
         }
       }
+    } else {
+      // Values may hold tabs and line feeds (block scalars), no other control character:
+      // a NUL, CR or escape byte is never meant, and would not survive the effective YAML.
+      for (const char ch : value) {
+        const unsigned char u = static_cast<unsigned char>(ch);
+        if ((u < 0x20 && u != '\t' && u != '\n') || u == 0x7F) {
+          throw ConfigError(n->mark, path(),
+                            fmt::format("a value contains the control character 0x{:02X}; remove it", u));
+        }
+      }
     }
     n->plain = !(tag == "!" || tag == "tag:yaml.org,2002:str" || tag == "!!str");
     if (tag == "!") check_quote(mark);
@@ -594,7 +604,7 @@ std::string emit_yaml(const Node& n) {
   YAML::Emitter out;
   out.SetIndent(2);
   emit(out, n);
-  std::string s = out.c_str();
+  std::string s(out.c_str(), out.size());  // (c_str() alone would stop at a NUL)
   if (!s.empty() && s.back() != '\n') s += '\n';
   return s;
 }

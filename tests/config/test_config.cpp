@@ -475,6 +475,18 @@ TEST(Config, RejectsInvalidUtf8AndControlCharactersInKeys) {
   EXPECT_EQ(std::string(e.what()), "inline.yaml:1:20: dynamics.plugin: text is not valid UTF-8; save the file as UTF-8");
   e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\n\"a\\x01\": 1\n");
   EXPECT_EQ(e.cause(), "a key contains control characters; keys must be plain names");
+  // Control characters in values (a NUL, a lone CR) would not survive the effective YAML
+  // (fuzz_config found a CR that came back as a line break): one line, with the position.
+  e = parse_error("dynamics: {plugin: \"d\\0x\"}\ncosts: [{plugin: c}]\n");
+  EXPECT_EQ(std::string(e.what()),
+            "inline.yaml:1:20: dynamics.plugin: a value contains the control character 0x00; remove it");
+  e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: \"c\\r\"}]\n");
+  EXPECT_EQ(e.cause(), "a value contains the control character 0x0D; remove it");
+  // Tabs and line feeds (block scalars) stay allowed, and CRLF files parse.
+  const mppi::PipelineConfig crlf =
+      mppi::parse_pipeline("dynamics: {plugin: d}\r\ncosts:\r\n  - {plugin: c, name: \"a\\tb\"}\r\n", "crlf.yaml");
+  EXPECT_EQ(crlf.costs[0].name, "a\tb");
+  EXPECT_EQ(crlf.dynamics.plugin, "d");
   // Valid multi-byte text is fine.
   const mppi::PipelineConfig c =
       mppi::parse_pipeline("dynamics: {plugin: d}\ncosts: [{plugin: c, name: \xc3\xa9t\xc3\xa9}]\n", "u.yaml");
