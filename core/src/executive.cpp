@@ -117,6 +117,7 @@ struct Executive::Impl {
   int snap_name_index = 0;
   std::uint64_t snapshots_skipped = 0;
   void save_pending_snapshot();
+  void save_map(const VoxelGrid& g, const std::string& name);  // maps/<name>, a warning on failure
 
   VoxelGrid* controller_map() const { return p->controller_map(); }
   void start_writer();
@@ -265,10 +266,13 @@ void Executive::Impl::stop_writer() {
 
 void Executive::Impl::save_pending_snapshot() {
   if (!snap_pending.load(std::memory_order_acquire)) return;
-  std::string why;
-  const std::string path = (fs::path(out) / "maps" / fmt::format("map_{:04d}.grid", snap_name_index)).string();
-  if (!snap_grid.save(path, &why)) log->warn("map snapshot: " + why);
+  save_map(snap_grid, fmt::format("map_{:04d}.grid", snap_name_index));
   snap_pending.store(false, std::memory_order_release);
+}
+
+void Executive::Impl::save_map(const VoxelGrid& g, const std::string& name) {
+  std::string why;
+  if (!g.save((fs::path(out) / "maps" / name).string(), &why)) log->warn("map snapshot: " + why);
 }
 
 void Executive::Impl::write_map_snapshot(const std::string& name) {
@@ -277,8 +281,7 @@ void Executive::Impl::write_map_snapshot(const std::string& name) {
   if (!g) return;
   std::error_code ec;
   fs::create_directories(fs::path(out) / "maps", ec);
-  std::string why;
-  if (!g->save((fs::path(out) / "maps" / name).string(), &why)) log->warn("map snapshot: " + why);
+  save_map(*g, name);
 }
 
 RunResult Executive::run() {
