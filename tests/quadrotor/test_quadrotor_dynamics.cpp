@@ -6,6 +6,7 @@
 #include <random>
 #include <vector>
 
+#include "mppi/config.hpp"
 #include "mppi/models/quadrotor_model.hpp"
 #include "quadrotor_dynamics.hpp"
 
@@ -437,4 +438,29 @@ TEST(QuadDynamics, ObserverIgnoresGapsAndNonFiniteStates) {
   r.f.dyn.observe(x, 1.02, u);
   EXPECT_EQ(r.f.dyn.disturbance()[0], 0.f);
   EXPECT_TRUE(std::isfinite(r.f.dyn.disturbance()[1]));
+}
+
+TEST(QuadDynamics, ObserverParametersOutOfRangeAreOneLineErrorsAtTheirPosition) {
+  const char* text =
+      "dynamics:\n  plugin: quadrotor\n  params: {disturbance_observer: true, disturbance_time_constant: 0}\n"
+      "costs: [{plugin: c}]\n";
+  const mppi::PipelineConfig c = mppi::parse_pipeline(text, "q.yaml");
+  QuadrotorDynamics dyn;
+  mppi::ParameterDeclarer decl;
+  dyn.declare_parameters(decl);
+  try {
+    mppi::apply_parameters(c.dynamics, decl);
+    FAIL() << "disturbance_time_constant 0 was accepted";
+  } catch (const mppi::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    EXPECT_EQ(what.rfind("q.yaml:3:", 0), 0u) << what;
+    EXPECT_NE(what.find("disturbance_time_constant"), std::string::npos) << what;
+  }
+  const mppi::PipelineConfig bad_type = mppi::parse_pipeline(
+      "dynamics: {plugin: quadrotor, params: {disturbance_observer: maybe}}\ncosts: [{plugin: c}]\n", "q.yaml");
+  QuadrotorDynamics dyn2;
+  mppi::ParameterDeclarer decl2;
+  dyn2.declare_parameters(decl2);
+  EXPECT_THROW(mppi::apply_parameters(bad_type.dynamics, decl2), mppi::ConfigError);
 }
