@@ -14,7 +14,7 @@ find "$SNAP" -mindepth 1 -maxdepth 1 -exec rm -rf {} +
 (cd "$REPO" && tar cf - --exclude='./build*' --exclude=./.git --exclude=./.gpu --exclude=./.device --exclude=./.gl --exclude=./.whl .) |
   (cd "$SNAP" && tar xf -)
 for d in "$SNAP"/tests/*/; do
-  case "$(basename "$d")" in cuda|cuda_spike|data) ;; *) rm -rf "$d" ;; esac
+  case "$(basename "$d")" in cuda|cuda_spike|common|data) ;; *) rm -rf "$d" ;; esac
 done
 cmake -S "$SNAP" -B "$REPO/build-gpu" -G Ninja -DCMAKE_BUILD_TYPE=Release -DMPPI_CUDA=ON -DMPPI_DDS=OFF >/dev/null
 if [ $# -gt 0 ]; then
