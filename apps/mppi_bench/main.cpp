@@ -16,6 +16,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <thread>
@@ -93,6 +94,7 @@ int main(int argc, char** argv) {
   std::string config_path, backend, json_path;
   int rollouts = 0, horizon = 0, threads = -1, iterations = 200, warmup = 20;
   std::vector<std::string> sets;
+  bool stage_events = false;
   app.add_option("config", config_path, "pipeline YAML")->required();
   app.add_option("--backend", backend, "cpu, cuda or auto (overrides controller.backend)")
       ->check(CLI::IsMember({"cpu", "cuda", "auto"}));
@@ -104,7 +106,11 @@ int main(int argc, char** argv) {
   app.add_option("--warmup", warmup, "untimed iterations first")->check(CLI::NonNegativeNumber);
   app.add_option("--json", json_path, "write the figures as JSON to this file");
   app.add_option("--set", sets, "override a YAML value, e.g. --set controller.lambda=0.5");
+  app.add_flag("--cuda-stage-times", stage_events,
+               "backend cuda: record CUDA events between the stages inside the graph, so that the stage rows "
+               "are filled (each event adds about a microsecond to the full iteration; time it without)");
   CLI11_PARSE(app, argc, argv);
+  if (stage_events) setenv("MPPI_CUDA_STAGE_EVENTS", "1", 1);  // read by the CUDA optimizer at creation
 
   std::vector<std::string> overrides = sets;
   if (!backend.empty()) overrides.push_back("controller.backend=" + backend);

@@ -153,6 +153,7 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
     o.vis_index[r] = static_cast<int>(static_cast<long long>(r) * s.rollouts / s.visualize_rollouts);
   o.history_length = p.smoother ? p.smoother->history_length() : 0;
   if (o.history_length < 0) o.history_length = 0;
+  o.cuda_fusion = s.cuda_fusion == "on" || (s.cuda_fusion == "auto" && s.rollouts >= kCudaFusionMinRollouts);
   return true;
 }
 

@@ -13,6 +13,10 @@ namespace mppi {
 enum class TailInit { kZero, kRepeat, kNominal };
 
 /// Everything create() validated and derived once, shared by both backends.
+/// controller.cuda_fusion auto: the fused kernels from this many rollouts on
+/// (below, the states fit in L2 and the separate kernels are as fast).
+inline constexpr int kCudaFusionMinRollouts = 16384;
+
 struct ProblemSetup {
   int K = 0;        ///< active rollouts
   int Kp = 0;       ///< K padded to a multiple of kBlockLanes
@@ -36,6 +40,7 @@ struct ProblemSetup {
   std::vector<float> nominal_u;  ///< dynamics' nominal input
   int history_length = 0;     ///< smoother->history_length()
   std::vector<int> vis_index; ///< recorded rollouts (visualize_rollouts): floor(r K / N), ascending
+  bool cuda_fusion = false;   ///< cuda: use the plugins' fused kernels (cuda_fusion, auto resolved)
 };
 
 /// Validates settings and plugins (one line in *error on failure) and fills *out.

@@ -35,6 +35,9 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
   p.add("visualize_rollouts", &visualize_rollouts, visualize_rollouts).range(0, 1 << 24)
       .describe("record this many sampled rollouts (evenly spaced over K) for visualisation "
                 "(transport rollout markers); 0 = off, at most rollouts");
+  p.add("cuda_fusion", &cuda_fusion, cuda_fusion).choices({"auto", "on", "off"})
+      .describe("backend cuda: fused kernels offered by the plugins (perturbed sampling; rollout and cost in "
+                "one kernel, no stored states); auto = for K >= 16384, where they pay");
 }
 
 bool ControllerSettings::IsValid(std::string* error) const {

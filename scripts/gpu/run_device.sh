@@ -2,7 +2,7 @@
 # The one script for the GPU machine. Builds nothing there: it runs what
 # scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu).
 #   run (device tool): carry build-gpu and .gpu, command:
-#     bash scripts/gpu/run_device.sh [tests] [bench] [mission]   (default: all three)
+#     bash scripts/gpu/run_device.sh [tests] [bench] [fusion] [profile] [mission]   (default: tests bench mission)
 # Writes into $OUT (at most 8 files come back): nvidia-smi.txt, tests.log,
 # cuda_bench.txt, cuda_bench.json, mppi_bench.txt, mission.log, mission.tgz.
 set -u
@@ -35,8 +35,48 @@ for phase in $phases; do
     mkdir -p "$OUT/mission"
     { for be in cuda cpu; do
         timeout 60 "$B/bin/mppi_bench" "$ROOT/config/forest_3d_poc.yaml" --backend $be --iterations 300 --warmup 30 \
-          --json "$OUT/mission/mppi_bench_$be.json"; echo "rc=$?"; done; } >"$OUT/mppi_bench.txt" 2>&1
+          --json "$OUT/mission/mppi_bench_$be.json"; echo "rc=$?"; done
+      timeout 60 "$B/bin/mppi_bench" "$ROOT/config/forest_3d_poc.yaml" --backend cuda --cuda-stage-times \
+        --iterations 300 --warmup 30 --json "$OUT/mission/mppi_bench_cuda_stages.json"; echo "rc=$?"
+    } >"$OUT/mppi_bench.txt" 2>&1
     tail -40 "$OUT/mppi_bench.txt"
+    ;;
+  fusion)
+    # The same sizes with controller.cuda_fusion on and off (auto switches at K = 16384).
+    echo "== cuda_bench, fused kernels on / off"
+    for f in on off; do
+      timeout 120 "$B/tests/cuda/cuda_bench" --fusion $f --rollouts ${FUSION_K:-256,2700,8192,32768,131072,1048576} \
+        --horizons 150 --reps 200 >"$OUT/bench_fusion_$f.txt" 2>&1; echo "rc=$?" >>"$OUT/bench_fusion_$f.txt"
+      cat "$OUT/bench_fusion_$f.txt"
+    done
+    ;;
+  profile)
+    # Per-kernel device times (Nsight Compute, clocks left alone), K = 2700 and 131072 at T = 150.
+    echo "== ncu per-kernel times"
+    NCU=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
+    timeout ${PROFILE_TIMEOUT:-240} "$NCU" --clock-control none --graph-profiling node --metrics ${PROFILE_METRICS:-gpu__time_duration.sum,launch__registers_per_thread,dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__throughput.avg.pct_of_peak_sustained_elapsed,smsp__inst_executed.sum,l1tex__data_pipe_lsu_wavefronts_mem_lg.sum} \
+      --csv "$B/tests/cuda/cuda_bench" --rollouts ${PROFILE_K:-2700,131072} --horizons 150 --reps 3 --warmup 2 \
+      >"$OUT/ncu.csv" 2>"$OUT/ncu.err"
+    echo "rc=$?"; tail -3 "$OUT/ncu.err"
+    python3 - "$OUT/ncu.csv" <<'PY' | tee "$OUT/ncu_summary.txt"
+import csv, sys, collections, statistics
+rows = [r for r in csv.reader(open(sys.argv[1])) if len(r) > 10]
+if not rows: sys.exit("no ncu rows")
+h = rows[0]; ki = h.index("Kernel Name"); vi = h.index("Metric Value"); gi = h.index("Grid Size") if "Grid Size" in h else None
+ui = h.index("Metric Unit") if "Metric Unit" in h else None
+scale = {"nsecond": 1e-3, "ns": 1e-3, "usecond": 1.0, "us": 1.0, "msecond": 1e3, "ms": 1e3}
+mi = h.index("Metric Name")
+d = collections.defaultdict(lambda: collections.defaultdict(list))
+for r in rows[1:]:
+    try: val = float(r[vi].replace(",", ""))
+    except ValueError: continue
+    if r[mi] == "gpu__time_duration.sum": val *= scale.get(r[ui] if ui is not None else "ns", 1e-3)
+    d[(r[gi] if gi is not None else "", r[ki][:48])][r[mi]].append(val)
+names = sorted({m for v in d.values() for m in v})
+print("grid               kernel                                           " + "  ".join(n.split("__")[-1][:22] for n in names))
+for (g, k), v in sorted(d.items()):
+    print(f"{g:18s} {k:48s} " + "  ".join(f"{statistics.median(v[n]):22.4g}" if n in v else " " * 22 for n in names))
+PY
     ;;
   mission)
     echo "== 3D POC mission, 3 trials per backend"

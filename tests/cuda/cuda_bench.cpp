@@ -10,7 +10,7 @@
 // Also measures two floors on the card: device-to-device copy bandwidth and
 // the round trip of a one-kernel graph (launch + sync).
 //   cuda_bench [--rollouts 256,2700,...] [--horizons 50,150,...] [--reps N]
-//              [--warmup N] [--json FILE] [--cpu-baseline]
+//              [--warmup N] [--json FILE] [--cpu-baseline] [--fusion auto|on|off]
 #include <cuda_runtime.h>
 #include <unistd.h>
 
@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   std::vector<int> Ts = {50, 100, 150, 300};
   int reps = 200, warmup = 30;
   bool cpu_baseline = false;
-  std::string json;
+  std::string json, fusion = "auto";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--rollouts" && i + 1 < argc) Ks = parse_list(argv[++i]);
@@ -145,9 +145,10 @@ int main(int argc, char** argv) {
     else if (a == "--warmup" && i + 1 < argc) warmup = std::atoi(argv[++i]);
     else if (a == "--json" && i + 1 < argc) json = argv[++i];
     else if (a == "--cpu-baseline") cpu_baseline = true;
+    else if (a == "--fusion" && i + 1 < argc) fusion = argv[++i];
     else {
       std::fprintf(stderr, "usage: cuda_bench [--rollouts K,..] [--horizons T,..] [--reps N] [--warmup N] "
-                           "[--json FILE] [--cpu-baseline]\n");
+                           "[--json FILE] [--cpu-baseline] [--fusion auto|on|off]\n");
       return 2;
     }
   }
@@ -177,6 +178,7 @@ int main(int argc, char** argv) {
     std::fprintf(jf, "{\"device\":\"%s\",\"sms\":%d,\"driver_api\":%d,\"runtime\":%d,\"graph_roundtrip_us\":%.3f,"
                      "\"copy_gbs\":%.1f,\"runs\":[\n",
                  prop.name, prop.multiProcessorCount, driver, runtime, floor_us, copy_gbs);
+  std::printf("controller.cuda_fusion: %s (auto: fused kernels from K = 16384)\n", fusion.c_str());
   std::printf("%8s %4s | %9s %9s %9s | %8s %8s %8s %8s %8s | %s\n", "K", "T", "full_ms", "p10", "p90", "sample",
               "rollout", "cost", "update", "smooth", "note");
   bool first = true;
@@ -190,6 +192,7 @@ int main(int argc, char** argv) {
       s.lambda = 0.02;
       s.nu = 1000;
       s.seed = 1;
+      s.cuda_fusion = fusion;
       double stage[5] = {0, 0, 0, 0, 0};
       std::vector<double> full;
       std::string note;

@@ -416,6 +416,102 @@ TEST(CudaBackend, IterationParityQuadrotorNavigation) {
   }
 }
 
+// controller.cuda_fusion: the gaussian sampler writing the perturbed controls
+// and the quadrotor rolling out with quadrotor_navigation in one kernel (no
+// stored states) must give what the separate kernels give, at a K that is not
+// a multiple of the block sizes, with recorded rollouts on (states stored
+// for them) and off.
+TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
+  REQUIRE_DEVICE();
+  for (int vis : {0, 5}) {
+    const int K = 3001, T = 150;
+    Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
+    ControllerSettings sa = settings("cuda", K, T, 1000.0), sb = sa;
+    sa.cuda_fusion = "off";
+    sb.cuda_fusion = "on";
+    sa.visualize_rollouts = sb.visualize_rollouts = vis;
+    CaptureLogger log;
+    auto plain = create(sa, pa);
+    auto fused = create(sb, pb, &log);
+    ASSERT_TRUE(plain && fused);
+    bool engaged = false;
+    for (const auto& l : log.lines)
+      engaged |= l.find("perturbed sampling on") != std::string::npos &&
+                 l.find("rollout with cost on") != std::string::npos;
+    EXPECT_TRUE(engaged) << "the fused kernels were not used";
+    const Reference ref = goal_ref(8.0, 2.0, 3.0);
+    plain->set_reference(ref);
+    fused->set_reference(ref);
+    float x0[12] = {0, 0, 2.0f, 0, 0, 0.1f, 0.5f, 0, 0, 0, 0, 0};
+    const std::vector<double> sigma = mppi_cuda_test::paper_sigma();
+    for (int step = 0; step < 3; ++step) {
+      plain->iterate(x0);
+      fused->iterate(x0);
+      const std::vector<double> sa_ = plain->costs(), sb_ = fused->costs();
+      int identical = 0;
+      double worst = 0;
+      for (int k = 0; k < K; ++k) {
+        identical += sa_[k] == sb_[k];
+        if (sa_[k] < 1e5) worst = std::max(worst, std::abs(sa_[k] - sb_[k]) / (1.0 + std::abs(sa_[k])));
+      }
+      const double du = max_scaled_diff(plain->nominal_controls(), fused->nominal_controls(), T, 4, sigma);
+      std::printf("[ fused    ] K=%d vis=%d step %d: %d/%d costs bit-identical, |dS|/S %.3g, |du|/sigma %.3g\n", K,
+                  vis, step, identical, K, worst, du);
+      EXPECT_LT(worst, 1e-9) << "step " << step;
+      EXPECT_GE(identical, K * 99 / 100) << "step " << step;
+      EXPECT_LT(du, 1e-4) << "step " << step;
+      EXPECT_EQ(plain->diagnostics().rejected, fused->diagnostics().rejected);
+      if (vis > 0) {
+        int na = 0, nb = 0;
+        const float* ra = plain->rollout_states(&na);
+        const float* rb = fused->rollout_states(&nb);
+        ASSERT_EQ(na, vis);
+        ASSERT_EQ(nb, vis);
+        ASSERT_TRUE(ra && rb);
+        double wx = 0;
+        for (int i = 0; i < vis * (T + 1) * 12; ++i)
+          wx = std::max(wx, std::abs(double(ra[i]) - double(rb[i])) / (1.0 + std::abs(double(ra[i]))));
+        EXPECT_LT(wx, 1e-5) << "recorded rollouts, step " << step;
+      }
+      plain->shift();
+      fused->shift();
+      x0[0] += 0.01f;
+    }
+  }
+}
+
+// At K >= 16384 (cuda_fusion auto: the fused kernels) against the CPU backend.
+TEST(CudaBackend, FusedPathAgreesWithTheCpuBackendAtLargeK) {
+  REQUIRE_DEVICE();
+  const int K = 20000, T = 150;
+  Pipeline pc = quadrotor(K, T, "mirror"), pg = quadrotor(K, T, "mirror");
+  ControllerSettings sc = settings("cpu", K, T, 1000.0), sg = settings("cuda", K, T, 1000.0);
+  sc.threads = 0;
+  auto cpu = create(sc, pc);
+  auto gpu = create(sg, pg);
+  ASSERT_TRUE(cpu && gpu);
+  const Reference ref = goal_ref(8.0, 2.0, 3.0);
+  cpu->set_reference(ref);
+  gpu->set_reference(ref);
+  float x0[12] = {0, 0, 2.0f, 0, 0, 0.1f, 0.5f, 0, 0, 0, 0, 0};
+  cpu->iterate(x0);
+  gpu->iterate(x0);
+  const std::vector<double> sc_ = cpu->costs(), sg_ = gpu->costs();
+  std::vector<double> rel(K);
+  double worst = 0;
+  for (int k = 0; k < K; ++k) {
+    rel[k] = std::abs(sc_[k] - sg_[k]) / (1.0 + std::abs(sc_[k]));
+    if (sc_[k] < 1e5) worst = std::max(worst, rel[k]);
+  }
+  std::nth_element(rel.begin(), rel.begin() + K / 2, rel.end());
+  const double du =
+      max_scaled_diff(cpu->nominal_controls(), gpu->nominal_controls(), T, 4, mppi_cuda_test::paper_sigma());
+  std::printf("[ fused    ] K=%d vs cpu: |dS|/S %.3g (median %.3g), |du|/sigma %.3g\n", K, worst, rel[K / 2], du);
+  EXPECT_LT(rel[K / 2], 1e-4);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_LT(du, 1e-3);
+}
+
 TEST(CudaBackend, GraphReplayMatchesUngraphedPath) {
   REQUIRE_DEVICE();
   const int K = 1000, T = 120;

@@ -11,10 +11,12 @@
 //    no allocation, no synchronisation, no host reads of device data;
 //  * graph arguments are frozen at capture: every per-iteration value must be
 //    read from device memory: the core's IterationBlock (iteration counter,
-//    seed, x0, reference), or a plugin-owned device buffer refreshed by a copy
-//    the plugin enqueues in enqueue_refresh() from pinned host memory it writes
-//    in before_replay() (a captured copy from pinned memory reads the host
-//    bytes at replay time);
+//    seed, x0, reference), the part's slice of the core's refresh block
+//    (refresh_bytes()/bind_refresh(): written in before_replay(), copied with
+//    the IterationBlocks in one captured copy), or a plugin-owned device
+//    buffer refreshed by a copy the plugin enqueues in enqueue_refresh() from
+//    pinned host memory it writes in before_replay() (a captured copy from
+//    pinned memory reads the host bytes at replay time);
 //  * buffers are SoA with stride = padded K: element (t, i, k) at
 //    ptr[(t * dim + i) * stride + k]; lanes k >= rollouts are ignored by the
 //    core (a kernel may skip them or compute them, never fault on them);
@@ -24,6 +26,7 @@
 // so every library sees the same context, stream and graph.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -77,6 +80,38 @@ struct DeviceBatch {
   DeviceMap map;                         ///< the controller's map on the device
 };
 
+/// The control terms of the MPPI cost on the device (core-owned, constant
+/// over a run): R = lambda Sigma^-1 (scaled by control_cost_scale) in float
+/// and double, a = (1 - 1/nu) / 2.
+struct DeviceControlTerms {
+  float R[kMaxControlDim * kMaxControlDim];
+  double Rd[kMaxControlDim * kMaxControlDim];
+  float a;
+  int diagonal;  ///< R has no off-diagonal entries
+};
+
+/// What a fused rollout needs to add the core's control terms of step t
+/// itself (mppi/cuda_fused.cuh, mppi::fused::control_term): device pointers,
+/// valid for the optimizer's life; u, Ru and c0 are rewritten before every
+/// update, so they are read at replay time.
+struct FusedControl {
+  const DeviceControlTerms* terms = nullptr;
+  const float* u = nullptr;    ///< nominal sequence, T x nu
+  const float* Ru = nullptr;   ///< R u_t, T x nu (float)
+  const double* c0 = nullptr;  ///< 1/2 u_t'R u_t, T (double)
+};
+
+/// A cost that can be evaluated inside another part's rollout kernel
+/// describes itself here (CostCuda::fused()). `key` names the header-only
+/// device function and parameter layout (e.g. "mppi.quadrotor_navigation/1");
+/// a dynamics that compiled that header in accepts it in can_fuse().
+struct FusedCost {
+  const char* key = nullptr;        ///< null: this cost cannot be fused
+  const void* params = nullptr;     ///< device pointer (refresh slice), read at replay time
+  const void* statics = nullptr;    ///< host pointer to values frozen into the graph at capture
+  std::size_t statics_bytes = 0;    ///< their size (checked by the dynamics)
+};
+
 /// Host-side hooks shared by every device half.
 class CudaPart {
  public:
@@ -89,8 +124,19 @@ class CudaPart {
   /// synchronise): write per-iteration values into pinned host memory.
   virtual void before_replay(CudaStream stream) { (void)stream; }
   /// Captured: copy the per-iteration values written in before_replay() to
-  /// the plugin's device buffers.
+  /// the plugin's device buffers (parts that use bind_refresh() need not).
   virtual void enqueue_refresh(CudaStream stream) { (void)stream; }
+  /// Optional, preferred to enqueue_refresh(): the size in bytes of this
+  /// part's per-replay values. The core packs them with its IterationBlocks
+  /// into one pinned host block and one device block, 64-byte aligned slices,
+  /// and copies the whole block with a single captured copy per replay (one
+  /// graph node for every part, not one each).
+  virtual std::size_t refresh_bytes() const { return 0; }
+  /// Called by the core before prepare() and again before every
+  /// before_replay() (several optimizers may share a part): `host` is pinned
+  /// memory to write in before_replay(), `device` the copy kernels read (it
+  /// does not change for one optimizer, so it may be frozen into the graph).
+  virtual void bind_refresh(void* host, const void* device) { (void)host; (void)device; }
 };
 
 class DynamicsCuda : public CudaPart {
@@ -99,6 +145,23 @@ class DynamicsCuda : public CudaPart {
   virtual void enqueue_clamp(const DeviceBatch& b, float* v, CudaStream stream) = 0;
   /// Captured: x (T+1 x nx x stride): x[0] = iter->x0, x[t+1] = x[t] + f(x[t], v[t]) dt.
   virtual void enqueue_rollout(const DeviceBatch& b, const float* v, float* x, CudaStream stream) = 0;
+
+  /// Optional fused path (docs/plugins.md, "Fused CUDA paths"): true when
+  /// enqueue_fused_rollout() can evaluate `cost` (known by its key) inline.
+  virtual bool can_fuse(const FusedCost& cost) const { (void)cost; return false; }
+  /// Captured, only after can_fuse(cost): in one kernel, for every rollout,
+  /// project v in place, roll out from iter->x0 and write
+  ///   step(t, k) = weight * q(x[t+1], v[t]) + control_term(t, v[t])   (t < T),
+  ///   terminal(k) = weight * phi(x[T]),
+  /// overwriting both, with the arithmetic of enqueue_clamp(), enqueue_rollout(),
+  /// the cost's enqueue_cost() and mppi::fused::control_term(). States are
+  /// written to x (T+1 x nx x stride) only when x is not null.
+  virtual void enqueue_fused_rollout(const DeviceBatch& b, float* v, const FusedCost& cost, double weight,
+                                     const FusedControl& control, double* step, double* terminal, float* x,
+                                     CudaStream stream) {
+    (void)b; (void)v; (void)cost; (void)weight; (void)control; (void)step; (void)terminal; (void)x;
+    (void)stream;
+  }
 };
 
 class CostCuda : public CudaPart {
@@ -108,6 +171,9 @@ class CostCuda : public CudaPart {
   /// and launches the costs one after the other on one stream (no atomics).
   virtual void enqueue_cost(const DeviceBatch& b, const float* x, const float* v, double weight,
                             double* out, double* terminal, CudaStream stream) = 0;
+  /// Optional: how a dynamics can evaluate this cost inside its rollout
+  /// (valid after prepare() and bind_refresh()); key null = not fusable.
+  virtual FusedCost fused() const { return {}; }
 };
 
 class SamplerCuda : public CudaPart {
@@ -115,6 +181,16 @@ class SamplerCuda : public CudaPart {
   /// Captured: eps (T x nu x stride) drawn for (seed, iteration, rollout, step)
   /// from b.iter, the same numbers as the CPU path (mppi/philox.hpp).
   virtual void enqueue_sample(const DeviceBatch& b, float* eps, CudaStream stream) = 0;
+  /// Optional fused path: true when enqueue_sample_perturbed() is implemented.
+  virtual bool can_sample_perturbed() const { return false; }
+  /// Captured, only after can_sample_perturbed(): write the perturbed controls
+  /// v(t, j, k) = eps + u(t, j) (float add) for k < rollouts, except lane 0
+  /// when `nominal_rollout` and the padded lanes k in [rollouts, stride),
+  /// which get u(t, j): the core's perturbation without storing eps first.
+  virtual void enqueue_sample_perturbed(const DeviceBatch& b, const float* u, bool nominal_rollout, float* v,
+                                        CudaStream stream) {
+    (void)b; (void)u; (void)nominal_rollout; (void)v; (void)stream;
+  }
 };
 
 class SmootherCuda : public CudaPart {

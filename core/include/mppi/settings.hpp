@@ -40,6 +40,11 @@ struct ControllerSettings {
   /// Record the states of this many sampled rollouts (evenly spaced over K,
   /// fixed at create()) for visualisation; 0 = off. See Optimizer::rollout_states().
   int visualize_rollouts = 0;
+  /// CUDA backend: use the fused kernels plugins offer (a sampler writing the
+  /// perturbed controls, a dynamics/cost pair rolling out and costing in one
+  /// kernel, without storing the states). auto = where it pays (K >= 16384),
+  /// on, off. The results are the same either way (to rounding).
+  std::string cuda_fusion = "auto";
 
   /// Declares every field with its default, range, unit and description
   /// (the same machinery plugins use; `mppi_plugins describe controller`).

@@ -8,10 +8,12 @@
 //     perturb                          v = u + eps (rollout 0: u), in place
 //     dynamics->enqueue_clamp          project v
 //     dynamics->enqueue_rollout        x (T+1 x nx x Kp)
-//     memset, costs[c]->enqueue_cost   per-step state costs (double, no atomics)
+//     | side branch: control_terms     c0_t + a du'R du + Ru_t'du per (t, k), beside:
+//     costs[c]->enqueue_cost           per-step state costs (double, no atomics)
 //     totals                           S_k = terminal + sum_t (cost + control terms), backwards
 //     weights                          exp(-(S_k - S_min)/lambda), block partial sums
-//     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k
+//     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k, K in slices
+//                                      of 2048 added in a fixed order by the last block of t
 //   gather_rollouts                  visualize_rollouts > 0: the recorded lanes of x
 //                                    (copied to pinned memory only by rollout_states())
 //   smoother->enqueue_smooth, dynamics->enqueue_clamp on u (1 lane)
@@ -36,6 +38,7 @@
 
 #include "mppi/optimizer.hpp"
 #include "mppi/voxel_grid.hpp"
+#include "mppi/cuda_fused.cuh"
 #include "optimizer_internal.hpp"
 
 namespace mppi {
@@ -43,6 +46,7 @@ namespace {
 
 constexpr int kThreads = 256;      // block size of the core's kernels
 constexpr int kMaxRedBlocks = 264;  // grid of the reductions over K (2 x 132 SMs), fixed by K only
+constexpr int kUpdateChunk = 2048;  // rollouts per block of the update (K / kUpdateChunk slices per step)
 
 using Clock = std::chrono::steady_clock;
 
@@ -70,12 +74,7 @@ struct Partials {
   double* w2sum;      // sum of their squares
 };
 
-struct ControlTerms {
-  float R[kMaxControlDim * kMaxControlDim];  // lambda Sigma^-1 (float, as the CPU's Rf_)
-  double Rd[kMaxControlDim * kMaxControlDim];  // the same in double (for Ru and c0)
-  float a;          // 0.5 * (1 - 1/nu)
-  int diagonal;
-};
+using ControlTerms = DeviceControlTerms;  // R = lambda Sigma^-1 (float as the CPU's Rf_, and double)
 
 __device__ __forceinline__ bool is_finite(double v) { return isfinite(v); }
 
@@ -95,15 +94,21 @@ __device__ void control_constants(int t, int nu, const ControlTerms* __restrict_
 
 // v = u + eps (eps already in v); rollout 0 unperturbed when asked; padded lanes get u.
 // Also zeroes the step and terminal cost buffers the costs add into (saves two memset nodes).
-__global__ void perturb_kernel(int K, int S, int nu, bool nominal_rollout, const float* __restrict__ u,
-                               float* __restrict__ v, double* __restrict__ cost, double* __restrict__ term,
-                               const ControlTerms* __restrict__ ct, float* __restrict__ Ru, double* __restrict__ c0) {
+// With the fused sampler (perturb false) and the fused rollout (zero false) only the
+// control constants are left (grid 1 x T).
+__global__ void perturb_kernel(int K, int S, int nu, bool nominal_rollout, bool perturb, bool zero,
+                               const float* __restrict__ u, float* __restrict__ v, double* __restrict__ cost,
+                               double* __restrict__ term, const ControlTerms* __restrict__ ct,
+                               float* __restrict__ Ru, double* __restrict__ c0) {
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
   const int t = blockIdx.y;
   if (k == 0) control_constants(t, nu, ct, u, Ru, c0);  // once per step (saves a kernel node)
   if (k >= S) return;
-  cost[static_cast<long long>(t) * S + k] = 0.0;
-  if (t == 0) term[k] = 0.0;
+  if (zero) {
+    cost[static_cast<long long>(t) * S + k] = 0.0;
+    if (t == 0) term[k] = 0.0;
+  }
+  if (!perturb) return;
   for (int j = 0; j < nu; ++j) {
     const float uj = u[t * nu + j];
     float* p = v + (static_cast<long long>(t) * nu + j) * S + k;
@@ -131,58 +136,56 @@ __device__ void block_reduce_min(double* sh, double v) {
   }
 }
 
-// S_k = terminal_k + sum over t = T-1 .. 0 of (state cost + control terms), as the CPU sums it.
-// Grid-stride over k with a grid fixed by K; per-block partial min/sum/count of finite S.
-__global__ void totals_kernel(int K, int S, int T, int nu, const ControlTerms* __restrict__ ct,
-                              const float* __restrict__ u, const float* __restrict__ Ru,
-                              const double* __restrict__ c0, const float* __restrict__ v,
-                              const double* __restrict__ cost, const double* __restrict__ term,
-                              double* __restrict__ total, Partials part) {
+// ctl(t, k) = c0_t + (a du'R du + Ru_t'du), du = v_tk - u_t: the control
+// terms of one step for the clamped v, in the CPU's order and precision (float
+// terms, double sum). One thread per (t, k): it runs on a side branch of the
+// graph, beside the rollout and the costs, which do not read it.
+__global__ void control_terms_kernel(int K, int S, int nu, FusedControl fc, const float* __restrict__ v,
+                                     double* __restrict__ ctl) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  const int t = blockIdx.y;
+  if (k >= K) return;
+  const float* vt = v + static_cast<long long>(t) * nu * S + k;
+  ctl[static_cast<long long>(t) * S + k] =
+      fused::control_term(fc, t, nu, [&](int j) { return vt[static_cast<long long>(j) * S]; });
+}
+
+// S_k = terminal_k + sum over t = T-1 .. 0 of (state cost + control terms), as
+// the CPU sums it. The sum is the one chain left per rollout: its loads come
+// kChunk steps at a time, the next chunk in flight while the current one is
+// added. Grid-stride over k with a grid fixed by K; per-block partial
+// min/sum/count of finite S.
+__global__ void totals_kernel(int K, int S, int T, const double* __restrict__ cost, const double* __restrict__ ctl,
+                              const double* __restrict__ term, double* __restrict__ total, Partials part) {
   __shared__ double sh[kThreads];
   __shared__ int shi[kThreads];
   double mn = INFINITY, sm = 0.0;
   int nf = 0;
-  const float a = ct->a;
-  const bool diag = ct->diagonal != 0;
+  constexpr int kChunk = 16;
   for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < K; k += gridDim.x * blockDim.x) {
     double acc = term[k];
-    // The step costs of 8 steps are loaded together (independent loads in
-    // flight at once), then summed in the CPU's order (t descending).
-    constexpr int kChunk = 8;
+    double cc[kChunk], qc[kChunk];
+#pragma unroll
+    for (int c = 0; c < kChunk; ++c) {
+      const int t = T - 1 - c;
+      cc[c] = t >= 0 ? cost[static_cast<long long>(t) * S + k] : 0.0;
+      qc[c] = t >= 0 && ctl ? ctl[static_cast<long long>(t) * S + k] : 0.0;
+    }
     for (int t_hi = T - 1; t_hi >= 0; t_hi -= kChunk) {
-      double cst[kChunk];
+      double cn[kChunk], qn[kChunk];
 #pragma unroll
       for (int c = 0; c < kChunk; ++c) {
-        const int t = t_hi - c;
-        cst[c] = t >= 0 ? cost[static_cast<long long>(t) * S + k] : 0.0;
+        const int t = t_hi - kChunk - c;
+        cn[c] = t >= 0 ? cost[static_cast<long long>(t) * S + k] : 0.0;
+        qn[c] = t >= 0 && ctl ? ctl[static_cast<long long>(t) * S + k] : 0.0;
       }
 #pragma unroll
+      for (int c = 0; c < kChunk; ++c)
+        if (t_hi - c >= 0) acc = __dadd_rn(acc, ctl ? __dadd_rn(cc[c], qc[c]) : cc[c]);
+#pragma unroll
       for (int c = 0; c < kChunk; ++c) {
-      const int t = t_hi - c;
-      if (t < 0) break;
-      const float* ut = u + t * nu;
-      const float* rut = Ru + t * nu;
-      float lin = 0.f, quad = 0.f;
-      if (diag) {
-        for (int j = 0; j < nu; ++j) {
-          const float du = __fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], ut[j]);
-          lin = __fadd_rn(lin, __fmul_rn(rut[j], du));
-          quad = __fadd_rn(quad, __fmul_rn(__fmul_rn(ct->R[j * nu + j], du), du));
-        }
-      } else {
-        for (int i = 0; i < nu; ++i) {
-          float rdu = 0.f;
-          for (int j = 0; j < nu; ++j) {
-            const float duj = __fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], ut[j]);
-            rdu = __fadd_rn(rdu, __fmul_rn(ct->R[i * nu + j], duj));
-          }
-          const float dui = __fsub_rn(v[(static_cast<long long>(t) * nu + i) * S + k], ut[i]);
-          lin = __fadd_rn(lin, __fmul_rn(rut[i], dui));
-          quad = __fadd_rn(quad, __fmul_rn(dui, rdu));
-        }
-      }
-      const double st = __dadd_rn(cst[c], __dadd_rn(c0[t], static_cast<double>(__fadd_rn(__fmul_rn(a, quad), lin))));
-      acc = __dadd_rn(acc, st);
+        cc[c] = cn[c];
+        qc[c] = qn[c];
       }
     }
     total[k] = acc;
@@ -228,23 +231,31 @@ __global__ void weights_kernel(int K, int nparts, double inv_lambda, const doubl
   if (threadIdx.x == 0) part.w2sum[blockIdx.x] = sh[0];
 }
 
-// One block per step t: u_t += sum_k w_k (v_tk - u_t) / W. Block 0 also
-// writes the diagnostics. Nothing changes when every rollout was rejected.
-// `keep` receives the resulting u (restored by finish_kernel if no update of
-// the replay was accepted: the CPU smooths only after an accepted update).
-__global__ void update_kernel(int K, int S, int nu, int nparts, bool first, const double* __restrict__ w,
+// Blocks (t, c): u_t += sum_k w_k (v_tk - u_t) / W, the sum over k split in
+// `chunks` slices of `chunk` rollouts (so that large K spreads over the whole
+// card). Block (t, c) writes its slice's sums to upart; the last block of step
+// t to finish (an integer counter, not a float atomic) adds the slices in the
+// fixed order c = 0, 1, ... and writes u_t, so the result does not depend on
+// which block ran last. Block (0, 0) also writes the diagnostics. Nothing
+// changes when every rollout was rejected. `keep` receives the resulting u
+// (restored by finish_kernel if no update of the replay was accepted: the CPU
+// smooths only after an accepted update).
+__global__ void update_kernel(int K, int S, int nu, int nparts, int chunk, bool first, const double* __restrict__ w,
                               const float* __restrict__ v, float* __restrict__ u, float* __restrict__ keep,
-                              Partials part, DeviceDiag* __restrict__ diag) {
+                              Partials part, DeviceDiag* __restrict__ diag, double* __restrict__ upart,
+                              unsigned int* __restrict__ counters) {
   __shared__ double sh[kThreads];
   __shared__ int shi[kThreads];
-  const int t = blockIdx.x;
+  __shared__ bool last;
+  const int t = blockIdx.x, c = blockIdx.y, chunks = gridDim.y;
+  const bool head = t == 0 && c == 0;
   double ws = 0.0, w2 = 0.0, sm = 0.0, mn = INFINITY;
   int nf = 0;
   for (int i = threadIdx.x; i < nparts; i += blockDim.x) {
     ws += part.wsum[i];
     w2 += part.w2sum[i];
     nf += part.finite[i];
-    if (t == 0) { sm += part.sum[i]; mn = fmin(mn, part.min[i]); }
+    if (head) { sm += part.sum[i]; mn = fmin(mn, part.min[i]); }
   }
   block_reduce_sum(shi, nf);
   const int finite = shi[0];
@@ -252,7 +263,7 @@ __global__ void update_kernel(int K, int S, int nu, int nparts, bool first, cons
   block_reduce_sum(sh, ws);
   const double W = sh[0];
   __syncthreads();
-  if (t == 0) {
+  if (head) {
     block_reduce_sum(sh, w2);
     const double W2 = sh[0];
     __syncthreads();
@@ -274,7 +285,8 @@ __global__ void update_kernel(int K, int S, int nu, int nparts, bool first, cons
   }
   float* ut = u + t * nu;
   if (finite == 0) {
-    for (int j = threadIdx.x; j < nu; j += blockDim.x) keep[t * nu + j] = ut[j];
+    if (c == 0)
+      for (int j = threadIdx.x; j < nu; j += blockDim.x) keep[t * nu + j] = ut[j];
     return;
   }
   const double invW = 1.0 / W;
@@ -282,8 +294,9 @@ __global__ void update_kernel(int K, int S, int nu, int nparts, bool first, cons
   float uj[kMaxControlDim];
 #pragma unroll
   for (int j = 0; j < kMaxControlDim; ++j) { acc[j] = 0.0; uj[j] = j < nu ? ut[j] : 0.f; }
+  const int k_end = min(K, (c + 1) * chunk);
 #pragma unroll 4
-  for (int k = threadIdx.x; k < K; k += blockDim.x) {
+  for (int k = c * chunk + threadIdx.x; k < k_end; k += blockDim.x) {
     const double wk = w[k] * invW;
 #pragma unroll
     for (int j = 0; j < kMaxControlDim; ++j)
@@ -295,11 +308,30 @@ __global__ void update_kernel(int K, int S, int nu, int nparts, bool first, cons
     __syncthreads();
     block_reduce_sum(sh, acc[j]);
     if (threadIdx.x == 0) {
-      const float nv = static_cast<float>(static_cast<double>(uj[j]) + sh[0]);
-      ut[j] = nv;
-      keep[t * nu + j] = nv;
+      if (chunks == 1) {
+        const float nv = static_cast<float>(static_cast<double>(uj[j]) + sh[0]);
+        ut[j] = nv;
+        keep[t * nu + j] = nv;
+      } else {
+        upart[(static_cast<long long>(t) * chunks + c) * nu + j] = sh[0];
+      }
     }
   }
+  if (chunks == 1) return;
+  // Publish this slice, then let the last block of step t add all slices.
+  __threadfence();
+  if (threadIdx.x == 0) last = atomicAdd(&counters[t], 1u) == static_cast<unsigned int>(chunks - 1);
+  __syncthreads();
+  if (!last) return;
+  __threadfence();
+  for (int j = threadIdx.x; j < nu; j += blockDim.x) {
+    double s = 0.0;
+    for (int i = 0; i < chunks; ++i) s += __ldcg(&upart[(static_cast<long long>(t) * chunks + i) * nu + j]);
+    const float nv = static_cast<float>(static_cast<double>(ut[j]) + s);  // ut: only this block writes it
+    ut[j] = nv;
+    keep[t * nu + j] = nv;
+  }
+  if (threadIdx.x == 0) counters[t] = 0u;  // ready for the next update
 }
 
 // After smoothing: if no update of this replay was accepted, the sequence is
@@ -378,9 +410,13 @@ class CudaOptimizer final : public Optimizer {
     if (exec_) cudaGraphExecDestroy(exec_);
     if (graph_) cudaGraphDestroy(graph_);
     for (cudaEvent_t e : events_) cudaEventDestroy(e);
+    if (ev_fork_) cudaEventDestroy(ev_fork_);
+    if (ev_join_) cudaEventDestroy(ev_join_);
     if (stream_) cudaStreamSynchronize(stream_);
+    if (side_) cudaStreamSynchronize(side_);
     for (void* d : device_) cudaFree(d);
     for (void* h : pinned_) cudaFreeHost(h);
+    if (side_) cudaStreamDestroy(side_);
     if (stream_) cudaStreamDestroy(stream_);
   }
 
@@ -402,15 +438,53 @@ class CudaOptimizer final : public Optimizer {
                            e != cudaSuccess ? cuda_msg(e) : std::string("no device found"));
       return false;
     }
-    if (!check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "creating the stream", error))
+    if (!check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "creating the stream", error) ||
+        !check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "creating the side stream", error) ||
+        !check(cudaEventCreateWithFlags(&ev_fork_, cudaEventDisableTiming), "creating events", error) ||
+        !check(cudaEventCreateWithFlags(&ev_join_, cudaEventDisableTiming), "creating events", error))
       return false;
     nred_ = std::min((K + kThreads - 1) / kThreads, kMaxRedBlocks);
+    chunks_ = (K + kUpdateChunk - 1) / kUpdateChunk;
     const std::size_t nv = static_cast<std::size_t>(T) * nu * S_;
     const std::size_t nxs = static_cast<std::size_t>(T + 1) * nx * S_;
-    bool ok = alloc(&d_iter_, I, "iteration blocks", error) && pin(&h_iter_, I, "iteration blocks", error) &&
+    // The device halves, checked before anything is allocated.
+    struct Named { CudaPart* part; std::string name; };
+    std::vector<Named> parts;
+    parts.push_back({p_.dynamics->cuda(), p_.dynamics->instance_name()});
+    parts.push_back({p_.sampler->cuda(), p_.sampler->instance_name()});
+    if (p_.smoother) parts.push_back({p_.smoother->cuda(), p_.smoother->instance_name()});
+    for (auto& c : p_.costs) parts.push_back({c.cost->cuda(), c.cost->instance_name()});
+    for (auto& n : parts) {
+      if (!n.part) {
+        *error = fmt::format("backend 'cuda': plugin instance '{}' has no CUDA implementation", n.name);
+        return false;
+      }
+    }
+    // The refresh block: the IterationBlocks, then each part's slice (64-byte
+    // aligned), copied to the device by one captured copy per replay.
+    auto align = [](std::size_t n) { return (n + 63) / 64 * 64; };
+    refresh_bytes_ = align(sizeof(IterationBlock) * I);
+    for (auto& n : parts) {
+      const std::size_t nb = n.part->refresh_bytes();
+      refresh_off_.push_back(nb > 0 ? refresh_bytes_ : std::size_t(-1));
+      refresh_bytes_ += align(nb);
+    }
+    char* d_refresh = nullptr;
+    char* h_refresh = nullptr;
+    bool ok = alloc(&d_refresh, refresh_bytes_, "the refresh block (iteration blocks, plugin values)", error) &&
+              pin(&h_refresh, refresh_bytes_, "the refresh block", error);
+    if (!ok) return false;
+    std::memset(h_refresh, 0, refresh_bytes_);
+    d_refresh_ = d_refresh;
+    h_refresh_ = h_refresh;
+    d_iter_ = reinterpret_cast<IterationBlock*>(d_refresh);
+    h_iter_ = reinterpret_cast<IterationBlock*>(h_refresh);
+    ok = 
               alloc(&d_v_, nv, "controls v (T x nu x K)", error) &&
-              alloc(&d_x_, nxs, "states x (T+1 x nx x K)", error) &&
               alloc(&d_cost_, static_cast<std::size_t>(T) * S_, "step costs (T x K, double)", error) &&
+              alloc(&d_ctl_, static_cast<std::size_t>(T) * S_, "control terms (T x K, double)", error) &&
+              alloc(&d_upart_, static_cast<std::size_t>(T) * chunks_ * nu, "update slices", error) &&
+              alloc(&d_counters_, static_cast<std::size_t>(T), "update counters", error) &&
               alloc(&d_term_, S_, "terminal costs", error) && alloc(&d_total_, S_, "total costs", error) &&
               alloc(&d_w_, S_, "weights", error) && alloc(&d_u_, static_cast<std::size_t>(T) * nu, "u", error) &&
               alloc(&d_keep_, static_cast<std::size_t>(T) * nu, "u copy", error) &&
@@ -466,7 +540,8 @@ class CudaOptimizer final : public Optimizer {
     if (!check(cudaMemcpy(d_ct_, &ct, sizeof ct, cudaMemcpyHostToDevice), "uploading constants", error) ||
         !check(cudaMemcpy(d_nominal_, ps_.nominal_u.data(), sizeof(float) * nu, cudaMemcpyHostToDevice),
                "uploading constants", error) ||
-        !check(cudaMemset(d_diag_, 0, sizeof(DeviceDiag)), "clearing diagnostics", error))
+        !check(cudaMemset(d_diag_, 0, sizeof(DeviceDiag)), "clearing diagnostics", error) ||
+        !check(cudaMemset(d_counters_, 0, sizeof(unsigned int) * T), "clearing the update counters", error))
       return false;
 
     host_u_.assign(static_cast<std::size_t>(T) * nu, 0.f);
@@ -507,17 +582,8 @@ class CudaOptimizer final : public Optimizer {
 
     p_.sampler->set_scale(ps_.williams ? ps_.nu_factor : 1.0);
     // Prepare every device half (allocations happen here, outside capture).
-    struct Named { CudaPart* part; std::string name; };
-    std::vector<Named> parts;
-    parts.push_back({p_.dynamics->cuda(), p_.dynamics->instance_name()});
-    parts.push_back({p_.sampler->cuda(), p_.sampler->instance_name()});
-    if (p_.smoother) parts.push_back({p_.smoother->cuda(), p_.smoother->instance_name()});
-    for (auto& c : p_.costs) parts.push_back({c.cost->cuda(), c.cost->instance_name()});
+    for (std::size_t i = 0; i < parts.size(); ++i) parts[i].part->bind_refresh(refresh_host(i), refresh_device(i));
     for (auto& n : parts) {
-      if (!n.part) {
-        *error = fmt::format("backend 'cuda': plugin instance '{}' has no CUDA implementation", n.name);
-        return false;
-      }
       std::string why;
       if (!n.part->prepare(batches_[0], &why)) {
         *error = fmt::format("backend 'cuda': {}: preparing the device half failed ({}): {}", n.name, sizes_, why);
@@ -525,6 +591,28 @@ class CudaOptimizer final : public Optimizer {
       }
       parts_.push_back(n.part);
     }
+    // Fused kernels (controller.cuda_fusion): a sampler that writes the
+    // perturbed controls itself; a dynamics that evaluates the (single) cost
+    // in its rollout, so that the states need not be stored.
+    fctl_.terms = d_ct_;
+    fctl_.u = d_u_;
+    fctl_.Ru = d_Ru_;
+    fctl_.c0 = d_c0_;
+    if (ps_.cuda_fusion) {
+      fused_sample_ = p_.sampler->cuda()->can_sample_perturbed();
+      if (p_.costs.size() == 1) {
+        fcost_ = p_.costs[0].cost->cuda()->fused();
+        fused_rollout_ = fcost_.key != nullptr && p_.dynamics->cuda()->can_fuse(fcost_);
+      }
+      if (logger_)
+        logger_->info(fmt::format(
+            "cuda optimizer: fused kernels: perturbed sampling {} ({}), rollout with cost {} ({} + {})",
+            fused_sample_ ? "on" : "off", p_.sampler->instance_name(), fused_rollout_ ? "on" : "off",
+            p_.dynamics->instance_name(),
+            p_.costs.size() == 1 ? p_.costs[0].cost->instance_name() : std::string("several costs")));
+    }
+    // States: not needed by a fused rollout unless rollouts are recorded.
+    if ((!fused_rollout_ || vis_n_ > 0) && !alloc(&d_x_, nxs, "states x (T+1 x nx x K)", error)) return false;
     stage_events_ = std::getenv("MPPI_CUDA_STAGE_EVENTS") != nullptr;
     // Debug/test switch: enqueue the same work without the graph every iteration.
     ungraphed_ = std::getenv("MPPI_CUDA_NO_GRAPH") != nullptr;
@@ -605,7 +693,10 @@ class CudaOptimizer final : public Optimizer {
       b.reference = ref_;
     }
     upload_map_changes();
-    for (auto* part : parts_) part->before_replay(stream_);
+    for (std::size_t i = 0; i < parts_.size(); ++i) {
+      parts_[i]->bind_refresh(refresh_host(i), refresh_device(i));
+      parts_[i]->before_replay(stream_);
+    }
     cudaError_t e = cudaSuccess;
     if (ungraphed_) {
       std::string why;
@@ -771,34 +862,63 @@ class CudaOptimizer final : public Optimizer {
     cudaStream_t s = stream_;
     void* vs = static_cast<void*>(s);
     record(0);
-    cudaMemcpyAsync(d_iter_, h_iter_, sizeof(IterationBlock) * I, cudaMemcpyHostToDevice, s);
+    cudaMemcpyAsync(d_refresh_, h_refresh_, refresh_bytes_, cudaMemcpyHostToDevice, s);
     for (auto* part : parts_) part->enqueue_refresh(vs);
     if (!stage_ok(validate, "refresh", error)) return false;
     const dim3 grid_kt((S_ + kThreads - 1) / kThreads, T);
     for (int it = 0; it < I; ++it) {
       const DeviceBatch& b = batches_[it];
-      p_.sampler->cuda()->enqueue_sample(b, d_v_, vs);
+      if (fused_sample_)
+        p_.sampler->cuda()->enqueue_sample_perturbed(b, d_u_, ps_.nominal_rollout, d_v_, vs);
+      else
+        p_.sampler->cuda()->enqueue_sample(b, d_v_, vs);
       if (!stage_ok(validate, "sample (" + p_.sampler->instance_name() + ")", error)) return false;
-      perturb_kernel<<<grid_kt, kThreads, 0, s>>>(K, S_, nu, ps_.nominal_rollout, d_u_, d_v_, d_cost_, d_term_,
-                                                  d_ct_, d_Ru_, d_c0_);
+      if (fused_sample_ && fused_rollout_)  // only the control constants are left
+        perturb_kernel<<<dim3(1, T), 32, 0, s>>>(K, S_, nu, ps_.nominal_rollout, false, false, d_u_, d_v_, d_cost_,
+                                                 d_term_, d_ct_, d_Ru_, d_c0_);
+      else
+        perturb_kernel<<<grid_kt, kThreads, 0, s>>>(K, S_, nu, ps_.nominal_rollout, !fused_sample_, !fused_rollout_,
+                                                    d_u_, d_v_, d_cost_, d_term_, d_ct_, d_Ru_, d_c0_);
       if (!stage_ok(validate, "perturb", error)) return false;
       record(1 + 4 * it);
-      p_.dynamics->cuda()->enqueue_clamp(b, d_v_, vs);
-      if (!stage_ok(validate, "clamp (" + p_.dynamics->instance_name() + ")", error)) return false;
-      p_.dynamics->cuda()->enqueue_rollout(b, d_v_, d_x_, vs);
-      if (!stage_ok(validate, "rollout (" + p_.dynamics->instance_name() + ")", error)) return false;
-      record(2 + 4 * it);
-      for (auto& c : p_.costs) {
-        c.cost->cuda()->enqueue_cost(b, d_x_, d_v_, c.weight, d_cost_, d_term_, vs);
-        if (!stage_ok(validate, "cost (" + c.cost->instance_name() + ")", error)) return false;
+      if (fused_rollout_) {
+        // Clamp, rollout, cost and control terms in the dynamics' kernel.
+        p_.dynamics->cuda()->enqueue_fused_rollout(b, d_v_, fcost_, p_.costs[0].weight, fctl_, d_cost_, d_term_,
+                                                   vis_n_ > 0 ? d_x_ : nullptr, vs);
+        if (!stage_ok(validate, "rollout with cost (fused: " + p_.dynamics->instance_name() + " + " +
+                                    p_.costs[0].cost->instance_name() + ")", error))
+          return false;
+        record(2 + 4 * it);
+        totals_kernel<<<nred_, kThreads, 0, s>>>(K, S_, T, d_cost_, nullptr, d_term_, d_total_, part_);
+        if (!stage_ok(validate, "totals", error)) return false;
+      } else {
+        p_.dynamics->cuda()->enqueue_clamp(b, d_v_, vs);
+        if (!stage_ok(validate, "clamp (" + p_.dynamics->instance_name() + ")", error)) return false;
+        // Side branch: the control terms need only the clamped v; they run
+        // beside the rollout and the costs and join before the totals.
+        cudaEventRecord(ev_fork_, s);
+        cudaStreamWaitEvent(side_, ev_fork_, 0);
+        control_terms_kernel<<<grid_kt, kThreads, 0, side_>>>(K, S_, nu, fctl_, d_v_, d_ctl_);
+        cudaEventRecord(ev_join_, side_);
+        if (!stage_ok(validate, "control terms", error) ||
+            (validate && !check(cudaStreamSynchronize(side_), "stage 'control terms'", error)))
+          return false;
+        p_.dynamics->cuda()->enqueue_rollout(b, d_v_, d_x_, vs);
+        if (!stage_ok(validate, "rollout (" + p_.dynamics->instance_name() + ")", error)) return false;
+        record(2 + 4 * it);
+        for (auto& c : p_.costs) {
+          c.cost->cuda()->enqueue_cost(b, d_x_, d_v_, c.weight, d_cost_, d_term_, vs);
+          if (!stage_ok(validate, "cost (" + c.cost->instance_name() + ")", error)) return false;
+        }
+        cudaStreamWaitEvent(s, ev_join_, 0);
+        totals_kernel<<<nred_, kThreads, 0, s>>>(K, S_, T, d_cost_, d_ctl_, d_term_, d_total_, part_);
+        if (!stage_ok(validate, "totals", error)) return false;
       }
-      totals_kernel<<<nred_, kThreads, 0, s>>>(K, S_, T, nu, d_ct_, d_u_, d_Ru_, d_c0_, d_v_, d_cost_, d_term_,
-                                               d_total_, part_);
-      if (!stage_ok(validate, "totals", error)) return false;
       record(3 + 4 * it);
       weights_kernel<<<nred_, kThreads, 0, s>>>(K, nred_, 1.0 / ps_.lambda, d_total_, d_w_, part_);
       if (!stage_ok(validate, "weights", error)) return false;
-      update_kernel<<<T, kThreads, 0, s>>>(K, S_, nu, nred_, it == 0, d_w_, d_v_, d_u_, d_keep_, part_, d_diag_);
+      update_kernel<<<dim3(T, chunks_), kThreads, 0, s>>>(K, S_, nu, nred_, kUpdateChunk, it == 0, d_w_, d_v_, d_u_,
+                                                          d_keep_, part_, d_diag_, d_upart_, d_counters_);
       if (!stage_ok(validate, "update", error)) return false;
       record(4 + 4 * it);
     }
@@ -820,6 +940,13 @@ class CudaOptimizer final : public Optimizer {
     if (!stage_ok(validate, "finish", error)) return false;
     record(1 + 4 * I);
     return true;
+  }
+
+  void* refresh_host(std::size_t i) const {
+    return refresh_off_[i] == std::size_t(-1) ? nullptr : h_refresh_ + refresh_off_[i];
+  }
+  const void* refresh_device(std::size_t i) const {
+    return refresh_off_[i] == std::size_t(-1) ? nullptr : d_refresh_ + refresh_off_[i];
   }
 
   void read_stage_times() {
@@ -879,14 +1006,28 @@ class CudaOptimizer final : public Optimizer {
   int S_ = 0;
   int nred_ = 1;
   cudaStream_t stream_ = nullptr;
+  cudaStream_t side_ = nullptr;        // the graph's side branch (control terms)
+  cudaEvent_t ev_fork_ = nullptr, ev_join_ = nullptr;
+  int chunks_ = 1;                     // K slices of the update
+  double* d_ctl_ = nullptr;            // control terms (T x stride)
+  bool fused_sample_ = false;          // the sampler writes v = u + eps itself
+  bool fused_rollout_ = false;         // the dynamics rolls out and costs in one kernel
+  FusedCost fcost_{};
+  FusedControl fctl_{};
+  double* d_upart_ = nullptr;          // update slices (T x chunks x nu)
+  unsigned int* d_counters_ = nullptr; // per step: slices done
   cudaGraph_t graph_ = nullptr;
   cudaGraphExec_t exec_ = nullptr;
   std::vector<void*> device_, pinned_;
   std::vector<CudaPart*> parts_;
   std::vector<DeviceBatch> batches_;
   DeviceBatch seq_batch_;
-  IterationBlock* d_iter_ = nullptr;
+  IterationBlock* d_iter_ = nullptr;   // head of the refresh block
   IterationBlock* h_iter_ = nullptr;
+  char* d_refresh_ = nullptr;          // refresh block: iteration blocks, then the parts' slices
+  char* h_refresh_ = nullptr;
+  std::size_t refresh_bytes_ = 0;
+  std::vector<std::size_t> refresh_off_;  // per part (same order as parts_); -1: none
   float *d_v_ = nullptr, *d_x_ = nullptr, *d_u_ = nullptr, *d_keep_ = nullptr, *d_Ru_ = nullptr;
   float* d_nominal_ = nullptr;
   float* d_hist_ = nullptr;

@@ -4,3 +4,6 @@ mppi_add_plugin(mppi_dynamics_quadrotor SOURCES quadrotor_dynamics.cpp CUDA_SOUR
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(mppi_dynamics_quadrotor PRIVATE -ftree-vectorize -fvect-cost-model=dynamic -fno-trapping-math)
 endif()
+# The fused CUDA rollout with quadrotor_navigation compiles that cost's device
+# header (navigation_device.cuh) in.
+target_include_directories(mppi_dynamics_quadrotor PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../cost/quadrotor_navigation)

@@ -8,6 +8,10 @@
 
 #include <memory>
 
+#include <cstring>
+
+#include "mppi/cuda_fused.cuh"
+#include "navigation_device.cuh"  // plugins/cost/quadrotor_navigation: the fused pair
 #include "quadrotor_dynamics.hpp"
 
 namespace mppi::plugins {
@@ -43,6 +47,54 @@ __device__ __forceinline__ void load_chunk(const float* __restrict__ vk, long lo
   }
 }
 
+// One explicit Euler step of the model on the state in registers (shared by
+// the plain and the fused rollout, so both give the same floats).
+__device__ __forceinline__ void euler_step(const QuadConsts& c, float dt, float ex, float ey, float ez,
+                                           float (&x)[12], float uF, float utx, float uty, float utz) {
+  const float phi = x[3], th = x[4], ps = x[5], p = x[9], q = x[10], r = x[11];
+  float sf, cf, st, ct, ss, cs;
+  __sincosf(phi, &sf, &cf);
+  __sincosf(th, &st, &ct);
+  __sincosf(ps, &ss, &cs);
+  const float cf_safe = copysignf(fmaxf(fabsf(cf), 1e-4f), cf);
+  const float dpsi = (ct * r - st * p) * __fdividef(1.f, cf_safe);
+  const float dphi = ct * p + st * r;
+  const float dth = q - sf * dpsi;
+  const float am = uF * c.inv_m;
+  const float ax = am * (cs * st + ct * sf * ss) + ex;
+  const float ay = am * (ss * st - cs * ct * sf) + ey;
+  const float az = (am * (cf * ct) - c.g) + ez;
+  const float dp = (utx + c.jyz * q * r) * c.inv_jx;
+  const float dq = (uty + c.jzx * r * p) * c.inv_jy;
+  const float dr = (utz + c.jxy * p * q) * c.inv_jz;
+  x[0] = x[0] + dt * x[6]; x[1] = x[1] + dt * x[7]; x[2] = x[2] + dt * x[8];
+  x[3] = phi + dt * dphi; x[4] = th + dt * dth; x[5] = ps + dt * dpsi;
+  x[6] = x[6] + dt * ax; x[7] = x[7] + dt * ay; x[8] = x[8] + dt * az;
+  x[9] = p + dt * dp; x[10] = q + dt * dq; x[11] = r + dt * dr;
+}
+
+__device__ __forceinline__ void store_state(float* __restrict__ x, long long s, int t, int k, const float (&xs)[12]) {
+  float* o = x + static_cast<long long>(t) * 12 * s + k;
+#pragma unroll
+  for (int i = 0; i < 12; ++i) o[i * s] = xs[i];
+}
+
+// (F, tau) -> squared rotor speeds, clamped, back (as QuadrotorDynamics::project_controls).
+__device__ __forceinline__ void project4(const QuadConsts& c, float F0, float F1, float F2, float F3,
+                                         float (&out)[4]) {
+  const float a = __fmul_rn(F0, c.inv_kf), bb = __fmul_rn(F1, c.inv_kfl), cc = __fmul_rn(F2, c.inv_kfl),
+              d = __fmul_rn(F3, c.inv_kfm);
+  const float s13 = __fmul_rn(0.5f, __fadd_rn(a, d)), s24 = __fmul_rn(0.5f, __fsub_rn(a, d));
+  const float s1 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s13, cc)), c.s_lo), c.s_hi);
+  const float s3 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s13, cc)), c.s_lo), c.s_hi);
+  const float s2 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s24, bb)), c.s_lo), c.s_hi);
+  const float s4 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s24, bb)), c.s_lo), c.s_hi);
+  out[0] = __fmul_rn(c.kf, __fadd_rn(__fadd_rn(s1, s2), __fadd_rn(s3, s4)));
+  out[1] = __fmul_rn(c.kfl, __fsub_rn(s2, s4));
+  out[2] = __fmul_rn(c.kfl, __fsub_rn(s3, s1));
+  out[3] = __fmul_rn(c.kfm, __fadd_rn(__fsub_rn(s1, s2), __fsub_rn(s3, s4)));
+}
+
 __global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadConsts c,
                                                           const float* __restrict__ v, float* __restrict__ x) {
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
@@ -52,13 +104,10 @@ __global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadCon
   const float dt = b.dt;
   const float* x0 = b.iter->x0;
   const float ex = c.ext[0], ey = c.ext[1], ez = c.ext[2];
-  float px = x0[0], py = x0[1], pz = x0[2], phi = x0[3], th = x0[4], ps = x0[5];
-  float vx = x0[6], vy = x0[7], vz = x0[8], p = x0[9], q = x0[10], r = x0[11];
-  {
-    float* o = x + k;
-    o[0] = px; o[s] = py; o[2 * s] = pz; o[3 * s] = phi; o[4 * s] = th; o[5 * s] = ps;
-    o[6 * s] = vx; o[7 * s] = vy; o[8 * s] = vz; o[9 * s] = p; o[10 * s] = q; o[11 * s] = r;
-  }
+  float xs[12];
+#pragma unroll
+  for (int i = 0; i < 12; ++i) xs[i] = x0[i];
+  store_state(x, s, 0, k, xs);
   const float* vk = v + k;
   float uc[kChunk][4], un[kChunk][4];
   load_chunk(vk, s, 0, T, uc);
@@ -68,35 +117,68 @@ __global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadCon
     for (int ci = 0; ci < kChunk; ++ci) {
       const int t = t0 + ci;
       if (t >= T) break;
-      const float uF = uc[ci][0], utx = uc[ci][1], uty = uc[ci][2], utz = uc[ci][3];
-      float sf, cf, st, ct, ss, cs;
-      __sincosf(phi, &sf, &cf);
-      __sincosf(th, &st, &ct);
-      __sincosf(ps, &ss, &cs);
-      const float cf_safe = copysignf(fmaxf(fabsf(cf), 1e-4f), cf);
-      const float dpsi = (ct * r - st * p) * __fdividef(1.f, cf_safe);
-      const float dphi = ct * p + st * r;
-      const float dth = q - sf * dpsi;
-      const float am = uF * c.inv_m;
-      const float ax = am * (cs * st + ct * sf * ss) + ex;
-      const float ay = am * (ss * st - cs * ct * sf) + ey;
-      const float az = (am * (cf * ct) - c.g) + ez;
-      const float dp = (utx + c.jyz * q * r) * c.inv_jx;
-      const float dq = (uty + c.jzx * r * p) * c.inv_jy;
-      const float dr = (utz + c.jxy * p * q) * c.inv_jz;
-      px = px + dt * vx; py = py + dt * vy; pz = pz + dt * vz;
-      phi = phi + dt * dphi; th = th + dt * dth; ps = ps + dt * dpsi;
-      vx = vx + dt * ax; vy = vy + dt * ay; vz = vz + dt * az;
-      p = p + dt * dp; q = q + dt * dq; r = r + dt * dr;
-      float* o = x + static_cast<long long>(t + 1) * 12 * s + k;
-      o[0] = px; o[s] = py; o[2 * s] = pz; o[3 * s] = phi; o[4 * s] = th; o[5 * s] = ps;
-      o[6 * s] = vx; o[7 * s] = vy; o[8 * s] = vz; o[9 * s] = p; o[10 * s] = q; o[11 * s] = r;
+      euler_step(c, dt, ex, ey, ez, xs, uc[ci][0], uc[ci][1], uc[ci][2], uc[ci][3]);
+      store_state(x, s, t + 1, k, xs);
     }
 #pragma unroll
     for (int ci = 0; ci < kChunk; ++ci)
 #pragma unroll
       for (int j = 0; j < 4; ++j) uc[ci][j] = un[ci][j];
   }
+}
+
+// The fused path with quadrotor_navigation (docs/plugins.md, "Fused CUDA
+// paths"): per rollout, per step: project the perturbed controls (written
+// back: the core's update reads them), one Euler step, the navigation cost of
+// the new state and the core's control terms, written as one double; states
+// stored only for recorded rollouts (kStoreX). Same functions as the
+// unfused kernels (project4, euler_step, nav_device::running_cost,
+// fused::control_term), so the same numbers.
+template <bool kStoreX>
+__global__ void __launch_bounds__(128) quad_fused_rollout(DeviceBatch b, QuadConsts c, float* __restrict__ v,
+                                                          nav_device::NavStatic st,
+                                                          const quad::NavCostParams* __restrict__ Pd, double weight,
+                                                          FusedControl fc, double* __restrict__ step,
+                                                          double* __restrict__ term, float* __restrict__ x) {
+  const int k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= b.rollouts) return;
+  const long long s = b.stride;
+  const int T = b.horizon;
+  const float dt = b.dt;
+  const float* x0 = b.iter->x0;
+  const float ex = c.ext[0], ey = c.ext[1], ez = c.ext[2];
+  float xs[12];
+#pragma unroll
+  for (int i = 0; i < 12; ++i) xs[i] = x0[i];
+  if (kStoreX) store_state(x, s, 0, k, xs);
+  auto xa = [&](int i) { return xs[i]; };
+  float* vk = v + k;
+  float uc[kChunk][4], un[kChunk][4];
+  load_chunk(vk, s, 0, T, uc);
+  for (int t0 = 0; t0 < T; t0 += kChunk) {
+    if (t0 + kChunk < T) load_chunk(vk, s, t0 + kChunk, T, un);
+#pragma unroll
+    for (int ci = 0; ci < kChunk; ++ci) {
+      const int t = t0 + ci;
+      if (t >= T) break;
+      float u[4];
+      project4(c, uc[ci][0], uc[ci][1], uc[ci][2], uc[ci][3], u);
+      float* vt = vk + static_cast<long long>(t) * 4 * s;
+      vt[0] = u[0]; vt[s] = u[1]; vt[2 * s] = u[2]; vt[3 * s] = u[3];
+      euler_step(c, dt, ex, ey, ez, xs, u[0], u[1], u[2], u[3]);
+      if (kStoreX) store_state(x, s, t + 1, k, xs);
+      const float o = nav_device::running_cost(b.map, *Pd, st, xa);
+      const double ctl =
+          fused::control_term(fc, t, 4, [&](int j) { return j == 0 ? u[0] : j == 1 ? u[1] : j == 2 ? u[2] : u[3]; });
+      step[static_cast<long long>(t) * s + k] = __dadd_rn(weight * static_cast<double>(o), ctl);
+    }
+#pragma unroll
+    for (int ci = 0; ci < kChunk; ++ci)
+#pragma unroll
+      for (int j = 0; j < 4; ++j) uc[ci][j] = un[ci][j];
+  }
+  term[k] = st.terminal_weight == 0.f ? 0.0
+                                      : weight * static_cast<double>(nav_device::terminal_cost(*Pd, st, xa));
 }
 
 __global__ void quad_rk4_rollout(DeviceBatch b, QuadConsts c, const float* __restrict__ v, float* __restrict__ x) {
@@ -119,24 +201,18 @@ __global__ void quad_rk4_rollout(DeviceBatch b, QuadConsts c, const float* __res
   }
 }
 
-// (F, tau) -> squared rotor speeds, clamped, back (as QuadrotorDynamics::project_controls).
 __global__ void quad_clamp(DeviceBatch b, QuadConsts c, float* __restrict__ v) {
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
   const int t = blockIdx.y;
   if (k >= b.rollouts) return;
   const long long s = b.stride;
   float* F = v + static_cast<long long>(t) * 4 * s + k;
-  const float a = __fmul_rn(F[0], c.inv_kf), bb = __fmul_rn(F[s], c.inv_kfl), cc = __fmul_rn(F[2 * s], c.inv_kfl),
-              d = __fmul_rn(F[3 * s], c.inv_kfm);
-  const float s13 = __fmul_rn(0.5f, __fadd_rn(a, d)), s24 = __fmul_rn(0.5f, __fsub_rn(a, d));
-  const float s1 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s13, cc)), c.s_lo), c.s_hi);
-  const float s3 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s13, cc)), c.s_lo), c.s_hi);
-  const float s2 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s24, bb)), c.s_lo), c.s_hi);
-  const float s4 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s24, bb)), c.s_lo), c.s_hi);
-  F[0] = __fmul_rn(c.kf, __fadd_rn(__fadd_rn(s1, s2), __fadd_rn(s3, s4)));
-  F[s] = __fmul_rn(c.kfl, __fsub_rn(s2, s4));
-  F[2 * s] = __fmul_rn(c.kfl, __fsub_rn(s3, s1));
-  F[3 * s] = __fmul_rn(c.kfm, __fadd_rn(__fsub_rn(s1, s2), __fsub_rn(s3, s4)));
+  float out[4];
+  project4(c, F[0], F[s], F[2 * s], F[3 * s], out);
+  F[0] = out[0];
+  F[s] = out[1];
+  F[2 * s] = out[2];
+  F[3 * s] = out[3];
 }
 
 }  // namespace
@@ -169,13 +245,17 @@ class QuadrotorCuda final : public DynamicsCuda {
     c.kfm = P.kF * P.kM;
     c.s_lo = P.min_rotor_speed * P.min_rotor_speed;
     c.s_hi = P.max_rotor_speed * P.max_rotor_speed;
-    c.ext = d_ext_;
+    c.ext = bound_d_ ? bound_d_ : d_ext_;
     return c;
   }
   bool prepare(const DeviceBatch& b, std::string* error) override {
     if (b.nx != quad::kStateDim || b.nu != quad::kControlDim) {
       *error = "the quadrotor kernels need nx = 12 and nu = 4";
       return false;
+    }
+    if (bound_h_) {  // the core's refresh block: it copies the values with its own
+      for (int i = 0; i < 3; ++i) bound_h_[i] = d_->ext_[i];
+      return true;
     }
     if (!d_ext_) {
       if (cudaMalloc(&d_ext_, 3 * sizeof(float)) != cudaSuccess ||
@@ -192,17 +272,43 @@ class QuadrotorCuda final : public DynamicsCuda {
     return true;
   }
   // The observer's estimate changes between iterations: written to pinned
-  // memory before each replay, copied to the device inside the graph.
+  // memory before each replay, copied to the device inside the graph (by the
+  // core with its refresh block, or by this part when driven without one).
+  std::size_t refresh_bytes() const override { return 3 * sizeof(float); }
+  void bind_refresh(void* host, const void* device) override {
+    bound_h_ = static_cast<float*>(host);
+    bound_d_ = static_cast<const float*>(device);
+  }
   void before_replay(CudaStream) override {
-    for (int i = 0; i < 3; ++i) h_ext_[i] = d_->ext_[i];
+    float* h = bound_h_ ? bound_h_ : h_ext_;
+    for (int i = 0; i < 3; ++i) h[i] = d_->ext_[i];
   }
   void enqueue_refresh(CudaStream stream) override {
+    if (bound_d_) return;
     cudaMemcpyAsync(d_ext_, h_ext_, 3 * sizeof(float), cudaMemcpyHostToDevice, static_cast<cudaStream_t>(stream));
   }
   void enqueue_clamp(const DeviceBatch& b, float* v, CudaStream stream) override {
     const int threads = 128;
     const dim3 grid((b.rollouts + threads - 1) / threads, b.horizon);
     quad_clamp<<<grid, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, consts(), v);
+  }
+  bool can_fuse(const FusedCost& cost) const override {
+    return !d_->rk4_ && cost.key && std::strcmp(cost.key, nav_device::kNavFusedKey) == 0 && cost.params &&
+           cost.statics && cost.statics_bytes == sizeof(nav_device::NavStatic);
+  }
+  void enqueue_fused_rollout(const DeviceBatch& b, float* v, const FusedCost& cost, double weight,
+                             const FusedControl& control, double* step, double* terminal, float* x,
+                             CudaStream stream) override {
+    nav_device::NavStatic st;
+    std::memcpy(&st, cost.statics, sizeof st);
+    const auto* P = static_cast<const quad::NavCostParams*>(cost.params);
+    const int threads = 128, blocks = (b.rollouts + threads - 1) / threads;
+    auto* cs = static_cast<cudaStream_t>(stream);
+    if (x)
+      quad_fused_rollout<true><<<blocks, threads, 0, cs>>>(b, consts(), v, st, P, weight, control, step, terminal, x);
+    else
+      quad_fused_rollout<false><<<blocks, threads, 0, cs>>>(b, consts(), v, st, P, weight, control, step, terminal,
+                                                            nullptr);
   }
   void enqueue_rollout(const DeviceBatch& b, const float* v, float* x, CudaStream stream) override {
     const int threads = 128, blocks = (b.rollouts + threads - 1) / threads;
@@ -216,6 +322,8 @@ class QuadrotorCuda final : public DynamicsCuda {
   const QuadrotorDynamics* d_;
   float* d_ext_ = nullptr;  // device
   float* h_ext_ = nullptr;  // pinned host
+  float* bound_h_ = nullptr;        // slice of the core's refresh block (host)
+  const float* bound_d_ = nullptr;  // and its device copy
 };
 
 DynamicsCuda* QuadrotorDynamics::cuda() {

@@ -1,10 +1,11 @@
 // GPU halves of the smoothers. Savitzky-Golay: one block, the sequence staged
-// in shared memory, one thread per (t, j) output; the same edge rules
+// in shared memory, one thread per (t, j) output (up to 1024); the same edge rules
 // (mirror, or the executed history on the left) and the same double
 // accumulation order as the CPU path, without FMA contraction, so both
 // backends give the same floats.
 #include <cuda_runtime.h>
 
+#include <algorithm>
 #include <memory>
 
 #include "savitzky_golay.hpp"
@@ -81,7 +82,11 @@ class SavgolCuda final : public SmootherCuda {
     (void)history_capacity;
     if (horizon < 1 || horizon > s_->max_horizon_) return;  // as the CPU path: not prepared for this size
     const std::size_t shmem = sizeof(float) * static_cast<std::size_t>(horizon) * nu;
-    savgol_kernel<<<1, 256, shmem, static_cast<cudaStream_t>(stream)>>>(
+    // One thread per output (each is a chain of `window` dependent adds): up
+    // to 1024 threads, so that T x nu outputs take one pass, not several.
+    const int n = horizon * nu;
+    const int threads = std::min(1024, std::max(32, (n + 31) / 32 * 32));
+    savgol_kernel<<<1, threads, shmem, static_cast<cudaStream_t>(stream)>>>(
         u, horizon, nu, d_c_, s_->window_, s_->mode_ == "history", history, history_len);
   }
 
