@@ -54,7 +54,7 @@ for phase in $phases; do
     # Per-kernel device times (Nsight Compute, clocks left alone), K = 2700 and 131072 at T = 150.
     echo "== ncu per-kernel times"
     NCU=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
-    timeout ${PROFILE_TIMEOUT:-240} "$NCU" --clock-control none --graph-profiling node --metrics ${PROFILE_METRICS:-gpu__time_duration.sum,launch__registers_per_thread,dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__throughput.avg.pct_of_peak_sustained_elapsed,smsp__inst_executed.sum,l1tex__data_pipe_lsu_wavefronts_mem_lg.sum} \
+    timeout ${PROFILE_TIMEOUT:-240} "$NCU" --clock-control none --graph-profiling node --launch-count ${PROFILE_COUNT:-80} --metrics ${PROFILE_METRICS:-gpu__time_duration.sum,launch__registers_per_thread,dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__throughput.avg.pct_of_peak_sustained_elapsed,smsp__inst_executed.sum,l1tex__data_pipe_lsu_wavefronts_mem_lg.sum} \
       --csv "$B/tests/cuda/cuda_bench" --rollouts ${PROFILE_K:-2700,131072} --horizons 150 --reps 3 --warmup 2 \
       >"$OUT/ncu.csv" 2>"$OUT/ncu.err"
     echo "rc=$?"; tail -3 "$OUT/ncu.err"
