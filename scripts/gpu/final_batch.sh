@@ -29,4 +29,5 @@ cd "$ROOT"
 } > "$OUT/final.log" 2>&1
 cd "$OUT/w" && tar czf "$OUT/results.tgz" --exclude='trial_*/trajectory.csv' --exclude='trial_*/timing.csv' \
     --exclude='*/maps/map_0*' . 2>/dev/null
+cd "$OUT" && rm -rf "$OUT/w"  # only the archive comes back
 ls -la "$OUT" | head

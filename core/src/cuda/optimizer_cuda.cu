@@ -10,6 +10,8 @@
 //     dynamics->enqueue_rollout        x (T+1 x nx x Kp)
 //     | side branch: control_terms     c0_t + a du'R du + Ru_t'du per (t, k), beside:
 //     costs[c]->enqueue_cost           per-step state costs (double, no atomics)
+//   (controller.cuda_fusion: the sampler writes v itself, and one dynamics
+//   kernel clamps, rolls out, costs and adds the control terms)
 //     totals                           S_k = terminal + sum_t (cost + control terms), backwards
 //     weights                          exp(-(S_k - S_min)/lambda), block partial sums
 //     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k, K in slices
@@ -46,7 +48,7 @@ namespace {
 
 constexpr int kThreads = 256;      // block size of the core's kernels
 constexpr int kMaxRedBlocks = 264;  // grid of the reductions over K (2 x 132 SMs), fixed by K only
-constexpr int kUpdateChunk = 2048;  // rollouts per block of the update (K / kUpdateChunk slices per step)
+constexpr int kUpdateChunk = 8192;  // rollouts per block of the update (K / kUpdateChunk slices per step)
 
 using Clock = std::chrono::steady_clock;
 
@@ -66,6 +68,13 @@ constexpr std::size_t kDiagBytes = 64;
 static_assert(sizeof(DeviceDiag) <= kDiagBytes, "diag block");
 
 /// Partial results of the reductions over rollouts, one entry per block.
+/// W and the count of finite S, reduced once by the weights kernel's last block.
+struct Reduced {
+  double W;
+  int finite;
+  int pad;
+};
+
 struct Partials {
   double* min;        // finite min of S
   double* sum;        // finite sum of S
@@ -208,9 +217,15 @@ __global__ void totals_kernel(int K, int S, int T, const double* __restrict__ co
 // Every block reduces the partials of totals_kernel (same fixed order in each
 // block), then writes w_k = exp(-(S_k - S_min)/lambda) (0 for non-finite S)
 // and its own partial sums of w and w^2.
-__global__ void weights_kernel(int K, int nparts, double inv_lambda, const double* __restrict__ total,
-                               double* __restrict__ w, Partials part) {
+// The last block to finish (an integer counter) reduces every block's
+// partials once, in a fixed order, into `red` (the update's W and count of
+// finite S) and writes the diagnostics, so the update's blocks need not.
+__global__ void weights_kernel(int K, int nparts, double inv_lambda, bool first, const double* __restrict__ total,
+                               double* __restrict__ w, Partials part, Reduced* __restrict__ red,
+                               unsigned int* __restrict__ counter, DeviceDiag* __restrict__ diag) {
   __shared__ double sh[kThreads];
+  __shared__ int shi[kThreads];
+  __shared__ bool last;
   double mn = INFINITY;
   for (int i = threadIdx.x; i < nparts; i += blockDim.x) mn = fmin(mn, part.min[i]);
   block_reduce_min(sh, mn);
@@ -229,6 +244,44 @@ __global__ void weights_kernel(int K, int nparts, double inv_lambda, const doubl
   __syncthreads();
   block_reduce_sum(sh, w2);
   if (threadIdx.x == 0) part.w2sum[blockIdx.x] = sh[0];
+  __threadfence();
+  __syncthreads();
+  if (threadIdx.x == 0) last = atomicAdd(counter, 1u) == gridDim.x - 1;
+  __syncthreads();
+  if (!last) return;
+  __threadfence();
+  double W = 0.0, W2 = 0.0, sm = 0.0;
+  int nf = 0;
+  for (int i = threadIdx.x; i < nparts; i += blockDim.x) {
+    W += __ldcg(&part.wsum[i]);
+    W2 += __ldcg(&part.w2sum[i]);
+    nf += part.finite[i];
+    sm += part.sum[i];
+  }
+  __syncthreads();
+  block_reduce_sum(shi, nf);
+  const int finite = shi[0];
+  __syncthreads();
+  block_reduce_sum(sh, W);
+  const double Wt = sh[0];
+  __syncthreads();
+  block_reduce_sum(sh, W2);
+  const double W2t = sh[0];
+  __syncthreads();
+  block_reduce_sum(sh, sm);
+  if (threadIdx.x == 0) {
+    const bool ok = finite > 0;
+    red->W = Wt;
+    red->finite = finite;
+    diag->ess = ok ? (Wt * Wt) / W2t : 0.0;
+    diag->min_cost = ok ? smin : 0.0;
+    diag->mean_cost = ok ? sh[0] / finite : 0.0;
+    diag->rejected = K - finite;
+    diag->all_rejected = ok ? 0 : 1;
+    diag->any_update = first ? (ok ? 1 : 0) : (diag->any_update | (ok ? 1 : 0));
+    diag->rejected_sum = (first ? 0 : diag->rejected_sum) + (K - finite);
+    *counter = 0u;  // ready for the next update
+  }
 }
 
 // Blocks (t, c): u_t += sum_k w_k (v_tk - u_t) / W, the sum over k split in
@@ -236,53 +289,22 @@ __global__ void weights_kernel(int K, int nparts, double inv_lambda, const doubl
 // card). Block (t, c) writes its slice's sums to upart; the last block of step
 // t to finish (an integer counter, not a float atomic) adds the slices in the
 // fixed order c = 0, 1, ... and writes u_t, so the result does not depend on
-// which block ran last. Block (0, 0) also writes the diagnostics. Nothing
-// changes when every rollout was rejected. `keep` receives the resulting u
+// which block ran last. W and the count of finite S come reduced from the
+// weights kernel. Nothing changes when every rollout was rejected. `keep` receives the resulting u
 // (restored by finish_kernel if no update of the replay was accepted: the CPU
 // smooths only after an accepted update).
-__global__ void update_kernel(int K, int S, int nu, int nparts, int chunk, bool first, const double* __restrict__ w,
+// NMAX: the register arrays' size (4 for nu <= 4: a quarter of the registers
+// of kMaxControlDim, so several blocks fit on one multiprocessor).
+template <int NMAX>
+__global__ void update_kernel(int K, int S, int nu, int chunk, const double* __restrict__ w,
                               const float* __restrict__ v, float* __restrict__ u, float* __restrict__ keep,
-                              Partials part, DeviceDiag* __restrict__ diag, double* __restrict__ upart,
+                              const Reduced* __restrict__ red, double* __restrict__ upart,
                               unsigned int* __restrict__ counters) {
   __shared__ double sh[kThreads];
-  __shared__ int shi[kThreads];
   __shared__ bool last;
   const int t = blockIdx.x, c = blockIdx.y, chunks = gridDim.y;
-  const bool head = t == 0 && c == 0;
-  double ws = 0.0, w2 = 0.0, sm = 0.0, mn = INFINITY;
-  int nf = 0;
-  for (int i = threadIdx.x; i < nparts; i += blockDim.x) {
-    ws += part.wsum[i];
-    w2 += part.w2sum[i];
-    nf += part.finite[i];
-    if (head) { sm += part.sum[i]; mn = fmin(mn, part.min[i]); }
-  }
-  block_reduce_sum(shi, nf);
-  const int finite = shi[0];
-  __syncthreads();
-  block_reduce_sum(sh, ws);
-  const double W = sh[0];
-  __syncthreads();
-  if (head) {
-    block_reduce_sum(sh, w2);
-    const double W2 = sh[0];
-    __syncthreads();
-    block_reduce_sum(sh, sm);
-    const double SM = sh[0];
-    __syncthreads();
-    block_reduce_min(sh, mn);
-    if (threadIdx.x == 0) {
-      const bool ok = finite > 0;
-      diag->ess = ok ? (W * W) / W2 : 0.0;
-      diag->min_cost = ok ? sh[0] : 0.0;
-      diag->mean_cost = ok ? SM / finite : 0.0;
-      diag->rejected = K - finite;
-      diag->all_rejected = ok ? 0 : 1;
-      diag->any_update = first ? (ok ? 1 : 0) : (diag->any_update | (ok ? 1 : 0));
-      diag->rejected_sum = (first ? 0 : diag->rejected_sum) + (K - finite);
-    }
-    __syncthreads();
-  }
+  const int finite = red->finite;
+  const double W = red->W;
   float* ut = u + t * nu;
   if (finite == 0) {
     if (c == 0)
@@ -290,20 +312,20 @@ __global__ void update_kernel(int K, int S, int nu, int nparts, int chunk, bool 
     return;
   }
   const double invW = 1.0 / W;
-  double acc[kMaxControlDim];
-  float uj[kMaxControlDim];
+  double acc[NMAX];
+  float uj[NMAX];
 #pragma unroll
-  for (int j = 0; j < kMaxControlDim; ++j) { acc[j] = 0.0; uj[j] = j < nu ? ut[j] : 0.f; }
+  for (int j = 0; j < NMAX; ++j) { acc[j] = 0.0; uj[j] = j < nu ? ut[j] : 0.f; }
   const int k_end = min(K, (c + 1) * chunk);
 #pragma unroll 4
   for (int k = c * chunk + threadIdx.x; k < k_end; k += blockDim.x) {
     const double wk = w[k] * invW;
 #pragma unroll
-    for (int j = 0; j < kMaxControlDim; ++j)
+    for (int j = 0; j < NMAX; ++j)
       if (j < nu) acc[j] += wk * static_cast<double>(__fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], uj[j]));
   }
 #pragma unroll
-  for (int j = 0; j < kMaxControlDim; ++j) {
+  for (int j = 0; j < NMAX; ++j) {
     if (j >= nu) break;
     __syncthreads();
     block_reduce_sum(sh, acc[j]);
@@ -484,7 +506,8 @@ class CudaOptimizer final : public Optimizer {
               alloc(&d_cost_, static_cast<std::size_t>(T) * S_, "step costs (T x K, double)", error) &&
               alloc(&d_ctl_, static_cast<std::size_t>(T) * S_, "control terms (T x K, double)", error) &&
               alloc(&d_upart_, static_cast<std::size_t>(T) * chunks_ * nu, "update slices", error) &&
-              alloc(&d_counters_, static_cast<std::size_t>(T), "update counters", error) &&
+              alloc(&d_counters_, static_cast<std::size_t>(T) + 1, "update counters", error) &&
+              alloc(&d_red_, 1, "reduced weights", error) &&
               alloc(&d_term_, S_, "terminal costs", error) && alloc(&d_total_, S_, "total costs", error) &&
               alloc(&d_w_, S_, "weights", error) && alloc(&d_u_, static_cast<std::size_t>(T) * nu, "u", error) &&
               alloc(&d_keep_, static_cast<std::size_t>(T) * nu, "u copy", error) &&
@@ -541,7 +564,7 @@ class CudaOptimizer final : public Optimizer {
         !check(cudaMemcpy(d_nominal_, ps_.nominal_u.data(), sizeof(float) * nu, cudaMemcpyHostToDevice),
                "uploading constants", error) ||
         !check(cudaMemset(d_diag_, 0, sizeof(DeviceDiag)), "clearing diagnostics", error) ||
-        !check(cudaMemset(d_counters_, 0, sizeof(unsigned int) * T), "clearing the update counters", error))
+        !check(cudaMemset(d_counters_, 0, sizeof(unsigned int) * (T + 1)), "clearing the update counters", error))
       return false;
 
     host_u_.assign(static_cast<std::size_t>(T) * nu, 0.f);
@@ -894,8 +917,12 @@ class CudaOptimizer final : public Optimizer {
       } else {
         p_.dynamics->cuda()->enqueue_clamp(b, d_v_, vs);
         if (!stage_ok(validate, "clamp (" + p_.dynamics->instance_name() + ")", error)) return false;
+        p_.dynamics->cuda()->enqueue_rollout(b, d_v_, d_x_, vs);
+        if (!stage_ok(validate, "rollout (" + p_.dynamics->instance_name() + ")", error)) return false;
+        record(2 + 4 * it);
         // Side branch: the control terms need only the clamped v; they run
-        // beside the rollout and the costs and join before the totals.
+        // beside the costs and join before the totals. (Beside the rollout
+        // they delayed it: their many blocks took the multiprocessors first.)
         cudaEventRecord(ev_fork_, s);
         cudaStreamWaitEvent(side_, ev_fork_, 0);
         control_terms_kernel<<<grid_kt, kThreads, 0, side_>>>(K, S_, nu, fctl_, d_v_, d_ctl_);
@@ -903,9 +930,6 @@ class CudaOptimizer final : public Optimizer {
         if (!stage_ok(validate, "control terms", error) ||
             (validate && !check(cudaStreamSynchronize(side_), "stage 'control terms'", error)))
           return false;
-        p_.dynamics->cuda()->enqueue_rollout(b, d_v_, d_x_, vs);
-        if (!stage_ok(validate, "rollout (" + p_.dynamics->instance_name() + ")", error)) return false;
-        record(2 + 4 * it);
         for (auto& c : p_.costs) {
           c.cost->cuda()->enqueue_cost(b, d_x_, d_v_, c.weight, d_cost_, d_term_, vs);
           if (!stage_ok(validate, "cost (" + c.cost->instance_name() + ")", error)) return false;
@@ -915,10 +939,15 @@ class CudaOptimizer final : public Optimizer {
         if (!stage_ok(validate, "totals", error)) return false;
       }
       record(3 + 4 * it);
-      weights_kernel<<<nred_, kThreads, 0, s>>>(K, nred_, 1.0 / ps_.lambda, d_total_, d_w_, part_);
+      weights_kernel<<<nred_, kThreads, 0, s>>>(K, nred_, 1.0 / ps_.lambda, it == 0, d_total_, d_w_, part_, d_red_,
+                                                d_counters_ + T, d_diag_);
       if (!stage_ok(validate, "weights", error)) return false;
-      update_kernel<<<dim3(T, chunks_), kThreads, 0, s>>>(K, S_, nu, nred_, kUpdateChunk, it == 0, d_w_, d_v_, d_u_,
-                                                          d_keep_, part_, d_diag_, d_upart_, d_counters_);
+      if (nu <= 4)
+        update_kernel<4><<<dim3(T, chunks_), kThreads, 0, s>>>(K, S_, nu, kUpdateChunk, d_w_, d_v_, d_u_, d_keep_,
+                                                               d_red_, d_upart_, d_counters_);
+      else
+        update_kernel<kMaxControlDim><<<dim3(T, chunks_), kThreads, 0, s>>>(K, S_, nu, kUpdateChunk, d_w_, d_v_, d_u_,
+                                                                            d_keep_, d_red_, d_upart_, d_counters_);
       if (!stage_ok(validate, "update", error)) return false;
       record(4 + 4 * it);
     }
@@ -1015,7 +1044,8 @@ class CudaOptimizer final : public Optimizer {
   FusedCost fcost_{};
   FusedControl fctl_{};
   double* d_upart_ = nullptr;          // update slices (T x chunks x nu)
-  unsigned int* d_counters_ = nullptr; // per step: slices done
+  unsigned int* d_counters_ = nullptr; // per step: slices done; [T]: weight blocks done
+  Reduced* d_red_ = nullptr;           // W and the finite count (weights' last block)
   cudaGraph_t graph_ = nullptr;
   cudaGraphExec_t exec_ = nullptr;
   std::vector<void*> device_, pinned_;

@@ -34,10 +34,15 @@ struct QuadConsts {
 // angles, far below the noise), the Euler-rate division a fast reciprocal.
 constexpr int kChunk = 8;
 
+// The fused kernel holds fewer steps in flight (its cost and control terms
+// need registers too; at the large K it is used for, occupancy hides latency).
+constexpr int kFusedChunk = 4;
+
+template <int C>
 __device__ __forceinline__ void load_chunk(const float* __restrict__ vk, long long s, int t0, int T,
-                                           float (&u)[kChunk][4]) {
+                                           float (&u)[C][4]) {
 #pragma unroll
-  for (int c = 0; c < kChunk; ++c) {
+  for (int c = 0; c < C; ++c) {
     const int t = t0 + c;
     const float* vt = vk + static_cast<long long>(t < T ? t : T - 1) * 4 * s;
     u[c][0] = __ldg(vt);
@@ -153,12 +158,12 @@ __global__ void __launch_bounds__(128) quad_fused_rollout(DeviceBatch b, QuadCon
   if (kStoreX) store_state(x, s, 0, k, xs);
   auto xa = [&](int i) { return xs[i]; };
   float* vk = v + k;
-  float uc[kChunk][4], un[kChunk][4];
+  float uc[kFusedChunk][4], un[kFusedChunk][4];
   load_chunk(vk, s, 0, T, uc);
-  for (int t0 = 0; t0 < T; t0 += kChunk) {
-    if (t0 + kChunk < T) load_chunk(vk, s, t0 + kChunk, T, un);
+  for (int t0 = 0; t0 < T; t0 += kFusedChunk) {
+    if (t0 + kFusedChunk < T) load_chunk(vk, s, t0 + kFusedChunk, T, un);
 #pragma unroll
-    for (int ci = 0; ci < kChunk; ++ci) {
+    for (int ci = 0; ci < kFusedChunk; ++ci) {
       const int t = t0 + ci;
       if (t >= T) break;
       float u[4];
@@ -173,7 +178,7 @@ __global__ void __launch_bounds__(128) quad_fused_rollout(DeviceBatch b, QuadCon
       step[static_cast<long long>(t) * s + k] = __dadd_rn(weight * static_cast<double>(o), ctl);
     }
 #pragma unroll
-    for (int ci = 0; ci < kChunk; ++ci)
+    for (int ci = 0; ci < kFusedChunk; ++ci)
 #pragma unroll
       for (int j = 0; j < 4; ++j) uc[ci][j] = un[ci][j];
   }

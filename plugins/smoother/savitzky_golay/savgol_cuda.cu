@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <vector>
 
 #include "savitzky_golay.hpp"
 
@@ -22,7 +23,7 @@ __device__ __forceinline__ int mirror_index_d(int i, int n) {
   return i < n ? i : period - i;
 }
 
-__global__ void savgol_kernel(float* __restrict__ u, int T, int nu, const double* __restrict__ c, int window,
+__global__ void savgol_kernel(const float* __restrict__ u, float* __restrict__ out, int T, int nu, const double* __restrict__ c, int window,
                               bool use_history, const float* __restrict__ history,
                               const int* __restrict__ history_len) {
   extern __shared__ float su[];  // T * nu
@@ -31,7 +32,7 @@ __global__ void savgol_kernel(float* __restrict__ u, int T, int nu, const double
   __syncthreads();
   const int half = window / 2;
   const int hl = use_history ? *history_len : 0;
-  for (int o = threadIdx.x; o < n; o += blockDim.x) {
+  for (int o = blockIdx.x * blockDim.x + threadIdx.x; o < n; o += gridDim.x * blockDim.x) {
     const int t = o / nu, j = o % nu;
     double s = 0.0;
     for (int i = 0; i < window; ++i) {
@@ -48,7 +49,7 @@ __global__ void savgol_kernel(float* __restrict__ u, int T, int nu, const double
       }
       s = __dadd_rn(s, __dmul_rn(c[i], x));
     }
-    u[o] = static_cast<float>(s);
+    out[o] = static_cast<float>(s);
   }
 }
 
@@ -59,13 +60,26 @@ class SavgolCuda final : public SmootherCuda {
   explicit SavgolCuda(const SavitzkyGolaySmoother* s) : s_(s) {}
   ~SavgolCuda() override {
     if (d_c_) cudaFree(d_c_);
+    if (d_tmp_) cudaFree(d_tmp_);
+    for (float* p : retired_) cudaFree(p);
   }
   bool prepare(const DeviceBatch& b, std::string* error) override {
-    (void)b;
     const auto& c = s_->coeffs_;
     if (c.empty()) {
       *error = "Savitzky-Golay coefficients are not prepared (init() not run)";
       return false;
+    }
+    const std::size_t n = static_cast<std::size_t>(std::max(b.horizon, s_->max_horizon_)) * b.nu;
+    if (n > tmp_n_) {
+      if (d_tmp_) retired_.push_back(d_tmp_);  // a graph captured earlier may still use it
+      d_tmp_ = nullptr;
+      tmp_n_ = 0;
+      if (cudaMalloc(&d_tmp_, sizeof(float) * n) != cudaSuccess) {
+        cudaGetLastError();
+        *error = "Savitzky-Golay: cannot allocate the smoothing scratch buffer";
+        return false;
+      }
+      tmp_n_ = n;
     }
     if (!d_c_) {
       cudaError_t e = cudaMalloc(&d_c_, sizeof(double) * c.size());
@@ -82,17 +96,27 @@ class SavgolCuda final : public SmootherCuda {
     (void)history_capacity;
     if (horizon < 1 || horizon > s_->max_horizon_) return;  // as the CPU path: not prepared for this size
     const std::size_t shmem = sizeof(float) * static_cast<std::size_t>(horizon) * nu;
-    // One thread per output (each is a chain of `window` dependent adds): up
-    // to 1024 threads, so that T x nu outputs take one pass, not several.
+    // One thread per output (each is a chain of `window` dependent adds), 64
+    // per block: every block stages the whole (short) sequence in shared
+    // memory and computes its outputs, so the chains run on many
+    // multiprocessors at once. The outputs go to a scratch copy (a block must
+    // not overwrite what another has yet to stage) and are copied back.
     const int n = horizon * nu;
-    const int threads = std::min(1024, std::max(32, (n + 31) / 32 * 32));
-    savgol_kernel<<<1, threads, shmem, static_cast<cudaStream_t>(stream)>>>(
-        u, horizon, nu, d_c_, s_->window_, s_->mode_ == "history", history, history_len);
+    if (static_cast<std::size_t>(n) > tmp_n_) return;  // not prepared for this size (prepare() checks)
+    const int threads = 64;
+    const int blocks = std::max(1, (n + threads - 1) / threads);
+    auto* cs = static_cast<cudaStream_t>(stream);
+    savgol_kernel<<<blocks, threads, shmem, cs>>>(u, d_tmp_, horizon, nu, d_c_, s_->window_,
+                                                  s_->mode_ == "history", history, history_len);
+    cudaMemcpyAsync(u, d_tmp_, sizeof(float) * n, cudaMemcpyDeviceToDevice, cs);
   }
 
  private:
   const SavitzkyGolaySmoother* s_;
   double* d_c_ = nullptr;
+  float* d_tmp_ = nullptr;  // smoothed sequence before the copy back
+  std::size_t tmp_n_ = 0;
+  std::vector<float*> retired_;
 };
 
 class NoSmootherCuda final : public SmootherCuda {
