@@ -164,13 +164,17 @@ __global__ void control_terms_kernel(int K, int S, int nu, FusedControl fc, cons
 // kChunk steps at a time, the next chunk in flight while the current one is
 // added. Grid-stride over k with a grid fixed by K; per-block partial
 // min/sum/count of finite S.
+// kCtl: add the control terms from ctl (separate kernels); without, the step
+// costs hold them already (fused rollout). Fewer registers per chunk leave
+// room for two blocks per multiprocessor.
+template <bool kCtl>
 __global__ void totals_kernel(int K, int S, int T, const double* __restrict__ cost, const double* __restrict__ ctl,
                               const double* __restrict__ term, double* __restrict__ total, Partials part) {
   __shared__ double sh[kThreads];
   __shared__ int shi[kThreads];
   double mn = INFINITY, sm = 0.0;
   int nf = 0;
-  constexpr int kChunk = 16;
+  constexpr int kChunk = kCtl ? 8 : 16;
   for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < K; k += gridDim.x * blockDim.x) {
     double acc = term[k];
     double cc[kChunk], qc[kChunk];
@@ -178,7 +182,7 @@ __global__ void totals_kernel(int K, int S, int T, const double* __restrict__ co
     for (int c = 0; c < kChunk; ++c) {
       const int t = T - 1 - c;
       cc[c] = t >= 0 ? cost[static_cast<long long>(t) * S + k] : 0.0;
-      qc[c] = t >= 0 && ctl ? ctl[static_cast<long long>(t) * S + k] : 0.0;
+      qc[c] = kCtl && t >= 0 ? ctl[static_cast<long long>(t) * S + k] : 0.0;
     }
     for (int t_hi = T - 1; t_hi >= 0; t_hi -= kChunk) {
       double cn[kChunk], qn[kChunk];
@@ -186,11 +190,11 @@ __global__ void totals_kernel(int K, int S, int T, const double* __restrict__ co
       for (int c = 0; c < kChunk; ++c) {
         const int t = t_hi - kChunk - c;
         cn[c] = t >= 0 ? cost[static_cast<long long>(t) * S + k] : 0.0;
-        qn[c] = t >= 0 && ctl ? ctl[static_cast<long long>(t) * S + k] : 0.0;
+        qn[c] = kCtl && t >= 0 ? ctl[static_cast<long long>(t) * S + k] : 0.0;
       }
 #pragma unroll
       for (int c = 0; c < kChunk; ++c)
-        if (t_hi - c >= 0) acc = __dadd_rn(acc, ctl ? __dadd_rn(cc[c], qc[c]) : cc[c]);
+        if (t_hi - c >= 0) acc = __dadd_rn(acc, kCtl ? __dadd_rn(cc[c], qc[c]) : cc[c]);
 #pragma unroll
       for (int c = 0; c < kChunk; ++c) {
         cc[c] = cn[c];
@@ -912,7 +916,7 @@ class CudaOptimizer final : public Optimizer {
                                     p_.costs[0].cost->instance_name() + ")", error))
           return false;
         record(2 + 4 * it);
-        totals_kernel<<<nred_, kThreads, 0, s>>>(K, S_, T, d_cost_, nullptr, d_term_, d_total_, part_);
+        totals_kernel<false><<<nred_, kThreads, 0, s>>>(K, S_, T, d_cost_, nullptr, d_term_, d_total_, part_);
         if (!stage_ok(validate, "totals", error)) return false;
       } else {
         p_.dynamics->cuda()->enqueue_clamp(b, d_v_, vs);
@@ -935,7 +939,7 @@ class CudaOptimizer final : public Optimizer {
           if (!stage_ok(validate, "cost (" + c.cost->instance_name() + ")", error)) return false;
         }
         cudaStreamWaitEvent(s, ev_join_, 0);
-        totals_kernel<<<nred_, kThreads, 0, s>>>(K, S_, T, d_cost_, d_ctl_, d_term_, d_total_, part_);
+        totals_kernel<true><<<nred_, kThreads, 0, s>>>(K, S_, T, d_cost_, d_ctl_, d_term_, d_total_, part_);
         if (!stage_ok(validate, "totals", error)) return false;
       }
       record(3 + 4 * it);
