@@ -48,6 +48,17 @@ bool valid_utf8(const std::string& s) {
 
 namespace {
 
+// The first ASCII control character (below 0x20, or DEL) in s, -1 if none;
+// tab and line feed count as ordinary text when allow_tab_lf.
+int first_control_char(const std::string& s, bool allow_tab_lf) {
+  for (const char ch : s) {
+    const unsigned char u = static_cast<unsigned char>(ch);
+    if (allow_tab_lf && (u == '\t' || u == '\n')) continue;
+    if (u < 0x20 || u == 0x7F) return u;
+  }
+  return -1;
+}
+
 constexpr std::uint64_t kMaxExpandedNodes = 1u << 20;  // ~1 M nodes after alias expansion
 
 SourceMark to_mark(const std::string& file, const YAML::Mark& m) {
@@ -131,23 +142,12 @@ class Builder : public YAML::EventHandler {
     n->value = value;
     if (!valid_utf8(value)) throw ConfigError(n->mark, path(), "text is not valid UTF-8; save the file as UTF-8");
     const bool is_key = !stack_.empty() && stack_.back().node->is_map() && !stack_.back().have_key;
-    if (is_key) {
-      for (const char ch : value) {
-        const unsigned char u = static_cast<unsigned char>(ch);
-        if (u < 0x20 || u == 0x7F) {
-          throw ConfigError(n->mark, path(), "a key contains control characters; keys must be plain names");
-        }
-      }
-    } else {
-      // Values may hold tabs and line feeds (block scalars), no other control character:
-      // a NUL, CR or escape byte is never meant, and would not survive the effective YAML.
-      for (const char ch : value) {
-        const unsigned char u = static_cast<unsigned char>(ch);
-        if ((u < 0x20 && u != '\t' && u != '\n') || u == 0x7F) {
-          throw ConfigError(n->mark, path(),
-                            fmt::format("a value contains the control character 0x{:02X}; remove it", u));
-        }
-      }
+    // Keys: no control character at all. Values may hold tabs and line feeds
+    // (block scalars), no other: a NUL, CR or escape byte is never meant, and
+    // would not survive the effective YAML.
+    if (const int u = first_control_char(value, /*allow_tab_lf=*/!is_key); u >= 0) {
+      if (is_key) throw ConfigError(n->mark, path(), "a key contains control characters; keys must be plain names");
+      throw ConfigError(n->mark, path(), fmt::format("a value contains the control character 0x{:02X}; remove it", u));
     }
     n->plain = !(tag == "!" || tag == "tag:yaml.org,2002:str" || tag == "!!str");
     if (tag == "!") check_quote(mark);
