@@ -15,7 +15,7 @@
 //     totals                           S_k = terminal + sum_t (cost + control terms), backwards
 //     weights                          exp(-(S_k - S_min)/lambda), block partial sums
 //     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k, K in slices
-//                                      of 2048 added in a fixed order by the last block of t
+//                                      of 8192 added in a fixed order by the last block of t
 //   gather_rollouts                  visualize_rollouts > 0: the recorded lanes of x
 //                                    (copied to pinned memory only by rollout_states())
 //   smoother->enqueue_smooth, dynamics->enqueue_clamp on u (1 lane)
@@ -67,7 +67,6 @@ struct DeviceDiag {
 constexpr std::size_t kDiagBytes = 64;
 static_assert(sizeof(DeviceDiag) <= kDiagBytes, "diag block");
 
-/// Partial results of the reductions over rollouts, one entry per block.
 /// W and the count of finite S, reduced once by the weights kernel's last block.
 struct Reduced {
   double W;
@@ -75,6 +74,7 @@ struct Reduced {
   int pad;
 };
 
+/// Partial results of the reductions over rollouts, one entry per block.
 struct Partials {
   double* min;        // finite min of S
   double* sum;        // finite sum of S
@@ -148,7 +148,7 @@ __device__ void block_reduce_min(double* sh, double v) {
 // ctl(t, k) = c0_t + (a du'R du + Ru_t'du), du = v_tk - u_t: the control
 // terms of one step for the clamped v, in the CPU's order and precision (float
 // terms, double sum). One thread per (t, k): it runs on a side branch of the
-// graph, beside the rollout and the costs, which do not read it.
+// graph, beside the costs, which do not read it.
 __global__ void control_terms_kernel(int K, int S, int nu, FusedControl fc, const float* __restrict__ v,
                                      double* __restrict__ ctl) {
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
@@ -508,7 +508,6 @@ class CudaOptimizer final : public Optimizer {
     ok = 
               alloc(&d_v_, nv, "controls v (T x nu x K)", error) &&
               alloc(&d_cost_, static_cast<std::size_t>(T) * S_, "step costs (T x K, double)", error) &&
-              alloc(&d_ctl_, static_cast<std::size_t>(T) * S_, "control terms (T x K, double)", error) &&
               alloc(&d_upart_, static_cast<std::size_t>(T) * chunks_ * nu, "update slices", error) &&
               alloc(&d_counters_, static_cast<std::size_t>(T) + 1, "update counters", error) &&
               alloc(&d_red_, 1, "reduced weights", error) &&
@@ -579,7 +578,6 @@ class CudaOptimizer final : public Optimizer {
     nom_x_.assign(static_cast<std::size_t>(T + 1) * nx * kBlockLanes, 0.f);
     nom_v_.assign(static_cast<std::size_t>(T) * nu * kBlockLanes, 0.f);
     std::fill(std::begin(x0_), std::end(x0_), 0.f);
-    std::memset(h_iter_, 0, sizeof(IterationBlock) * I);
 
     // Batches, one per inner iteration (they differ by the IterationBlock).
     batches_.resize(I);
@@ -638,8 +636,12 @@ class CudaOptimizer final : public Optimizer {
             p_.dynamics->instance_name(),
             p_.costs.size() == 1 ? p_.costs[0].cost->instance_name() : std::string("several costs")));
     }
-    // States: not needed by a fused rollout unless rollouts are recorded.
+    // States: not needed by a fused rollout unless rollouts are recorded; the
+    // control terms' buffer only by the separate kernels.
     if ((!fused_rollout_ || vis_n_ > 0) && !alloc(&d_x_, nxs, "states x (T+1 x nx x K)", error)) return false;
+    if (!fused_rollout_ &&
+        !alloc(&d_ctl_, static_cast<std::size_t>(T) * S_, "control terms (T x K, double)", error))
+      return false;
     stage_events_ = std::getenv("MPPI_CUDA_STAGE_EVENTS") != nullptr;
     // Debug/test switch: enqueue the same work without the graph every iteration.
     ungraphed_ = std::getenv("MPPI_CUDA_NO_GRAPH") != nullptr;

@@ -76,7 +76,7 @@ class NavigationCuda final : public CostCuda {
   FusedCost fused() const override {
     FusedCost f;
     f.key = kNavFusedKey;
-    f.params = bound_d_ ? static_cast<const void*>(bound_d_) : static_cast<const void*>(d_params_);
+    f.params = device_params();
     f.statics = &st_;
     f.statics_bytes = sizeof(NavStatic);
     return f;
@@ -96,14 +96,15 @@ class NavigationCuda final : public CostCuda {
   void enqueue_cost(const DeviceBatch& b, const float* x, const float* v, double weight, double* out,
                     double* terminal, CudaStream stream) override {
     (void)v;
-    const NavStatic st = statics();
     const int threads = 128;
     const dim3 grid((b.rollouts + threads - 1) / threads, b.horizon + 1);
-    navigation_kernel<<<grid, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, st, bound_d_ ? bound_d_ : d_params_, x, weight, out,
-                                                                               terminal);
+    navigation_kernel<<<grid, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, st_, device_params(), x, weight,
+                                                                               out, terminal);
   }
 
  private:
+  // The tables the kernels read: the core's refresh slice, or this part's own buffer.
+  const quad::NavCostParams* device_params() const { return bound_d_ ? bound_d_ : d_params_; }
   NavStatic statics() const {
     NavStatic st{};
     st.use_map = c_->map_ ? 1 : 0;
@@ -112,7 +113,7 @@ class NavigationCuda final : public CostCuda {
     return st;
   }
   const QuadrotorNavigationCost* c_;
-  NavStatic st_{};
+  NavStatic st_{};  // statics(), set in prepare() (constant over a run)
   quad::NavCostParams* d_params_ = nullptr;
   quad::NavCostParams* h_params_ = nullptr;
   quad::NavCostParams* bound_h_ = nullptr;        // slice of the core's refresh block
