@@ -406,6 +406,9 @@ TEST(Config, ControllerCrossChecksAndRun) {
   EXPECT_NE(e.cause().find("out of range"), std::string::npos) << e.what();
   e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\ncontroller: {seed: 123456789012345678901234}\n");
   EXPECT_EQ(e.cause(), "expected int, got integer 123456789012345678901234 (too large)");
+  e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\ncontroller: {cuda_fusion: always}\n");
+  EXPECT_EQ(std::string(e.what()),
+            "inline.yaml:3:27: controller.cuda_fusion: 'always' is not one of {auto, on, off}");
 }
 
 TEST(Config, CoreSectionSpecsDescribeEveryField) {

@@ -145,7 +145,10 @@ int main(int argc, char** argv) {
     else if (a == "--warmup" && i + 1 < argc) warmup = std::atoi(argv[++i]);
     else if (a == "--json" && i + 1 < argc) json = argv[++i];
     else if (a == "--cpu-baseline") cpu_baseline = true;
-    else if (a == "--fusion" && i + 1 < argc) fusion = argv[++i];
+    else if (a == "--fusion" && i + 1 < argc && (std::string(argv[i + 1]) == "auto" ||
+                                                  std::string(argv[i + 1]) == "on" ||
+                                                  std::string(argv[i + 1]) == "off"))
+      fusion = argv[++i];
     else {
       std::fprintf(stderr, "usage: cuda_bench [--rollouts K,..] [--horizons T,..] [--reps N] [--warmup N] "
                            "[--json FILE] [--cpu-baseline] [--fusion auto|on|off]\n");
