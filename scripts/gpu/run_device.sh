@@ -2,7 +2,7 @@
 # The one script for the GPU machine. Builds nothing there: it runs what
 # scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu).
 #   run (device tool): carry build-gpu and .gpu, command:
-#     bash scripts/gpu/run_device.sh [tests] [bench] [fusion] [profile] [mission]   (default: tests bench mission)
+#     bash scripts/gpu/run_device.sh [tests] [ab] [bench] [fusion] [profile] [stall] [mission]   (default: tests bench mission)
 # Writes into $OUT (at most 8 files come back): nvidia-smi.txt, tests.log,
 # cuda_bench.txt, cuda_bench.json, mppi_bench.txt, mission.log, mission.tgz.
 set -u
@@ -50,6 +50,27 @@ for phase in $phases; do
       cat "$OUT/bench_fusion_$f.txt"
     done
     ;;
+  ab)
+    # The same sizes from the previous build (.gpu/base, made by copying build-gpu's bin, lib and
+    # the two CUDA test executables there before rebuilding) and from this one, alternating, on
+    # the same machine; then this build with its test switch (noise drawn in the chain) to
+    # attribute the change.
+    echo "== A/B: base (.gpu/base) vs this build, K ${AB_K:-256,2700}, T ${AB_T:-150}"
+    mkdir -p "$OUT/ab"
+    BASE="$ROOT/.gpu/base"
+    args="--rollouts ${AB_K:-256,2700} --horizons ${AB_T:-150} --reps ${AB_REPS:-400}"
+    for r in 1 2 3; do
+      env -u MPPI_PLUGIN_PATH LD_LIBRARY_PATH="$ROOT/.gpu/lib:$BASE/lib" timeout 120 "$BASE/tests/cuda_bench" $args \
+        >"$OUT/ab/base_$r.txt" 2>&1
+      timeout 120 "$B/tests/cuda/cuda_bench" $args >"$OUT/ab/new_$r.txt" 2>&1
+      MPPI_CUDA_NO_PRESAMPLE=1 timeout 120 "$B/tests/cuda/cuda_bench" $args >"$OUT/ab/nopresample_$r.txt" 2>&1
+      for v in ${AB_VARIANTS:-}; do  # NAME=VALUE[,NAME=VALUE]: one more run of this build with those set
+        env $(tr , ' ' <<<"$v") timeout 120 "$B/tests/cuda/cuda_bench" $args >"$OUT/ab/$(echo "$v" | tr -c 'A-Za-z0-9\n' _)_$r.txt" 2>&1
+      done
+    done
+    for f in "$OUT"/ab/*.txt; do echo "-- $(basename "$f")"; grep -E "^ +[0-9]+ +[0-9]+ \|" "$f"; done | tee "$OUT/ab.txt"
+    tar czf "$OUT/ab.tgz" -C "$OUT" ab && rm -rf "$OUT/ab"
+    ;;
   profile)
     # Per-kernel device times (Nsight Compute, clocks left alone), K = 2700 and 131072 at T = 150.
     echo "== ncu per-kernel times"
@@ -78,6 +99,16 @@ for (g, k), v in sorted(d.items()):
     print(f"{g:18s} {k:48s} " + "  ".join(f"{statistics.median(v[n]):22.4g}" if n in v else " " * 22 for n in names))
 PY
     ;;
+  stall)
+    # Where one kernel's warps wait (Nsight Compute sections), default the K = 2700 rollout.
+    echo "== ncu warp states of ${STALL_KERNEL:-quad_euler_rollout}"
+    NCU=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
+    timeout ${PROFILE_TIMEOUT:-240} "$NCU" --clock-control none --graph-profiling node -k "regex:${STALL_KERNEL:-quad_euler_rollout}" \
+      --launch-count 1 --section WarpStateStats --section SchedulerStats --section ComputeWorkloadAnalysis \
+      --section LaunchStats --section Occupancy "$B/tests/cuda/cuda_bench" --rollouts ${STALL_K:-2700} --horizons 150 \
+      --reps 3 --warmup 2 >"$OUT/stall.txt" 2>&1
+    echo "rc=$?"; grep -v "^==PROF==" "$OUT/stall.txt" | grep -E "Stall|Warp Cycles|Issued|Eligible|Active Warps|No Eligible|Duration|Registers|Executed Ipc|Theoretical Occ|Achieved Occ|rollout" | head -60
+    ;;
   mission)
     echo "== 3D POC mission, 3 trials per backend"
     mkdir -p "$OUT/mission"
@@ -92,4 +123,8 @@ done
 if [ -d "$OUT/mission" ]; then
   tar czf "$OUT/mission.tgz" -C "$OUT" mission && rm -rf "$OUT/mission"
 fi
+# At most 8 files come back: the summaries as they are, everything else in one archive.
+(cd "$OUT" && keep="tests.log ab.txt cuda_bench.txt mppi_bench.txt ncu_summary.txt stall.txt mission.log" &&
+  rest=$(ls | grep -v -x -F -f <(tr ' ' '\n' <<<"$keep")) &&
+  if [ -n "$rest" ]; then tar czf rest.tgz $rest && rm -rf $rest; fi)
 ls -la "$OUT"

@@ -480,6 +480,42 @@ TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
   }
 }
 
+// The separate-kernel path (K < 16384) draws the next replay's noise on a
+// side branch of the graph; drawing it in the chain (the test switch) must
+// give the same numbers bit for bit, from the first replay (noise drawn
+// before the graph) on.
+TEST(CudaBackend, NoiseDrawnAheadGivesTheSameNumbers) {
+  REQUIRE_DEVICE();
+  const int K = 2700, T = 150;
+  Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
+  const ControllerSettings st = settings("cuda", K, T, 1000.0);
+  auto ahead = create(st, pa);
+  setenv("MPPI_CUDA_NO_PRESAMPLE", "1", 1);
+  auto chain = create(st, pb);
+  unsetenv("MPPI_CUDA_NO_PRESAMPLE");
+  ASSERT_TRUE(ahead && chain);
+  const Reference ref = goal_ref(8.0, 2.0, 3.0);
+  ahead->set_reference(ref);
+  chain->set_reference(ref);
+  float x0[12] = {0, 0, 2.0f, 0, 0, 0.1f, 0.5f, 0, 0, 0, 0, 0};
+  for (int step = 0; step < 4; ++step) {
+    ahead->iterate(x0);
+    chain->iterate(x0);
+    const std::vector<double> sa = ahead->costs(), sb = chain->costs();
+    int identical = 0;
+    for (int k = 0; k < K; ++k) identical += sa[k] == sb[k];
+    std::printf("[ ahead    ] K=%d step %d: %d/%d costs bit-identical\n", K, step, identical, K);
+    EXPECT_EQ(identical, K) << "step " << step;
+    const float* ua = ahead->nominal_controls();
+    const float* ub = chain->nominal_controls();
+    for (int i = 0; i < T * 4; ++i) ASSERT_EQ(ua[i], ub[i]) << "step " << step << " element " << i;
+    EXPECT_EQ(ahead->diagnostics().min_cost, chain->diagnostics().min_cost);
+    ahead->shift();
+    chain->shift();
+    x0[0] += 0.01f;
+  }
+}
+
 // At K >= 16384 (cuda_fusion auto: the fused kernels) against the CPU backend.
 TEST(CudaBackend, FusedPathAgreesWithTheCpuBackendAtLargeK) {
   REQUIRE_DEVICE();

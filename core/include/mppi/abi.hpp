@@ -18,7 +18,8 @@
 namespace mppi {
 
 /// Bumped whenever any interface in core/include/mppi changes incompatibly.
-inline constexpr std::uint32_t kAbiVersion = 3;  // 2: Dynamics::observe(), reset_observer(); 3: CudaPart refresh block
+inline constexpr std::uint32_t kAbiVersion = 4;  // 2: Dynamics::observe(), reset_observer(); 3: CudaPart refresh block;
+                                                // 4: SamplerCuda::counter_based()
 /// "MPPIMAN1" little-endian.
 inline constexpr std::uint64_t kManifestMagic = 0x314e414d4950504dULL;
 

@@ -181,6 +181,12 @@ class SamplerCuda : public CudaPart {
   /// Captured: eps (T x nu x stride) drawn for (seed, iteration, rollout, step)
   /// from b.iter, the same numbers as the CPU path (mppi/philox.hpp).
   virtual void enqueue_sample(const DeviceBatch& b, float* eps, CudaStream stream) = 0;
+  /// Optional: true when enqueue_sample()'s numbers depend only on b.iter's
+  /// seed and iteration (and on values constant over the run: no per-replay
+  /// refresh values, no state kept between replays). The core may then draw
+  /// the next update's noise ahead, on a side branch of the graph while this
+  /// update runs (the same numbers, off the critical path).
+  virtual bool counter_based() const { return false; }
   /// Optional fused path: true when enqueue_sample_perturbed() is implemented.
   virtual bool can_sample_perturbed() const { return false; }
   /// Captured, only after can_sample_perturbed(): write the perturbed controls

@@ -2,25 +2,33 @@
 //
 // One iteration is a fixed set of kernels on one stream, captured once into a
 // CUDA graph at creation and replayed by iterate():
-//   copy IterationBlocks (pinned -> device)       per-iteration values
 //   for each of controller.iterations updates:
-//     sampler->enqueue_sample         eps (T x nu x Kp)
-//     perturb                          v = u + eps (rollout 0: u), in place
+//     sampler->enqueue_sample         eps (T x nu x Kp); with a counter-based sampler the
+//                                      first update's noise was drawn by the previous replay
+//     perturb                          v = u + eps (rollout 0: u); zeroes the costs, control
+//                                      constants; the first copies the refresh block (IterationBlocks,
+//                                      plugin values) from mapped pinned memory
 //     dynamics->enqueue_clamp          project v
 //     dynamics->enqueue_rollout        x (T+1 x nx x Kp)
-//     | side branch: control_terms     c0_t + a du'R du + Ru_t'du per (t, k), beside:
+//     | side branch: control_terms     c0_t + a du'R du + Ru_t'du per (t, k), beside (K > 8192):
 //     costs[c]->enqueue_cost           per-step state costs (double, no atomics)
 //   (controller.cuda_fusion: the sampler writes v itself, and one dynamics
 //   kernel clamps, rolls out, costs and adds the control terms)
-//     totals                           S_k = terminal + sum_t (cost + control terms), backwards
+//     totals                           S_k = terminal + sum_t (cost + control terms), backwards;
+//                                      K <= 8192: staged in shared memory with the control
+//                                      terms, and its last block computes the weights (no
+//                                      control terms or weights kernel)
 //     weights                          exp(-(S_k - S_min)/lambda), block partial sums
 //     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k, K in slices
 //                                      of 8192 added in a fixed order by the last block of t
 //   gather_rollouts                  visualize_rollouts > 0: the recorded lanes of x
 //                                    (copied to pinned memory only by rollout_states())
+//   | side branch: the sampler draws the next replay's first noise (counter-based samplers)
 //   smoother->enqueue_smooth, dynamics->enqueue_clamp on u (1 lane)
-//   finish                           restore u if every rollout was rejected, pack the output
-//   copy output block (device -> pinned host)     the only host round trip
+//   finish                           restore u if every rollout was rejected, write the
+//                                    output block to mapped pinned memory: the only host round trip
+// (Where the device cannot map pinned memory, captured copies move the
+// refresh and output blocks instead.)
 // The arithmetic mirrors optimizer_cpu.cpp operation by operation (control
 // terms in float without FMA contraction, costs and sums in double, the sum
 // over t backwards from the terminal cost); reductions over rollouts are
@@ -49,6 +57,11 @@ namespace {
 constexpr int kThreads = 256;      // block size of the core's kernels
 constexpr int kMaxRedBlocks = 264;  // grid of the reductions over K (2 x 132 SMs), fixed by K only
 constexpr int kUpdateChunk = 8192;  // rollouts per block of the update (K / kUpdateChunk slices per step)
+constexpr int kTile = 16;           // rollouts per block of the staged totals
+constexpr int kStagedThreads = 512; // their block size
+constexpr int kMaxUpdateThreads = 512;
+constexpr int kStagedMaxK = 8192;   // up to this K: staged totals, the weights in their last block
+constexpr std::size_t kStagedMaxShared = 200 * 1024;  // their T x kTile doubles (opt-in above 48 KB)
 
 using Clock = std::chrono::steady_clock;
 
@@ -101,14 +114,22 @@ __device__ void control_constants(int t, int nu, const ControlTerms* __restrict_
   c0[t] = c;
 }
 
-// v = u + eps (eps already in v); rollout 0 unperturbed when asked; padded lanes get u.
+// v = u + eps (eps read from `eps`, or already in v when eps is null);
+// rollout 0 unperturbed when asked; padded lanes get u.
 // Also zeroes the step and terminal cost buffers the costs add into (saves two memset nodes).
 // With the fused sampler (perturb false) and the fused rollout (zero false) only the
 // control constants are left (grid 1 x T).
+// Block (0, 0) also copies the refresh block from mapped pinned host memory to
+// the device (refresh_n 16-byte words; 0: a captured copy did it), which saves
+// the copy node at the head of the graph: no kernel before this one reads it.
 __global__ void perturb_kernel(int K, int S, int nu, bool nominal_rollout, bool perturb, bool zero,
-                               const float* __restrict__ u, float* __restrict__ v, double* __restrict__ cost,
-                               double* __restrict__ term, const ControlTerms* __restrict__ ct,
-                               float* __restrict__ Ru, double* __restrict__ c0) {
+                               const float* __restrict__ eps, const float* __restrict__ u, float* __restrict__ v,
+                               double* __restrict__ cost, double* __restrict__ term,
+                               const ControlTerms* __restrict__ ct, float* __restrict__ Ru, double* __restrict__ c0,
+                               const uint4* __restrict__ refresh_src, uint4* __restrict__ refresh_dst,
+                               int refresh_n) {
+  if (blockIdx.x == 0 && blockIdx.y == 0)
+    for (int i = threadIdx.x; i < refresh_n; i += blockDim.x) refresh_dst[i] = refresh_src[i];
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
   const int t = blockIdx.y;
   if (k == 0) control_constants(t, nu, ct, u, Ru, c0);  // once per step (saves a kernel node)
@@ -120,11 +141,19 @@ __global__ void perturb_kernel(int K, int S, int nu, bool nominal_rollout, bool 
   if (!perturb) return;
   for (int j = 0; j < nu; ++j) {
     const float uj = u[t * nu + j];
-    float* p = v + (static_cast<long long>(t) * nu + j) * S + k;
-    *p = (k >= K || (k == 0 && nominal_rollout)) ? uj : __fadd_rn(*p, uj);
+    const long long i = (static_cast<long long>(t) * nu + j) * S + k;
+    const float e = eps ? eps[i] : v[i];
+    v[i] = (k >= K || (k == 0 && nominal_rollout)) ? uj : __fadd_rn(e, uj);
   }
 }
 
+// Fixed-order sum/min over one warp (lane 0 gets the result).
+template <class T, class Op>
+__device__ __forceinline__ T warp_reduce(T v, Op op) {
+#pragma unroll
+  for (int o = 16; o > 0; o >>= 1) v = op(v, __shfl_down_sync(0xffffffffu, v, o));
+  return v;
+}
 
 template <class T>
 __device__ void block_reduce_sum(T* sh, T v) {
@@ -218,6 +247,141 @@ __global__ void totals_kernel(int K, int S, int T, const double* __restrict__ co
   if (threadIdx.x == 0) part.finite[blockIdx.x] = shi[0];
 }
 
+// W, the count of finite S and the diagnostics of one update (thread 0 of
+// the block that finished the reduction).
+__device__ void publish_weights(int K, bool first, double smin, double W, double W2, int finite, double sum,
+                                Reduced* __restrict__ red, DeviceDiag* __restrict__ diag) {
+  const bool ok = finite > 0;
+  red->W = W;
+  red->finite = finite;
+  diag->ess = ok ? (W * W) / W2 : 0.0;
+  diag->min_cost = ok ? smin : 0.0;
+  diag->mean_cost = ok ? sum / finite : 0.0;
+  diag->rejected = K - finite;
+  diag->all_rejected = ok ? 0 : 1;
+  diag->any_update = first ? (ok ? 1 : 0) : (diag->any_update | (ok ? 1 : 0));
+  diag->rejected_sum = (first ? 0 : diag->rejected_sum) + (K - finite);
+}
+
+struct WeightArgs {
+  double inv_lambda;
+  bool first;
+  double* w;
+  Reduced* red;
+  unsigned int* counter;
+  DeviceDiag* diag;
+};
+
+// Small K (<= kStagedMaxK): the totals of kTile rollouts per block. All
+// threads load the block's T x kTile step costs at once and, with kCtl, add
+// the control terms of the clamped v (fused::control_term, as the control
+// terms kernel: no such kernel then) into shared memory (independent loads,
+// one wait); then kTile threads add them over t = T-1 .. 0 from the terminal
+// cost, as totals_kernel and the CPU do. The last block to finish (an integer counter) computes the weights
+// w_k = exp(-(S_k - S_min)/lambda) and their sums in a fixed order and
+// publishes W and the diagnostics: no separate weights kernel (one graph node
+// fewer). `part` holds one entry per block (min, sum, finite).
+// kCtl false: the step costs hold the control terms already (fused rollout).
+template <bool kCtl>
+__global__ void __launch_bounds__(kStagedThreads) totals_staged_kernel(int K, int S, int T, int nu, FusedControl fc,
+                                                                       const float* __restrict__ v,
+                                                                       const double* __restrict__ cost,
+                                                                       const double* __restrict__ term,
+                                                                       double* __restrict__ total, Partials part,
+                                                                       WeightArgs wa) {
+  extern __shared__ double st[];  // T x kTile
+  __shared__ double sh[kStagedThreads];
+  __shared__ int shi[kStagedThreads];
+  __shared__ bool last;
+  const int lane = threadIdx.x % kTile, row = threadIdx.x / kTile;
+  const int k = blockIdx.x * kTile + lane;
+  if (k < K) {
+#pragma unroll 2
+    for (int t = row; t < T; t += kStagedThreads / kTile) {
+      const long long i = static_cast<long long>(t) * S + k;
+      double c = cost[i];
+      if (kCtl) {
+        const float* vt = v + static_cast<long long>(t) * nu * S + k;
+        c = __dadd_rn(c, fused::control_term(fc, t, nu, [&](int j) { return vt[static_cast<long long>(j) * S]; }));
+      }
+      st[t * kTile + lane] = c;
+    }
+  }
+  __syncthreads();
+  if (threadIdx.x < 32) {
+    double mn = INFINITY, sm = 0.0;
+    int nf = 0;
+    if (threadIdx.x < kTile && k < K) {
+      double acc = term[k];
+#pragma unroll 8
+      for (int t = T - 1; t >= 0; --t) acc = __dadd_rn(acc, st[t * kTile + lane]);
+      total[k] = acc;
+      if (is_finite(acc)) {
+        nf = 1;
+        sm = acc;
+        mn = acc;
+      }
+    }
+    mn = warp_reduce(mn, [](double a, double b) { return fmin(a, b); });
+    sm = warp_reduce(sm, [](double a, double b) { return a + b; });
+    nf = warp_reduce(nf, [](int a, int b) { return a + b; });
+    if (threadIdx.x == 0) {
+      part.min[blockIdx.x] = mn;
+      part.sum[blockIdx.x] = sm;
+      part.finite[blockIdx.x] = nf;
+      __threadfence();
+      last = atomicAdd(wa.counter, 1u) == gridDim.x - 1;
+    }
+  }
+  __syncthreads();
+  if (!last) return;
+  __threadfence();
+  const int nparts = gridDim.x;
+  double mn = INFINITY, sm = 0.0;
+  int nf = 0;
+  for (int i = threadIdx.x; i < nparts; i += blockDim.x) {
+    mn = fmin(mn, __ldcg(&part.min[i]));
+    sm += __ldcg(&part.sum[i]);
+    nf += __ldcg(&part.finite[i]);
+  }
+  block_reduce_min(sh, mn);
+  const double smin = sh[0];
+  __syncthreads();
+  block_reduce_sum(shi, nf);
+  const int finite = shi[0];
+  __syncthreads();
+  block_reduce_sum(sh, sm);
+  const double sum = sh[0];
+  __syncthreads();
+  double ws = 0.0, w2 = 0.0;
+  constexpr int kAhead = 4;  // loads of S_k issued together (w and total may alias for the compiler)
+  for (int j0 = threadIdx.x; j0 < K; j0 += kAhead * blockDim.x) {
+    double sv[kAhead];
+#pragma unroll
+    for (int a = 0; a < kAhead; ++a) {
+      const int j = j0 + a * blockDim.x;
+      sv[a] = j < K ? __ldcg(&total[j]) : 0.0;
+    }
+#pragma unroll
+    for (int a = 0; a < kAhead; ++a) {
+      const int j = j0 + a * blockDim.x;
+      if (j >= K) break;
+      const double e = is_finite(sv[a]) ? exp(-(sv[a] - smin) * wa.inv_lambda) : 0.0;
+      wa.w[j] = e;
+      ws += e;
+      w2 += e * e;
+    }
+  }
+  block_reduce_sum(sh, ws);
+  const double W = sh[0];
+  __syncthreads();
+  block_reduce_sum(sh, w2);
+  if (threadIdx.x == 0) {
+    publish_weights(K, wa.first, smin, W, sh[0], finite, sum, wa.red, wa.diag);
+    *wa.counter = 0u;  // ready for the next update
+  }
+}
+
 // Every block reduces the partials of totals_kernel (same fixed order in each
 // block), then writes w_k = exp(-(S_k - S_min)/lambda) (0 for non-finite S)
 // and its own partial sums of w and w^2.
@@ -274,16 +438,7 @@ __global__ void weights_kernel(int K, int nparts, double inv_lambda, bool first,
   __syncthreads();
   block_reduce_sum(sh, sm);
   if (threadIdx.x == 0) {
-    const bool ok = finite > 0;
-    red->W = Wt;
-    red->finite = finite;
-    diag->ess = ok ? (Wt * Wt) / W2t : 0.0;
-    diag->min_cost = ok ? smin : 0.0;
-    diag->mean_cost = ok ? sh[0] / finite : 0.0;
-    diag->rejected = K - finite;
-    diag->all_rejected = ok ? 0 : 1;
-    diag->any_update = first ? (ok ? 1 : 0) : (diag->any_update | (ok ? 1 : 0));
-    diag->rejected_sum = (first ? 0 : diag->rejected_sum) + (K - finite);
+    publish_weights(K, first, smin, Wt, W2t, finite, sh[0], red, diag);
     *counter = 0u;  // ready for the next update
   }
 }
@@ -304,7 +459,7 @@ __global__ void update_kernel(int K, int S, int nu, int chunk, const double* __r
                               const float* __restrict__ v, float* __restrict__ u, float* __restrict__ keep,
                               const Reduced* __restrict__ red, double* __restrict__ upart,
                               unsigned int* __restrict__ counters) {
-  __shared__ double sh[kThreads];
+  __shared__ double sh[kMaxUpdateThreads];
   __shared__ bool last;
   const int t = blockIdx.x, c = blockIdx.y, chunks = gridDim.y;
   const int finite = red->finite;
@@ -362,14 +517,21 @@ __global__ void update_kernel(int K, int S, int nu, int chunk, const double* __r
 
 // After smoothing: if no update of this replay was accepted, the sequence is
 // the one before smoothing (the CPU skips the smoother then). Pack the output.
+// With host_out (mapped pinned memory), also write the whole output block
+// (diagnostics, then u) there: no copy node after this kernel.
 __global__ void finish_kernel(int T, int nu, const float* __restrict__ keep, float* __restrict__ u,
-                              const DeviceDiag* __restrict__ diag, float* __restrict__ out_u) {
+                              const DeviceDiag* __restrict__ diag, float* __restrict__ out_u,
+                              char* __restrict__ host_out) {
   const bool restore = diag->any_update == 0;
+  float* host_u = host_out ? reinterpret_cast<float*>(host_out + kDiagBytes) : nullptr;
   for (int i = blockIdx.x * blockDim.x + threadIdx.x; i < T * nu; i += gridDim.x * blockDim.x) {
     const float val = restore ? keep[i] : u[i];
     u[i] = val;
     out_u[i] = val;
+    if (host_u) host_u[i] = val;
   }
+  if (host_out && blockIdx.x == 0 && threadIdx.x < static_cast<int>(kDiagBytes / sizeof(int)))
+    reinterpret_cast<int*>(host_out)[threadIdx.x] = reinterpret_cast<const int*>(diag)[threadIdx.x];
 }
 
 // Recorded rollouts (visualize_rollouts): out[(r (T+1) + t) nx + i] = x(t, i, idx[r]).
@@ -438,10 +600,14 @@ class CudaOptimizer final : public Optimizer {
     for (cudaEvent_t e : events_) cudaEventDestroy(e);
     if (ev_fork_) cudaEventDestroy(ev_fork_);
     if (ev_join_) cudaEventDestroy(ev_join_);
+    if (ev_pfork_) cudaEventDestroy(ev_pfork_);
+    if (ev_pjoin_) cudaEventDestroy(ev_pjoin_);
     if (stream_) cudaStreamSynchronize(stream_);
     if (side_) cudaStreamSynchronize(side_);
+    if (side2_) cudaStreamSynchronize(side2_);
     for (void* d : device_) cudaFree(d);
     for (void* h : pinned_) cudaFreeHost(h);
+    if (side2_) cudaStreamDestroy(side2_);
     if (side_) cudaStreamDestroy(side_);
     if (stream_) cudaStreamDestroy(stream_);
   }
@@ -464,13 +630,32 @@ class CudaOptimizer final : public Optimizer {
                            e != cudaSuccess ? cuda_msg(e) : std::string("no device found"));
       return false;
     }
-    if (!check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "creating the stream", error) ||
-        !check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "creating the side stream", error) ||
+    // The chain and the control terms at the greatest priority, the noise
+    // drawn ahead at the least (its blocks must not delay the chain's).
+    int least = 0, greatest = 0;
+    cudaDeviceGetStreamPriorityRange(&least, &greatest);
+    if (!check(cudaStreamCreateWithPriority(&stream_, cudaStreamNonBlocking, greatest), "creating the stream", error) ||
+        !check(cudaStreamCreateWithPriority(&side_, cudaStreamNonBlocking, greatest), "creating the side stream",
+               error) ||
+        !check(cudaStreamCreateWithPriority(&side2_, cudaStreamNonBlocking, least), "creating the side stream",
+               error) ||
         !check(cudaEventCreateWithFlags(&ev_fork_, cudaEventDisableTiming), "creating events", error) ||
-        !check(cudaEventCreateWithFlags(&ev_join_, cudaEventDisableTiming), "creating events", error))
+        !check(cudaEventCreateWithFlags(&ev_join_, cudaEventDisableTiming), "creating events", error) ||
+        !check(cudaEventCreateWithFlags(&ev_pfork_, cudaEventDisableTiming), "creating events", error) ||
+        !check(cudaEventCreateWithFlags(&ev_pjoin_, cudaEventDisableTiming), "creating events", error))
       return false;
     nred_ = std::min((K + kThreads - 1) / kThreads, kMaxRedBlocks);
+    // Staged totals (weights folded in) for small K when T x kTile doubles fit shared memory.
+    staged_shmem_ = sizeof(double) * static_cast<std::size_t>(T) * kTile;
+    staged_ = K <= kStagedMaxK && staged_shmem_ <= kStagedMaxShared;
+    staged_blocks_ = (K + kTile - 1) / kTile;
+    const int nparts = std::max(nred_, staged_ ? staged_blocks_ : 1);
     chunks_ = (K + kUpdateChunk - 1) / kUpdateChunk;
+    // 512 threads for one slice of 2048 .. 8192 rollouts: fewer rollouts per
+    // thread (measured on the H200: -1 us at K = 2700, +1 us at K = 256); with
+    // several slices 256 (at K = 131,072 512 threads made the update 45 us slower:
+    // fewer resident warps).
+    update_threads_ = K >= 2048 && chunks_ == 1 ? kMaxUpdateThreads : kThreads;
     const std::size_t nv = static_cast<std::size_t>(T) * nu * S_;
     const std::size_t nxs = static_cast<std::size_t>(T + 1) * nx * S_;
     // The device halves, checked before anything is allocated.
@@ -489,7 +674,9 @@ class CudaOptimizer final : public Optimizer {
     // The refresh block: the IterationBlocks, then each part's slice (64-byte
     // aligned), copied to the device by one captured copy per replay.
     auto align = [](std::size_t n) { return (n + 63) / 64 * 64; };
-    refresh_bytes_ = align(sizeof(IterationBlock) * I);
+    // I + 1 iteration blocks: the last one is the next replay's first update
+    // (its noise may be drawn ahead, see presample_).
+    refresh_bytes_ = align(sizeof(IterationBlock) * (I + 1));
     for (auto& n : parts) {
       const std::size_t nb = n.part->refresh_bytes();
       refresh_off_.push_back(nb > 0 ? refresh_bytes_ : std::size_t(-1));
@@ -498,7 +685,7 @@ class CudaOptimizer final : public Optimizer {
     char* d_refresh = nullptr;
     char* h_refresh = nullptr;
     bool ok = alloc(&d_refresh, refresh_bytes_, "the refresh block (iteration blocks, plugin values)", error) &&
-              pin(&h_refresh, refresh_bytes_, "the refresh block", error);
+              pin(&h_refresh, refresh_bytes_, "the refresh block", error, &refresh_src_);
     if (!ok) return false;
     std::memset(h_refresh, 0, refresh_bytes_);
     d_refresh_ = d_refresh;
@@ -519,14 +706,16 @@ class CudaOptimizer final : public Optimizer {
               alloc(&d_nominal_, nu, "nominal input", error) &&
               alloc(&d_hist_, static_cast<std::size_t>(std::max(ps_.history_length, 1)) * nu, "history", error) &&
               alloc(&d_hist_len_, 1, "history length", error) &&
-              alloc(&part_.min, nred_, "partials", error) && alloc(&part_.sum, nred_, "partials", error) &&
-              alloc(&part_.finite, nred_, "partials", error) && alloc(&part_.wsum, nred_, "partials", error) &&
-              alloc(&part_.w2sum, nred_, "partials", error);
+              alloc(&part_.min, nparts, "partials", error) && alloc(&part_.sum, nparts, "partials", error) &&
+              alloc(&part_.finite, nparts, "partials", error) && alloc(&part_.wsum, nparts, "partials", error) &&
+              alloc(&part_.w2sum, nparts, "partials", error);
     if (!ok) return false;
     out_bytes_ = kDiagBytes + sizeof(float) * static_cast<std::size_t>(T) * nu;
     char* dout = nullptr;
     char* hout = nullptr;
-    if (!alloc(&dout, out_bytes_, "output block", error) || !pin(&hout, out_bytes_, "output block", error)) return false;
+    if (!alloc(&dout, out_bytes_, "output block", error) ||
+        !pin(&hout, out_bytes_, "output block", error, &host_out_dev_))
+      return false;
     vis_n_ = static_cast<int>(ps_.vis_index.size());
     if (vis_n_ > 0) {
       const std::size_t nvis = static_cast<std::size_t>(vis_n_) * (T + 1) * nx;
@@ -604,6 +793,8 @@ class CudaOptimizer final : public Optimizer {
     seq_batch_ = batches_[0];
     seq_batch_.rollouts = 1;
     seq_batch_.stride = 1;
+    next_batch_ = batches_[0];
+    next_batch_.iter = d_iter_ + I;
 
     p_.sampler->set_scale(ps_.williams ? ps_.nu_factor : 1.0);
     // Prepare every device half (allocations happen here, outside capture).
@@ -639,9 +830,24 @@ class CudaOptimizer final : public Optimizer {
     // States: not needed by a fused rollout unless rollouts are recorded; the
     // control terms' buffer only by the separate kernels.
     if ((!fused_rollout_ || vis_n_ > 0) && !alloc(&d_x_, nxs, "states x (T+1 x nx x K)", error)) return false;
-    if (!fused_rollout_ &&
+    if (!fused_rollout_ && !staged_ &&
         !alloc(&d_ctl_, static_cast<std::size_t>(T) * S_, "control terms (T x K, double)", error))
       return false;
+    // Noise drawn ahead: a counter-based sampler's next draws on a side branch
+    // of this replay (the separate-kernel path; the fused sampler has no noise
+    // buffer). MPPI_CUDA_NO_PRESAMPLE: test/bench switch, draw in the chain.
+    presample_ = !fused_sample_ && p_.sampler->cuda()->counter_based() &&
+                 std::getenv("MPPI_CUDA_NO_PRESAMPLE") == nullptr;
+    if (presample_ && !alloc(&d_eps_, nv, "noise drawn ahead (T x nu x K)", error)) return false;
+    // The refresh block read by the first kernel (mapped memory) when no
+    // kernel before it reads the block: the sampler comes after it.
+    refresh_in_kernel_ = refresh_src_ != nullptr && (presample_ || fused_sample_);
+    if (staged_ && staged_shmem_ > 48 * 1024) {
+      for (auto* kern : {totals_staged_kernel<false>, totals_staged_kernel<true>})
+        if (!check(cudaFuncSetAttribute(kern, cudaFuncAttributeMaxDynamicSharedMemorySize,
+                                        static_cast<int>(staged_shmem_)), "sizing the totals' shared memory", error))
+          return false;
+    }
     stage_events_ = std::getenv("MPPI_CUDA_STAGE_EVENTS") != nullptr;
     // Debug/test switch: enqueue the same work without the graph every iteration.
     ungraphed_ = std::getenv("MPPI_CUDA_NO_GRAPH") != nullptr;
@@ -654,6 +860,7 @@ class CudaOptimizer final : public Optimizer {
     // One ungraphed pass with a check after every stage: a kernel error is
     // reported with the stage that raised it.
     for (auto* part : parts_) part->before_replay(stream_);
+    if (presample_) prologue_sample();
     if (!enqueue_all(true, error)) return false;
     if (!check(cudaStreamSynchronize(stream_), "first (ungraphed) iteration", error)) return false;
     // Capture.
@@ -670,6 +877,7 @@ class CudaOptimizer final : public Optimizer {
     if (!check(cudaGraphUpload(exec_, stream_), "uploading the graph", error)) return false;
     reset(nullptr);
     diag_ = OptimizerDiagnostics{};
+    presample_valid_ = false;  // the first replay draws its own noise first
     return check(cudaStreamSynchronize(stream_), "preparing the first replay", error);
   }
 
@@ -721,11 +929,16 @@ class CudaOptimizer final : public Optimizer {
       std::memcpy(b.x0, x0, sizeof(float) * nx);
       b.reference = ref_;
     }
+    h_iter_[ps_.iterations] = h_iter_[0];
+    h_iter_[ps_.iterations].iteration = diag_.iteration + static_cast<std::uint64_t>(ps_.iterations);
     upload_map_changes();
     for (std::size_t i = 0; i < parts_.size(); ++i) {
       parts_[i]->bind_refresh(refresh_host(i), refresh_device(i));
       parts_[i]->before_replay(stream_);
     }
+    // Noise drawn ahead for another counter (first replay, after a failure):
+    // draw this update's first.
+    if (presample_ && (!presample_valid_ || presampled_for_ != diag_.iteration)) prologue_sample();
     cudaError_t e = cudaSuccess;
     if (ungraphed_) {
       std::string why;
@@ -740,6 +953,7 @@ class CudaOptimizer final : public Optimizer {
         logger_->error(fmt::format("cuda optimizer: iteration failed ({}): {}", sizes_, cuda_msg(e)));
       failed_ = true;
       diag_.all_rejected = true;
+      presample_valid_ = false;
       return u0_.data();
     }
     const DeviceDiag& d = *h_diag_;
@@ -750,6 +964,8 @@ class CudaOptimizer final : public Optimizer {
     diag_.rejected_total += static_cast<std::uint64_t>(d.rejected_sum);
     diag_.all_rejected = d.all_rejected != 0;
     diag_.iteration += static_cast<std::uint64_t>(ps_.iterations);
+    presampled_for_ = diag_.iteration;  // the side branch drew the next update's noise
+    presample_valid_ = presample_;
     std::memcpy(host_u_.data(), h_u_, sizeof(float) * ps_.T * nu);
     std::memcpy(u0_.data(), h_u_, sizeof(float) * nu);
     if (stage_events_) read_stage_times();
@@ -844,9 +1060,23 @@ class CudaOptimizer final : public Optimizer {
     *p = static_cast<T*>(d);
     return true;
   }
-  template <class T>
-  bool pin(T** p, std::size_t n, const char* what, std::string* error) {
+  // With `dev`: mapped pinned memory and its device pointer (null when the
+  // device cannot map host memory; the caller then copies with a graph node).
+  template <class T, class D = void>
+  bool pin(T** p, std::size_t n, const char* what, std::string* error, D** dev = nullptr) {
     void* h = nullptr;
+    if (dev) {
+      *dev = nullptr;
+      if (cudaHostAlloc(&h, n * sizeof(T), cudaHostAllocMapped) == cudaSuccess) {
+        void* d = nullptr;
+        if (cudaHostGetDevicePointer(&d, h, 0) == cudaSuccess) *dev = static_cast<D*>(d);
+        cudaGetLastError();
+        pinned_.push_back(h);
+        *p = static_cast<T*>(h);
+        return true;
+      }
+      cudaGetLastError();
+    }
     const cudaError_t e = cudaMallocHost(&h, n * sizeof(T));
     if (e != cudaSuccess) {
       cudaGetLastError();
@@ -886,29 +1116,68 @@ class CudaOptimizer final : public Optimizer {
       cudaEventRecord(events_[i], stream_);
   }
 
+  // This update's noise when the side branch of the last replay did not draw
+  // it (first replay, after a failure): the refresh block, then the sampler,
+  // on the stream before the graph.
+  void prologue_sample() {
+    cudaMemcpyAsync(d_refresh_, h_refresh_, refresh_bytes_, cudaMemcpyHostToDevice, stream_);
+    p_.sampler->cuda()->enqueue_sample(batches_[0], d_eps_, static_cast<void*>(stream_));
+  }
+
+  template <bool kCtl>
+  void enqueue_totals(int it) {
+    const int K = ps_.K, T = ps_.T;
+    if (staged_) {
+      const WeightArgs wa{1.0 / ps_.lambda, it == 0, d_w_, d_red_, d_counters_ + T, d_diag_};
+      totals_staged_kernel<kCtl><<<staged_blocks_, kStagedThreads, staged_shmem_, stream_>>>(
+          K, S_, T, ps_.nu, fctl_, d_v_, d_cost_, d_term_, d_total_, part_, wa);
+    } else {
+      totals_kernel<kCtl><<<nred_, kThreads, 0, stream_>>>(K, S_, T, d_cost_, d_ctl_, d_term_, d_total_, part_);
+    }
+  }
+
   bool enqueue_all(bool validate, std::string* error) {
     const int K = ps_.K, T = ps_.T, nu = ps_.nu, I = ps_.iterations;
     cudaStream_t s = stream_;
     void* vs = static_cast<void*>(s);
     record(0);
-    cudaMemcpyAsync(d_refresh_, h_refresh_, refresh_bytes_, cudaMemcpyHostToDevice, s);
+    // The refresh block: read by the first kernel from mapped pinned memory
+    // when no kernel before it reads the block, else one captured copy.
+    if (!refresh_in_kernel_) cudaMemcpyAsync(d_refresh_, h_refresh_, refresh_bytes_, cudaMemcpyHostToDevice, s);
     for (auto* part : parts_) part->enqueue_refresh(vs);
     if (!stage_ok(validate, "refresh", error)) return false;
     const dim3 grid_kt((S_ + kThreads - 1) / kThreads, T);
+    const int refresh_words = static_cast<int>(refresh_bytes_ / sizeof(uint4));
     for (int it = 0; it < I; ++it) {
       const DeviceBatch& b = batches_[it];
-      if (fused_sample_)
+      const bool copy_here = refresh_in_kernel_ && it == 0;
+      const uint4* rsrc = copy_here ? static_cast<const uint4*>(refresh_src_) : nullptr;
+      uint4* rdst = reinterpret_cast<uint4*>(d_refresh_);
+      const int rn = copy_here ? refresh_words : 0;
+      if (fused_sample_) {
+        // The control constants (and the zeroing) first: they need no noise,
+        // and the sampler reads the refresh block this kernel copies.
+        if (fused_rollout_)  // only the control constants are left
+          perturb_kernel<<<dim3(1, T), 32, 0, s>>>(K, S_, nu, ps_.nominal_rollout, false, false, nullptr, d_u_, d_v_,
+                                                   d_cost_, d_term_, d_ct_, d_Ru_, d_c0_, rsrc, rdst, rn);
+        else
+          perturb_kernel<<<grid_kt, kThreads, 0, s>>>(K, S_, nu, ps_.nominal_rollout, false, true, nullptr, d_u_,
+                                                      d_v_, d_cost_, d_term_, d_ct_, d_Ru_, d_c0_, rsrc, rdst, rn);
+        if (!stage_ok(validate, "perturb", error)) return false;
         p_.sampler->cuda()->enqueue_sample_perturbed(b, d_u_, ps_.nominal_rollout, d_v_, vs);
-      else
-        p_.sampler->cuda()->enqueue_sample(b, d_v_, vs);
-      if (!stage_ok(validate, "sample (" + p_.sampler->instance_name() + ")", error)) return false;
-      if (fused_sample_ && fused_rollout_)  // only the control constants are left
-        perturb_kernel<<<dim3(1, T), 32, 0, s>>>(K, S_, nu, ps_.nominal_rollout, false, false, d_u_, d_v_, d_cost_,
-                                                 d_term_, d_ct_, d_Ru_, d_c0_);
-      else
-        perturb_kernel<<<grid_kt, kThreads, 0, s>>>(K, S_, nu, ps_.nominal_rollout, !fused_sample_, !fused_rollout_,
-                                                    d_u_, d_v_, d_cost_, d_term_, d_ct_, d_Ru_, d_c0_);
-      if (!stage_ok(validate, "perturb", error)) return false;
+        if (!stage_ok(validate, "sample (" + p_.sampler->instance_name() + ")", error)) return false;
+      } else {
+        // With presample_ the first update's noise was drawn by the previous
+        // replay (or prologue_sample()); later updates draw theirs here.
+        if (!(presample_ && it == 0)) {
+          p_.sampler->cuda()->enqueue_sample(b, presample_ ? d_eps_ : d_v_, vs);
+          if (!stage_ok(validate, "sample (" + p_.sampler->instance_name() + ")", error)) return false;
+        }
+        perturb_kernel<<<grid_kt, kThreads, 0, s>>>(K, S_, nu, ps_.nominal_rollout, true, !fused_rollout_,
+                                                    presample_ ? d_eps_ : nullptr, d_u_, d_v_, d_cost_, d_term_,
+                                                    d_ct_, d_Ru_, d_c0_, rsrc, rdst, rn);
+        if (!stage_ok(validate, "perturb", error)) return false;
+      }
       record(1 + 4 * it);
       if (fused_rollout_) {
         // Clamp, rollout, cost and control terms in the dynamics' kernel.
@@ -918,7 +1187,7 @@ class CudaOptimizer final : public Optimizer {
                                     p_.costs[0].cost->instance_name() + ")", error))
           return false;
         record(2 + 4 * it);
-        totals_kernel<false><<<nred_, kThreads, 0, s>>>(K, S_, T, d_cost_, nullptr, d_term_, d_total_, part_);
+        enqueue_totals<false>(it);
         if (!stage_ok(validate, "totals", error)) return false;
       } else {
         p_.dynamics->cuda()->enqueue_clamp(b, d_v_, vs);
@@ -929,33 +1198,50 @@ class CudaOptimizer final : public Optimizer {
         // Side branch: the control terms need only the clamped v; they run
         // beside the costs and join before the totals. (Beside the rollout
         // they delayed it: their many blocks took the multiprocessors first.)
-        cudaEventRecord(ev_fork_, s);
-        cudaStreamWaitEvent(side_, ev_fork_, 0);
-        control_terms_kernel<<<grid_kt, kThreads, 0, side_>>>(K, S_, nu, fctl_, d_v_, d_ctl_);
-        cudaEventRecord(ev_join_, side_);
-        if (!stage_ok(validate, "control terms", error) ||
-            (validate && !check(cudaStreamSynchronize(side_), "stage 'control terms'", error)))
-          return false;
+        // (Staged totals add the control terms themselves.)
+        if (!staged_) {
+          cudaEventRecord(ev_fork_, s);
+          cudaStreamWaitEvent(side_, ev_fork_, 0);
+          control_terms_kernel<<<grid_kt, kThreads, 0, side_>>>(K, S_, nu, fctl_, d_v_, d_ctl_);
+          cudaEventRecord(ev_join_, side_);
+          if (!stage_ok(validate, "control terms", error) ||
+              (validate && !check(cudaStreamSynchronize(side_), "stage 'control terms'", error)))
+            return false;
+        }
         for (auto& c : p_.costs) {
           c.cost->cuda()->enqueue_cost(b, d_x_, d_v_, c.weight, d_cost_, d_term_, vs);
           if (!stage_ok(validate, "cost (" + c.cost->instance_name() + ")", error)) return false;
         }
-        cudaStreamWaitEvent(s, ev_join_, 0);
-        totals_kernel<true><<<nred_, kThreads, 0, s>>>(K, S_, T, d_cost_, d_ctl_, d_term_, d_total_, part_);
-        if (!stage_ok(validate, "totals", error)) return false;
+        if (!staged_) cudaStreamWaitEvent(s, ev_join_, 0);
+        enqueue_totals<true>(it);
+        if (!stage_ok(validate, staged_ ? "totals and weights" : "totals", error)) return false;
       }
       record(3 + 4 * it);
-      weights_kernel<<<nred_, kThreads, 0, s>>>(K, nred_, 1.0 / ps_.lambda, it == 0, d_total_, d_w_, part_, d_red_,
-                                                d_counters_ + T, d_diag_);
-      if (!stage_ok(validate, "weights", error)) return false;
+      if (!staged_) {
+        weights_kernel<<<nred_, kThreads, 0, s>>>(K, nred_, 1.0 / ps_.lambda, it == 0, d_total_, d_w_, part_, d_red_,
+                                                  d_counters_ + T, d_diag_);
+        if (!stage_ok(validate, "weights", error)) return false;
+      }
       if (nu <= 4)
-        update_kernel<4><<<dim3(T, chunks_), kThreads, 0, s>>>(K, S_, nu, kUpdateChunk, d_w_, d_v_, d_u_, d_keep_,
+        update_kernel<4><<<dim3(T, chunks_), update_threads_, 0, s>>>(K, S_, nu, kUpdateChunk, d_w_, d_v_, d_u_, d_keep_,
                                                                d_red_, d_upart_, d_counters_);
       else
         update_kernel<kMaxControlDim><<<dim3(T, chunks_), kThreads, 0, s>>>(K, S_, nu, kUpdateChunk, d_w_, d_v_, d_u_,
                                                                             d_keep_, d_red_, d_upart_, d_counters_);
       if (!stage_ok(validate, "update", error)) return false;
       record(4 + 4 * it);
+    }
+    if (presample_) {
+      // Side branch (low priority): the next replay's first noise
+      // (IterationBlock I), drawn while the smoother and the finish run on
+      // a nearly idle card; joined at the end of the graph.
+      cudaEventRecord(ev_pfork_, s);
+      cudaStreamWaitEvent(side2_, ev_pfork_, 0);
+      p_.sampler->cuda()->enqueue_sample(next_batch_, d_eps_, static_cast<void*>(side2_));
+      cudaEventRecord(ev_pjoin_, side2_);
+      if (!stage_ok(validate, "sample ahead (" + p_.sampler->instance_name() + ")", error) ||
+          (validate && !check(cudaStreamSynchronize(side2_), "stage 'sample ahead'", error)))
+        return false;
     }
     if (vis_n_ > 0) {
       // States of the last update's rollouts: d_x_ is not written after the loop.
@@ -970,10 +1256,12 @@ class CudaOptimizer final : public Optimizer {
     }
     p_.dynamics->cuda()->enqueue_clamp(seq_batch_, d_u_, vs);
     if (!stage_ok(validate, "clamp of the nominal sequence", error)) return false;
-    finish_kernel<<<1, kThreads, 0, s>>>(T, nu, d_keep_, d_u_, d_diag_, d_out_u_);
-    cudaMemcpyAsync(h_out_, d_out_, out_bytes_, cudaMemcpyDeviceToHost, s);
+    // The output block: written to mapped pinned memory by finish itself, or copied.
+    finish_kernel<<<1, kThreads, 0, s>>>(T, nu, d_keep_, d_u_, d_diag_, d_out_u_, host_out_dev_);
+    if (!host_out_dev_) cudaMemcpyAsync(h_out_, d_out_, out_bytes_, cudaMemcpyDeviceToHost, s);
     if (!stage_ok(validate, "finish", error)) return false;
     record(1 + 4 * I);
+    if (presample_) cudaStreamWaitEvent(s, ev_pjoin_, 0);  // the noise drawn ahead, for the next replay
     return true;
   }
 
@@ -1043,6 +1331,20 @@ class CudaOptimizer final : public Optimizer {
   cudaStream_t stream_ = nullptr;
   cudaStream_t side_ = nullptr;        // the graph's side branch (control terms)
   cudaEvent_t ev_fork_ = nullptr, ev_join_ = nullptr;
+  cudaStream_t side2_ = nullptr;       // the graph's second side branch (noise drawn ahead)
+  cudaEvent_t ev_pfork_ = nullptr, ev_pjoin_ = nullptr;
+  bool presample_ = false;             // the next replay's first noise drawn on a side branch
+  bool presample_valid_ = false;       // d_eps_ holds the noise of iteration presampled_for_
+  std::uint64_t presampled_for_ = 0;
+  float* d_eps_ = nullptr;             // that noise (T x nu x stride)
+  DeviceBatch next_batch_;             // batch of IterationBlock I (the next replay's first update)
+  const void* refresh_src_ = nullptr;  // device pointer of the mapped pinned refresh block (or null)
+  bool refresh_in_kernel_ = false;     // the first kernel copies the refresh block (no copy node)
+  char* host_out_dev_ = nullptr;       // device pointer of the mapped pinned output block (or null)
+  bool staged_ = false;                // staged totals with the weights folded in (small K)
+  int update_threads_ = 256;          // block size of the update (nu <= 4)
+  int staged_blocks_ = 0;
+  std::size_t staged_shmem_ = 0;
   int chunks_ = 1;                     // K slices of the update
   double* d_ctl_ = nullptr;            // control terms (T x stride)
   bool fused_sample_ = false;          // the sampler writes v = u + eps itself

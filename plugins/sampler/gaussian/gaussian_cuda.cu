@@ -70,6 +70,8 @@ class GaussianSamplerCuda final : public SamplerCuda {
     const dim3 grid((b.rollouts + threads - 1) / threads, b.horizon);
     sample_kernel<false><<<grid, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, params(), nullptr, false, eps);
   }
+  // Philox counters of (seed, iteration, rollout, step) and parameters frozen at capture.
+  bool counter_based() const override { return true; }
   bool can_sample_perturbed() const override { return true; }
   void enqueue_sample_perturbed(const DeviceBatch& b, const float* u, bool nominal_rollout, float* v,
                                 CudaStream stream) override {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "savitzky_golay.hpp"
@@ -23,33 +24,37 @@ __device__ __forceinline__ int mirror_index_d(int i, int n) {
   return i < n ? i : period - i;
 }
 
-__global__ void savgol_kernel(const float* __restrict__ u, float* __restrict__ out, int T, int nu, const double* __restrict__ c, int window,
+// One block. The padded sequence (the CPU's: mirror, or the executed history
+// on the left) is built once in shared memory, in double, then every output
+// (t, j) is the window's dot product over it and is written back to u in
+// place (one block, so no output can overwrite what another block has yet to
+// read). Same double operations in the same order as the CPU path.
+__global__ void savgol_kernel(float* __restrict__ u, int T, int nu, const double* __restrict__ c, int window,
                               bool use_history, const float* __restrict__ history,
                               const int* __restrict__ history_len) {
-  extern __shared__ float su[];  // T * nu
-  const int n = T * nu;
-  for (int i = threadIdx.x; i < n; i += blockDim.x) su[i] = u[i];
-  __syncthreads();
+  extern __shared__ double sc[];  // window coefficients, then (T + 2 half) x nu padded values
   const int half = window / 2;
+  const int P = T + 2 * half;
+  double* pad = sc + window;
   const int hl = use_history ? *history_len : 0;
-  for (int o = blockIdx.x * blockDim.x + threadIdx.x; o < n; o += gridDim.x * blockDim.x) {
-    const int t = o / nu, j = o % nu;
+  for (int i = threadIdx.x; i < window; i += blockDim.x) sc[i] = c[i];
+  for (int e = threadIdx.x; e < P * nu; e += blockDim.x) {
+    const int q = e / nu, j = e - q * nu;
+    const int p = q - half;  // position relative to u_0
+    float x;
+    if (p < 0 && use_history && -p <= hl) x = history[(hl + p) * nu + j];
+    else if (p < 0 || p >= T) x = u[mirror_index_d(p, T) * nu + j];
+    else x = u[p * nu + j];
+    pad[e] = static_cast<double>(x);
+  }
+  __syncthreads();
+  const int n = T * nu;
+  for (int o = threadIdx.x; o < n; o += blockDim.x) {
+    const double* x = pad + o;  // (t, j): padded entries (t + i, j), i = 0 .. window-1
     double s = 0.0;
-    for (int i = 0; i < window; ++i) {
-      const int p = t - half + i;  // index into the padded sequence, relative to u_0
-      double x;
-      if (p < 0) {
-        const int m = -p;
-        x = (use_history && m <= hl) ? static_cast<double>(history[(hl - m) * nu + j])
-                                     : static_cast<double>(su[mirror_index_d(p, T) * nu + j]);
-      } else if (p >= T) {
-        x = static_cast<double>(su[mirror_index_d(p, T) * nu + j]);
-      } else {
-        x = static_cast<double>(su[p * nu + j]);
-      }
-      s = __dadd_rn(s, __dmul_rn(c[i], x));
-    }
-    out[o] = static_cast<float>(s);
+#pragma unroll 8
+    for (int i = 0; i < window; ++i) s = __dadd_rn(s, __dmul_rn(sc[i], x[i * nu]));
+    u[o] = static_cast<float>(s);
   }
 }
 
@@ -60,8 +65,6 @@ class SavgolCuda final : public SmootherCuda {
   explicit SavgolCuda(const SavitzkyGolaySmoother* s) : s_(s) {}
   ~SavgolCuda() override {
     if (d_c_) cudaFree(d_c_);
-    if (d_tmp_) cudaFree(d_tmp_);
-    for (float* p : retired_) cudaFree(p);
   }
   bool prepare(const DeviceBatch& b, std::string* error) override {
     const auto& c = s_->coeffs_;
@@ -70,21 +73,17 @@ class SavgolCuda final : public SmootherCuda {
       return false;
     }
     const std::size_t n = static_cast<std::size_t>(std::max(b.horizon, s_->max_horizon_)) * b.nu;
-    if (n > tmp_n_) {
-      if (d_tmp_) retired_.push_back(d_tmp_);  // a graph captured earlier may still use it
-      d_tmp_ = nullptr;
-      tmp_n_ = 0;
-      if (cudaMalloc(&d_tmp_, sizeof(float) * n) != cudaSuccess) {
-        cudaGetLastError();
-        *error = "Savitzky-Golay: cannot allocate the smoothing scratch buffer";
-        return false;
-      }
-      tmp_n_ = n;
+    const std::size_t shmem = shared_bytes(std::max(b.horizon, s_->max_horizon_), b.nu);
+    if (shmem > kMaxShared) {
+      *error = "Savitzky-Golay: horizon x nu = " + std::to_string(n) + " does not fit the kernel's " +
+               std::to_string(kMaxShared / 1024) + " KB of shared memory; shorten controller.horizon";
+      return false;
     }
     if (!d_c_) {
       cudaError_t e = cudaMalloc(&d_c_, sizeof(double) * c.size());
       if (e == cudaSuccess) e = cudaMemcpy(d_c_, c.data(), sizeof(double) * c.size(), cudaMemcpyHostToDevice);
       if (e != cudaSuccess) {
+        cudaGetLastError();
         *error = std::string("uploading the coefficients: ") + cudaGetErrorString(e);
         return false;
       }
@@ -95,28 +94,25 @@ class SavgolCuda final : public SmootherCuda {
                       int history_capacity, CudaStream stream) override {
     (void)history_capacity;
     if (horizon < 1 || horizon > s_->max_horizon_) return;  // as the CPU path: not prepared for this size
-    const std::size_t shmem = sizeof(float) * static_cast<std::size_t>(horizon) * nu;
-    // One thread per output (each is a chain of `window` dependent adds), 64
-    // per block: every block stages the whole (short) sequence in shared
-    // memory and computes its outputs, so the chains run on many
-    // multiprocessors at once. The outputs go to a scratch copy (a block must
-    // not overwrite what another has yet to stage) and are copied back.
+    // One thread per output, up to 1024 (each output is a chain of `window`
+    // dependent adds, ~0.5 us; one block avoids a scratch copy and a second node).
     const int n = horizon * nu;
-    if (static_cast<std::size_t>(n) > tmp_n_) return;  // not prepared for this size (prepare() checks)
-    const int threads = 64;
-    const int blocks = std::max(1, (n + threads - 1) / threads);
-    auto* cs = static_cast<cudaStream_t>(stream);
-    savgol_kernel<<<blocks, threads, shmem, cs>>>(u, d_tmp_, horizon, nu, d_c_, s_->window_,
-                                                  s_->mode_ == "history", history, history_len);
-    cudaMemcpyAsync(u, d_tmp_, sizeof(float) * n, cudaMemcpyDeviceToDevice, cs);
+    const int threads = std::min(1024, (n + 31) / 32 * 32);
+    const std::size_t shmem = shared_bytes(horizon, nu);
+    savgol_kernel<<<1, threads, shmem, static_cast<cudaStream_t>(stream)>>>(u, horizon, nu, d_c_, s_->window_,
+                                                                             s_->mode_ == "history", history,
+                                                                             history_len);
   }
+
 
  private:
   const SavitzkyGolaySmoother* s_;
   double* d_c_ = nullptr;
-  float* d_tmp_ = nullptr;  // smoothed sequence before the copy back
-  std::size_t tmp_n_ = 0;
-  std::vector<float*> retired_;
+  static constexpr std::size_t kMaxShared = 48 * 1024;  // without an opt-in attribute
+  std::size_t shared_bytes(int horizon, int nu) const {
+    const std::size_t w = static_cast<std::size_t>(s_->window_);
+    return sizeof(double) * (w + (static_cast<std::size_t>(horizon) + 2 * (w / 2)) * nu);
+  }
 };
 
 class NoSmootherCuda final : public SmootherCuda {
