@@ -475,13 +475,33 @@ __global__ void update_kernel(int K, int S, int nu, int chunk, const double* __r
   float uj[NMAX];
 #pragma unroll
   for (int j = 0; j < NMAX; ++j) { acc[j] = 0.0; uj[j] = j < nu ? ut[j] : 0.f; }
+  // Four rollouts per thread and load (float4 of v, two double2 of w: the
+  // slice start and the stride are multiples of 4), in a fixed order; the
+  // last, partial group one by one.
   const int k_end = min(K, (c + 1) * chunk);
-#pragma unroll 4
-  for (int k = c * chunk + threadIdx.x; k < k_end; k += blockDim.x) {
-    const double wk = w[k] * invW;
+#pragma unroll 2
+  for (int g = c * chunk + 4 * threadIdx.x; g < k_end; g += 4 * blockDim.x) {
+    if (g + 3 < k_end) {
+      const double2 a = *reinterpret_cast<const double2*>(w + g), b2 = *reinterpret_cast<const double2*>(w + g + 2);
+      const double w0 = a.x * invW, w1 = a.y * invW, w2 = b2.x * invW, w3 = b2.y * invW;
 #pragma unroll
-    for (int j = 0; j < NMAX; ++j)
-      if (j < nu) acc[j] += wk * static_cast<double>(__fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], uj[j]));
+      for (int j = 0; j < NMAX; ++j) {
+        if (j >= nu) break;
+        const float4 x = *reinterpret_cast<const float4*>(v + (static_cast<long long>(t) * nu + j) * S + g);
+        acc[j] += w0 * static_cast<double>(__fsub_rn(x.x, uj[j]));
+        acc[j] += w1 * static_cast<double>(__fsub_rn(x.y, uj[j]));
+        acc[j] += w2 * static_cast<double>(__fsub_rn(x.z, uj[j]));
+        acc[j] += w3 * static_cast<double>(__fsub_rn(x.w, uj[j]));
+      }
+    } else {
+      for (int k = g; k < k_end; ++k) {
+        const double wk = w[k] * invW;
+#pragma unroll
+        for (int j = 0; j < NMAX; ++j)
+          if (j < nu)
+            acc[j] += wk * static_cast<double>(__fsub_rn(v[(static_cast<long long>(t) * nu + j) * S + k], uj[j]));
+      }
+    }
   }
 #pragma unroll
   for (int j = 0; j < NMAX; ++j) {
