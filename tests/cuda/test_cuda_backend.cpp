@@ -421,6 +421,40 @@ TEST(CudaBackend, IterationParityQuadrotorNavigation) {
 // stored states) must give what the separate kernels give, at a K that is not
 // a multiple of the block sizes, with recorded rollouts on (states stored
 // for them) and off.
+// create() with the environment variable `var` set to 1 (the backend's test switches).
+std::unique_ptr<Optimizer> create_with(const char* var, const ControllerSettings& s, const Pipeline& p) {
+  setenv(var, "1", 1);
+  auto opt = create(s, p);
+  unsetenv(var);
+  return opt;
+}
+
+// a and b track `ref` for `steps` cycles from x0 (x0[0] += dx after each,
+// shift() in between): every cost, the command, the whole nominal sequence
+// and the minimum cost must be the same floats.
+void expect_identical_cycles(Optimizer& a, Optimizer& b, const Reference& ref, int K, int T, float* x0, int steps,
+                             float dx, const char* tag) {
+  a.set_reference(ref);
+  b.set_reference(ref);
+  for (int step = 0; step < steps; ++step) {
+    const float* ca = a.iterate(x0);
+    const float* cb = b.iterate(x0);
+    for (int j = 0; j < 4; ++j) ASSERT_EQ(ca[j], cb[j]) << tag << " step " << step;
+    const std::vector<double> sa = a.costs(), sb = b.costs();
+    int identical = 0;
+    for (int k = 0; k < K; ++k) identical += sa[k] == sb[k];
+    std::printf("[ %-8s ] K=%d step %d: %d/%d costs bit-identical\n", tag, K, step, identical, K);
+    EXPECT_EQ(identical, K) << tag << " step " << step;
+    const float* ua = a.nominal_controls();
+    const float* ub = b.nominal_controls();
+    for (int i = 0; i < T * 4; ++i) ASSERT_EQ(ua[i], ub[i]) << tag << " step " << step << " element " << i;
+    EXPECT_EQ(a.diagnostics().min_cost, b.diagnostics().min_cost) << tag << " step " << step;
+    a.shift();
+    b.shift();
+    x0[0] += dx;
+  }
+}
+
 TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
   REQUIRE_DEVICE();
   for (int vis : {0, 5}) {
@@ -490,30 +524,10 @@ TEST(CudaBackend, NoiseDrawnAheadGivesTheSameNumbers) {
   Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
   const ControllerSettings st = settings("cuda", K, T, 1000.0);
   auto ahead = create(st, pa);
-  setenv("MPPI_CUDA_NO_PRESAMPLE", "1", 1);
-  auto chain = create(st, pb);
-  unsetenv("MPPI_CUDA_NO_PRESAMPLE");
+  auto chain = create_with("MPPI_CUDA_NO_PRESAMPLE", st, pb);
   ASSERT_TRUE(ahead && chain);
-  const Reference ref = goal_ref(8.0, 2.0, 3.0);
-  ahead->set_reference(ref);
-  chain->set_reference(ref);
   float x0[12] = {0, 0, 2.0f, 0, 0, 0.1f, 0.5f, 0, 0, 0, 0, 0};
-  for (int step = 0; step < 4; ++step) {
-    ahead->iterate(x0);
-    chain->iterate(x0);
-    const std::vector<double> sa = ahead->costs(), sb = chain->costs();
-    int identical = 0;
-    for (int k = 0; k < K; ++k) identical += sa[k] == sb[k];
-    std::printf("[ ahead    ] K=%d step %d: %d/%d costs bit-identical\n", K, step, identical, K);
-    EXPECT_EQ(identical, K) << "step " << step;
-    const float* ua = ahead->nominal_controls();
-    const float* ub = chain->nominal_controls();
-    for (int i = 0; i < T * 4; ++i) ASSERT_EQ(ua[i], ub[i]) << "step " << step << " element " << i;
-    EXPECT_EQ(ahead->diagnostics().min_cost, chain->diagnostics().min_cost);
-    ahead->shift();
-    chain->shift();
-    x0[0] += 0.01f;
-  }
+  expect_identical_cycles(*ahead, *chain, goal_ref(8.0, 2.0, 3.0), K, T, x0, 4, 0.01f, "ahead");
 }
 
 // At K >= 16384 (cuda_fusion auto: the fused kernels) against the CPU backend.
@@ -553,26 +567,10 @@ TEST(CudaBackend, GraphReplayMatchesUngraphedPath) {
   const int K = 1000, T = 120;
   Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
   auto graphed = create(settings("cuda", K, T, 0.02), pa);
-  setenv("MPPI_CUDA_NO_GRAPH", "1", 1);
-  auto plain = create(settings("cuda", K, T, 0.02), pb);
-  unsetenv("MPPI_CUDA_NO_GRAPH");
+  auto plain = create_with("MPPI_CUDA_NO_GRAPH", settings("cuda", K, T, 0.02), pb);
   ASSERT_TRUE(graphed && plain);
-  const Reference ref = goal_ref(5.0, 0.0, 2.0);
-  graphed->set_reference(ref);
-  plain->set_reference(ref);
   float x0[12] = {0, 0, 1.5f, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-  for (int step = 0; step < 6; ++step) {
-    const float* a = graphed->iterate(x0);
-    const float* b = plain->iterate(x0);
-    for (int j = 0; j < 4; ++j) ASSERT_EQ(a[j], b[j]) << "step " << step;
-    const float* ua = graphed->nominal_controls();
-    const float* ub = plain->nominal_controls();
-    for (int i = 0; i < T * 4; ++i) ASSERT_EQ(ua[i], ub[i]) << "step " << step << " element " << i;
-    EXPECT_EQ(graphed->diagnostics().min_cost, plain->diagnostics().min_cost);
-    graphed->shift();
-    plain->shift();
-    x0[0] += 0.02f;
-  }
+  expect_identical_cycles(*graphed, *plain, goal_ref(5.0, 0.0, 2.0), K, T, x0, 6, 0.02f, "graph");
 }
 
 // The map lives on the device; a change made between two iterations must be

@@ -165,6 +165,15 @@ __device__ void block_reduce_sum(T* sh, T v) {
   }
 }
 
+// The block's sum, returned to every thread (sh free again on return).
+template <class T>
+__device__ T block_sum(T* sh, T v) {
+  block_reduce_sum(sh, v);
+  const T r = sh[0];
+  __syncthreads();
+  return r;
+}
+
 __device__ void block_reduce_min(double* sh, double v) {
   sh[threadIdx.x] = v;
   __syncthreads();
@@ -245,6 +254,32 @@ __global__ void totals_kernel(int K, int S, int T, const double* __restrict__ co
   __syncthreads();
   block_reduce_sum(shi, nf);
   if (threadIdx.x == 0) part.finite[blockIdx.x] = shi[0];
+}
+
+// w_k = exp(-(S_k - S_min)/lambda) (0 for non-finite S) for k = first,
+// first + step, ... < K, written to w; adds their sums and the sums of their
+// squares to *ws and *w2 in ascending k. The loads of S_k come kAhead at a
+// time from L2 (S may have been written by other blocks of this kernel).
+__device__ __forceinline__ void weights_range(int K, int first, int step, double smin, double inv_lambda,
+                                              const double* total, double* w, double* ws, double* w2) {
+  constexpr int kAhead = 4;
+  for (int j0 = first; j0 < K; j0 += kAhead * step) {
+    double sv[kAhead];
+#pragma unroll
+    for (int a = 0; a < kAhead; ++a) {
+      const int j = j0 + a * step;
+      sv[a] = j < K ? __ldcg(&total[j]) : 0.0;
+    }
+#pragma unroll
+    for (int a = 0; a < kAhead; ++a) {
+      const int j = j0 + a * step;
+      if (j >= K) break;
+      const double e = is_finite(sv[a]) ? exp(-(sv[a] - smin) * inv_lambda) : 0.0;
+      w[j] = e;
+      *ws += e;
+      *w2 += e * e;
+    }
+  }
 }
 
 // W, the count of finite S and the diagnostics of one update (thread 0 of
@@ -347,37 +382,14 @@ __global__ void __launch_bounds__(kStagedThreads) totals_staged_kernel(int K, in
   block_reduce_min(sh, mn);
   const double smin = sh[0];
   __syncthreads();
-  block_reduce_sum(shi, nf);
-  const int finite = shi[0];
-  __syncthreads();
-  block_reduce_sum(sh, sm);
-  const double sum = sh[0];
-  __syncthreads();
+  const int finite = block_sum(shi, nf);
+  const double sum = block_sum(sh, sm);
   double ws = 0.0, w2 = 0.0;
-  constexpr int kAhead = 4;  // loads of S_k issued together (w and total may alias for the compiler)
-  for (int j0 = threadIdx.x; j0 < K; j0 += kAhead * blockDim.x) {
-    double sv[kAhead];
-#pragma unroll
-    for (int a = 0; a < kAhead; ++a) {
-      const int j = j0 + a * blockDim.x;
-      sv[a] = j < K ? __ldcg(&total[j]) : 0.0;
-    }
-#pragma unroll
-    for (int a = 0; a < kAhead; ++a) {
-      const int j = j0 + a * blockDim.x;
-      if (j >= K) break;
-      const double e = is_finite(sv[a]) ? exp(-(sv[a] - smin) * wa.inv_lambda) : 0.0;
-      wa.w[j] = e;
-      ws += e;
-      w2 += e * e;
-    }
-  }
-  block_reduce_sum(sh, ws);
-  const double W = sh[0];
-  __syncthreads();
-  block_reduce_sum(sh, w2);
+  weights_range(K, threadIdx.x, blockDim.x, smin, wa.inv_lambda, total, wa.w, &ws, &w2);
+  const double W = block_sum(sh, ws);
+  const double W2 = block_sum(sh, w2);
   if (threadIdx.x == 0) {
-    publish_weights(K, wa.first, smin, W, sh[0], finite, sum, wa.red, wa.diag);
+    publish_weights(K, wa.first, smin, W, W2, finite, sum, wa.red, wa.diag);
     *wa.counter = 0u;  // ready for the next update
   }
 }
@@ -400,13 +412,8 @@ __global__ void weights_kernel(int K, int nparts, double inv_lambda, bool first,
   const double smin = sh[0];
   __syncthreads();
   double ws = 0.0, w2 = 0.0;
-  for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < K; k += gridDim.x * blockDim.x) {
-    const double s = total[k];
-    const double e = is_finite(s) ? exp(-(s - smin) * inv_lambda) : 0.0;
-    w[k] = e;
-    ws += e;
-    w2 += e * e;
-  }
+  weights_range(K, blockIdx.x * blockDim.x + threadIdx.x, gridDim.x * blockDim.x, smin, inv_lambda, total, w, &ws,
+                &w2);
   block_reduce_sum(sh, ws);
   if (threadIdx.x == 0) part.wsum[blockIdx.x] = sh[0];
   __syncthreads();
@@ -427,18 +434,12 @@ __global__ void weights_kernel(int K, int nparts, double inv_lambda, bool first,
     sm += part.sum[i];
   }
   __syncthreads();
-  block_reduce_sum(shi, nf);
-  const int finite = shi[0];
-  __syncthreads();
-  block_reduce_sum(sh, W);
-  const double Wt = sh[0];
-  __syncthreads();
-  block_reduce_sum(sh, W2);
-  const double W2t = sh[0];
-  __syncthreads();
-  block_reduce_sum(sh, sm);
+  const int finite = block_sum(shi, nf);
+  const double Wt = block_sum(sh, W);
+  const double W2t = block_sum(sh, W2);
+  const double mean_sum = block_sum(sh, sm);
   if (threadIdx.x == 0) {
-    publish_weights(K, first, smin, Wt, W2t, finite, sh[0], red, diag);
+    publish_weights(K, first, smin, Wt, W2t, finite, mean_sum, red, diag);
     *counter = 0u;  // ready for the next update
   }
 }
