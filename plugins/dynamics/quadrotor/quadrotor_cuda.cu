@@ -100,36 +100,61 @@ __device__ __forceinline__ void project4(const QuadConsts& c, float F0, float F1
   out[3] = __fmul_rn(c.kfm, __fadd_rn(__fsub_rn(s1, s2), __fsub_rn(s3, s4)));
 }
 
-__global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadConsts c,
-                                                          const float* __restrict__ v, float* __restrict__ x) {
-  const int k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k >= b.rollouts) return;
-  const long long s = b.stride;
-  const int T = b.horizon;
-  const float dt = b.dt;
-  const float* x0 = b.iter->x0;
-  const float ex = c.ext[0], ey = c.ext[1], ez = c.ext[2];
-  float xs[12];
-#pragma unroll
-  for (int i = 0; i < 12; ++i) xs[i] = x0[i];
-  store_state(x, s, 0, k, xs);
-  const float* vk = v + k;
-  float uc[kChunk][4], un[kChunk][4];
+// The controls of rollout vk (= v + k) step by step: f(t, u) for t = 0 ..
+// T-1 with u the four controls of step t, loaded C steps at a time, the next
+// chunk in flight while f runs over the current one (loads never wait on the
+// chain of dependent steps). Shared by the plain and the fused rollout.
+template <int C, class F>
+__device__ __forceinline__ void for_each_step(const float* vk, long long s, int T, F&& f) {
+  float uc[C][4], un[C][4];
   load_chunk(vk, s, 0, T, uc);
-  for (int t0 = 0; t0 < T; t0 += kChunk) {
-    if (t0 + kChunk < T) load_chunk(vk, s, t0 + kChunk, T, un);
+  for (int t0 = 0; t0 < T; t0 += C) {
+    if (t0 + C < T) load_chunk(vk, s, t0 + C, T, un);
 #pragma unroll
-    for (int ci = 0; ci < kChunk; ++ci) {
+    for (int ci = 0; ci < C; ++ci) {
       const int t = t0 + ci;
       if (t >= T) break;
-      euler_step(c, dt, ex, ey, ez, xs, uc[ci][0], uc[ci][1], uc[ci][2], uc[ci][3]);
-      store_state(x, s, t + 1, k, xs);
+      f(t, uc[ci]);
     }
 #pragma unroll
-    for (int ci = 0; ci < kChunk; ++ci)
+    for (int ci = 0; ci < C; ++ci)
 #pragma unroll
       for (int j = 0; j < 4; ++j) uc[ci][j] = un[ci][j];
   }
+}
+
+// This thread's rollout: its index, the batch stride, dt and the observer's
+// external acceleration; x0 from the iteration block into registers. False
+// for the threads past the last rollout.
+struct Lane {
+  int k;
+  long long s;
+  float dt, ex, ey, ez;
+};
+__device__ __forceinline__ bool start_lane(const DeviceBatch& b, const QuadConsts& c, Lane& l, float (&xs)[12]) {
+  l.k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (l.k >= b.rollouts) return false;
+  l.s = b.stride;
+  l.dt = b.dt;
+  l.ex = c.ext[0];
+  l.ey = c.ext[1];
+  l.ez = c.ext[2];
+  const float* x0 = b.iter->x0;
+#pragma unroll
+  for (int i = 0; i < 12; ++i) xs[i] = x0[i];
+  return true;
+}
+
+__global__ void __launch_bounds__(128) quad_euler_rollout(DeviceBatch b, QuadConsts c,
+                                                          const float* __restrict__ v, float* __restrict__ x) {
+  Lane l;
+  float xs[12];
+  if (!start_lane(b, c, l, xs)) return;
+  store_state(x, l.s, 0, l.k, xs);
+  for_each_step<kChunk>(v + l.k, l.s, b.horizon, [&](int t, const float (&u)[4]) {
+    euler_step(c, l.dt, l.ex, l.ey, l.ez, xs, u[0], u[1], u[2], u[3]);
+    store_state(x, l.s, t + 1, l.k, xs);
+  });
 }
 
 // The fused path with quadrotor_navigation (docs/plugins.md, "Fused CUDA
@@ -145,43 +170,26 @@ __global__ void __launch_bounds__(128) quad_fused_rollout(DeviceBatch b, QuadCon
                                                           const quad::NavCostParams* __restrict__ Pd, double weight,
                                                           FusedControl fc, double* __restrict__ step,
                                                           double* __restrict__ term, float* __restrict__ x) {
-  const int k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k >= b.rollouts) return;
-  const long long s = b.stride;
-  const int T = b.horizon;
-  const float dt = b.dt;
-  const float* x0 = b.iter->x0;
-  const float ex = c.ext[0], ey = c.ext[1], ez = c.ext[2];
+  Lane l;
   float xs[12];
-#pragma unroll
-  for (int i = 0; i < 12; ++i) xs[i] = x0[i];
+  if (!start_lane(b, c, l, xs)) return;
+  const int k = l.k;
+  const long long s = l.s;
   if (kStoreX) store_state(x, s, 0, k, xs);
   auto xa = [&](int i) { return xs[i]; };
   float* vk = v + k;
-  float uc[kFusedChunk][4], un[kFusedChunk][4];
-  load_chunk(vk, s, 0, T, uc);
-  for (int t0 = 0; t0 < T; t0 += kFusedChunk) {
-    if (t0 + kFusedChunk < T) load_chunk(vk, s, t0 + kFusedChunk, T, un);
-#pragma unroll
-    for (int ci = 0; ci < kFusedChunk; ++ci) {
-      const int t = t0 + ci;
-      if (t >= T) break;
-      float u[4];
-      project4(c, uc[ci][0], uc[ci][1], uc[ci][2], uc[ci][3], u);
-      float* vt = vk + static_cast<long long>(t) * 4 * s;
-      vt[0] = u[0]; vt[s] = u[1]; vt[2 * s] = u[2]; vt[3 * s] = u[3];
-      euler_step(c, dt, ex, ey, ez, xs, u[0], u[1], u[2], u[3]);
-      if (kStoreX) store_state(x, s, t + 1, k, xs);
-      const float o = nav_device::running_cost(b.map, *Pd, st, xa);
-      const double ctl =
-          fused::control_term(fc, t, 4, [&](int j) { return j == 0 ? u[0] : j == 1 ? u[1] : j == 2 ? u[2] : u[3]; });
-      step[static_cast<long long>(t) * s + k] = __dadd_rn(weight * static_cast<double>(o), ctl);
-    }
-#pragma unroll
-    for (int ci = 0; ci < kFusedChunk; ++ci)
-#pragma unroll
-      for (int j = 0; j < 4; ++j) uc[ci][j] = un[ci][j];
-  }
+  for_each_step<kFusedChunk>(vk, s, b.horizon, [&](int t, const float (&uin)[4]) {
+    float u[4];
+    project4(c, uin[0], uin[1], uin[2], uin[3], u);
+    float* vt = vk + static_cast<long long>(t) * 4 * s;
+    vt[0] = u[0]; vt[s] = u[1]; vt[2 * s] = u[2]; vt[3 * s] = u[3];
+    euler_step(c, l.dt, l.ex, l.ey, l.ez, xs, u[0], u[1], u[2], u[3]);
+    if (kStoreX) store_state(x, s, t + 1, k, xs);
+    const float o = nav_device::running_cost(b.map, *Pd, st, xa);
+    const double ctl =
+        fused::control_term(fc, t, 4, [&](int j) { return j == 0 ? u[0] : j == 1 ? u[1] : j == 2 ? u[2] : u[3]; });
+    step[static_cast<long long>(t) * s + k] = __dadd_rn(weight * static_cast<double>(o), ctl);
+  });
   term[k] = st.terminal_weight == 0.f ? 0.0
                                       : weight * static_cast<double>(nav_device::terminal_cost(*Pd, st, xa));
 }
