@@ -421,6 +421,14 @@ TEST(CudaBackend, IterationParityQuadrotorNavigation) {
 // stored states) must give what the separate kernels give, at a K that is not
 // a multiple of the block sizes, with recorded rollouts on (states stored
 // for them) and off.
+// create() with the environment variable `var` set to 1 (the backend's test switches).
+std::unique_ptr<Optimizer> create_with(const char* var, const ControllerSettings& s, const Pipeline& p) {
+  setenv(var, "1", 1);
+  auto opt = create(s, p);
+  unsetenv(var);
+  return opt;
+}
+
 // a and b track `ref` for `steps` cycles from x0 (x0[0] += dx after each,
 // shift() in between): every cost, the command, the whole nominal sequence
 // and the minimum cost must be the same floats.
@@ -445,21 +453,6 @@ void expect_identical_cycles(Optimizer& a, Optimizer& b, const Reference& ref, i
     b.shift();
     x0[0] += dx;
   }
-}
-
-// The quadrotor pipeline (SG in history mode) created with the backend's
-// test switch `var` set to 1 must give the numbers of the one created without
-// it (expect_identical_cycles).
-void expect_switch_changes_nothing(const char* var, const ControllerSettings& st, const Reference& ref, float* x0,
-                                   int steps, float dx, const char* tag) {
-  const int K = st.rollouts, T = st.horizon;
-  Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
-  auto plain = create(st, pa);
-  setenv(var, "1", 1);
-  auto switched = create(st, pb);
-  unsetenv(var);
-  ASSERT_TRUE(plain && switched);
-  expect_identical_cycles(*plain, *switched, ref, K, T, x0, steps, dx, tag);
 }
 
 TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
@@ -527,9 +520,14 @@ TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
 // before the graph) on.
 TEST(CudaBackend, NoiseDrawnAheadGivesTheSameNumbers) {
   REQUIRE_DEVICE();
+  const int K = 2700, T = 150;
+  Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
+  const ControllerSettings st = settings("cuda", K, T, 1000.0);
+  auto ahead = create(st, pa);
+  auto chain = create_with("MPPI_CUDA_NO_PRESAMPLE", st, pb);
+  ASSERT_TRUE(ahead && chain);
   float x0[12] = {0, 0, 2.0f, 0, 0, 0.1f, 0.5f, 0, 0, 0, 0, 0};
-  expect_switch_changes_nothing("MPPI_CUDA_NO_PRESAMPLE", settings("cuda", 2700, 150, 1000.0), goal_ref(8.0, 2.0, 3.0),
-                                x0, 4, 0.01f, "ahead");
+  expect_identical_cycles(*ahead, *chain, goal_ref(8.0, 2.0, 3.0), K, T, x0, 4, 0.01f, "ahead");
 }
 
 // At K >= 16384 (cuda_fusion auto: the fused kernels) against the CPU backend.
@@ -566,9 +564,13 @@ TEST(CudaBackend, FusedPathAgreesWithTheCpuBackendAtLargeK) {
 
 TEST(CudaBackend, GraphReplayMatchesUngraphedPath) {
   REQUIRE_DEVICE();
+  const int K = 1000, T = 120;
+  Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
+  auto graphed = create(settings("cuda", K, T, 0.02), pa);
+  auto plain = create_with("MPPI_CUDA_NO_GRAPH", settings("cuda", K, T, 0.02), pb);
+  ASSERT_TRUE(graphed && plain);
   float x0[12] = {0, 0, 1.5f, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-  expect_switch_changes_nothing("MPPI_CUDA_NO_GRAPH", settings("cuda", 1000, 120, 0.02), goal_ref(5.0, 0.0, 2.0), x0, 6,
-                                0.02f, "graph");
+  expect_identical_cycles(*graphed, *plain, goal_ref(5.0, 0.0, 2.0), K, T, x0, 6, 0.02f, "graph");
 }
 
 // The map lives on the device; a change made between two iterations must be

@@ -92,8 +92,8 @@ struct Partials {
   double* min;        // finite min of S
   double* sum;        // finite sum of S
   int* finite;        // count of finite S
-  double* wsum;       // sum of unnormalised weights (blocks of the weights kernel, K > 8192)
-  double* w2sum;      // sum of their squares (idem)
+  double* wsum;       // sum of unnormalised weights
+  double* w2sum;      // sum of their squares
 };
 
 using ControlTerms = DeviceControlTerms;  // R = lambda Sigma^-1 (float as the CPU's Rf_, and double)
@@ -181,14 +181,6 @@ __device__ void block_reduce_min(double* sh, double v) {
     if (threadIdx.x < s) sh[threadIdx.x] = fmin(sh[threadIdx.x], sh[threadIdx.x + s]);
     __syncthreads();
   }
-}
-
-// The block's minimum, returned to every thread (sh free again on return).
-__device__ double block_min(double* sh, double v) {
-  block_reduce_min(sh, v);
-  const double r = sh[0];
-  __syncthreads();
-  return r;
 }
 
 // ctl(t, k) = c0_t + (a du'R du + Ru_t'du), du = v_tk - u_t: the control
@@ -387,7 +379,9 @@ __global__ void __launch_bounds__(kStagedThreads) totals_staged_kernel(int K, in
     sm += __ldcg(&part.sum[i]);
     nf += __ldcg(&part.finite[i]);
   }
-  const double smin = block_min(sh, mn);
+  block_reduce_min(sh, mn);
+  const double smin = sh[0];
+  __syncthreads();
   const int finite = block_sum(shi, nf);
   const double sum = block_sum(sh, sm);
   double ws = 0.0, w2 = 0.0;
@@ -414,7 +408,9 @@ __global__ void weights_kernel(int K, int nparts, double inv_lambda, bool first,
   __shared__ bool last;
   double mn = INFINITY;
   for (int i = threadIdx.x; i < nparts; i += blockDim.x) mn = fmin(mn, part.min[i]);
-  const double smin = block_min(sh, mn);
+  block_reduce_min(sh, mn);
+  const double smin = sh[0];
+  __syncthreads();
   double ws = 0.0, w2 = 0.0;
   weights_range(K, blockIdx.x * blockDim.x + threadIdx.x, gridDim.x * blockDim.x, smin, inv_lambda, total, w, &ws,
                 &w2);
@@ -732,8 +728,8 @@ class CudaOptimizer final : public Optimizer {
               alloc(&d_hist_, static_cast<std::size_t>(std::max(ps_.history_length, 1)) * nu, "history", error) &&
               alloc(&d_hist_len_, 1, "history length", error) &&
               alloc(&part_.min, nparts, "partials", error) && alloc(&part_.sum, nparts, "partials", error) &&
-              alloc(&part_.finite, nparts, "partials", error) && alloc(&part_.wsum, nred_, "partials", error) &&
-              alloc(&part_.w2sum, nred_, "partials", error);
+              alloc(&part_.finite, nparts, "partials", error) && alloc(&part_.wsum, nparts, "partials", error) &&
+              alloc(&part_.w2sum, nparts, "partials", error);
     if (!ok) return false;
     out_bytes_ = kDiagBytes + sizeof(float) * static_cast<std::size_t>(T) * nu;
     char* dout = nullptr;
@@ -902,7 +898,7 @@ class CudaOptimizer final : public Optimizer {
     if (!check(cudaGraphUpload(exec_, stream_), "uploading the graph", error)) return false;
     reset(nullptr);
     diag_ = OptimizerDiagnostics{};
-    presampled_for_ = kNoNoiseAhead;  // the first replay draws its own noise first
+    presample_valid_ = false;  // the first replay draws its own noise first
     return check(cudaStreamSynchronize(stream_), "preparing the first replay", error);
   }
 
@@ -963,7 +959,7 @@ class CudaOptimizer final : public Optimizer {
     }
     // Noise drawn ahead for another counter (first replay, after a failure):
     // draw this update's first.
-    if (presample_ && presampled_for_ != diag_.iteration) prologue_sample();
+    if (presample_ && (!presample_valid_ || presampled_for_ != diag_.iteration)) prologue_sample();
     cudaError_t e = cudaSuccess;
     if (ungraphed_) {
       std::string why;
@@ -978,7 +974,7 @@ class CudaOptimizer final : public Optimizer {
         logger_->error(fmt::format("cuda optimizer: iteration failed ({}): {}", sizes_, cuda_msg(e)));
       failed_ = true;
       diag_.all_rejected = true;
-      presampled_for_ = kNoNoiseAhead;
+      presample_valid_ = false;
       return u0_.data();
     }
     const DeviceDiag& d = *h_diag_;
@@ -990,6 +986,7 @@ class CudaOptimizer final : public Optimizer {
     diag_.all_rejected = d.all_rejected != 0;
     diag_.iteration += static_cast<std::uint64_t>(ps_.iterations);
     presampled_for_ = diag_.iteration;  // the side branch drew the next update's noise
+    presample_valid_ = presample_;
     std::memcpy(host_u_.data(), h_u_, sizeof(float) * ps_.T * nu);
     std::memcpy(u0_.data(), h_u_, sizeof(float) * nu);
     if (stage_events_) read_stage_times();
@@ -1358,8 +1355,8 @@ class CudaOptimizer final : public Optimizer {
   cudaStream_t side2_ = nullptr;       // the graph's second side branch (noise drawn ahead)
   cudaEvent_t ev_pfork_ = nullptr, ev_pjoin_ = nullptr;
   bool presample_ = false;             // the next replay's first noise drawn on a side branch
-  static constexpr std::uint64_t kNoNoiseAhead = ~std::uint64_t(0);
-  std::uint64_t presampled_for_ = kNoNoiseAhead;  // the iteration whose noise d_eps_ holds
+  bool presample_valid_ = false;       // d_eps_ holds the noise of iteration presampled_for_
+  std::uint64_t presampled_for_ = 0;
   float* d_eps_ = nullptr;             // that noise (T x nu x stride)
   DeviceBatch next_batch_;             // batch of IterationBlock I (the next replay's first update)
   const void* refresh_src_ = nullptr;  // device pointer of the mapped pinned refresh block (or null)

@@ -8,7 +8,6 @@
 #include <cstring>
 #include <memory>
 
-#include "mppi/cuda_refresh.cuh"
 #include "navigation_device.cuh"
 #include "quadrotor_navigation.hpp"
 
@@ -42,6 +41,10 @@ __global__ void navigation_kernel(DeviceBatch b, NavStatic st, const quad::NavCo
 class NavigationCuda final : public CostCuda {
  public:
   explicit NavigationCuda(const QuadrotorNavigationCost* c) : c_(c) {}
+  ~NavigationCuda() override {
+    if (d_params_) cudaFree(d_params_);
+    if (h_params_) cudaFreeHost(h_params_);
+  }
   bool prepare(const DeviceBatch& b, std::string* error) override {
     if (b.nx != quad::kStateDim) {
       *error = "quadrotor_navigation needs the 12-element quadrotor state";
@@ -52,7 +55,20 @@ class NavigationCuda final : public CostCuda {
       return false;
     }
     st_ = statics();
-    return params_.prepare(c_->nav_, "the cost tables", error);
+    if (bound_h_) {  // the core's refresh block
+      before_replay(nullptr);
+      return true;
+    }
+    if (!d_params_) {
+      cudaError_t e = cudaMalloc(&d_params_, sizeof(quad::NavCostParams));
+      if (e == cudaSuccess) e = cudaMallocHost(&h_params_, sizeof(quad::NavCostParams));
+      if (e != cudaSuccess) {
+        *error = std::string("allocating the cost tables: ") + cudaGetErrorString(e);
+        return false;
+      }
+    }
+    before_replay(nullptr);
+    return true;
   }
   std::size_t refresh_bytes() const override { return sizeof(quad::NavCostParams); }
   // A dynamics that compiled navigation_device.cuh in evaluates this cost in
@@ -65,9 +81,18 @@ class NavigationCuda final : public CostCuda {
     f.statics_bytes = sizeof(NavStatic);
     return f;
   }
-  void bind_refresh(void* host, const void* device) override { params_.bind(host, device); }
-  void before_replay(CudaStream) override { params_.write(c_->nav_); }
-  void enqueue_refresh(CudaStream stream) override { params_.enqueue_copy(stream); }
+  void bind_refresh(void* host, const void* device) override {
+    bound_h_ = static_cast<quad::NavCostParams*>(host);
+    bound_d_ = static_cast<const quad::NavCostParams*>(device);
+  }
+  void before_replay(CudaStream) override {
+    std::memcpy(bound_h_ ? bound_h_ : h_params_, &c_->nav_, sizeof(quad::NavCostParams));
+  }
+  void enqueue_refresh(CudaStream stream) override {
+    if (bound_d_) return;
+    cudaMemcpyAsync(d_params_, h_params_, sizeof(quad::NavCostParams), cudaMemcpyHostToDevice,
+                    static_cast<cudaStream_t>(stream));
+  }
   void enqueue_cost(const DeviceBatch& b, const float* x, const float* v, double weight, double* out,
                     double* terminal, CudaStream stream) override {
     (void)v;
@@ -79,7 +104,7 @@ class NavigationCuda final : public CostCuda {
 
  private:
   // The tables the kernels read: the core's refresh slice, or this part's own buffer.
-  const quad::NavCostParams* device_params() const { return params_.device(); }
+  const quad::NavCostParams* device_params() const { return bound_d_ ? bound_d_ : d_params_; }
   NavStatic statics() const {
     NavStatic st{};
     st.use_map = c_->map_ ? 1 : 0;
@@ -89,7 +114,10 @@ class NavigationCuda final : public CostCuda {
   }
   const QuadrotorNavigationCost* c_;
   NavStatic st_{};  // statics(), set in prepare() (constant over a run)
-  RefreshSlot<quad::NavCostParams> params_;  // the core's refresh slice, or own buffers
+  quad::NavCostParams* d_params_ = nullptr;
+  quad::NavCostParams* h_params_ = nullptr;
+  quad::NavCostParams* bound_h_ = nullptr;        // slice of the core's refresh block
+  const quad::NavCostParams* bound_d_ = nullptr;  // and its device copy
 };
 
 CostCuda* QuadrotorNavigationCost::cuda() {

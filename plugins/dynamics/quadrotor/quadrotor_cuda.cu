@@ -11,7 +11,6 @@
 #include <cstring>
 
 #include "mppi/cuda_fused.cuh"
-#include "mppi/cuda_refresh.cuh"
 #include "navigation_device.cuh"  // plugins/cost/quadrotor_navigation: the fused pair
 #include "quadrotor_dynamics.hpp"
 
@@ -234,6 +233,10 @@ __global__ void quad_clamp(DeviceBatch b, QuadConsts c, float* __restrict__ v) {
 class QuadrotorCuda final : public DynamicsCuda {
  public:
   explicit QuadrotorCuda(const QuadrotorDynamics* d) : d_(d) {}
+  ~QuadrotorCuda() override {
+    if (d_ext_) cudaFree(d_ext_);
+    if (h_ext_) cudaFreeHost(h_ext_);
+  }
 
   QuadConsts consts() const {
     const quad::Params<float>& P = d_->params_f_;
@@ -255,7 +258,7 @@ class QuadrotorCuda final : public DynamicsCuda {
     c.kfm = P.kF * P.kM;
     c.s_lo = P.min_rotor_speed * P.min_rotor_speed;
     c.s_hi = P.max_rotor_speed * P.max_rotor_speed;
-    c.ext = reinterpret_cast<const float*>(ext_.device());
+    c.ext = bound_d_ ? bound_d_ : d_ext_;
     return c;
   }
   bool prepare(const DeviceBatch& b, std::string* error) override {
@@ -263,15 +266,40 @@ class QuadrotorCuda final : public DynamicsCuda {
       *error = "the quadrotor kernels need nx = 12 and nu = 4";
       return false;
     }
-    return ext_.prepare(ext(), "the quadrotor observer's estimate", error);
+    if (bound_h_) {  // the core's refresh block: it copies the values with its own
+      for (int i = 0; i < 3; ++i) bound_h_[i] = d_->ext_[i];
+      return true;
+    }
+    if (!d_ext_) {
+      if (cudaMalloc(&d_ext_, 3 * sizeof(float)) != cudaSuccess ||
+          cudaMallocHost(&h_ext_, 3 * sizeof(float)) != cudaSuccess) {
+        *error = "quadrotor: cannot allocate the observer's 12-byte device/pinned buffers";
+        return false;
+      }
+      for (int i = 0; i < 3; ++i) h_ext_[i] = d_->ext_[i];
+      if (cudaMemcpy(d_ext_, h_ext_, 3 * sizeof(float), cudaMemcpyHostToDevice) != cudaSuccess) {
+        *error = "quadrotor: cannot initialise the observer's device buffer";
+        return false;
+      }
+    }
+    return true;
   }
   // The observer's estimate changes between iterations: written to pinned
   // memory before each replay, copied to the device inside the graph (by the
   // core with its refresh block, or by this part when driven without one).
-  std::size_t refresh_bytes() const override { return sizeof(Ext); }
-  void bind_refresh(void* host, const void* device) override { ext_.bind(host, device); }
-  void before_replay(CudaStream) override { ext_.write(ext()); }
-  void enqueue_refresh(CudaStream stream) override { ext_.enqueue_copy(stream); }
+  std::size_t refresh_bytes() const override { return 3 * sizeof(float); }
+  void bind_refresh(void* host, const void* device) override {
+    bound_h_ = static_cast<float*>(host);
+    bound_d_ = static_cast<const float*>(device);
+  }
+  void before_replay(CudaStream) override {
+    float* h = bound_h_ ? bound_h_ : h_ext_;
+    for (int i = 0; i < 3; ++i) h[i] = d_->ext_[i];
+  }
+  void enqueue_refresh(CudaStream stream) override {
+    if (bound_d_) return;
+    cudaMemcpyAsync(d_ext_, h_ext_, 3 * sizeof(float), cudaMemcpyHostToDevice, static_cast<cudaStream_t>(stream));
+  }
   void enqueue_clamp(const DeviceBatch& b, float* v, CudaStream stream) override {
     const int threads = 128;
     const dim3 grid((b.rollouts + threads - 1) / threads, b.horizon);
@@ -304,12 +332,11 @@ class QuadrotorCuda final : public DynamicsCuda {
   }
 
  private:
-  struct Ext {
-    float a[3];  // the observer's external acceleration [m/s^2]
-  };
-  Ext ext() const { return Ext{{d_->ext_[0], d_->ext_[1], d_->ext_[2]}}; }
   const QuadrotorDynamics* d_;
-  RefreshSlot<Ext> ext_;  // the core's refresh slice, or own buffers
+  float* d_ext_ = nullptr;  // device
+  float* h_ext_ = nullptr;  // pinned host
+  float* bound_h_ = nullptr;        // slice of the core's refresh block (host)
+  const float* bound_d_ = nullptr;  // and its device copy
 };
 
 DynamicsCuda* QuadrotorDynamics::cuda() {
