@@ -103,6 +103,7 @@ include(MppiPlugin)
 
 # ---- targets ----------------------------------------------------------------
 add_subdirectory(core)
+add_subdirectory(libs)
 if(MPPI_WITH_DDS)
   add_subdirectory(idl)  # ROS 2 message types for the dds transport and mppi_sim
 endif()

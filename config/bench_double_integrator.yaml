@@ -6,4 +6,5 @@ sampler: {plugin: gaussian, params: {sigma: [1.0, 1.0, 1.0]}}
 smoother: {plugin: savitzky_golay, params: {window: 51, order: 3, mode: mirror}}
 costs:
   - {name: goal, plugin: quadratic_goal, params: {q: [4, 4, 4, 0.2, 0.2, 0.2], reference_dims: 3, terminal_weight: 10}}
-mission: {start: [0, 0, 0], goals: [[5, 3, 1]], goal_tolerance: 0.3, max_speed: 2.0, land: false, yaw_mode: fixed}
+mission: {start: [0, 0, 0], goals: [[5, 3, 1]], goal_tolerance: 0.3, max_speed: 2.0}
+reference: {plugin: goal_sequence, params: {land: false, yaw_mode: fixed}}

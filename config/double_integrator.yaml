@@ -7,6 +7,6 @@ smoother: {plugin: savitzky_golay, params: {window: 9, order: 2, mode: history}}
 costs:
   - {name: goal, plugin: quadratic_goal, params: {q: [4, 4, 4, 0.2, 0.2, 0.2], reference_dims: 3}}
 transport: {plugin: model_sim}
-mission: {start: [0, 0, 0], goals: [[5, 3, 1], [0, 6, 2]], goal_tolerance: 0.3, max_speed: 2.0, land: false,
-          yaw_mode: fixed, timeout: 60}
+mission: {start: [0, 0, 0], goals: [[5, 3, 1], [0, 6, 2]], goal_tolerance: 0.3, max_speed: 2.0, timeout: 60}
+reference: {plugin: goal_sequence, params: {land: false, yaw_mode: fixed}}
 run: {output: out/double_integrator, plots: false}

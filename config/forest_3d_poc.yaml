@@ -70,9 +70,13 @@ mission:
   goals: [[23, 38, 1.5], [40, 23, 4], [22, 0, 8], [0, 22, 5]]
   goal_tolerance: 1.0      # [m] the paper's
   max_speed: 1.5          # [m/s] the paper's v_max (C2)
-  land: true
-  landed_tolerance: 0.4     # DEVIATION: default 0.15; the C1 ground test keeps predicted centres above 0
   timeout: 400
+
+reference:
+  plugin: goal_sequence
+  params:
+    land: true
+    landed_tolerance: 0.4     # DEVIATION: default 0.15; the C1 ground test keeps predicted centres above 0
 
 run:
   output: out/forest_3d_poc

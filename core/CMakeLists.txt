@@ -1,9 +1,10 @@
 # mppi_core: interfaces, registry, configuration, optimizer (CPU and CUDA), executive.
-file(GLOB MPPI_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB MPPI_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/executive/*.cpp)
 list(SORT MPPI_CORE_SOURCES)
 set(_cuda_sources "")
 if(MPPI_WITH_CUDA)
-  file(GLOB _cuda_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cuda/*.cu
+  file(GLOB_RECURSE _cuda_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cuda/*.cu
        ${CMAKE_CURRENT_SOURCE_DIR}/src/cuda/*.cpp)
   list(SORT _cuda_sources)
 endif()

@@ -152,17 +152,21 @@ int main(int argc, char** argv) {
     odom.orientation = {0, 0, std::sin(0.5 * cfg.mission.start_yaw), std::cos(0.5 * cfg.mission.start_yaw)};
     std::string why;
     if (!p->dynamics->state_from_odometry(odom, x0.data(), &why)) std::fill(x0.begin(), x0.end(), 0.f);
-    if (!cfg.mission.goals.empty()) {
-      ref.position = cfg.mission.goals.front();
-      ref.next_position = cfg.mission.goals.size() > 1 ? cfg.mission.goals[1] : cfg.mission.goals.front();
-    }
-    ref.max_speed = cfg.mission.max_speed;
+    ref.speed_limit = cfg.mission.max_speed;
+  }
+  if (p->reference) {  // the reference provider's first reference at the start state
+    mppi::ReferenceInput in;
+    in.state = x0.data();
+    in.pose = p->dynamics->pose(x0.data());
+    ref = p->reference->update(in);
   }
   opt.set_reference(ref);
   if (p->map && p->map_grid) {
     mppi::MapUpdateInput in;
     in.state = x0.data();
-    p->dynamics->position(x0.data(), in.position.data());
+    const mppi::Pose pose = p->dynamics->pose(x0.data());
+    in.position = pose.position;
+    in.yaw = pose.yaw();
     in.reference = &ref;
     p->map->update(in, *p->map_grid);
     opt.map_changed();

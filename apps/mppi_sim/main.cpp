@@ -296,9 +296,8 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
-  std::unique_ptr<MissionTracker> tracker;
-  if (cfg.has_mission) tracker = std::make_unique<MissionTracker>(cfg.mission);
-  Reference ref;
+  // The simulator scores the mission with the reference the controller would track (its landing leg).
+  ReferenceProvider* tracker = lp->reference.get();
   std::vector<float> u(nu, 0.f);
   dyn.nominal_control(u.data());
   std::uint64_t steps = 0, timeouts = 0, bad_commands = 0, applied = 0, repeats = 0;
@@ -334,9 +333,13 @@ int main(int argc, char** argv) {
       const Stamp st = Stamp::from_seconds(t);
       const double t_wire = st.seconds();
       if (s.x) {
-        double p[3];
-        dyn.position(s.x, p);
-        if (tracker) ref = tracker->update(p);
+        if (tracker) {
+          ReferenceInput in;
+          in.time = t;
+          in.state = s.x;
+          in.pose = dyn.pose(s.x);
+          tracker->update(in);
+        }
         if (dyn.odometry_from_state(s.x, &od, &error)) {
           od.stamp = st;
           od.frame_id = "world";
@@ -416,7 +419,7 @@ int main(int argc, char** argv) {
       IterationReport rep;
       rep.iteration = steps;
       rep.time = t - t0;
-      rep.reference = tracker ? &ref : nullptr;
+      rep.reference = tracker ? &tracker->current() : nullptr;
       sim.report(rep);
       ++steps;
       std::string why;

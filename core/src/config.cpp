@@ -253,11 +253,8 @@ struct MissionFields {
   std::vector<double> start;
   double start_yaw = 0;
   Matrix goals;
-  double goal_tolerance = 0, max_speed = 0, landing_height = 0, landed_tolerance = 0, landed_speed = 0;
+  double goal_tolerance = 0, yaw_tolerance = 0, max_speed = 0;
   double timeout = 0;
-  double reference_integral = 0, reference_integral_limit = 0;
-  bool land = true;
-  std::string yaw_mode;
 };
 
 void declare_mission(ParameterDeclarer& p, MissionFields* f) {
@@ -266,25 +263,14 @@ void declare_mission(ParameterDeclarer& p, MissionFields* f) {
       .size(3).unit("m").describe("start position [x, y, z] (world frame, z up)");
   p.add("start_yaw", &f->start_yaw, d.start_yaw).unit("rad").describe("start heading (yaw)");
   p.add("goals", &f->goals, Matrix{}).required().size_range(1, -1).unit("m")
-      .describe("goal positions [[x, y, z], ...], visited in order");
+      .describe("goal poses in order: [x, y] (planar, z = 0), [x, y, z] or [x, y, z, yaw]");
   p.add("goal_tolerance", &f->goal_tolerance, d.goal_tolerance).positive().unit("m")
       .describe("a goal counts as reached within this distance (BOARR: 1 m)");
+  p.add("yaw_tolerance", &f->yaw_tolerance, d.yaw_tolerance).positive().unit("rad")
+      .describe("and, for a goal given with a yaw, within this heading error");
   p.add("max_speed", &f->max_speed, d.max_speed).positive().unit("m/s")
-      .describe("speed limit v_max of the state cost");
-  p.add("land", &f->land, d.land).describe("descend and land after the last goal");
-  p.add("landing_height", &f->landing_height, d.landing_height).unit("m").describe("ground level for landing");
-  p.add("landed_tolerance", &f->landed_tolerance, d.landed_tolerance).positive().unit("m")
-      .describe("|z - landing_height| below this counts as landed");
-  p.add("landed_speed", &f->landed_speed, d.landed_speed).positive().unit("m/s")
-      .describe("and speed below this counts as landed");
-  p.add("yaw_mode", &f->yaw_mode, d.yaw_mode).choices({"next_goal", "fixed"})
-      .describe("desired yaw: bearing to the current goal, or start_yaw");
+      .describe("speed limit (Reference::speed_limit)");
   p.add("timeout", &f->timeout, d.timeout).positive().unit("s").describe("give up after this much mission time");
-  p.add("reference_integral", &f->reference_integral, d.reference_integral).range(0.0, 1.0)
-      .describe("integral action: fraction of the position error added to the reference offset per "
-                "control cycle (0 = off, the paper)");
-  p.add("reference_integral_limit", &f->reference_integral_limit, d.reference_integral_limit).at_least(0.0)
-      .unit("m").describe("bound of the integral offset per axis");
 }
 
 void declare_run(ParameterDeclarer& p, RunSettings* r) {
@@ -302,7 +288,8 @@ void declare_run(ParameterDeclarer& p, RunSettings* r) {
 
 const std::vector<std::string>& top_level_keys() {
   static const std::vector<std::string> k = {"plugin_paths", "controller", "dynamics", "sampler", "smoother",
-                                             "costs", "world", "map", "transport", "mission", "run"};
+                                             "costs", "world", "map", "transport", "reference", "mission",
+                                             "run"};
   return k;
 }
 
@@ -335,7 +322,9 @@ InstanceConfig parse_instance(const NodePtr& value, const SourceMark& mark, cons
     decl.add("name", &name, std::string()).describe("instance name (default: the plugin name)");
     decl.add("weight", &weight, 1.0).at_least(0.0).describe("multiplies the cost");
   }
-  apply_declared(value, mark, path, decl, "", {"params"},
+  const bool decorated = role == "transport" || role == "map";
+  apply_declared(value, mark, path, decl, "", decorated ? std::vector<std::string>{"params", "decorators"}
+                                                       : std::vector<std::string>{"params"},
                  is_cost ? "; a cost takes plugin, name, weight and params (plugin parameters go under 'params:')"
                          : "; an instance takes plugin and params (plugin parameters go under 'params:')");
   if (plugin.empty()) {
@@ -366,6 +355,16 @@ InstanceConfig parse_instance(const NodePtr& value, const SourceMark& mark, cons
         p->node = pe->value;
         p->mark = pe->key_mark;
         inst.params = p;
+      }
+    }
+    if (const Entry* de = decorated ? value->find("decorators") : nullptr) {
+      const std::string dp = join(path, "decorators");
+      if (!de->value->is_seq() && !de->value->is_null())
+        fail(de->value->mark, dp, type_error("a list of instances [{plugin: P, params: {...}}, ...]", *de->value));
+      for (std::size_t i = 0; i < de->value->items.size(); ++i) {
+        const NodePtr& item = de->value->items[i];
+        if (!item->is_map()) fail(item->mark, index_path(dp, i), type_error("a mapping {plugin: P, params: {...}}", *item));
+        inst.decorators.push_back(parse_instance(item, item->mark, role + "_decorator", index_path(dp, i), "", false, 0));
       }
     }
   }
@@ -554,6 +553,7 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
   cfg.transport = default_instance("transport", "model_sim", file_mark);
   cfg.world = default_instance("world", "", file_mark);
   cfg.map = default_instance("map", "", file_mark);
+  cfg.reference = default_instance("reference", "", file_mark);
   bool have_dynamics = false, have_costs = false;
 
   for (const auto& e : top.entries) {
@@ -572,13 +572,13 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
       MissionFields f;
       ParameterDeclarer p;
       declare_mission(p, &f);
-      // Goals are points: check each row's size before the generic matrix checks.
+      // Goals are poses: check each row's size before the generic matrix checks.
       if (const Entry* g = e.value->is_map() ? e.value->find("goals") : nullptr; g && g->value->is_seq()) {
         for (std::size_t r = 0; r < g->value->items.size(); ++r) {
           const Node& row = *g->value->items[r];
-          if (row.is_seq() && row.items.size() != 3) {
+          if (row.is_seq() && (row.items.size() < 2 || row.items.size() > 4)) {
             fail(row.mark, index_path("mission.goals", r),
-                 fmt::format("expected 3 coordinates [x, y, z], got {}", row.items.size()));
+                 fmt::format("expected [x, y], [x, y, z] or [x, y, z, yaw], got {} values", row.items.size()));
           }
         }
       }
@@ -587,17 +587,17 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
       for (int i = 0; i < 3; ++i) m.start_position[i] = f.start[i];
       m.start_yaw = f.start_yaw;
       m.goals.clear();
-      for (const auto& row : f.goals) m.goals.push_back({row[0], row[1], row[2]});
+      for (const auto& row : f.goals) {
+        MissionGoal g;
+        g.position = {row[0], row[1], row.size() > 2 ? row[2] : 0.0};
+        g.has_yaw = row.size() > 3;
+        g.yaw = g.has_yaw ? row[3] : 0.0;
+        m.goals.push_back(g);
+      }
       m.goal_tolerance = f.goal_tolerance;
+      m.yaw_tolerance = f.yaw_tolerance;
       m.max_speed = f.max_speed;
-      m.land = f.land;
-      m.landing_height = f.landing_height;
-      m.landed_tolerance = f.landed_tolerance;
-      m.landed_speed = f.landed_speed;
-      m.yaw_mode = f.yaw_mode;
       m.timeout = f.timeout;
-      m.reference_integral = f.reference_integral;
-      m.reference_integral_limit = f.reference_integral_limit;
       cfg.has_mission = true;
     } else if (k == "run") {
       check_section_type(e);
@@ -613,6 +613,8 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
       cfg.smoother = parse_instance(e.value, e.key_mark, k, k, "none", false, 0);
     } else if (k == "transport") {
       cfg.transport = parse_instance(e.value, e.key_mark, k, k, "model_sim", false, 0);
+    } else if (k == "reference") {
+      cfg.reference = parse_instance(e.value, e.key_mark, k, k, "", false, 0);
     } else if (k == "world") {
       cfg.world = parse_instance(e.value, e.key_mark, k, k, "", false, 0);
     } else if (k == "map") {
@@ -648,6 +650,8 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
   if (!have_costs) {
     fail(root_mark, "costs", "missing required key 'costs' (a list of {name: N, plugin: P, weight: W, params: {...}})");
   }
+  // A mission without a reference provider is tracked goal by goal.
+  if (cfg.has_mission && !cfg.reference.present) cfg.reference = default_instance("reference", "goal_sequence", file_mark);
   cfg.effective_yaml = root->is_null() ? std::string("{}\n") : yaml::emit_yaml(*root);
   cfg.effective_json = root->is_null() ? std::string("{}") : yaml::emit_json(*root);
   return cfg;
@@ -680,6 +684,28 @@ PipelineConfig load_pipeline(const std::string& path, const std::vector<std::str
   ss << in.rdbuf();
   if (in.bad()) fail(m, "", "error while reading the file");
   return parse_pipeline(ss.str(), path, overrides);
+}
+
+InstanceConfig make_instance(const std::string& role, const std::string& key_path, const std::string& plugin,
+                             const std::string& params_yaml) {
+  InstanceConfig inst;
+  inst.role = role;
+  inst.name = role;
+  inst.plugin = plugin;
+  inst.key_path = key_path;
+  inst.mark = SourceMark{key_path, 0, 0};
+  inst.present = true;
+  if (!params_yaml.empty()) {
+    NodePtr n = yaml::parse(params_yaml, key_path);
+    if (!n->is_null() && !n->is_map()) fail(n->mark, join(key_path, "params"), type_error("a mapping of parameters", *n));
+    if (n->is_map()) {
+      auto p = std::make_shared<ParamsNode>();
+      p->node = n;
+      p->mark = n->mark;
+      inst.params = p;
+    }
+  }
+  return inst;
 }
 
 void apply_parameters(const InstanceConfig& inst, const ParameterDeclarer& declared) {

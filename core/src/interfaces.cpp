@@ -1,6 +1,9 @@
 // Default implementations of the plugin interfaces' virtual functions.
 #include <cmath>
 #include <limits>
+#include <string>
+
+#include <fmt/format.h>
 
 #include "mppi/cost.hpp"
 #include "mppi/dynamics.hpp"
@@ -55,9 +58,72 @@ bool Dynamics::command_to_wrench(const float*, WrenchData*, std::string* error) 
   if (error) *error = "this dynamics plugin has no wrench command";
   return false;
 }
-void Dynamics::position(const float* x, double* p3) const {
-  const int n = nx();
-  for (int i = 0; i < 3; ++i) p3[i] = i < n ? x[i] : 0.0;
+double Pose::yaw() const {
+  const double x = orientation[0], y = orientation[1], z = orientation[2], w = orientation[3];
+  return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+}
+
+Pose Pose::from_yaw(const std::array<double, 3>& p, double yaw) {
+  Pose out;
+  out.position = p;
+  out.orientation = {0.0, 0.0, std::sin(0.5 * yaw), std::cos(0.5 * yaw)};
+  return out;
+}
+
+bool resolve_pose_layout(const VectorSpec& state, PoseLayout* out, std::string* error) {
+  auto find = [&](const char* name) {
+    for (int i = 0; i < state.size(); ++i)
+      if (state.elements[static_cast<std::size_t>(i)].name == name) return i;
+    return -1;
+  };
+  PoseLayout l;
+  l.x = find("x");
+  l.y = find("y");
+  l.z = find("z");
+  for (const char* h : {"yaw", "psi", "heading"}) {
+    if (l.yaw < 0) l.yaw = find(h);
+  }
+  if (l.yaw < 0 && l.z < 0) l.yaw = find("theta");
+  if (l.x < 0 || l.y < 0 || l.yaw < 0) {
+    std::string names;
+    for (const auto& e : state.elements) names += (names.empty() ? "" : ", ") + e.name;
+    const char* missing = (l.x < 0 || l.y < 0) ? "no elements named 'x' and 'y' (the position)"
+                                                : "no heading element ('yaw', 'psi', 'heading', or 'theta' "
+                                                  "in a planar state without 'z')";
+    if (error)
+      *error = fmt::format("the state [{}] has {}; name the elements so, or override "
+                           "Dynamics::declare_pose_layout()", names, missing);
+    return false;
+  }
+  *out = l;
+  return true;
+}
+
+bool Dynamics::bind_pose_layout(std::string* error) {
+  PoseLayout l;
+  if (declare_pose_layout(&l)) {
+    const int n = nx();
+    for (int i : {l.x, l.y, l.z, l.yaw}) {
+      if (i >= n) {
+        if (error) *error = fmt::format("declare_pose_layout() names state element {}, but nx = {}", i, n);
+        return false;
+      }
+    }
+    if (l.x < 0) {
+      if (error) *error = "declare_pose_layout() must name at least the x element";
+      return false;
+    }
+  } else if (!resolve_pose_layout(state_spec(), &l, error)) {
+    return false;
+  }
+  pose_layout_ = l;
+  return true;
+}
+
+Pose Dynamics::pose(const float* x) const {
+  const PoseLayout& l = pose_layout_;
+  const std::array<double, 3> p{l.x >= 0 ? x[l.x] : 0.0, l.y >= 0 ? x[l.y] : 0.0, l.z >= 0 ? x[l.z] : 0.0};
+  return Pose::from_yaw(p, l.yaw >= 0 ? x[l.yaw] : 0.0);
 }
 
 void Cost::terminal_cost(const BatchView<const float>& x_final, float* out) const {

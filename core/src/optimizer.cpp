@@ -22,6 +22,14 @@ bool fail(std::string* error, const std::string& msg) {
   return false;
 }
 
+// "cpu, cuda, auto": the spellings of an enum-valued setting.
+template <class E>
+std::string choice_list() {
+  std::string out;
+  for (const auto& c : setting_choices<E>()) out += (out.empty() ? "" : ", ") + std::string(c.name);
+  return out;
+}
+
 }  // namespace
 
 bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, ProblemSetup* out,
@@ -46,15 +54,21 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
                                    "the paper uses 1000)", s.nu));
   if (s.iterations < 1)
     return fail(error, fmt::format("controller.iterations: {} must be at least 1", s.iterations));
-  if (s.noise_convention != "paper" && s.noise_convention != "williams")
-    return fail(error, fmt::format("controller.noise_convention: '{}' is not one of paper, williams",
-                                   s.noise_convention));
-  if (s.weighting != "total_cost" && s.weighting != "cost_to_go")
-    return fail(error, fmt::format("controller.weighting: '{}' is not one of total_cost, cost_to_go",
-                                   s.weighting));
-  if (s.tail_init != "zero" && s.tail_init != "repeat" && s.tail_init != "nominal")
-    return fail(error, fmt::format("controller.tail_init: '{}' is not one of zero, repeat, nominal",
-                                   s.tail_init));
+  if (!setting_name(s.noise_convention))
+    return fail(error, fmt::format("controller.noise_convention: value {} is not one of {}",
+                                   static_cast<int>(s.noise_convention), choice_list<NoiseConvention>()));
+  if (!setting_name(s.weighting))
+    return fail(error, fmt::format("controller.weighting: value {} is not one of {}", static_cast<int>(s.weighting),
+                                   choice_list<Weighting>()));
+  if (!setting_name(s.tail_init))
+    return fail(error, fmt::format("controller.tail_init: value {} is not one of {}", static_cast<int>(s.tail_init),
+                                   choice_list<TailInit>()));
+  if (!setting_name(s.cuda_fusion))
+    return fail(error, fmt::format("controller.cuda_fusion: value {} is not one of {}",
+                                   static_cast<int>(s.cuda_fusion), choice_list<CudaFusion>()));
+  if (s.reference_path_capacity < 0)
+    return fail(error, fmt::format("controller.reference_path_capacity: {} must be >= 0",
+                                   s.reference_path_capacity));
   if (s.visualize_rollouts < 0 || s.visualize_rollouts > s.rollouts)
     return fail(error, fmt::format("controller.visualize_rollouts: {} is outside 0..rollouts ({}); set it to "
                                    "at most controller.rollouts (0 = off)", s.visualize_rollouts, s.rollouts));
@@ -132,11 +146,10 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
   o.dt = static_cast<float>(s.dt);
   o.lambda = s.lambda;
   o.nu_factor = s.nu;
-  o.williams = s.noise_convention == "williams";
-  o.cost_to_go = s.weighting == "cost_to_go";
+  o.williams = s.noise_convention == NoiseConvention::kWilliams;
+  o.cost_to_go = s.weighting == Weighting::kCostToGo;
   o.nominal_rollout = s.nominal_rollout;
-  o.tail = s.tail_init == "zero" ? TailInit::kZero
-           : s.tail_init == "repeat" ? TailInit::kRepeat : TailInit::kNominal;
+  o.tail = s.tail_init;
   o.iterations = s.iterations;
   o.seed = static_cast<std::uint64_t>(s.seed);
   o.sigma = sigma;
@@ -153,7 +166,12 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
     o.vis_index[r] = static_cast<int>(static_cast<long long>(r) * s.rollouts / s.visualize_rollouts);
   o.history_length = p.smoother ? p.smoother->history_length() : 0;
   if (o.history_length < 0) o.history_length = 0;
-  o.cuda_fusion = s.cuda_fusion == "on" || (s.cuda_fusion == "auto" && s.rollouts >= kCudaFusionMinRollouts);
+  o.cuda_fusion = s.cuda_fusion == CudaFusion::kOn ||
+                  (s.cuda_fusion == CudaFusion::kAuto && s.rollouts >= kCudaFusionMinRollouts);
+  o.cuda_graph = s.cuda_graph;
+  o.cuda_presample = s.cuda_presample;
+  o.cuda_stage_events = s.cuda_stage_events;
+  o.path_capacity = s.reference_path_capacity;
   return true;
 }
 
@@ -204,12 +222,14 @@ std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
     if (error) *error = why;
     return nullptr;
   }
-  const std::string& b = settings.backend;
-  if (b != "cpu" && b != "cuda" && b != "auto") {
-    if (error) *error = fmt::format("controller.backend: '{}' is not one of cpu, cuda, auto", b);
+  const BackendChoice b = settings.backend;
+  if (!setting_name(b)) {
+    if (error)
+      *error = fmt::format("controller.backend: value {} is not one of {}", static_cast<int>(b),
+                           choice_list<BackendChoice>());
     return nullptr;
   }
-  if (b == "cuda" || b == "auto") {
+  if (b == BackendChoice::kCuda || b == BackendChoice::kAuto) {
 #if defined(MPPI_WITH_CUDA)
     // Every hot-path plugin must offer a GPU implementation.
     std::string missing;
@@ -226,13 +246,13 @@ std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
       auto opt = create_cuda_optimizer(settings, plugins, &why, logger);
       if (opt) return opt;
     }
-    if (b == "cuda") {
+    if (b == BackendChoice::kCuda) {
       if (error) *error = why;
       return nullptr;
     }
     if (logger) logger->info(fmt::format("backend auto: using cpu ({})", why));
 #else
-    if (b == "cuda") {
+    if (b == BackendChoice::kCuda) {
       if (error)
         *error = "backend 'cuda' requested but this build has no CUDA support (configure with -DMPPI_CUDA=ON)";
       return nullptr;

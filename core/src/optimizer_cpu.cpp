@@ -22,6 +22,7 @@
 #include <fmt/format.h>
 
 #include "mppi/optimizer.hpp"
+#include "nominal_sequence.hpp"
 #include "optimizer_internal.hpp"
 #include "thread_pool.hpp"
 
@@ -49,11 +50,10 @@ struct alignas(64) Scratch {
 class CpuOptimizer final : public Optimizer {
  public:
   CpuOptimizer(const ControllerSettings& s, const PipelinePlugins& p, const ProblemSetup& ps)
-      : p_(p), ps_(ps), pool_(s.threads) {
+      : p_(p), ps_(ps), pool_(s.threads), seq_(ps.T, ps.nu, ps.tail, ps.nominal_u, ps.history_length) {
     const int T = ps_.T, nu = ps_.nu, nx = ps_.nx;
     const std::size_t blk_v = static_cast<std::size_t>(T) * nu * L;
-    u_.assign(static_cast<std::size_t>(T) * nu, 0.f);
-    u0_.assign(nu, 0.f);
+    u_ = seq_.controls();
     v_.assign(blk_v * ps_.blocks, 0.f);
     S_.assign(ps_.Kp, 0.0);
     w_.assign(ps_.Kp, 0.0);
@@ -78,7 +78,6 @@ class CpuOptimizer final : public Optimizer {
     Rf_.resize(R_.size());
     for (std::size_t i = 0; i < R_.size(); ++i) Rf_[i] = static_cast<float>(R_[i]);
     for (int j = 0; j < nu; ++j) Rdiag_[j] = Rf_[static_cast<std::size_t>(j) * nu + j];
-    history_.assign(static_cast<std::size_t>(std::max(ps_.history_length, 1)) * nu, 0.f);
     nom_v_.assign(blk_v, 0.f);
     nom_x_.assign(static_cast<std::size_t>(T + 1) * nx * L, 0.f);
     nom_states_.assign(static_cast<std::size_t>(T + 1) * nx, 0.f);
@@ -102,18 +101,7 @@ class CpuOptimizer final : public Optimizer {
   int nx() const override { return ps_.nx; }
   int nu() const override { return ps_.nu; }
 
-  void reset(const float* u_init) override {
-    const int T = ps_.T, nu = ps_.nu;
-    if (u_init) {
-      std::memcpy(u_.data(), u_init, sizeof(float) * T * nu);
-    } else {
-      for (int t = 0; t < T; ++t)
-        for (int j = 0; j < nu; ++j)
-          u_[static_cast<std::size_t>(t) * nu + j] = ps_.tail == TailInit::kZero ? 0.f : ps_.nominal_u[j];
-    }
-    hist_len_ = 0;
-    std::memcpy(u0_.data(), u_.data(), sizeof(float) * nu);
-  }
+  void reset(const float* u_init) override { seq_.reset(u_init); }
 
   void set_reference(const Reference& ref) override {
     for (auto& c : p_.costs) c.cost->set_reference(ref);
@@ -149,11 +137,11 @@ class CpuOptimizer final : public Optimizer {
     }
     const auto t_s0 = Clock::now();
     if (any_update) {
-      if (p_.smoother) p_.smoother->smooth(u_.data(), T, nu, history_.data(), hist_len_);
-      BatchView<float> seq{u_.data(), T, nu, 1, 1};
+      if (p_.smoother) p_.smoother->smooth(u_, T, nu, seq_.history(), seq_.history_length());
+      BatchView<float> seq{u_, T, nu, 1, 1};
       p_.dynamics->project_controls(seq);
     }
-    std::memcpy(u0_.data(), u_.data(), sizeof(float) * nu);
+    seq_.publish();
     const auto t_end = Clock::now();
     t_smooth = ms_since(t_s0, t_end);
     double s = 0, r = 0, c = 0;
@@ -165,30 +153,12 @@ class CpuOptimizer final : public Optimizer {
     times_.update = t_update;
     times_.smooth = t_smooth;
     times_.total = ms_since(t_start, t_end);
-    return u0_.data();
+    return seq_.command();
   }
 
-  void shift() override {
-    const int T = ps_.T, nu = ps_.nu, H = ps_.history_length;
-    if (H > 0) {
-      if (hist_len_ < H) {
-        std::memcpy(&history_[static_cast<std::size_t>(hist_len_) * nu], u0_.data(), sizeof(float) * nu);
-        ++hist_len_;
-      } else {
-        std::memmove(history_.data(), history_.data() + nu, sizeof(float) * (H - 1) * nu);
-        std::memcpy(&history_[static_cast<std::size_t>(H - 1) * nu], u0_.data(), sizeof(float) * nu);
-      }
-    }
-    if (T > 1) std::memmove(u_.data(), u_.data() + nu, sizeof(float) * (T - 1) * nu);
-    float* last = &u_[static_cast<std::size_t>(T - 1) * nu];
-    switch (ps_.tail) {
-      case TailInit::kZero: for (int j = 0; j < nu; ++j) last[j] = 0.f; break;
-      case TailInit::kRepeat: break;  // the old u_{T-1} stays in place
-      case TailInit::kNominal: for (int j = 0; j < nu; ++j) last[j] = ps_.nominal_u[j]; break;
-    }
-  }
+  void shift() override { seq_.shift(); }
 
-  const float* nominal_controls() const override { return u_.data(); }
+  const float* nominal_controls() const override { return u_; }
 
   const float* nominal_states() override {
     const int T = ps_.T, nu = ps_.nu, nx = ps_.nx;
@@ -427,8 +397,10 @@ class CpuOptimizer final : public Optimizer {
   PipelinePlugins p_;
   ProblemSetup ps_;
   ThreadPool pool_;
+  NominalSequence seq_;  // u, the command, the executed-control history
+  float* u_ = nullptr;   // seq_.controls()
   std::uint64_t noise_iteration_ = 0;
-  std::vector<float> u_, u0_, v_;
+  std::vector<float> v_;
   std::vector<double> S_, w_, ctg_, wt_;
   std::vector<char> t_ok_, block_active_;
   std::vector<double> weights_out_, costs_out_;
@@ -440,8 +412,6 @@ class CpuOptimizer final : public Optimizer {
   std::vector<float> Rf_;
   float Rdiag_[kMaxControlDim] = {};
   float ctrl_a_ = 0.f;
-  std::vector<float> history_;
-  int hist_len_ = 0;
   std::vector<float> nom_v_, nom_x_, nom_states_;
   std::vector<float> vis_x_;    // recorded rollouts, N x (T+1) x nx
   std::vector<int> vis_begin_;  // first recorded rollout of each block (blocks + 1)

@@ -10,13 +10,7 @@
 
 namespace mppi {
 
-enum class TailInit { kZero, kRepeat, kNominal };
-
 /// Everything create() validated and derived once, shared by both backends.
-/// controller.cuda_fusion auto: the fused kernels from this many rollouts on
-/// (below, the states fit in L2 and the separate kernels are as fast).
-inline constexpr int kCudaFusionMinRollouts = 16384;
-
 struct ProblemSetup {
   int K = 0;        ///< active rollouts
   int Kp = 0;       ///< K padded to a multiple of kBlockLanes
@@ -41,6 +35,10 @@ struct ProblemSetup {
   int history_length = 0;     ///< smoother->history_length()
   std::vector<int> vis_index; ///< recorded rollouts (visualize_rollouts): floor(r K / N), ascending
   bool cuda_fusion = false;   ///< cuda: use the plugins' fused kernels (cuda_fusion, auto resolved)
+  bool cuda_graph = true;     ///< cuda: replay one captured graph (false: enqueue every iteration)
+  bool cuda_presample = true; ///< cuda: draw the next replay's first noise ahead where possible
+  bool cuda_stage_events = false;  ///< cuda: events between the stages (StageTimes per stage)
+  int path_capacity = 0;      ///< cuda: poses of Reference::path on the device
 };
 
 /// Validates settings and plugins (one line in *error on failure) and fills *out.

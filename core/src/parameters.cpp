@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -219,6 +220,19 @@ ParamBuilder ParameterDeclarer::add(const std::string& name, std::vector<std::st
     *target = std::get<std::vector<std::string>>(v);
   }));
 }
+ParamBuilder ParameterDeclarer::add_choice(const std::string& name, std::vector<std::string> names,
+                                          const char* def_name, std::function<void(std::size_t)> assign) {
+  if (def_name == nullptr) throw std::logic_error("parameter '" + name + "': the default is not one of its choices");
+  auto b = ParamBuilder(push(name, ParamType::kString, std::string(def_name),
+                             [names, assign = std::move(assign)](const ParamValue& v) {
+                               const std::string& s = std::get<std::string>(v);
+                               for (std::size_t i = 0; i < names.size(); ++i)
+                                 if (names[i] == s) assign(i);
+                             }));
+  b.choices(std::move(names));
+  return b;
+}
+
 ParamBuilder ParameterDeclarer::add(const std::string& name, Matrix* target, Matrix def) {
   *target = def;
   return ParamBuilder(push(name, ParamType::kMatrix, def, [target](const ParamValue& v) { *target = std::get<Matrix>(v); }));

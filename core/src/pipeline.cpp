@@ -10,6 +10,7 @@ LoadedPipeline::~LoadedPipeline() {
   optimizer.reset();
   transport.reset();
   costs.clear();
+  reference.reset();
   smoother.reset();
   sampler.reset();
   map.reset();
@@ -63,6 +64,45 @@ std::shared_ptr<T> make(const InstanceConfig& inst, PluginKind kind, const Regis
   return obj;
 }
 
+/// Wraps `inner` in the instance's decorators, innermost first; each is
+/// initialised by `init` once it holds the one inside.
+template <class Base, class Decorator, class Init>
+std::shared_ptr<Base> decorate(std::shared_ptr<Base> inner, const InstanceConfig& inst, PluginKind kind,
+                               const Registry& reg, Init&& init, std::string* error) {
+  for (const auto& d : inst.decorators) {
+    std::shared_ptr<Base> outer = make<Base>(d, kind, reg, error);
+    if (!outer) return nullptr;
+    Decorator* dec = outer->as_decorator();
+    if (!dec) {
+      *error = fmt::format("{}: plugin '{}' is a {} but not a decorator (it cannot wrap '{}'); list it as the "
+                           "instance's plugin instead", where(d), d.plugin, to_string(kind), inst.plugin);
+      return nullptr;
+    }
+    dec->set_inner(inner);
+    if (!init(*outer, d)) return nullptr;
+    inner = outer;
+  }
+  return inner;
+}
+
+/// controller.failsafe against the core's modes and the dynamics' own.
+bool resolve_failsafe(const std::string& mode, const Dynamics& dyn, const InstanceConfig& dyn_inst, int* out,
+                      std::string* error) {
+  if (mode == "stop") { *out = LoadedPipeline::kFailsafeStop; return true; }
+  if (mode == "nominal") { *out = LoadedPipeline::kFailsafeNominal; return true; }
+  const std::vector<std::string> modes = dyn.failsafe_modes();
+  for (std::size_t i = 0; i < modes.size(); ++i)
+    if (modes[i] == mode) { *out = static_cast<int>(i); return true; }
+  std::vector<std::string> all = {"nominal", "stop"};
+  all.insert(all.end(), modes.begin(), modes.end());
+  std::string list;
+  for (const auto& m : all) list += (list.empty() ? "" : ", ") + m;
+  const std::string near = nearest_match(mode, all);
+  *error = fmt::format("controller.failsafe: '{}' is not a failsafe mode of dynamics plugin '{}' (modes: {}){}", mode,
+                       dyn_inst.plugin, list, near.empty() ? "" : fmt::format("; did you mean '{}'?", near));
+  return false;
+}
+
 }  // namespace
 
 std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, const Registry& registry,
@@ -92,6 +132,10 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
       P.map = make<MapSource>(map_inst, PluginKind::kMapSource, registry, &err);
       if (!P.map) return nullptr;
     }
+    if (config.reference.present && !config.reference.plugin.empty()) {
+      P.reference = make<ReferenceProvider>(config.reference, PluginKind::kReference, registry, &err);
+      if (!P.reference) return nullptr;
+    }
     P.sampler = make<Sampler>(config.sampler, PluginKind::kSampler, registry, &err);
     if (!P.sampler) return nullptr;
     if (!config.smoother.plugin.empty()) {
@@ -110,9 +154,9 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
 
     // 3. init in order.
     InitContext base;
-    base.backend = (cs.backend == "cuda"
+    base.backend = (cs.backend == BackendChoice::kCuda
 #if defined(MPPI_WITH_CUDA)
-                    || cs.backend == "auto"
+                    || cs.backend == BackendChoice::kAuto
 #endif
                     ) ? Backend::kCuda : Backend::kCpu;
     base.rollouts = cs.rollouts;
@@ -136,6 +180,17 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
     };
 
     if (!init(*P.dynamics, config.dynamics, base)) return nullptr;
+    {
+      std::string why;
+      if (!P.dynamics->bind_pose_layout(&why)) {
+        err = fmt::format("{}: plugin '{}': {}", where(config.dynamics), config.dynamics.plugin, why);
+        return nullptr;
+      }
+      if (!resolve_failsafe(cs.failsafe, *P.dynamics, config.dynamics, &P.failsafe_mode, &why)) {
+        err = fmt::format("{}: {}", config.file, why);
+        return nullptr;
+      }
+    }
     base.dynamics = P.dynamics.get();
 
     auto initialize = [&](MapSource& src, const InstanceConfig& inst, VoxelGrid& grid) {
@@ -152,24 +207,47 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
       }
       return true;
     };
+    if (P.world) P.world_grid = std::make_unique<VoxelGrid>();
+    if (P.map) P.map_grid = std::make_unique<VoxelGrid>();
+    if (P.reference) {
+      InitContext ctx = base;
+      ctx.map = P.controller_map();  // allocated, filled by the map sources after this init
+      ctx.world = P.world_grid.get();
+      if (!init(*P.reference, config.reference, ctx)) return nullptr;
+      base.reference_extensions = P.reference->extension_names();
+      if (static_cast<int>(base.reference_extensions.size()) > kReferenceExtensionSize) {
+        err = fmt::format("{}: plugin '{}' declares {} extension values; a Reference holds at most {}",
+                          where(config.reference), config.reference.plugin, base.reference_extensions.size(),
+                          kReferenceExtensionSize);
+        return nullptr;
+      }
+      base.reference = &P.reference->current();
+    }
     if (P.world) {
-      P.world_grid = std::make_unique<VoxelGrid>();
       InitContext ctx = base;
       ctx.map = P.world_grid.get();
       if (!init(*P.world, world_inst, ctx)) return nullptr;
+      P.world = decorate<MapSource, MapSourceDecorator>(
+          P.world, world_inst, PluginKind::kMapSource, registry,
+          [&](Plugin& d, const InstanceConfig& di) { return init(d, di, ctx); }, &err);
+      if (!P.world) return nullptr;
       if (!initialize(*P.world, world_inst, *P.world_grid)) return nullptr;
       P.geometry = P.world->geometry();
     }
     if (P.map) {
-      P.map_grid = std::make_unique<VoxelGrid>();
       InitContext ctx = base;
       ctx.world = P.world_grid.get();
       ctx.geometry = P.geometry;
       ctx.map = P.map_grid.get();
       if (!init(*P.map, map_inst, ctx)) return nullptr;
+      P.map = decorate<MapSource, MapSourceDecorator>(
+          P.map, map_inst, PluginKind::kMapSource, registry,
+          [&](Plugin& d, const InstanceConfig& di) { return init(d, di, ctx); }, &err);
+      if (!P.map) return nullptr;
       if (!initialize(*P.map, map_inst, *P.map_grid)) return nullptr;
     }
     VoxelGrid* cmap = P.controller_map();
+
 
     if (!init(*P.sampler, config.sampler, base)) return nullptr;
     if (P.smoother && !init(*P.smoother, config.smoother, base)) return nullptr;
@@ -186,6 +264,10 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
       ctx.geometry = P.geometry;
       ctx.mission = config.has_mission ? &P.config.mission : nullptr;
       if (!init(*P.transport, config.transport, ctx)) return nullptr;
+      P.transport = decorate<Transport, TransportDecorator>(
+          P.transport, config.transport, PluginKind::kTransport, registry,
+          [&](Plugin& d, const InstanceConfig& di) { return init(d, di, ctx); }, &err);
+      if (!P.transport) return nullptr;
     }
 
     // 4. the optimizer.

@@ -14,6 +14,7 @@ const char* to_string(PluginKind kind) {
     case PluginKind::kSmoother: return "smoother";
     case PluginKind::kMapSource: return "map_source";
     case PluginKind::kTransport: return "transport";
+    case PluginKind::kReference: return "reference";
   }
   return "unknown";
 }

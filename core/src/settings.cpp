@@ -4,8 +4,39 @@
 
 namespace mppi {
 
+template <>
+const std::vector<EnumChoice<BackendChoice>>& setting_choices<BackendChoice>() {
+  static const std::vector<EnumChoice<BackendChoice>> c = {
+      {"cpu", BackendChoice::kCpu}, {"cuda", BackendChoice::kCuda}, {"auto", BackendChoice::kAuto}};
+  return c;
+}
+template <>
+const std::vector<EnumChoice<NoiseConvention>>& setting_choices<NoiseConvention>() {
+  static const std::vector<EnumChoice<NoiseConvention>> c = {{"paper", NoiseConvention::kPaper},
+                                                             {"williams", NoiseConvention::kWilliams}};
+  return c;
+}
+template <>
+const std::vector<EnumChoice<Weighting>>& setting_choices<Weighting>() {
+  static const std::vector<EnumChoice<Weighting>> c = {{"total_cost", Weighting::kTotalCost},
+                                                       {"cost_to_go", Weighting::kCostToGo}};
+  return c;
+}
+template <>
+const std::vector<EnumChoice<TailInit>>& setting_choices<TailInit>() {
+  static const std::vector<EnumChoice<TailInit>> c = {
+      {"zero", TailInit::kZero}, {"repeat", TailInit::kRepeat}, {"nominal", TailInit::kNominal}};
+  return c;
+}
+template <>
+const std::vector<EnumChoice<CudaFusion>>& setting_choices<CudaFusion>() {
+  static const std::vector<EnumChoice<CudaFusion>> c = {
+      {"auto", CudaFusion::kAuto}, {"on", CudaFusion::kOn}, {"off", CudaFusion::kOff}};
+  return c;
+}
+
 void ControllerSettings::declare(ParameterDeclarer& p) {
-  p.add("backend", &backend, backend).choices({"cpu", "cuda", "auto"})
+  p.add_enum("backend", &backend, backend, setting_choices<BackendChoice>())
       .describe("where the optimizer runs; auto = CUDA when a device is present, else CPU");
   p.add("rollouts", &rollouts, rollouts).range(1, 1 << 24).describe("number of sampled rollouts K");
   p.add("horizon", &horizon, horizon).range(1, 100000).describe("number of prediction steps T");
@@ -13,31 +44,46 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
   p.add("rate", &rate, rate).positive().unit("Hz").describe("control rate");
   p.add("lambda", &lambda, lambda).positive().describe("inverse temperature of the weights");
   p.add("nu", &nu, nu).positive().describe("exploration variance factor");
-  p.add("noise_convention", &noise_convention, noise_convention).choices({"paper", "williams"})
+  p.add_enum("noise_convention", &noise_convention, noise_convention, setting_choices<NoiseConvention>())
       .describe("paper: du ~ N(0, Sigma); williams: du ~ N(0, nu Sigma)");
-  p.add("weighting", &weighting, weighting).choices({"total_cost", "cost_to_go"})
+  p.add_enum("weighting", &weighting, weighting, setting_choices<Weighting>())
       .describe("weights from the total cost, or per step from the cost-to-go");
   p.add("iterations", &iterations, iterations).range(1, 100).describe("optimizer iterations per control step");
   p.add("nominal_rollout", &nominal_rollout, nominal_rollout)
       .describe("rollout 0 uses the unperturbed control sequence");
-  p.add("tail_init", &tail_init, tail_init).choices({"zero", "repeat", "nominal"})
+  p.add_enum("tail_init", &tail_init, tail_init, setting_choices<TailInit>())
       .describe("how the last control is re-initialised after the shift");
   p.add("threads", &threads, threads).range(0, 1024).describe("CPU worker threads, 0 = all cores");
   p.add("seed", &seed, seed).range(0, 9007199254740992.0)
       .describe("base random seed; trial i uses seed + i");
   p.add("state_timeout", &state_timeout, state_timeout).positive().unit("s")
       .describe("no fresh state for this long engages the failsafe");
-  p.add("failsafe", &failsafe, failsafe).choices({"hover", "land", "stop"})
-      .describe("failsafe action: hold the nominal input, descend, or stop publishing");
+  p.add("failsafe", &failsafe, failsafe)
+      .describe("failsafe command: nominal (the dynamics' nominal input), stop (publish nothing), or a mode the "
+                "dynamics plugin offers (Dynamics::failsafe_modes(), e.g. the quadrotor's hover, land); checked "
+                "when the pipeline is built");
   p.add("control_cost_scale", &control_cost_scale, control_cost_scale).at_least(0.0)
       .describe("factor on the control terms (1 = the paper's 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du, "
                 "0 = weights from the state costs only)");
   p.add("visualize_rollouts", &visualize_rollouts, visualize_rollouts).range(0, 1 << 24)
       .describe("record this many sampled rollouts (evenly spaced over K) for visualisation "
                 "(transport rollout markers); 0 = off, at most rollouts");
-  p.add("cuda_fusion", &cuda_fusion, cuda_fusion).choices({"auto", "on", "off"})
-      .describe("backend cuda: fused kernels offered by the plugins (perturbed sampling; rollout and cost in "
-                "one kernel, no stored states); auto = for K >= 16384, where they pay");
+  p.add_enum("cuda_fusion", &cuda_fusion, cuda_fusion, setting_choices<CudaFusion>())
+      .describe(fmt::format("backend cuda: fused kernels offered by the plugins (perturbed sampling; rollout and "
+                            "cost in one kernel, no stored states); auto = for K >= {}, where they pay",
+                            kCudaFusionMinRollouts));
+  p.add("cuda_graph", &cuda_graph, cuda_graph)
+      .describe("backend cuda: replay each iteration as one captured CUDA graph; false enqueues the same work "
+                "every iteration (debugging; the same numbers bit for bit)");
+  p.add("cuda_presample", &cuda_presample, cuda_presample)
+      .describe("backend cuda: with a counter-based sampler and separate kernels, draw the next iteration's "
+                "first noise on a side branch of this one; false draws it in the chain (the same numbers)");
+  p.add("cuda_stage_events", &cuda_stage_events, cuda_stage_events)
+      .describe("backend cuda: record CUDA events between the stages inside the graph for per-stage times "
+                "(each event adds about a microsecond to the iteration)");
+  p.add("reference_path_capacity", &reference_path_capacity, reference_path_capacity).range(0, 1 << 20)
+      .describe("backend cuda: poses of the reference path kept on the device (x, y, z, yaw); a longer path "
+                "keeps its first poses (counted in the optimizer's diagnostics)");
 }
 
 bool ControllerSettings::IsValid(std::string* error) const {

@@ -84,7 +84,7 @@ const ErrorCase kCases[] = {
      "YAML syntax error: end of sequence flow not found; a closing ']' is missing"},
     {"syntax_indent.yaml", 3, 9, "dynamics",
      "YAML syntax error: illegal map value; check the indentation, and quote values that contain ': '"},
-    {"goal_size.yaml", 6, 22, "mission.goals[1]", "expected 3 coordinates [x, y, z], got 2"},
+    {"goal_size.yaml", 6, 22, "mission.goals[1]", "expected [x, y], [x, y, z] or [x, y, z, yaw], got 1 values"},
     {"mission_no_goals.yaml", 5, 1, "mission",
      "missing required key 'goals' (matrix (list of lists of double): goal positions [[x, y, z], ...], visited in "
      "order)"},
@@ -154,13 +154,14 @@ TEST(Config, FullExampleParses) {
   EXPECT_EQ(c.transport.plugin, "simulator");
   ASSERT_TRUE(c.has_mission);
   ASSERT_EQ(c.mission.goals.size(), 4u);
-  EXPECT_DOUBLE_EQ(c.mission.goals[0][0], 23);
-  EXPECT_DOUBLE_EQ(c.mission.goals[0][1], 38);
-  EXPECT_DOUBLE_EQ(c.mission.goals[0][2], 1.5);
-  EXPECT_DOUBLE_EQ(c.mission.goals[3][2], 5);
+  EXPECT_DOUBLE_EQ(c.mission.goals[0].position[0], 23);
+  EXPECT_DOUBLE_EQ(c.mission.goals[0].position[1], 38);
+  EXPECT_DOUBLE_EQ(c.mission.goals[0].position[2], 1.5);
+  EXPECT_DOUBLE_EQ(c.mission.goals[3].position[2], 5);
+  EXPECT_FALSE(c.mission.goals[0].has_yaw);
   EXPECT_DOUBLE_EQ(c.mission.max_speed, 1.5);
-  EXPECT_EQ(c.mission.yaw_mode, "next_goal");
-  EXPECT_TRUE(c.mission.land);
+  EXPECT_EQ(c.reference.plugin, "goal_sequence");
+  EXPECT_TRUE(c.reference.params != nullptr) << "land and landed_tolerance are the provider's";
   EXPECT_EQ(c.run.output, "out/run 1");
   EXPECT_FALSE(c.run.plots);
   EXPECT_TRUE(c.run.save_maps);
@@ -222,7 +223,7 @@ TEST(Config, OverridesByNameIndexAndPath) {
   EXPECT_DOUBLE_EQ(c.costs[0].weight, 1.0);
   ASSERT_NE(c.costs[1].params, nullptr);  // created by the override
   ASSERT_EQ(c.mission.goals.size(), 2u);
-  EXPECT_DOUBLE_EQ(c.mission.goals[1][2], 9);
+  EXPECT_DOUBLE_EQ(c.mission.goals[1].position[2], 9);
   EXPECT_EQ(c.run.output, "out dir");
   EXPECT_EQ(c.smoother.plugin, "savitzky_golay");
   // The effective configuration carries the overrides.
@@ -373,14 +374,18 @@ TEST(Config, PluginPathsResolveAgainstTheYamlFolder) {
 TEST(Config, MissionValuesAndChecks) {
   const mppi::PipelineConfig c = mppi::parse_pipeline(
       "dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission:\n  start: [1, 2, 0.5]\n  start_yaw: 0.5\n"
-      "  goals: [[1, 2, 3]]\n  land: false\n  yaw_mode: fixed\n  landed_speed: 0.2\n",
+      "  goals: [[1, 2, 3], [4, 5], [6, 7, 8, 1.5]]\n  yaw_tolerance: 0.1\n",
       "m.yaml");
   EXPECT_TRUE(c.has_mission);
   EXPECT_DOUBLE_EQ(c.mission.start_position[2], 0.5);
   EXPECT_DOUBLE_EQ(c.mission.start_yaw, 0.5);
-  EXPECT_FALSE(c.mission.land);
-  EXPECT_EQ(c.mission.yaw_mode, "fixed");
-  EXPECT_DOUBLE_EQ(c.mission.landed_speed, 0.2);
+  ASSERT_EQ(c.mission.goals.size(), 3u);
+  EXPECT_DOUBLE_EQ(c.mission.goals[1].position[2], 0.0) << "a planar goal [x, y] has z = 0";
+  EXPECT_FALSE(c.mission.goals[1].has_yaw);
+  EXPECT_TRUE(c.mission.goals[2].has_yaw);
+  EXPECT_DOUBLE_EQ(c.mission.goals[2].yaw, 1.5);
+  EXPECT_DOUBLE_EQ(c.mission.yaw_tolerance, 0.1);
+  EXPECT_EQ(c.reference.plugin, "goal_sequence") << "a mission without a reference: section is a goal sequence";
   EXPECT_DOUBLE_EQ(c.mission.timeout, mppi::MissionSpec{}.timeout);
   mppi::ConfigError e =
       parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission: {goals: [[1, 2, 3]], start: [1, 2]}\n");
@@ -389,8 +394,11 @@ TEST(Config, MissionValuesAndChecks) {
   EXPECT_EQ(std::string(e.what()), "inline.yaml:3:42: mission.max_speed: value must be finite, got inf");
   e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission: {goals: [[1, x, 3]]}\n");
   EXPECT_EQ(std::string(e.what()), "inline.yaml:3:23: mission.goals[0][1]: expected double, got string 'x'");
-  e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission: {goals: [[1, 2, 3]], land: maybe}\n");
-  EXPECT_EQ(std::string(e.what()), "inline.yaml:3:37: mission.land: expected bool, got string 'maybe'");
+  e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission: {goals: [[1, 2, 3]], land: true}\n");
+  EXPECT_NE(std::string(e.what()).find("mission.land: unknown key 'land'"), std::string::npos) << e.what();
+  e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission: {goals: [[1, 2, 3, 4, 5]]}\n");
+  EXPECT_NE(std::string(e.what()).find("mission.goals[0]: expected [x, y], [x, y, z] or [x, y, z, yaw], got 5"),
+            std::string::npos) << e.what();
   e = parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission: [1]\n");
   EXPECT_EQ(std::string(e.what()), "inline.yaml:3:10: mission: expected a mapping, got list");
 }

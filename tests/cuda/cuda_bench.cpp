@@ -210,9 +210,8 @@ int main(int argc, char** argv) {
           break;
         }
         Reference ref;
-        ref.position = {23, 38, 1.5};
-        ref.next_position = {40, 23, 4};
-        ref.yaw = 1.0;
+        ref.goal.position = {23, 38, 1.5};
+        ref.goal.orientation = mppi::Pose::from_yaw({0, 0, 0}, 1.0).orientation;
         opt->set_reference(ref);
         float x0[12] = {1.0f, 1.0f, 1.5f, 0, 0, 0.9f, 0.3f, 0.3f, 0, 0, 0, 0};
         std::vector<double> st[5];

@@ -120,10 +120,9 @@ Pipeline quadrotor(int K, int T, const std::string& sg_mode) {
 
 Reference goal_ref(double x, double y, double z) {
   Reference r;
-  r.position = {x, y, z};
-  r.next_position = r.position;
-  r.yaw = 0.3;
-  r.max_speed = 1.5;
+  r.goal.position = {x, y, z};
+  r.goal.orientation = mppi::Pose::from_yaw({0, 0, 0}, 0.3).orientation;
+  r.speed_limit = 1.5;
   return r;
 }
 

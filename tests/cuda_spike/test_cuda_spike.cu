@@ -160,7 +160,7 @@ class CudaSpike : public ::testing::Test {
       dyn_->step(xt, ut, dt, xn);
     }
     mppi::Reference ref;
-    ref.position = {it.reference.position[0], it.reference.position[1], it.reference.position[2]};
+    ref.goal.position = {it.reference.position[0], it.reference.position[1], it.reference.position[2]};
     cost_->set_reference(ref);
     std::vector<float> q(size_t(T) * S), qt(S);
     cost_->running_cost({x.data() + size_t(kNx) * S, T, kNx, K, S}, {v.data(), T, kNu, K, S}, q.data(), S);

@@ -300,9 +300,9 @@ TEST(DdsTransport, GoalsInsideTheMapAcceptedOutsideRefused) {
   ASSERT_TRUE(wait_until([&] { return metric(*tr, "dds_goals_received") == 2; }));
   EXPECT_EQ(metric(*tr, "dds_goals_refused"), 1.0);
   EXPECT_TRUE(log.contains("outside the map: refused"));
-  std::array<double, 3> goal{};
+  mppi::Pose goal;
   ASSERT_TRUE(tr->poll_goal(&goal));
-  EXPECT_DOUBLE_EQ(goal[0], 4.0);
+  EXPECT_DOUBLE_EQ(goal.position[0], 4.0);
   EXPECT_FALSE(tr->poll_goal(&goal)) << "a goal is delivered once";
   tr->stop();
 }

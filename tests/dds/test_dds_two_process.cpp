@@ -79,7 +79,7 @@ TEST(DdsTwoProcess, ControllerAndSimulatorFlyToG1) {
   const std::string domain = "81";
   const std::string config = " " + src + "/config/forest_3d_poc.yaml";
   // The real mission, G1 only, no landing; mission.timeout bounds the simulated time.
-  const std::string common = " --no-plots --quiet --set 'mission.goals=[[23, 38, 1.5]]' --set mission.land=false"
+  const std::string common = " --no-plots --quiet --set 'mission.goals=[[23, 38, 1.5]]' --set reference.params.land=false"
                              " --set mission.timeout=120 --set controller.rollouts=512 --set controller.horizon=100";
   // Safety net only (a hung child must not hang ctest): far above the ~10-30 s it takes.
   const std::string guard = "timeout -k 10 400 ";

@@ -36,8 +36,9 @@ std::string toy_yaml(double goal_x, double duration, double timeout = 60.0) {
        "  - {name: goal, plugin: quadratic_goal, weight: 1.0, params: {q: [4, 4, 4, 0.2, 0.2, 0.2], reference_dims: 3}}\n"
        "transport: {plugin: model_sim}\n"
        "mission: {start: [0, 0, 0], goals: [["
-    << goal_x << ", 1, 0.5]], goal_tolerance: 0.3, max_speed: 2.0, land: false, yaw_mode: fixed, timeout: "
+    << goal_x << ", 1, 0.5]], goal_tolerance: 0.3, max_speed: 2.0, timeout: "
     << timeout << "}\n"
+       "reference: {plugin: goal_sequence, params: {land: false, yaw_mode: fixed}}\n"
        "run: {duration: "
     << duration << ", plots: false}\n";
   return s.str();
@@ -237,7 +238,7 @@ TEST(Executive, LoopEventsAreLoggedInOrderByTheWriter) {
   ASSERT_TRUE(exec) << error;
   const mppi::RunResult r = exec->run();
   ASSERT_TRUE(r.ok) << r.error;
-  const std::regex engaged(R"(^t=\d+\.\d\ds: no fresh state for \d+\.\d\ds: failsafe 'hover' engaged$)");
+  const std::regex engaged(R"(^t=\d+\.\d\ds: no fresh state for \d+\.\d\ds: failsafe 'nominal' engaged$)");
   const std::regex released(R"(^t=\d+\.\d\ds: state back: failsafe released$)");
   const std::regex failed(
       R"(^t=\d+\.\d\ds: cycle failed \(injected fault: a plugin threw in the middle of the run\): failsafe for this cycle$)");

@@ -1,16 +1,16 @@
 # Voxel grid and map sources (plugins are compiled into the tests directly).
-mppi_add_test(test_voxel_grid SOURCES test_voxel_grid.cpp LIBRARIES fmt::fmt LABELS maps unit)
+mppi_add_test(test_voxel_grid SOURCES test_voxel_grid.cpp LIBRARIES fmt::fmt mppi_world LABELS maps unit)
 set(MPPI_MAPS_PLUGIN_DIR ${CMAKE_SOURCE_DIR}/plugins/map_source)
 mppi_add_test(test_forest
   SOURCES test_forest.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/forest.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/cylinder_world.cpp
-  LIBRARIES fmt::fmt LABELS maps unit)
+  LIBRARIES fmt::fmt mppi_world LABELS maps unit)
 target_include_directories(test_forest PRIVATE ${MPPI_MAPS_PLUGIN_DIR}/forest)
 mppi_add_test(test_map_sources
   SOURCES test_map_sources.cpp
           ${MPPI_MAPS_PLUGIN_DIR}/basic/ground_truth.cpp ${MPPI_MAPS_PLUGIN_DIR}/basic/fov_observer.cpp
           ${MPPI_MAPS_PLUGIN_DIR}/basic/grid_file.cpp
           ${MPPI_MAPS_PLUGIN_DIR}/forest/forest.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/cylinder_world.cpp
-  LIBRARIES fmt::fmt LABELS maps unit)
+  LIBRARIES fmt::fmt mppi_world LABELS maps unit)
 target_include_directories(test_map_sources PRIVATE ${MPPI_MAPS_PLUGIN_DIR}/basic ${MPPI_MAPS_PLUGIN_DIR}/forest)
 if(octomap_FOUND)
   target_compile_definitions(test_map_sources PRIVATE MPPI_MAPS_WITH_OCTOMAP=1)

@@ -19,7 +19,7 @@ int main() {
   maps::FovObserverSource o; ParameterDeclarer dm; o.declare_parameters(dm);
   InitContext mc; mc.world = &w; mc.instance = "map"; if (!o.init(mc, &e)) { std::puts(e.c_str()); return 1; }
   VoxelGrid m; o.initialize(m);
-  Reference ref; ref.position = {23, 38, 1.5};
+  Reference ref; ref.goal.position = {23, 38, 1.5};
   MapUpdateInput in; in.reference = &ref;
   const int N = 20000; t = clk::now();
   for (int k = 0; k < N; ++k) { double s = (k % 1000) / 1000.0; in.position = {s * 23, s * 38, 0.2 + 1.3 * s}; m.clear_changes(); o.update(in, m); }

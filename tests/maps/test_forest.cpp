@@ -31,12 +31,18 @@ struct Forest {
   ForestSource src;
   ParameterDeclarer decl;
   MissionSpec mission = paper_mission();
+  bool land = true;  ///< the reference provider's landing leg (goal_sequence's extension values)
+  mppi::Reference ref;
   Forest() { src.declare_parameters(decl); }
   bool init(std::string* err, bool with_mission = true) {
     InitContext ctx;
     ctx.instance = "world";
     ctx.seed = 7;
     ctx.mission = with_mission ? &mission : nullptr;
+    ctx.reference_extensions = {"landing", "land_at_end", "landing_height"};
+    ref.extension[1] = land ? 1.f : 0.f;
+    ref.extension[2] = 0.f;
+    ctx.reference = &ref;
     return src.init(ctx, err);
   }
 };
@@ -214,7 +220,7 @@ TEST(Forest, GoalsOutsideOrInObstaclesAreRejected) {
     Forest g;  // without landing the same goal is fine
     ASSERT_TRUE(set_param(g.decl, "mode", S("3d")));
     g.mission.goals[3] = {1, 24, 5};
-    g.mission.land = false;
+    g.land = false;
     EXPECT_TRUE(g.init(&err)) << err;
   }
   {  // 3d: a goal inside a bar's inflated cells

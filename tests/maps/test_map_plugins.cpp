@@ -65,7 +65,7 @@ TEST(MapPlugins, ForestWorldFeedsFovMap) {
   map->initialize(map_grid);
   EXPECT_EQ(map_grid.count(Cell::kUnknown), map_grid.cell_count());
   mppi::Reference ref;
-  ref.position = mission.goals[0];
+  ref.goal.position = mission.goals[0].position;
   mppi::MapUpdateInput in;
   in.position = {20.6, 35.1, 1.5};
   in.reference = &ref;

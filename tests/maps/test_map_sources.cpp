@@ -208,8 +208,8 @@ TEST(FovObserver, OrientationRules) {
   mppi::MissionSpec mission;
   mission.start_position = {0.5, 0.5, 1.5};
   Reference ref;
-  ref.position = {0.5, 9.5, 1.5};       // G1 straight along +y from the start
-  ref.next_position = {9.5, 9.5, 1.5};  // G2 along +x from G1
+  ref.goal.position = {0.5, 9.5, 1.5};       // G1 straight along +y from the start
+  const std::array<double, 3> g2{9.5, 9.5, 1.5};  // G2 along +x from G1
   ref.goal_index = 0;
   auto make = [&](const char* rule, Configured<mppi::maps::FovObserverSource>* f) {
     ASSERT_TRUE(set_param(f->decl, "fov", V{5, 1, 1}));
@@ -233,7 +233,7 @@ TEST(FovObserver, OrientationRules) {
     EXPECT_EQ(known_cells(m, world), 5);
     // G1 reached: the leg G1 -> G2 points along +x.
     Reference r2 = ref;
-    r2.position = ref.next_position;
+    r2.goal.position = g2;
     r2.goal_index = 1;
     in.reference = &r2;
     f.src.update(in, m);
@@ -272,7 +272,7 @@ TEST(FovObserver, PaperSettingsOnTheForest) {
   VoxelGrid map;
   fov.src.initialize(map);
   Reference ref;
-  ref.position = {23, 38, 1.5};
+  ref.goal.position = {23, 38, 1.5};
   MapUpdateInput in;
   in.reference = &ref;
   mppi_test::AllocationScope allocs;

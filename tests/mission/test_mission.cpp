@@ -1,138 +1,228 @@
-// MissionTracker (goal switching, yaw, landing) and MissionProgress (BOARR completion).
+// The goal_sequence reference provider (goal switching, yaw rules, landing,
+// goals with a heading, external goals), the path provider (progress along a
+// path, lookahead, completion) and MissionProgress (BOARR completion).
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "goal_sequence.hpp"
 #include "mppi/mission.hpp"
+#include "mppi/world/progress.hpp"
+#include "path_follower.hpp"
 
 namespace {
+
+using mppi::plugins::GoalSequence;
+using mppi::plugins::GoalSequenceOptions;
+
+mppi::MissionGoal goal(double x, double y, double z) {
+  mppi::MissionGoal g;
+  g.position = {x, y, z};
+  return g;
+}
 
 mppi::MissionSpec two_goals() {
   mppi::MissionSpec s;
   s.start_position = {0, 0, 1};
-  s.goals = {{10, 0, 1}, {10, 10, 1}};
+  s.goals = {goal(10, 0, 1), goal(10, 10, 1)};
   s.goal_tolerance = 1.0;
-  s.land = true;
-  s.landing_height = 0.0;
-  s.landed_tolerance = 0.15;
   return s;
 }
 
-TEST(MissionTracker, StartsOnFirstGoalWithNextGoal) {
-  mppi::MissionTracker t(two_goals());
+GoalSequenceOptions landing() {
+  GoalSequenceOptions o;
+  o.land = true;
+  o.landing_height = 0.0;
+  o.landed_tolerance = 0.15;
+  return o;
+}
+
+mppi::Pose at(double x, double y, double z, double yaw = 0.0) { return mppi::Pose::from_yaw({x, y, z}, yaw); }
+
+float ext(const mppi::Reference& r, int i) { return r.extension[static_cast<std::size_t>(i)]; }
+
+TEST(GoalSequence, StartsOnFirstGoal) {
+  GoalSequence t(two_goals(), landing());
   EXPECT_EQ(t.goal_index(), 0);
   EXPECT_EQ(t.goal_count(), 2);
-  EXPECT_DOUBLE_EQ(t.reference().position[0], 10.0);
-  EXPECT_DOUBLE_EQ(t.reference().next_position[1], 10.0);
-  EXPECT_FALSE(t.reference().landing);
+  EXPECT_EQ(t.reference().goal_count, 2);
+  EXPECT_DOUBLE_EQ(t.reference().goal.position[0], 10.0);
+  EXPECT_EQ(ext(t.reference(), GoalSequence::kLanding), 0.f);
+  EXPECT_EQ(ext(t.reference(), GoalSequence::kLandAtEnd), 1.f);
   EXPECT_FALSE(t.complete());
+  EXPECT_EQ(GoalSequence::extension_names()[GoalSequence::kLanding], "landing");
 }
 
-TEST(MissionTracker, SwitchesWithinToleranceOnly) {
-  mppi::MissionTracker t(two_goals());
-  const double far[3] = {8.5, 0, 1};
-  t.update(far);
+TEST(GoalSequence, SwitchesWithinToleranceOnly) {
+  GoalSequence t(two_goals(), landing());
+  t.update(at(8.5, 0, 1));
   EXPECT_EQ(t.goal_index(), 0);
-  const double near[3] = {9.2, 0.3, 1.2};
-  const auto& r = t.update(near);
+  const auto& r = t.update(at(9.2, 0.3, 1.2));
   EXPECT_EQ(t.goal_index(), 1);
   EXPECT_EQ(r.goal_index, 1);
-  EXPECT_DOUBLE_EQ(r.position[1], 10.0);
-  // last goal: next_position == position
-  EXPECT_DOUBLE_EQ(r.next_position[0], r.position[0]);
-  EXPECT_DOUBLE_EQ(r.next_position[1], r.position[1]);
+  EXPECT_DOUBLE_EQ(r.goal.position[1], 10.0);
 }
 
-TEST(MissionTracker, YawPointsToGoalAndHoldsWhenClose) {
-  mppi::MissionTracker t(two_goals());
-  const double p[3] = {0, 0, 1};
-  EXPECT_NEAR(t.update(p).yaw, 0.0, 1e-12);
-  const double q[3] = {10, -5, 1};  // goal 0 straight north of here
-  EXPECT_NEAR(t.update(q).yaw, M_PI / 2, 1e-12);
+TEST(GoalSequence, YawPointsToGoalAndHoldsWhenClose) {
+  GoalSequence t(two_goals(), landing());
+  EXPECT_NEAR(t.update(at(0, 0, 1)).goal.yaw(), 0.0, 1e-12);
+  EXPECT_NEAR(t.update(at(10, -5, 1)).goal.yaw(), M_PI / 2, 1e-12);  // goal 0 straight north of here
   // 0.5 m from goal 0 horizontally but 2 m below: not reached, yaw held.
-  const double r[3] = {9.6, 0.3, -1};
-  EXPECT_NEAR(t.update(r).yaw, M_PI / 2, 1e-12);
+  EXPECT_NEAR(t.update(at(9.6, 0.3, -1)).goal.yaw(), M_PI / 2, 1e-12);
   EXPECT_EQ(t.goal_index(), 0);
 }
 
-TEST(MissionTracker, FixedYawMode) {
+TEST(GoalSequence, FixedYawMode) {
   auto s = two_goals();
-  s.yaw_mode = "fixed";
   s.start_yaw = 0.7;
-  mppi::MissionTracker t(s);
-  const double q[3] = {10, -5, 1};
-  EXPECT_DOUBLE_EQ(t.update(q).yaw, 0.7);
+  GoalSequenceOptions o = landing();
+  o.yaw_mode = mppi::plugins::YawMode::kFixed;
+  GoalSequence t(s, o);
+  EXPECT_NEAR(t.update(at(10, -5, 1)).goal.yaw(), 0.7, 1e-12);
 }
 
-TEST(MissionTracker, LandsAfterLastGoal) {
-  mppi::MissionTracker t(two_goals());
-  const double g0[3] = {10, 0, 1};
-  const double g1[3] = {10, 9.5, 1};
-  t.update(g0);
-  const auto& r = t.update(g1);
-  EXPECT_TRUE(r.landing);
+TEST(GoalSequence, LandsAfterLastGoal) {
+  GoalSequence t(two_goals(), landing());
+  t.update(at(10, 0, 1));
+  const auto& r = t.update(at(10, 9.5, 1));
+  EXPECT_EQ(ext(r, GoalSequence::kLanding), 1.f);
   EXPECT_TRUE(t.landing());
   EXPECT_FALSE(t.complete());
-  EXPECT_DOUBLE_EQ(r.position[0], 10.0);
-  EXPECT_DOUBLE_EQ(r.position[1], 10.0);
-  EXPECT_DOUBLE_EQ(r.position[2], 0.0);
-  const double yaw_before = r.yaw;
-  const double mid[3] = {10.2, 9.9, 0.5};
-  t.update(mid);
+  EXPECT_DOUBLE_EQ(r.goal.position[0], 10.0);
+  EXPECT_DOUBLE_EQ(r.goal.position[1], 10.0);
+  EXPECT_DOUBLE_EQ(r.goal.position[2], 0.0);
+  const double yaw_before = r.goal.yaw();
+  t.update(at(10.2, 9.9, 0.5));
   EXPECT_FALSE(t.complete());
-  EXPECT_DOUBLE_EQ(t.reference().yaw, yaw_before);
-  const double down[3] = {10.1, 10.0, 0.1};
+  EXPECT_DOUBLE_EQ(t.reference().goal.yaw(), yaw_before);
   const double fast[3] = {0, 0, -1.0};
-  t.update(down, fast);
+  t.update(at(10.1, 10.0, 0.1), fast);
   EXPECT_FALSE(t.complete()) << "still descending fast: not landed";
   const double slow[3] = {0, 0, -0.05};
-  t.update(down, slow);
+  t.update(at(10.1, 10.0, 0.1), slow);
   EXPECT_TRUE(t.complete());
   EXPECT_EQ(t.goal_index(), 1);
 }
 
-TEST(MissionTracker, CompleteWithoutLanding) {
-  auto s = two_goals();
-  s.land = false;
-  mppi::MissionTracker t(s);
-  const double g0[3] = {10, 0, 1};
-  const double g1[3] = {10, 10, 1};
-  t.update(g0);
+TEST(GoalSequence, CompleteWithoutLanding) {
+  GoalSequence t(two_goals(), GoalSequenceOptions{});
+  t.update(at(10, 0, 1));
   EXPECT_FALSE(t.complete());
-  t.update(g1);
+  t.update(at(10, 10, 1));
   EXPECT_TRUE(t.complete());
-  EXPECT_FALSE(t.reference().landing);
+  EXPECT_EQ(ext(t.reference(), GoalSequence::kLanding), 0.f);
+  EXPECT_EQ(ext(t.reference(), GoalSequence::kLandAtEnd), 0.f);
 }
 
-TEST(MissionTracker, CoincidentGoalsSwitchInOneCall) {
+TEST(GoalSequence, CoincidentGoalsSwitchInOneCall) {
   auto s = two_goals();
-  s.goals = {{5, 0, 1}, {5.2, 0, 1}, {20, 0, 1}};
-  mppi::MissionTracker t(s);
-  const double p[3] = {5.1, 0, 1};
-  t.update(p);
+  s.goals = {goal(5, 0, 1), goal(5.2, 0, 1), goal(20, 0, 1)};
+  GoalSequence t(s, landing());
+  t.update(at(5.1, 0, 1));
   EXPECT_EQ(t.goal_index(), 2);
 }
 
-TEST(MissionTracker, OverrideGoalReplacesCurrentAndResumes) {
-  auto s = two_goals();
-  s.land = false;
-  mppi::MissionTracker t(s);
-  t.override_goal({3, 4, 2});
-  EXPECT_EQ(t.goal_index(), 0);
-  EXPECT_DOUBLE_EQ(t.reference().position[0], 3.0);
-  EXPECT_DOUBLE_EQ(t.reference().next_position[1], 10.0) << "the later goals stay";
-  const double p[3] = {3, 4, 2};
-  t.update(p);
-  EXPECT_EQ(t.goal_index(), 1);
-  const double g1[3] = {10, 10, 1};
-  t.update(g1);
+TEST(GoalSequence, GoalWithYawNeedsTheHeadingToo) {
+  mppi::MissionSpec s;
+  mppi::MissionGoal g = goal(4, 0, 0);
+  g.has_yaw = true;
+  g.yaw = M_PI / 2;
+  s.goals = {g};
+  s.goal_tolerance = 0.3;
+  s.yaw_tolerance = 0.2;
+  GoalSequenceOptions o;
+  o.yaw_mode = mppi::plugins::YawMode::kGoal;
+  GoalSequence t(s, o);
+  EXPECT_TRUE(t.reference().goal_orientation);
+  EXPECT_NEAR(t.reference().goal.yaw(), M_PI / 2, 1e-12) << "the goal's own heading";
+  t.update(at(4, 0, 0, 0.0));
+  EXPECT_FALSE(t.complete()) << "in position but facing east";
+  t.update(at(4, 0, 0, M_PI / 2 - 0.1));
   EXPECT_TRUE(t.complete());
-  t.override_goal({0, 0, 1});
-  EXPECT_FALSE(t.complete());
-  EXPECT_DOUBLE_EQ(t.reference().position[0], 0.0);
-  const double far[3] = {5, 5, 1};
-  t.update(far);
-  EXPECT_FALSE(t.complete());
+}
+
+TEST(GoalSequence, ExternalGoalReplacesTheSequenceAndHolds) {
+  GoalSequence t(two_goals(), landing());
+  const double yaw = t.update(at(0, 0, 1)).goal.yaw();
+  t.set_goal(at(3, 4, 2));
+  EXPECT_DOUBLE_EQ(t.reference().goal.position[0], 3.0);
+  EXPECT_NEAR(t.reference().goal.yaw(), yaw, 1e-12) << "the heading held so far stays";
+  t.update(at(3, 4, 2));
+  EXPECT_FALSE(t.complete()) << "held at the external goal";
+  EXPECT_EQ(ext(t.reference(), GoalSequence::kLanding), 0.f) << "no landing leg at an external goal";
+  EXPECT_DOUBLE_EQ(t.reference().goal.position[1], 4.0);
+}
+
+TEST(GoalSequence, IntegralActionMovesTheGoalAgainstAnOffset) {
+  GoalSequenceOptions o;
+  o.reference_integral = 0.1;
+  o.reference_integral_limit = 0.5;
+  GoalSequence t(two_goals(), o);
+  for (int i = 0; i < 100; ++i) t.update(at(9.0, 0, 1));  // stuck 1 m short of goal 0 (tolerance 1)
+  EXPECT_NEAR(t.reference().goal.position[0], 10.5, 1e-9) << "offset clamped at the limit";
+}
+
+// ---- path provider
+
+std::vector<mppi::Pose> straight(int n, double step) {
+  std::vector<mppi::Pose> p;
+  for (int i = 0; i < n; ++i) p.push_back(at(i * step, 0, 0));
+  return p;
+}
+
+mppi::ReferenceInput pose_input(double x, double y) {
+  mppi::ReferenceInput in;
+  in.pose = at(x, y, 0);
+  return in;
+}
+
+TEST(PathProvider, GoalLiesLookaheadAlongThePath) {
+  mppi::plugins::PathProvider p;
+  p.configure(straight(11, 1.0), 2.0, 0.3, 1.0);
+  const auto& r = p.update(pose_input(3.2, 0.4));
+  EXPECT_DOUBLE_EQ(r.goal.position[0], 5.0);
+  EXPECT_EQ(r.path_size, 11);
+  EXPECT_EQ(r.extension[mppi::plugins::PathProvider::kPathIndex], 3.f);
+  EXPECT_NEAR(r.extension[mppi::plugins::PathProvider::kPathProgress], 0.3f, 1e-6);
+  EXPECT_FALSE(p.complete());
+}
+
+TEST(PathProvider, NeverGoesBackAlongThePath) {
+  mppi::plugins::PathProvider p;
+  p.configure(straight(11, 1.0), 0.0, 0.3, 1.0);
+  p.update(pose_input(6.0, 0.0));
+  const auto& r = p.update(pose_input(1.0, 0.0));  // jumped back: the nearest pose stays at 6
+  EXPECT_EQ(r.extension[mppi::plugins::PathProvider::kPathIndex], 6.f);
+}
+
+TEST(PathProvider, CompletesAtTheEndAndTakesANewPath) {
+  mppi::plugins::PathProvider p;
+  p.configure(straight(5, 1.0), 1.0, 0.3, 1.0);
+  p.update(pose_input(4.1, 0.0));
+  EXPECT_TRUE(p.complete());
+  const std::uint64_t v = p.current().path_version;
+  std::string why;
+  ASSERT_TRUE(p.set_path({at(4, 0, 0), at(4, 3, 0)}, &why)) << why;
+  EXPECT_FALSE(p.complete());
+  EXPECT_NE(p.current().path_version, v);
+  EXPECT_NEAR(p.current().path[0].yaw(), M_PI / 2, 1e-12) << "headings not given follow the path";
+  EXPECT_FALSE(p.set_path({}, &why));
+}
+
+TEST(PathProvider, PathFileErrorsNameTheLine) {
+  const std::string f = testing::TempDir() + "/bad_path.txt";
+  {
+    FILE* o = std::fopen(f.c_str(), "w");
+    std::fputs("# x y
+0 0
+1 zero
+", o);
+    std::fclose(o);
+  }
+  std::vector<mppi::Pose> out;
+  std::string why;
+  EXPECT_FALSE(mppi::plugins::read_path_file(f, &out, &why));
+  EXPECT_NE(why.find("bad_path.txt:3: 'zero' is not a number"), std::string::npos) << why;
 }
 
 TEST(MissionProgress, HalfOfFirstLeg) {

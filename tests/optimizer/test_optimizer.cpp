@@ -424,7 +424,7 @@ TEST(Optimizer, DoubleIntegratorReachesItsGoal) {
   s.threads = 2;
   auto opt = make_opt(s, p);
   Reference ref;
-  ref.position = {2.0, -1.0, 0.0};
+  ref.goal.position = {2.0, -1.0, 0.0};
   opt->set_reference(ref);
   float x[4] = {0, 0, 0, 0};
   for (int step = 0; step < 200; ++step) {

@@ -41,7 +41,7 @@ TEST(OptimizerAllocation, IterateAndShiftDoNotAllocate) {
       opt->iterate(x);  // warm
       opt->shift();
       Reference ref;
-      ref.position = {1, 1, 1};
+      ref.goal.position = {1, 1, 1};
       mppi_test::AllocationScope loop;
       for (int i = 0; i < 20; ++i) {
         opt->set_reference(ref);

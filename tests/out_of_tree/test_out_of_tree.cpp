@@ -78,7 +78,7 @@ TEST(OutOfTree, LoadedByPathFromAYamlPipelineAndRun) {
   ASSERT_TRUE(cost->init(ctx, &err)) << err;
 
   mppi::Reference ref;
-  ref.position = {1.0, 0.0, 0.0};
+  ref.goal.position = {1.0, 0.0, 0.0};
   cost->set_reference(ref);
   // Two steps, three lanes, nx = 1: out = 2.5 * |x - 1|.
   const float x[6] = {0.f, 1.f, 3.f, -1.f, 1.5f, 1.f};

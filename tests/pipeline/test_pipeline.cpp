@@ -58,7 +58,7 @@ TEST(Pipeline, BuildsFromYamlAndReachesTheGoal) {
   EXPECT_FALSE(p->transport);
   EXPECT_EQ(p->controller_map(), nullptr);
   Reference ref;
-  ref.position = {1.0, 0.5, 0.0};
+  ref.goal.position = {1.0, 0.5, 0.0};
   p->optimizer->set_reference(ref);
   float x[4] = {0, 0, 0, 0};
   for (int i = 0; i < 150; ++i) {

@@ -4,7 +4,7 @@ set(_quad_plugins ${CMAKE_SOURCE_DIR}/plugins/dynamics/quadrotor/quadrotor_dynam
                   ${CMAKE_SOURCE_DIR}/plugins/cost/quadrotor_navigation/quadrotor_navigation.cpp)
 mppi_add_test(test_quadrotor
   SOURCES test_quadrotor_model.cpp test_quadrotor_dynamics.cpp test_quadrotor_cost.cpp ${_quad_plugins}
-  LABELS quadrotor unit)
+  LIBRARIES mppi_quadrotor_model LABELS quadrotor unit)
 target_include_directories(test_quadrotor PRIVATE ${CMAKE_SOURCE_DIR}/plugins/dynamics/quadrotor
                            ${CMAKE_SOURCE_DIR}/plugins/cost/quadrotor_navigation)
 

@@ -36,9 +36,9 @@ struct CostFixture {
       g.origin = {0.0, 0.0, 0.0};
       grid.reset(g, Cell::kFree);
     }
-    ref.position = {5, 5, 2};
-    ref.yaw = 0.0;
-    ref.max_speed = 1.5;
+    ref.goal.position = {5, 5, 2};
+    ref.goal.orientation = mppi::Pose::from_yaw({0, 0, 0}, 0.0).orientation;
+    ref.speed_limit = 1.5;
     init(with_map);
   }
   void init(bool with_map) {
@@ -46,6 +46,7 @@ struct CostFixture {
     ctx.instance = "costs.navigation";
     ctx.dynamics = &dyn;
     ctx.map = with_map ? &grid : nullptr;
+    ctx.reference_extensions = {"landing"};  // the goal_sequence provider's landing leg flag, index 0
     std::string err;
     ASSERT_TRUE(cost.init(ctx, &err)) << err;
     cost.set_reference(ref);
@@ -95,10 +96,10 @@ TEST(QuadCost, QSwitchOnMaxSpeed) {
   CostFixture f;
   auto x = f.at_goal();
   x[0] += 1; x[2] += 1; x[3] = 0.1f;
-  f.ref.max_speed = 1.5;  // <= speed_switch: slow
+  f.ref.speed_limit = 1.5;  // <= speed_switch: slow
   f.cost.set_reference(f.ref);
   EXPECT_NEAR(f.eval(x), 2.5 + 5 + 1 * 0.01, 1e-4);
-  f.ref.max_speed = 2.0;  // fast: 5, 15, 30
+  f.ref.speed_limit = 2.0;  // fast: 5, 15, 30
   f.cost.set_reference(f.ref);
   EXPECT_NEAR(f.eval(x), 5 + 15 + 30 * 0.01, 1e-4);
   // The switch itself is a parameter.
@@ -112,7 +113,7 @@ TEST(QuadCost, QSwitchOnMaxSpeed) {
 
 TEST(QuadCost, YawErrorIsWrapped) {
   CostFixture f;
-  f.ref.yaw = -M_PI + 0.1;
+  f.ref.goal.orientation = mppi::Pose::from_yaw({0, 0, 0}, -M_PI + 0.1).orientation;
   f.cost.set_reference(f.ref);
   auto x = f.at_goal();
   x[5] = static_cast<float>(M_PI - 0.1);  // 0.2 rad away across the seam
@@ -125,7 +126,7 @@ TEST(QuadCost, YawErrorIsWrapped) {
 
 TEST(QuadCost, C1GroundAlone) {
   CostFixture f;
-  f.ref.position = {5, 5, 0};
+  f.ref.goal.position = {5, 5, 0};
   f.cost.set_reference(f.ref);
   auto x = f.at_goal();
   x[2] = -0.05f;
@@ -182,10 +183,10 @@ TEST(QuadCost, C2EachConditionAlone) {
   EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
   x[7] = 0.8f;  // |v| = 1.44
   EXPECT_NEAR(f.eval(x), 0.0, 1e-4);
-  f.ref.max_speed = 1.0;  // v_max comes from the reference
+  f.ref.speed_limit = 1.0;  // v_max comes from the reference
   f.cost.set_reference(f.ref);
   EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
-  f.ref.max_speed = 1.5;
+  f.ref.speed_limit = 1.5;
   f.cost.set_reference(f.ref);
   x = base;
   x[3] = 1.5f;  // |cos phi| = 0.07
@@ -199,7 +200,7 @@ TEST(QuadCost, C2EachConditionAlone) {
   EXPECT_NEAR(f.eval(x), M_PI * M_PI, 1e-2);
   x = base;
   x[2] = 8.6f;  // above the ceiling
-  f.ref.position = {5, 5, 8.6};
+  f.ref.goal.position = {5, 5, 8.6};
   f.cost.set_reference(f.ref);
   EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
   // C2 is one indicator: two violations still cost w_limits once.
@@ -261,8 +262,8 @@ TEST(QuadCost, VectorisedPathMatchesScalarReference) {
     for (int iz = 0; iz < 10; ++iz)
       for (int iy = 0; iy < 10; ++iy)
         for (int ix = 0; ix < 10; ++ix) f.grid.set(ix, iy, iz, static_cast<Cell>(cell(rng)));
-    f.ref.yaw = 2.5;
-    f.ref.max_speed = policy == 1 ? 2.0 : 1.5;
+    f.ref.goal.orientation = mppi::Pose::from_yaw({0, 0, 0}, 2.5).orientation;
+    f.ref.speed_limit = policy == 1 ? 2.0 : 1.5;
     f.cost.set_reference(f.ref);
     const int T = 3, lanes = 150, stride = 152;
     std::vector<float> xb(static_cast<size_t>(T) * 12 * stride), ub(static_cast<size_t>(T) * 4 * stride);
@@ -343,7 +344,7 @@ TEST(QuadCost, DynamicParameterChangeTakesEffect) {
   CostFixture f;
   auto x = f.at_goal();
   x[2] = 8.7f;  // above the ceiling
-  f.ref.position = {5, 5, 8.7};
+  f.ref.goal.position = {5, 5, 8.7};
   f.cost.set_reference(f.ref);
   EXPECT_NEAR(f.eval(x), 1e5, 1e-2);
   EXPECT_TRUE(f.decl.find("w_limits")->dynamic);
@@ -385,7 +386,7 @@ TEST(QuadCost, GoalLinearTailBeyondD) {
 // ground_clearance: C1 below ground_height + clearance, except on the landing leg.
 TEST(QuadCost, GroundClearanceExceptWhileLanding) {
   CostFixture f;
-  f.ref.position = {5, 5, 0.3};
+  f.ref.goal.position = {5, 5, 0.3};
   f.cost.set_reference(f.ref);
   auto x = f.at_goal();
   x[2] = 0.3f;
@@ -395,7 +396,7 @@ TEST(QuadCost, GroundClearanceExceptWhileLanding) {
   EXPECT_GE(f.eval(x), 1e8f);
   x[2] = 0.45f;
   EXPECT_LT(f.eval(x), 1.0);
-  f.ref.landing = true;
+  f.ref.extension[0] = 1.f;  // on the landing leg
   f.cost.set_reference(f.ref);
   x[2] = 0.3f;
   EXPECT_LT(f.eval(x), 1.0);

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "mppi/config.hpp"
-#include "mppi/models/quadrotor_model.hpp"
+#include "mppi/quadrotor/model.hpp"
 #include "quadrotor_dynamics.hpp"
 
 using mppi::BatchView;

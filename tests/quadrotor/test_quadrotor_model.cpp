@@ -1,10 +1,10 @@
-// The shared quadrotor model math (mppi/models/quadrotor_model.hpp).
+// The shared quadrotor model math (mppi/quadrotor/model.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "mppi/models/quadrotor_model.hpp"
+#include "mppi/quadrotor/model.hpp"
 
 namespace q = mppi::quad;
 

@@ -50,7 +50,7 @@ TEST(QuadRegistry, LoadsBothPluginsAndTheyWorkTogether) {
   cctx.map = &grid;
   ASSERT_TRUE(cost->init(cctx, &err)) << err;
   mppi::Reference ref;
-  ref.position = {10, 0.5, 1.2};
+  ref.goal.position = {10, 0.5, 1.2};
   cost->set_reference(ref);
 
   // Fly 2 lanes with a forward pitch for 2 s (a_x = g tan 0.35 = 3.6 m/s^2): lane 0 from x = 0 runs into the

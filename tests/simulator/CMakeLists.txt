@@ -1,5 +1,6 @@
 if(TARGET mppi_simulator_objs)
-  mppi_add_test(test_simulator SOURCES test_simulator.cpp LIBRARIES mppi_simulator_objs LABELS simulator unit)
+  mppi_add_test(test_simulator SOURCES test_simulator.cpp
+                LIBRARIES mppi_simulator_objs mppi_reference_goal_sequence_objs fmt::fmt LABELS simulator unit)
   mppi_add_test(test_simulator_alloc SOURCES test_simulator_alloc.cpp LIBRARIES mppi_simulator_objs
                 LABELS simulator unit)
 endif()

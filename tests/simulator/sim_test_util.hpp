@@ -10,7 +10,7 @@
 
 #include "mppi/dynamics.hpp"
 #include "mppi/mission.hpp"
-#include "mppi/models/quadrotor_model.hpp"
+#include "mppi/quadrotor/model.hpp"
 #include "mppi/voxel_grid.hpp"
 #include "simulator.hpp"
 
@@ -81,9 +81,17 @@ struct Rig {
   TestQuad dyn;
   OnePole pole;
   mppi::MissionSpec mission;
+  bool land = false;  ///< the reference provider's landing leg after the last goal
   mppi::ParameterDeclarer decl;
   mppi::sim::Simulator sim;
   std::string out_dir;
+  mppi::Reference initial_ref;
+  /// What the goal_sequence reference provider tells plugins at init (its extension values).
+  void reference_context(mppi::InitContext* ctx) {
+    ctx->reference_extensions = {"landing", "land_at_end", "landing_height", "landed_tolerance", "landed_speed"};
+    initial_ref.extension = {0.f, land ? 1.f : 0.f, 0.f, 0.15f, 0.3f};
+    ctx->reference = &initial_ref;
+  }
   Rig() {
     mission.start_position = {0, 0, 1.5};
     mission.goals = {{20, 0, 1.5}};
@@ -107,6 +115,7 @@ struct Rig {
     ctx.dynamics = &dyn;
     ctx.geometry = &pole;
     ctx.mission = &mission;
+    reference_context(&ctx);
     ctx.seed = seed;
     ctx.output_dir = out_dir;
     std::string err;

@@ -30,7 +30,7 @@ TEST_P(ClosedLoopFlight, ReachesG1WithoutCollisionInThePartiallyObservable3DFore
       // Reduced K and T: at K 256 the config's T 150 is not reliable (seed 1 wandered for 90 s);
       // K 2700 and T 150 are the Table II runs (docs/results.md).
       "controller.rollouts=256", "controller.horizon=100", "controller.threads=2", "mission.goals=[[23, 38, 1.5]]",
-      "mission.land=false", "mission.timeout=90", "run.plots=false"};
+      "reference.params.land=false", "mission.timeout=90", "run.plots=false"};
   mppi::PipelineConfig cfg = mppi::load_pipeline(config, overrides);
   const fs::path out = fs::path(MPPI_TEST_BINARY_DIR) / "tests" / "closed_loop" / ("s" + std::to_string(seed));
   fs::remove_all(out);

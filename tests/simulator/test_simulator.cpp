@@ -12,7 +12,8 @@
 
 #include "mppi/dynamics.hpp"
 #include "mppi/mission.hpp"
-#include "mppi/models/quadrotor_model.hpp"
+#include "goal_sequence.hpp"
+#include "mppi/quadrotor/model.hpp"
 #include "mppi/voxel_grid.hpp"
 #include "sim_models.hpp"
 #include "simulator.hpp"
@@ -448,7 +449,7 @@ TEST(SimulatorClosedLoop, FliesToAPointWithWindNoiseAndModelError) {
     Rig g;
     g.pole.cx = 100;  // out of the way
     g.mission.goals = {{10, 5, 3}};
-    g.mission.land = false;
+    g.land = false;
     g.init(seed);
     PointController pc;
     const double goal[3] = {10, 5, 3};
@@ -499,9 +500,11 @@ TEST(SimulatorClosedLoop, GentleLandingIsNotACollisionACrashIs) {
   Rig g;
   g.pole.cx = 100;
   g.mission.goals = {{2, 0, 1.5}};
-  g.mission.land = true;
+  g.land = true;
   g.init(4);
-  mppi::MissionTracker tracker(g.mission);
+  mppi::plugins::GoalSequenceOptions gso;
+  gso.land = g.land;
+  mppi::plugins::GoalSequence tracker(g.mission, gso);
   PointController pc;
   pc.vmax = 0.8;
   float u[4];
@@ -511,10 +514,9 @@ TEST(SimulatorClosedLoop, GentleLandingIsNotACollisionACrashIs) {
   for (int i = 0; i < 1500 && !g.sim.finished(&why); ++i) {
     g.sim.advance_to(t);
     auto s = g.sim.latest_state();
-    const double pos[3] = {s.x[0], s.x[1], s.x[2]};
-    const auto& ref = tracker.update(pos);
-    saw_landing = saw_landing || ref.landing;
-    pc.command(s.x, ref.position.data(), ref.yaw, 0.02, u);
+    const auto& ref = tracker.update(mppi::Pose::from_yaw({s.x[0], s.x[1], s.x[2]}, 0.0));
+    saw_landing = saw_landing || ref.extension[0] != 0.f;
+    pc.command(s.x, ref.goal.position.data(), ref.goal.yaw(), 0.02, u);
     mppi::CommandOut c;
     c.time = s.time;
     c.computation_time = 0.01;
@@ -536,7 +538,7 @@ TEST(SimulatorClosedLoop, GentleLandingIsNotACollisionACrashIs) {
   h.quiet();
   h.pole.cx = 100;
   h.mission.goals = {{0, 0, 1.5}};  // reached at the start: the landing leg
-  h.mission.land = true;
+  h.land = true;
   h.init();
   h.sim.mutable_plant().mutable_x()[quad::kVz] = -3.0;
   const float off[4] = {0, 0, 0, 0};
@@ -607,17 +609,20 @@ TEST(SimulatorOutput, WritesPlotFixture) {
   }
   Rig g;
   g.mission.goals = {{6, 4, 1.5}, {14, 2, 2.5}};
-  g.mission.land = false;
+  g.land = false;
   g.out_dir = dir;
   mppi::InitContext ctx;
   ctx.instance = "transport";
   ctx.dynamics = &g.dyn;
   ctx.geometry = &forest;
   ctx.mission = &g.mission;
+  g.reference_context(&ctx);
   ctx.seed = 5;
   ctx.output_dir = dir;
   ASSERT_TRUE(g.sim.init(ctx, &err)) << err;
-  mppi::MissionTracker tracker(g.mission);
+  mppi::plugins::GoalSequenceOptions gso;
+  gso.land = g.land;
+  mppi::plugins::GoalSequence tracker(g.mission, gso);
   PointController pc;
   float u[4];
   double t = 0;
@@ -626,9 +631,8 @@ TEST(SimulatorOutput, WritesPlotFixture) {
   for (int i = 0; i < 2500 && !g.sim.finished(&why); ++i) {
     g.sim.advance_to(t);
     auto s = g.sim.latest_state();
-    const double pos[3] = {s.x[0], s.x[1], s.x[2]};
-    const auto& ref = tracker.update(pos);
-    pc.command(s.x, ref.position.data(), ref.yaw, 0.02, u);
+    const auto& ref = tracker.update(mppi::Pose::from_yaw({s.x[0], s.x[1], s.x[2]}, 0.0));
+    pc.command(s.x, ref.goal.position.data(), ref.goal.yaw(), 0.02, u);
     mppi::CommandOut c;
     c.time = s.time;
     c.computation_time = 0.005;

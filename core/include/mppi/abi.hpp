@@ -18,8 +18,7 @@
 namespace mppi {
 
 /// Bumped whenever any interface in core/include/mppi changes incompatibly.
-inline constexpr std::uint32_t kAbiVersion = 4;  // 2: Dynamics::observe(), reset_observer(); 3: CudaPart refresh block;
-                                                // 4: SamplerCuda::counter_based()
+inline constexpr std::uint32_t kAbiVersion = 5;
 /// "MPPIMAN1" little-endian.
 inline constexpr std::uint64_t kManifestMagic = 0x314e414d4950504dULL;
 
@@ -30,9 +29,10 @@ enum class PluginKind : std::uint32_t {
   kSmoother = 4,
   kMapSource = 5,
   kTransport = 6,
+  kReference = 7,
 };
 
-const char* to_string(PluginKind kind);  // "dynamics", "cost", ...
+const char* to_string(PluginKind kind);  // "dynamics", "cost", ..., "reference"
 
 /// Fixed-layout, trivially copyable record; 512 bytes, 8-byte aligned, so
 /// that records from several translation units concatenate without gaps.

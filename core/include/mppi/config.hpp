@@ -46,7 +46,7 @@ class ConfigError : public std::runtime_error {
 class ParamsNode;
 
 struct InstanceConfig {
-  std::string role;       ///< "dynamics", "sampler", "smoother", "cost", "world", "map", "transport"
+  std::string role;       ///< "dynamics", "sampler", "smoother", "cost", "world", "map", "transport", "reference"
   std::string name;       ///< instance name ("navigation" for costs, else the role)
   std::string plugin;     ///< plugin name as in the registry
   double weight = 1.0;    ///< costs only
@@ -54,7 +54,17 @@ struct InstanceConfig {
   std::string key_path;   ///< "costs[0]" style path used in errors, e.g. "costs.navigation"
   std::shared_ptr<const ParamsNode> params;  ///< may be null (no params given)
   bool present = false;   ///< the section was given in the file (or defaulted by the core)
+  /// transport and map only: decorators wrapping this instance, innermost first
+  /// (YAML `decorators: [{plugin: P, params: {...}}, ...]`).
+  std::vector<InstanceConfig> decorators;
 };
+
+/// An instance made in code (e.g. the fault injection decorator of
+/// `mppi_run --faults`): `params_yaml` is a YAML mapping of the plugin's
+/// parameters ("" for none), checked against the plugin's declarations when
+/// the pipeline is built. Throws ConfigError on malformed YAML.
+InstanceConfig make_instance(const std::string& role, const std::string& key_path, const std::string& plugin,
+                             const std::string& params_yaml);
 
 struct RunSettings {
   double duration = 0.0;        ///< [s] of (simulated or wall) time; 0 = until the transport finishes
@@ -77,6 +87,7 @@ struct PipelineConfig {
   InstanceConfig world;                   ///< optional (present == false)
   InstanceConfig map;                     ///< optional
   InstanceConfig transport;               ///< default {plugin: model_sim}
+  InstanceConfig reference;               ///< default {plugin: goal_sequence} with a mission, else absent
   bool has_mission = false;
   MissionSpec mission;
   RunSettings run;

@@ -11,12 +11,8 @@
 //    no allocation, no synchronisation, no host reads of device data;
 //  * graph arguments are frozen at capture: every per-iteration value must be
 //    read from device memory: the core's IterationBlock (iteration counter,
-//    seed, x0, reference), the part's slice of the core's refresh block
-//    (refresh_bytes()/bind_refresh(): written in before_replay(), copied with
-//    the IterationBlocks in one captured copy), or a plugin-owned device
-//    buffer refreshed by a copy the plugin enqueues in enqueue_refresh() from
-//    pinned host memory it writes in before_replay() (a captured copy from
-//    pinned memory reads the host bytes at replay time);
+//    seed, x0, reference) or the part's slice of the refresh block (the
+//    refresh contract at CudaPart below);
 //  * buffers are SoA with stride = padded K: element (t, i, k) at
 //    ptr[(t * dim + i) * stride + k]; lanes k >= rollouts are ignored by the
 //    core (a kernel may skip them or compute them, never fault on them);
@@ -30,6 +26,8 @@
 #include <cstdint>
 #include <string>
 
+#include "mppi/types.hpp"
+
 namespace mppi {
 
 using CudaStream = void*;  ///< a cudaStream_t
@@ -37,15 +35,33 @@ using CudaStream = void*;  ///< a cudaStream_t
 inline constexpr int kMaxStateDim = 32;
 inline constexpr int kMaxControlDim = 16;
 
-/// The reference on the device (a POD mirror of mppi::Reference).
+/// The reference on the device (a POD mirror of mppi::Reference, written
+/// by the core into every IterationBlock).
 struct DeviceReference {
-  float position[3];       ///< current goal [m]
-  float yaw;               ///< desired heading [rad]
-  float next_position[3];  ///< the goal after this one
-  float max_speed;         ///< mission v_max [m/s]
+  float position[3];       ///< goal position [m]
+  float orientation[4];    ///< goal orientation, quaternion x, y, z, w
+  float yaw;               ///< heading of `orientation` [rad]
+  float speed_limit;       ///< [m/s]
   std::int32_t goal_index;
-  std::int32_t landing;    ///< 1 on the final landing leg
+  std::int32_t goal_orientation;  ///< 1: the goal's heading is to be reached
+  std::int32_t path_size;  ///< poses of Reference::path in DeviceBatch::path (0: none)
+  float extension[kReferenceExtensionSize];  ///< Reference::extension, same indices
 };
+
+/// The device mirror of a Reference (path_size as given; the core sets it to
+/// what it uploaded).
+inline DeviceReference make_device_reference(const Reference& ref) {
+  DeviceReference r{};
+  for (int a = 0; a < 3; ++a) r.position[a] = static_cast<float>(ref.goal.position[a]);
+  for (int a = 0; a < 4; ++a) r.orientation[a] = static_cast<float>(ref.goal.orientation[a]);
+  r.yaw = static_cast<float>(ref.goal.yaw());
+  r.speed_limit = static_cast<float>(ref.speed_limit);
+  r.goal_index = ref.goal_index;
+  r.goal_orientation = ref.goal_orientation ? 1 : 0;
+  r.path_size = ref.path_size;
+  for (int i = 0; i < kReferenceExtensionSize; ++i) r.extension[i] = ref.extension[static_cast<std::size_t>(i)];
+  return r;
+}
 
 /// Per-iteration values owned by the core, resident on the device and
 /// refreshed by a captured copy from pinned host memory at the start of every
@@ -78,6 +94,11 @@ struct DeviceBatch {
   int nx = 0, nu = 0;
   const IterationBlock* iter = nullptr;  ///< device pointer
   DeviceMap map;                         ///< the controller's map on the device
+  /// Reference::path on the device: iter->reference.path_size poses of 4 floats
+  /// (x, y, z, yaw), uploaded by the core when Reference::path_version changes;
+  /// null when the pipeline's reference provider gives no path.
+  const float* path = nullptr;
+  int path_capacity = 0;                 ///< poses the device buffer holds
 };
 
 /// The control terms of the MPPI cost on the device (core-owned, constant
@@ -113,29 +134,42 @@ struct FusedCost {
 };
 
 /// Host-side hooks shared by every device half.
+///
+/// The refresh contract (the one way a part's per-replay values reach its
+/// kernels): a part whose kernels read values that change between replays
+/// (an observer's estimate, reference-dependent tables) returns their size
+/// from refresh_bytes(). Whoever drives the part - the core's optimizer, or a
+/// test driving parts without it - lays out one refresh block
+/// (mppi::CudaRefreshLayout, mppi/cuda_refresh.hpp: the driver's own values
+/// first, then one 64-byte aligned slice per part), holds it twice, in
+/// pinned host memory and in device memory, and
+///  1. calls bind_refresh(host, device) with the part's slice of each, before
+///     prepare() and again before every before_replay() (several drivers may
+///     share one part; `device` does not change for one driver, so kernels
+///     may take it as a frozen graph argument);
+///  2. calls before_replay(), in which the part writes its values to `host`;
+///  3. copies the whole block host to device once per replay, before the
+///     first kernel that reads it (the core: inside its graph, one copy for
+///     every part; a captured copy from pinned memory reads the host bytes at
+///     replay time).
+/// A part never allocates or copies its own per-replay buffers; prepare()
+/// may fail when refresh_bytes() > 0 and no slice was bound.
 class CudaPart {
  public:
   virtual ~CudaPart() = default;
-  /// Once, before capture (not captured): allocate device buffers for the
-  /// batch sizes of `b` and upload constant data. Return false with a
-  /// one-line reason (e.g. out of device memory) on failure.
+  /// Once, before capture (not captured), after bind_refresh(): allocate
+  /// device buffers for the batch sizes of `b` and upload constant data.
+  /// Return false with a one-line reason (e.g. out of device memory) on failure.
   virtual bool prepare(const DeviceBatch& b, std::string* error) { (void)b; (void)error; return true; }
   /// Host-side, before each replay (not captured, must not allocate, lock or
-  /// synchronise): write per-iteration values into pinned host memory.
+  /// synchronise): write the per-replay values into the host slice.
   virtual void before_replay(CudaStream stream) { (void)stream; }
-  /// Captured: copy the per-iteration values written in before_replay() to
-  /// the plugin's device buffers (parts that use bind_refresh() need not).
-  virtual void enqueue_refresh(CudaStream stream) { (void)stream; }
-  /// Optional, preferred to enqueue_refresh(): the size in bytes of this
-  /// part's per-replay values. The core packs them with its IterationBlocks
-  /// into one pinned host block and one device block, 64-byte aligned slices,
-  /// and copies the whole block with a single captured copy per replay (one
-  /// graph node for every part, not one each).
+  /// The size in bytes of this part's per-replay values (0: none); constant
+  /// for the part's life, read before bind_refresh().
   virtual std::size_t refresh_bytes() const { return 0; }
-  /// Called by the core before prepare() and again before every
-  /// before_replay() (several optimizers may share a part): `host` is pinned
-  /// memory to write in before_replay(), `device` the copy kernels read (it
-  /// does not change for one optimizer, so it may be frozen into the graph).
+  /// This part's slice of the refresh block: `host` (pinned) to write in
+  /// before_replay(), `device` for the kernels; both null when
+  /// refresh_bytes() is 0.
   virtual void bind_refresh(void* host, const void* device) { (void)host; (void)device; }
 };
 

@@ -7,12 +7,27 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "mppi/cuda.hpp"
 #include "mppi/plugin.hpp"
 #include "mppi/types.hpp"
 
 namespace mppi {
+
+/// Which state elements hold the pose (-1: absent).
+struct PoseLayout {
+  int x = -1, y = -1, z = -1;  ///< position; z absent for planar models (z = 0)
+  int yaw = -1;                ///< heading about z; absent only when declared so
+};
+
+/// The pose rule. Without an override (Dynamics::declare_pose_layout()), the
+/// pose comes from the state spec's element names: x and y (required), z
+/// (optional: planar without it), and the heading from the first element
+/// named `yaw`, `psi` or `heading`, or `theta` in a planar spec (no z). A
+/// spec the rule cannot read is an error at load time, naming the elements.
+/// Returns false with a one-line reason.
+bool resolve_pose_layout(const VectorSpec& state, PoseLayout* out, std::string* error);
 
 class Dynamics : public Plugin {
  public:
@@ -66,13 +81,34 @@ class Dynamics : public Plugin {
   /// Control -> command message of the requested type.
   virtual bool command_to_actuators(const float* u, ActuatorsData* out, std::string* error) const;
   virtual bool command_to_wrench(const float* u, WrenchData* out, std::string* error) const;
-  /// Position of the vehicle in the world (for maps and missions); the first
-  /// three state elements by default.
-  virtual void position(const float* x, double* p3) const;
+  /// Explicit pose layout, for a state whose names the pose rule
+  /// (resolve_pose_layout()) cannot read or a model without a heading: write
+  /// *out and return true. Default: false (the rule applies).
+  virtual bool declare_pose_layout(PoseLayout* out) const { (void)out; return false; }
+  /// The layout in use: set by the core at load time (bind_pose_layout()).
+  const PoseLayout& pose_layout() const { return pose_layout_; }
+  /// Resolves and stores the layout (override or rule). False + reason.
+  bool bind_pose_layout(std::string* error);
+  /// Pose of a state (heading-only orientation). Needs bind_pose_layout().
+  Pose pose(const float* x) const;
+
+  /// Failsafe modes this model offers besides the core's `nominal` (the
+  /// nominal input) and `stop` (no command), e.g. a quadrotor's "hover",
+  /// "land". Read once at load time; controller.failsafe must name one.
+  virtual std::vector<std::string> failsafe_modes() const { return {}; }
+  /// The command for failsafe mode `mode` (an index into failsafe_modes())
+  /// at state `x` (the last valid estimate; may be null). Control thread,
+  /// must not allocate. Default: nominal_control().
+  virtual void failsafe_control(int mode, const float* x, float* u) const {
+    (void)mode; (void)x; nominal_control(u);
+  }
 
   /// The GPU implementation, or null.
   virtual DynamicsCuda* cuda() { return nullptr; }
   bool has_cuda() const override { return const_cast<Dynamics*>(this)->cuda() != nullptr; }
+
+ private:
+  PoseLayout pose_layout_;
 };
 
 }  // namespace mppi

@@ -9,6 +9,9 @@
 // When only one is given it serves as both.
 #pragma once
 
+#include <memory>
+#include <vector>
+
 #include "mppi/plugin.hpp"
 #include "mppi/voxel_grid.hpp"
 
@@ -17,9 +20,9 @@ namespace mppi {
 struct MapUpdateInput {
   double time = 0.0;                  ///< seconds since start
   const float* state = nullptr;       ///< current estimate (dynamics' layout)
-  std::array<double, 3> position{0, 0, 0};  ///< vehicle position (from the dynamics)
-  double yaw = 0.0;                   ///< heading if known [rad]
-  const Reference* reference = nullptr;     ///< current goal and the next one
+  std::array<double, 3> position{0, 0, 0};  ///< vehicle position (Dynamics::pose())
+  double yaw = 0.0;                   ///< vehicle heading (Dynamics::pose()) [rad]
+  const Reference* reference = nullptr;     ///< what the costs track this cycle
 };
 
 class MapSource : public Plugin {
@@ -35,6 +38,29 @@ class MapSource : public Plugin {
 
   /// Exact geometry of the ground truth, if this source has one.
   virtual const WorldGeometry* geometry() const { return nullptr; }
+
+  /// Per-run figures for summary.json (gathered once, at the end of the run).
+  virtual std::vector<Metric> metrics() const { return {}; }
+
+  /// A decorator wraps another map source (`map.decorators` / `world.decorators`
+  /// in YAML): non-null here, it receives the inner source, already
+  /// initialised, before its own init().
+  virtual class MapSourceDecorator* as_decorator() { return nullptr; }
+};
+
+/// A map source that forwards to an inner one (fault injection, latency...).
+class MapSourceDecorator : public MapSource {
+ public:
+  MapSourceDecorator* as_decorator() final { return this; }
+  void set_inner(std::shared_ptr<MapSource> inner) { inner_ = std::move(inner); }
+  MapSource& inner() const { return *inner_; }
+  void initialize(VoxelGrid& grid) override { inner_->initialize(grid); }
+  void update(const MapUpdateInput& in, VoxelGrid& grid) override { inner_->update(in, grid); }
+  const WorldGeometry* geometry() const override { return inner_->geometry(); }
+  std::vector<Metric> metrics() const override { return inner_->metrics(); }
+
+ protected:
+  std::shared_ptr<MapSource> inner_;
 };
 
 }  // namespace mppi

@@ -56,6 +56,9 @@ struct OptimizerDiagnostics {
   std::uint64_t rejected_total = 0;  ///< since create()
   bool all_rejected = false;         ///< every rollout non-finite: previous command held
   std::uint64_t iteration = 0;       ///< noise counter (increments per update)
+  /// CUDA backend: reference paths longer than controller.reference_path_capacity
+  /// since create() (the device kept their first poses; CPU costs read the whole path).
+  std::uint64_t path_truncated = 0;
 };
 
 class Optimizer {
@@ -79,9 +82,16 @@ class Optimizer {
   /// Sets the nominal sequence to the tail-init value at every step (or to
   /// u_init, T x nu, when given) and clears the executed-control history.
   virtual void reset(const float* u_init = nullptr) = 0;
-  /// Forwards the reference to every cost (and to the device when on CUDA).
+  /// Forwards the reference to every cost (and to the device when on CUDA:
+  /// the reference into every IterationBlock, Reference::path, when its
+  /// path_version changed, into DeviceBatch::path before the next replay).
   virtual void set_reference(const Reference& ref) = 0;
-  /// Called when the map changed (CUDA: upload the changed cells before the next replay).
+  /// Tells the optimizer that the map (PipelinePlugins::map) changed; call it
+  /// before the next iterate() (the executive does, core/src/map_watch.hpp).
+  /// CUDA: uploads the cells changed since the last upload
+  /// (VoxelGrid::changes()) to the device copy, then clears the change list;
+  /// without this call the device keeps the cells it has. CPU: nothing to do
+  /// (the costs read the grid itself).
   virtual void map_changed() {}
 
   /// One control step from x0 (nx values). Returns u_0 (nu values, valid

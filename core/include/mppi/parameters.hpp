@@ -8,6 +8,7 @@
 //     p.add("mass", &mass_, 0.716).range(0.01, 100.0).unit("kg")
 //         .describe("vehicle mass used by the prediction model");
 //     p.add("mode", &mode_, std::string("mirror")).choices({"mirror", "history"});
+//     p.add_enum("edge", &edge_, Edge::kMirror, {{"mirror", Edge::kMirror}, {"history", Edge::kHistory}});
 //   }
 //
 // The core reads the plugin's YAML namespace, checks every value against its
@@ -61,6 +62,22 @@ struct ParamSpec {
   bool IsValid(const ParamValue& v, std::string* error) const;
 };
 
+/// One choice of an enum-valued parameter (ParameterDeclarer::add_enum()):
+/// its YAML spelling and the value it stands for.
+template <class E>
+struct EnumChoice {
+  const char* name;
+  E value;
+};
+
+/// The spelling of `v` among `choices`, or null when none has that value.
+template <class E>
+const char* enum_name(const std::vector<EnumChoice<E>>& choices, E v) {
+  for (const auto& c : choices)
+    if (c.value == v) return c.name;
+  return nullptr;
+}
+
 /// Fluent handle returned by ParameterDeclarer::add().
 class ParamBuilder {
  public:
@@ -97,6 +114,20 @@ class ParameterDeclarer {
   ParamBuilder add(const std::string& name, std::vector<std::string>* target,
                    std::vector<std::string> def);
   ParamBuilder add(const std::string& name, Matrix* target, Matrix def);
+  /// An enum-valued parameter: a string in YAML that must be one of the
+  /// choices' spellings (validated and documented like choices(): "'x' is
+  /// not one of {a, b}"), written to *target as the value it stands for.
+  /// `def` must be one of the choices' values.
+  template <class E>
+  ParamBuilder add_enum(const std::string& name, E* target, E def, const std::vector<EnumChoice<E>>& choices) {
+    std::vector<std::string> names;
+    for (const auto& c : choices) names.emplace_back(c.name);
+    const char* def_name = enum_name(choices, def);
+    *target = def;
+    return add_choice(name, std::move(names), def_name, [target, choices](std::size_t i) {
+      *target = choices[i].value;
+    });
+  }
 
   const std::vector<std::unique_ptr<ParamSpec>>& specs() const { return specs_; }
   const ParamSpec* find(const std::string& name) const;
@@ -104,6 +135,10 @@ class ParameterDeclarer {
  private:
   ParamSpec* push(const std::string& name, ParamType t, ParamValue def,
                   std::function<void(const ParamValue&)> assign);
+  /// A string parameter restricted to `names`; assign(i) gets the index of the
+  /// validated spelling. Throws std::logic_error when def_name is null.
+  ParamBuilder add_choice(const std::string& name, std::vector<std::string> names, const char* def_name,
+                          std::function<void(std::size_t)> assign);
   std::vector<std::unique_ptr<ParamSpec>> specs_;
 };
 

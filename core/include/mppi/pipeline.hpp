@@ -5,10 +5,16 @@
 // one line in *error (the instance's key path, the plugin and the cause):
 //   1. create every plugin through the registry (the kind is checked there);
 //   2. declare its parameters and apply the YAML namespace (apply_parameters);
-//   3. init in order: dynamics; world (then MapSource::initialize into
-//      world_grid); map (ctx.world = world grid, initialize into map_grid);
-//      sampler; smoother; costs (ctx.map = map grid, else world grid);
-//      transport (ctx.world, ctx.geometry from the world source, ctx.mission);
+//   3. init in order: dynamics (then its pose layout, Dynamics::bind_pose_layout(),
+//      and controller.failsafe against its failsafe modes); reference (ctx.map:
+//      the controller's grid, filled later; ctx.mission); world (then
+//      MapSource::initialize into world_grid); map (ctx.world = world grid,
+//      initialize into map_grid); sampler; smoother; costs (ctx.map = map
+//      grid, else world grid); transport (ctx.world, ctx.geometry from the
+//      world source, ctx.mission). After the reference, ctx.reference_extensions
+//      names the provider's extension values and ctx.reference is its initial
+//      Reference. Decorators of the transport and map roles are made after the
+//      instance they wrap, innermost first, each given the one inside.
 //   4. the Optimizer (Optimizer::create).
 // With only `map:` given, it serves as the world (no separate map grid).
 // The seed every plugin and the optimizer see is controller.seed + seed_offset.
@@ -24,6 +30,7 @@
 #include "mppi/config.hpp"
 #include "mppi/map_source.hpp"
 #include "mppi/optimizer.hpp"
+#include "mppi/reference.hpp"
 #include "mppi/registry.hpp"
 #include "mppi/transport.hpp"
 #include "mppi/voxel_grid.hpp"
@@ -47,7 +54,13 @@ struct LoadedPipeline {
   std::shared_ptr<Sampler> sampler;
   std::shared_ptr<Smoother> smoother;    ///< may be null (plugin `none` is a real object)
   std::vector<WeightedCost> costs;
-  std::shared_ptr<Transport> transport;  ///< null when not requested
+  std::shared_ptr<ReferenceProvider> reference;  ///< null without a mission or a `reference:` section
+  std::shared_ptr<Transport> transport;  ///< null when not requested (the outermost decorator, if any)
+  /// controller.failsafe resolved against the dynamics: kFailsafeStop, kFailsafeNominal, or an
+  /// index into Dynamics::failsafe_modes().
+  int failsafe_mode = -1;
+  static constexpr int kFailsafeNominal = -1;
+  static constexpr int kFailsafeStop = -2;
   const WorldGeometry* geometry = nullptr;  ///< from the world source, may be null
   std::unique_ptr<Optimizer> optimizer;  ///< null when not requested
 

@@ -14,6 +14,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "mppi/abi.hpp"
 #include "mppi/parameters.hpp"
@@ -23,8 +24,9 @@ namespace mppi {
 
 class Dynamics;
 class VoxelGrid;
-class WorldGeometry;
+class WorldGeometry;  ///< opaque to the core: defined by the world library plugins share (mppi/world/geometry.hpp)
 struct MissionSpec;
+struct Reference;
 
 enum class Backend { kCpu, kCuda };
 
@@ -55,8 +57,22 @@ struct InitContext {
   VoxelGrid* map = nullptr;              ///< the controller's map (costs read it, map sources write it)
   const VoxelGrid* world = nullptr;      ///< ground-truth grid (map sources in the map role, simulators)
   const WorldGeometry* geometry = nullptr;  ///< exact ground-truth geometry, if the world has it
-  const MissionSpec* mission = nullptr;  ///< the mission (transports, simulators)
+  const MissionSpec* mission = nullptr;  ///< the mission (reference providers, transports, simulators)
+  /// Names of the reference provider's extension values (ReferenceProvider::extension_names()),
+  /// known to every plugin initialised after the reference provider (all but dynamics and it).
+  std::vector<std::string> reference_extensions;
+  /// The provider's initial reference (ReferenceProvider::current() after its init), for plugins
+  /// that prepare for it (e.g. a world keeping a landing column clear); null without a provider.
+  const Reference* reference = nullptr;
   Logger* logger = nullptr;
+
+  /// Index of a named Reference::extension value, or -1 when the pipeline's reference provider
+  /// does not declare it.
+  int reference_extension(const std::string& name) const {
+    for (std::size_t i = 0; i < reference_extensions.size(); ++i)
+      if (reference_extensions[i] == name) return static_cast<int>(i);
+    return -1;
+  }
 };
 
 /// Thrown by plugins for configuration problems; the core adds the instance.

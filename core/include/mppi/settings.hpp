@@ -9,23 +9,61 @@
 
 namespace mppi {
 
+/// controller.backend: where the optimizer runs.
+enum class BackendChoice { kCpu, kCuda, kAuto };
+/// controller.noise_convention. kPaper: du ~ N(0, Sigma), nu only in the cost
+/// term; kWilliams: du ~ N(0, nu Sigma) (Williams et al. 2017).
+enum class NoiseConvention { kPaper, kWilliams };
+/// controller.weighting. kTotalCost: weights from the total cost S_k (most
+/// codes); kCostToGo: step t weighted by the cost from t onward (the paper's
+/// update equation).
+enum class Weighting { kTotalCost, kCostToGo };
+/// controller.tail_init: the last control after a shift (kNominal: the
+/// dynamics' nominal input; kRepeat: the previous last control stays).
+enum class TailInit { kZero, kRepeat, kNominal };
+/// controller.cuda_fusion: the fused kernels plugins offer (kAuto: from
+/// kCudaFusionMinRollouts rollouts on).
+enum class CudaFusion { kAuto, kOn, kOff };
+
+/// controller.cuda_fusion auto: the fused kernels from this many rollouts on
+/// (below, the states fit in L2 and the separate kernels are as fast).
+inline constexpr int kCudaFusionMinRollouts = 16384;
+
+/// The YAML spellings of an enum-valued setting, in declaration order
+/// (specialised for the five enums above).
+template <class E>
+const std::vector<EnumChoice<E>>& setting_choices();
+template <>
+const std::vector<EnumChoice<BackendChoice>>& setting_choices<BackendChoice>();
+template <>
+const std::vector<EnumChoice<NoiseConvention>>& setting_choices<NoiseConvention>();
+template <>
+const std::vector<EnumChoice<Weighting>>& setting_choices<Weighting>();
+template <>
+const std::vector<EnumChoice<TailInit>>& setting_choices<TailInit>();
+template <>
+const std::vector<EnumChoice<CudaFusion>>& setting_choices<CudaFusion>();
+
+/// The YAML spelling of a setting's value ("cuda", "cost_to_go", ...), or
+/// null for a value outside its enum.
+template <class E>
+const char* setting_name(E v) {
+  return enum_name(setting_choices<E>(), v);
+}
+
 struct ControllerSettings {
-  std::string backend = "cpu";        ///< cpu | cuda | auto
+  BackendChoice backend = BackendChoice::kCpu;  ///< cpu | cuda | auto
   int rollouts = 2700;                ///< K
   int horizon = 150;                  ///< T
   double dt = 0.02;                   ///< prediction step [s]
   double rate = 50.0;                 ///< control rate [Hz]
   double lambda = 0.02;               ///< inverse temperature
   double nu = 1000.0;                 ///< exploration variance factor
-  /// paper: du ~ N(0, Sigma), nu only in the cost term;
-  /// williams: du ~ N(0, nu Sigma) (Williams et al. 2017).
-  std::string noise_convention = "paper";
-  /// total_cost: weights from the total cost S_k (most codes);
-  /// cost_to_go: step t weighted by the cost from t onward (the paper's update equation).
-  std::string weighting = "total_cost";
+  NoiseConvention noise_convention = NoiseConvention::kPaper;  ///< paper | williams
+  Weighting weighting = Weighting::kTotalCost;                 ///< total_cost | cost_to_go
   int iterations = 1;                 ///< optimizer iterations per control step
   bool nominal_rollout = true;        ///< rollout 0 uses the unperturbed sequence
-  std::string tail_init = "nominal";  ///< zero | repeat | nominal (the dynamics' nominal input)
+  TailInit tail_init = TailInit::kNominal;  ///< zero | repeat | nominal (the dynamics' nominal input)
   int threads = 0;                    ///< CPU threads, 0 = all cores
   std::int64_t seed = 1;              ///< base seed (a trial adds its index)
   /// Failsafe when no fresh state arrives for state_timeout seconds:
@@ -42,9 +80,23 @@ struct ControllerSettings {
   int visualize_rollouts = 0;
   /// CUDA backend: use the fused kernels plugins offer (a sampler writing the
   /// perturbed controls, a dynamics/cost pair rolling out and costing in one
-  /// kernel, without storing the states). auto = where it pays (K >= 16384),
-  /// on, off. The results are the same either way (to rounding).
-  std::string cuda_fusion = "auto";
+  /// kernel, without storing the states). auto = where it pays (K >=
+  /// kCudaFusionMinRollouts), on, off. The results are the same either way (to rounding).
+  CudaFusion cuda_fusion = CudaFusion::kAuto;
+  /// CUDA backend: replay the iteration as one captured CUDA graph; false
+  /// enqueues the same work every iteration (the same numbers bit for bit).
+  bool cuda_graph = true;
+  /// CUDA backend, counter-based sampler, separate kernels: draw the next
+  /// replay's first noise on a side branch of this replay; false draws every
+  /// update's noise in the chain (the same numbers bit for bit).
+  bool cuda_presample = true;
+  /// CUDA backend: capture events between the stages so that last_times()
+  /// has per-stage times (each event adds about a microsecond).
+  bool cuda_stage_events = false;
+  /// CUDA backend: poses of Reference::path kept on the device
+  /// (DeviceBatch::path); a longer path keeps its first poses and is counted
+  /// in OptimizerDiagnostics::path_truncated. CPU costs read Reference::path.
+  int reference_path_capacity = 1024;
 
   /// Declares every field with its default, range, unit and description
   /// (the same machinery plugins use; `mppi_plugins describe controller`).

@@ -9,6 +9,7 @@
 // geometry, output_dir, seed.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -54,11 +55,6 @@ struct IterationReport {
   int rollout_count = 0;
 };
 
-struct Metric {
-  std::string key;
-  double value = 0.0;
-};
-
 class Transport : public Plugin {
  public:
   PluginKind kind() const final { return PluginKind::kTransport; }
@@ -70,8 +66,11 @@ class Transport : public Plugin {
   virtual double now() const = 0;
   /// Latest state estimate (x == nullptr if none yet).
   virtual StateSample latest_state() = 0;
-  /// A new goal received from outside, if any (replaces the mission's goal).
-  virtual bool poll_goal(std::array<double, 3>* goal) { (void)goal; return false; }
+  /// A new goal received from outside, if any (handed to the reference provider).
+  virtual bool poll_goal(Pose* goal) { (void)goal; return false; }
+  /// A new path received from outside, if any (handed to the reference provider);
+  /// *path keeps its capacity between calls.
+  virtual bool poll_path(std::vector<Pose>* path) { (void)path; return false; }
   /// Deliver the command (a simulator applies it after computation_time).
   virtual void send_command(const CommandOut& cmd) = 0;
   /// Lock-step only: run the world until time t.
@@ -86,6 +85,38 @@ class Transport : public Plugin {
   virtual std::vector<Metric> metrics() const { return {}; }
   /// Simulators: the true state (dynamics' layout) for evaluation, else null.
   virtual const float* true_state() const { return nullptr; }
+
+  /// A decorator wraps another transport (transport.decorators in YAML, or
+  /// `mppi_run --faults`): non-null here, it receives the inner transport,
+  /// already initialised, before its own init().
+  virtual class TransportDecorator* as_decorator() { return nullptr; }
+};
+
+/// A transport that forwards to an inner one and changes some of what passes
+/// through (fault injection, recording, rate limiting...). Every call it does
+/// not override goes to the inner transport unchanged.
+class TransportDecorator : public Transport {
+ public:
+  TransportDecorator* as_decorator() final { return this; }
+  void set_inner(std::shared_ptr<Transport> inner) { inner_ = std::move(inner); }
+  Transport& inner() const { return *inner_; }
+
+  ClockMode clock_mode() const override { return inner_->clock_mode(); }
+  void start() override { inner_->start(); }
+  double now() const override { return inner_->now(); }
+  StateSample latest_state() override { return inner_->latest_state(); }
+  bool poll_goal(Pose* goal) override { return inner_->poll_goal(goal); }
+  bool poll_path(std::vector<Pose>* path) override { return inner_->poll_path(path); }
+  void send_command(const CommandOut& cmd) override { inner_->send_command(cmd); }
+  void advance_to(double t) override { inner_->advance_to(t); }
+  void report(const IterationReport& r) override { inner_->report(r); }
+  bool finished(std::string* reason) const override { return inner_->finished(reason); }
+  void stop() override { inner_->stop(); }
+  std::vector<Metric> metrics() const override { return inner_->metrics(); }
+  const float* true_state() const override { return inner_->true_state(); }
+
+ protected:
+  std::shared_ptr<Transport> inner_;
 };
 
 }  // namespace mppi

@@ -41,15 +41,45 @@ struct VectorSpec {
   int size() const { return static_cast<int>(elements.size()); }
 };
 
-/// The reference a cost tracks, refreshed by the executive every cycle
-/// (goal switching and desired yaw belong to the mission logic in the core).
+/// A pose in the world frame (ENU, z up): position and orientation.
+struct Pose {
+  std::array<double, 3> position{0, 0, 0};       ///< [m]
+  std::array<double, 4> orientation{0, 0, 0, 1};  ///< unit quaternion x, y, z, w
+  /// Heading: the rotation about z of `orientation` [rad], in (-pi, pi].
+  double yaw() const;
+  /// A pose at `p` turned by `yaw` about z.
+  static Pose from_yaw(const std::array<double, 3>& p, double yaw);
+};
+
+/// Number of plugin-declared extension values a Reference carries (see
+/// ReferenceProvider::extension_names(), mppi/reference.hpp).
+inline constexpr int kReferenceExtensionSize = 8;
+
+/// What the costs track, produced every cycle by the pipeline's reference
+/// provider (mppi/reference.hpp). Vehicle-agnostic: a goal pose, an optional
+/// path, a speed limit, and up to kReferenceExtensionSize named values a
+/// provider declares for its domain (looked up once, by name, through
+/// InitContext::reference_extension()). The CUDA backend mirrors it in
+/// DeviceReference (mppi/cuda.hpp).
 struct Reference {
-  std::array<double, 3> position{0, 0, 0};   ///< current goal, world frame [m]
-  double yaw = 0.0;                          ///< desired heading [rad]
-  std::array<double, 3> next_position{0, 0, 0};  ///< the goal after this one (== position at the end)
-  double max_speed = 1.5;                    ///< mission v_max [m/s]
-  int goal_index = 0;
-  bool landing = false;                      ///< the final landing leg
+  Pose goal;                      ///< the current goal
+  bool goal_orientation = false;  ///< the goal's orientation (heading) is to be reached, not just its position
+  double speed_limit = 1.5;       ///< [m/s]
+  int goal_index = 0;             ///< index of the current goal in the provider's sequence
+  int goal_count = 0;             ///< goals in that sequence (0: none)
+  /// Optional path of poses to follow (null, 0: none). Owned by the provider,
+  /// valid until its next update(); `path_version` changes whenever the poses do.
+  const Pose* path = nullptr;
+  int path_size = 0;
+  std::uint64_t path_version = 0;
+  /// Provider-declared values, by the index InitContext::reference_extension() gives.
+  std::array<float, kReferenceExtensionSize> extension{};
+};
+
+/// One figure of a run for summary.json (e.g. n_collisions, distance_m).
+struct Metric {
+  std::string key;
+  double value = 0.0;
 };
 
 // ---- Neutral message structures -------------------------------------------

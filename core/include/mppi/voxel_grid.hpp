@@ -131,19 +131,4 @@ class VoxelGrid {
   bool all_dirty_ = true;
 };
 
-/// Exact ground-truth geometry (for the simulator's collision checks).
-class WorldGeometry {
- public:
-  virtual ~WorldGeometry() = default;
-  /// Signed distance from p to the nearest obstacle surface, ground included [m].
-  virtual double distance(const double* p) const = 0;
-  /// Does a sphere of `radius` at p touch an obstacle or the ground?
-  virtual bool collides(const double* p, double radius) const { return distance(p) < radius; }
-  /// Axis-aligned bounds of the world (for plots), min then max.
-  virtual std::array<double, 6> bounds() const = 0;
-  /// A short description of every primitive, for plots: one line each,
-  /// "cylinder x0 y0 z0 x1 y1 z1 r" (axis end points and radius).
-  virtual std::vector<std::string> primitives() const { return {}; }
-};
-
 }  // namespace mppi

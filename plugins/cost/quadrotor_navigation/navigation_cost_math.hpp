@@ -13,7 +13,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "mppi/models/quadrotor_model.hpp"
+#include "mppi/quadrotor/model.hpp"
 
 namespace mppi {
 namespace quad {

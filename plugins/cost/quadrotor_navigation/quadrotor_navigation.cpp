@@ -139,7 +139,7 @@ void QuadrotorNavigationCost::on_declare_parameters(ParameterDeclarer& p) {
       .size(12).at_least(0.0).dynamic()
       .describe("diagonal of Q when v_max > speed_switch");
   p.add("speed_switch", &speed_switch_, 1.5).positive().unit("m/s").dynamic()
-      .describe("Reference.max_speed at or below which q_slow applies");
+      .describe("Reference::speed_limit at or below which q_slow applies");
   p.add("w_collision", &w_collision_, 1e8).at_least(0.0).dynamic()
       .describe("weight of C1 (ground or occupied voxel)");
   p.add("w_limits", &w_limits_, 1e5).at_least(0.0).dynamic()
@@ -194,17 +194,25 @@ void QuadrotorNavigationCost::on_init(const InitContext& ctx) {
                           s.elements[i].name + "' (use dynamics plugin 'quadrotor')");
   }
   map_ = ctx.map;
+  landing_index_ = ctx.reference_extension("landing");
+  apply_options();
   rebuild();
 }
 
 bool QuadrotorNavigationCost::on_parameter_changed(const std::string&, std::string* error) {
   if (!on_validate(error)) return false;
+  apply_options();
   rebuild();
   return true;
 }
 
+void QuadrotorNavigationCost::apply_options() {
+  unknown_ = unknown_policy_ == "occupied" ? UnknownPolicy::kOccupied
+           : unknown_policy_ == "penalty"  ? UnknownPolicy::kPenalty : UnknownPolicy::kFree;
+}
+
 void QuadrotorNavigationCost::rebuild() {
-  const bool slow = reference_.max_speed <= speed_switch_;
+  const bool slow = reference_.speed_limit <= speed_switch_;
   const std::vector<double>& q = slow ? q_slow_ : q_fast_;
   n_active_ = 0;
   for (int i = 0; i < quad::kStateDim; ++i) {
@@ -212,25 +220,25 @@ void QuadrotorNavigationCost::rebuild() {
     nav_.x_des[i] = 0.f;
     if (nav_.q[i] != 0.f) active_[n_active_++] = i;
   }
-  nav_.x_des[quad::kX] = static_cast<float>(reference_.position[0]);
-  nav_.x_des[quad::kY] = static_cast<float>(reference_.position[1]);
-  nav_.x_des[quad::kZ] = static_cast<float>(reference_.position[2]);
-  nav_.x_des[quad::kPsi] = static_cast<float>(reference_.yaw);
+  nav_.x_des[quad::kX] = static_cast<float>(reference_.goal.position[0]);
+  nav_.x_des[quad::kY] = static_cast<float>(reference_.goal.position[1]);
+  nav_.x_des[quad::kZ] = static_cast<float>(reference_.goal.position[2]);
+  nav_.x_des[quad::kPsi] = static_cast<float>(reference_.goal.yaw());
   nav_.pos_linear_sq = static_cast<float>(nav_.q[quad::kX] * goal_linear_beyond_ * goal_linear_beyond_);
   nav_.w_collision = static_cast<float>(w_collision_);
   nav_.w_limits = static_cast<float>(w_limits_);
-  nav_.ground_height = static_cast<float>(ground_height_ + (reference_.landing ? 0.0 : ground_clearance_));
+  nav_.ground_height = static_cast<float>(ground_height_ + (landing() ? 0.0 : ground_clearance_));
   nav_.ceiling = static_cast<float>(ceiling_);
-  const double vmax = reference_.max_speed;
+  const double vmax = reference_.speed_limit;
   nav_.v_max_sq = static_cast<float>(vmax * vmax);
   nav_.min_cos = static_cast<float>(min_cos_);
   nav_.acos_min_cos = static_cast<float>(std::acos(min_cos_));
   const int u = cell_slot(Cell::kUnknown), f = cell_slot(Cell::kFree), o = cell_slot(Cell::kOccupied);
   nav_.cell_collides[f] = 0.f;
   nav_.cell_collides[o] = 1.f;
-  nav_.cell_collides[u] = unknown_policy_ == "occupied" ? 1.f : 0.f;
+  nav_.cell_collides[u] = unknown_ == UnknownPolicy::kOccupied ? 1.f : 0.f;
   nav_.cell_penalty[f] = nav_.cell_penalty[o] = 0.f;
-  nav_.cell_penalty[u] = unknown_policy_ == "penalty" ? static_cast<float>(unknown_penalty_) : 0.f;
+  nav_.cell_penalty[u] = unknown_ == UnknownPolicy::kPenalty ? static_cast<float>(unknown_penalty_) : 0.f;
 }
 
 void QuadrotorNavigationCost::set_reference(const Reference& ref) {

@@ -2,10 +2,10 @@
 //
 // Running cost per predicted state (see navigation_cost_math.hpp for the
 // formula, which is also the scalar/GPU reference):
-//   goal term with Q = q_slow when Reference.max_speed <= speed_switch, else q_fast;
+//   goal term with Q = q_slow when Reference::speed_limit <= speed_switch, else q_fast;
 //   C1: below ground_height, or the map cell at the position is occupied (with
 //       unknown_policy deciding how unknown cells count; no map -> ground only);
-//   C2: speed above Reference.max_speed, |cos phi| or |cos theta| below
+//   C2: speed above Reference::speed_limit, |cos phi| or |cos theta| below
 //       min_cos_attitude, or above the ceiling.
 // Terminal cost: terminal_weight * goal term of x_T (0 by default: the paper
 // has no terminal cost).
@@ -51,7 +51,13 @@ class QuadrotorNavigationCost : public Cost {
   bool on_parameter_changed(const std::string& name, std::string* error) override;
 
  private:
-  void rebuild();
+  enum class UnknownPolicy { kFree, kOccupied, kPenalty };
+  void apply_options();  ///< string parameters to enums (init and parameter changes)
+  void rebuild();        ///< the per-state tables for the current reference
+  /// On the reference provider's landing leg (extension value `landing`, when it declares one).
+  bool landing() const {
+    return landing_index_ >= 0 && reference_.extension[static_cast<std::size_t>(landing_index_)] != 0.f;
+  }
 
   // parameters
   std::vector<double> q_slow_{2.5, 2.5, 5, 1, 1, 50, 0, 0, 0, 0, 0, 0};
@@ -67,6 +73,8 @@ class QuadrotorNavigationCost : public Cost {
   double ground_clearance_ = 0.0;
 
   // derived
+  UnknownPolicy unknown_ = UnknownPolicy::kFree;
+  int landing_index_ = -1;
   const VoxelGrid* map_ = nullptr;
   quad::NavCostParams nav_{};
   int active_[quad::kStateDim] = {};

@@ -71,7 +71,7 @@ void QuadraticGoalCost::prepare(int nx) {
 
 void QuadraticGoalCost::set_reference(const Reference& ref) {
   reference_ = ref;
-  for (int i = 0; i < reference_dims_ && i < nx_; ++i) gf_[i] = static_cast<float>(ref.position[i]);
+  for (int i = 0; i < reference_dims_ && i < nx_; ++i) gf_[i] = static_cast<float>(ref.goal.position[i]);
 }
 
 void QuadraticGoalCost::running_cost(const BatchView<const float>& x, const BatchView<const float>&,

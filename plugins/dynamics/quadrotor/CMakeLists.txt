@@ -7,3 +7,4 @@ endif()
 # The fused CUDA rollout with quadrotor_navigation compiles that cost's device
 # header (navigation_device.cuh) in.
 target_include_directories(mppi_dynamics_quadrotor PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../cost/quadrotor_navigation)
+target_link_libraries(mppi_dynamics_quadrotor PRIVATE mppi_quadrotor_model)

@@ -6,24 +6,25 @@
 // device's fast ones (see quad_euler_rollout).
 #include <cuda_runtime.h>
 
+#include <cstring>
 #include <memory>
 
-#include <cstring>
-
 #include "mppi/cuda_fused.cuh"
-#include "navigation_device.cuh"  // plugins/cost/quadrotor_navigation: the fused pair
+#include "navigation_device.cuh"  // mppi::quadrotor_navigation_device: the fused pair
 #include "quadrotor_dynamics.hpp"
 
 namespace mppi::plugins {
 
 namespace {
 
+// The kernels' constants, frozen into the graph: the parameters (RK4), what
+// the hot loops derive from them (QuadrotorDynamics::constants(), shared
+// with the CPU path) and the device address of the observer's external
+// acceleration (3 floats in this part's refresh slice, rewritten per replay).
 struct QuadConsts {
   quad::Params<float> P;
-  float inv_m, g, inv_jx, inv_jy, inv_jz, jyz, jzx, jxy;
-  // projection
-  float inv_kf, inv_kfl, inv_kfm, kf, kfl, kfm, s_lo, s_hi;
-  // external acceleration of the observer (device, 3 floats, refreshed per replay)
+  QuadStepConstants step;
+  QuadProjectionConstants proj;
   const float* ext;
 };
 
@@ -65,13 +66,13 @@ __device__ __forceinline__ void euler_step(const QuadConsts& c, float dt, float 
   const float dpsi = (ct * r - st * p) * __fdividef(1.f, cf_safe);
   const float dphi = ct * p + st * r;
   const float dth = q - sf * dpsi;
-  const float am = uF * c.inv_m;
+  const float am = uF * c.step.inv_m;
   const float ax = am * (cs * st + ct * sf * ss) + ex;
   const float ay = am * (ss * st - cs * ct * sf) + ey;
-  const float az = (am * (cf * ct) - c.g) + ez;
-  const float dp = (utx + c.jyz * q * r) * c.inv_jx;
-  const float dq = (uty + c.jzx * r * p) * c.inv_jy;
-  const float dr = (utz + c.jxy * p * q) * c.inv_jz;
+  const float az = (am * (cf * ct) - c.step.g) + ez;
+  const float dp = (utx + c.step.jyz * q * r) * c.step.inv_jx;
+  const float dq = (uty + c.step.jzx * r * p) * c.step.inv_jy;
+  const float dr = (utz + c.step.jxy * p * q) * c.step.inv_jz;
   x[0] = x[0] + dt * x[6]; x[1] = x[1] + dt * x[7]; x[2] = x[2] + dt * x[8];
   x[3] = phi + dt * dphi; x[4] = th + dt * dth; x[5] = ps + dt * dpsi;
   x[6] = x[6] + dt * ax; x[7] = x[7] + dt * ay; x[8] = x[8] + dt * az;
@@ -87,17 +88,18 @@ __device__ __forceinline__ void store_state(float* __restrict__ x, long long s, 
 // (F, tau) -> squared rotor speeds, clamped, back (as QuadrotorDynamics::project_controls).
 __device__ __forceinline__ void project4(const QuadConsts& c, float F0, float F1, float F2, float F3,
                                          float (&out)[4]) {
-  const float a = __fmul_rn(F0, c.inv_kf), bb = __fmul_rn(F1, c.inv_kfl), cc = __fmul_rn(F2, c.inv_kfl),
-              d = __fmul_rn(F3, c.inv_kfm);
+  const QuadProjectionConstants& k = c.proj;
+  const float a = __fmul_rn(F0, k.inv_kf), bb = __fmul_rn(F1, k.inv_kfl), cc = __fmul_rn(F2, k.inv_kfl),
+              d = __fmul_rn(F3, k.inv_kfm);
   const float s13 = __fmul_rn(0.5f, __fadd_rn(a, d)), s24 = __fmul_rn(0.5f, __fsub_rn(a, d));
-  const float s1 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s13, cc)), c.s_lo), c.s_hi);
-  const float s3 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s13, cc)), c.s_lo), c.s_hi);
-  const float s2 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s24, bb)), c.s_lo), c.s_hi);
-  const float s4 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s24, bb)), c.s_lo), c.s_hi);
-  out[0] = __fmul_rn(c.kf, __fadd_rn(__fadd_rn(s1, s2), __fadd_rn(s3, s4)));
-  out[1] = __fmul_rn(c.kfl, __fsub_rn(s2, s4));
-  out[2] = __fmul_rn(c.kfl, __fsub_rn(s3, s1));
-  out[3] = __fmul_rn(c.kfm, __fadd_rn(__fsub_rn(s1, s2), __fsub_rn(s3, s4)));
+  const float s1 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s13, cc)), k.s_lo), k.s_hi);
+  const float s3 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s13, cc)), k.s_lo), k.s_hi);
+  const float s2 = fminf(fmaxf(__fmul_rn(0.5f, __fadd_rn(s24, bb)), k.s_lo), k.s_hi);
+  const float s4 = fminf(fmaxf(__fmul_rn(0.5f, __fsub_rn(s24, bb)), k.s_lo), k.s_hi);
+  out[0] = __fmul_rn(k.kf, __fadd_rn(__fadd_rn(s1, s2), __fadd_rn(s3, s4)));
+  out[1] = __fmul_rn(k.kfl, __fsub_rn(s2, s4));
+  out[2] = __fmul_rn(k.kfl, __fsub_rn(s3, s1));
+  out[3] = __fmul_rn(k.kfm, __fadd_rn(__fsub_rn(s1, s2), __fsub_rn(s3, s4)));
 }
 
 // The controls of rollout vk (= v + k) step by step: f(t, u) for t = 0 ..
@@ -233,32 +235,13 @@ __global__ void quad_clamp(DeviceBatch b, QuadConsts c, float* __restrict__ v) {
 class QuadrotorCuda final : public DynamicsCuda {
  public:
   explicit QuadrotorCuda(const QuadrotorDynamics* d) : d_(d) {}
-  ~QuadrotorCuda() override {
-    if (d_ext_) cudaFree(d_ext_);
-    if (h_ext_) cudaFreeHost(h_ext_);
-  }
 
   QuadConsts consts() const {
-    const quad::Params<float>& P = d_->params_f_;
     QuadConsts c{};
-    c.P = P;
-    c.inv_m = 1.f / P.mass;
-    c.g = P.gravity;
-    c.inv_jx = 1.f / P.Jxx;
-    c.inv_jy = 1.f / P.Jyy;
-    c.inv_jz = 1.f / P.Jzz;
-    c.jyz = P.Jyy - P.Jzz;
-    c.jzx = P.Jzz - P.Jxx;
-    c.jxy = P.Jxx - P.Jyy;
-    c.inv_kf = 1.f / P.kF;
-    c.inv_kfl = 1.f / (P.kF * P.arm_length);
-    c.inv_kfm = 1.f / (P.kF * P.kM);
-    c.kf = P.kF;
-    c.kfl = P.kF * P.arm_length;
-    c.kfm = P.kF * P.kM;
-    c.s_lo = P.min_rotor_speed * P.min_rotor_speed;
-    c.s_hi = P.max_rotor_speed * P.max_rotor_speed;
-    c.ext = bound_d_ ? bound_d_ : d_ext_;
+    c.P = d_->params_f_;
+    c.step = d_->constants().step;
+    c.proj = d_->constants().projection;
+    c.ext = ext_d_;
     return c;
   }
   bool prepare(const DeviceBatch& b, std::string* error) override {
@@ -266,39 +249,24 @@ class QuadrotorCuda final : public DynamicsCuda {
       *error = "the quadrotor kernels need nx = 12 and nu = 4";
       return false;
     }
-    if (bound_h_) {  // the core's refresh block: it copies the values with its own
-      for (int i = 0; i < 3; ++i) bound_h_[i] = d_->ext_[i];
-      return true;
+    if (!ext_h_ || !ext_d_) {
+      *error = "quadrotor: no refresh slice bound for the observer's estimate (refresh_bytes() = 12; the driver "
+               "must bind_refresh() before prepare())";
+      return false;
     }
-    if (!d_ext_) {
-      if (cudaMalloc(&d_ext_, 3 * sizeof(float)) != cudaSuccess ||
-          cudaMallocHost(&h_ext_, 3 * sizeof(float)) != cudaSuccess) {
-        *error = "quadrotor: cannot allocate the observer's 12-byte device/pinned buffers";
-        return false;
-      }
-      for (int i = 0; i < 3; ++i) h_ext_[i] = d_->ext_[i];
-      if (cudaMemcpy(d_ext_, h_ext_, 3 * sizeof(float), cudaMemcpyHostToDevice) != cudaSuccess) {
-        *error = "quadrotor: cannot initialise the observer's device buffer";
-        return false;
-      }
-    }
+    before_replay(nullptr);
     return true;
   }
-  // The observer's estimate changes between iterations: written to pinned
-  // memory before each replay, copied to the device inside the graph (by the
-  // core with its refresh block, or by this part when driven without one).
+  // The observer's estimate changes between iterations: written to the host
+  // slice of the refresh block before each replay, read by the kernels from
+  // the device slice (the refresh contract, mppi/cuda.hpp).
   std::size_t refresh_bytes() const override { return 3 * sizeof(float); }
   void bind_refresh(void* host, const void* device) override {
-    bound_h_ = static_cast<float*>(host);
-    bound_d_ = static_cast<const float*>(device);
+    ext_h_ = static_cast<float*>(host);
+    ext_d_ = static_cast<const float*>(device);
   }
   void before_replay(CudaStream) override {
-    float* h = bound_h_ ? bound_h_ : h_ext_;
-    for (int i = 0; i < 3; ++i) h[i] = d_->ext_[i];
-  }
-  void enqueue_refresh(CudaStream stream) override {
-    if (bound_d_) return;
-    cudaMemcpyAsync(d_ext_, h_ext_, 3 * sizeof(float), cudaMemcpyHostToDevice, static_cast<cudaStream_t>(stream));
+    for (int i = 0; i < 3; ++i) ext_h_[i] = d_->ext_[i];
   }
   void enqueue_clamp(const DeviceBatch& b, float* v, CudaStream stream) override {
     const int threads = 128;
@@ -333,10 +301,8 @@ class QuadrotorCuda final : public DynamicsCuda {
 
  private:
   const QuadrotorDynamics* d_;
-  float* d_ext_ = nullptr;  // device
-  float* h_ext_ = nullptr;  // pinned host
-  float* bound_h_ = nullptr;        // slice of the core's refresh block (host)
-  const float* bound_d_ = nullptr;  // and its device copy
+  float* ext_h_ = nullptr;        // the refresh slice: host
+  const float* ext_d_ = nullptr;  // and device
 };
 
 DynamicsCuda* QuadrotorDynamics::cuda() {

@@ -112,6 +112,7 @@ void QuadrotorDynamics::apply_members() {
   p.gravity = gravity_;
   params_d_ = p;
   params_f_ = p.cast<float>();
+  consts_ = QuadConstants::from(params_f_);
   rk4_ = integrator_ == "rk4";
 }
 
@@ -208,7 +209,8 @@ void QuadrotorDynamics::set_disturbance(const double* a) {
 
 namespace {
 struct EulerConsts {
-  float dt, inv_m, g, inv_jx, inv_jy, inv_jz, jyz, jzx, jxy;
+  float dt;
+  QuadStepConstants s;
   float ex, ey, ez;  // external acceleration (observer), world frame; 0 when off
 };
 
@@ -238,13 +240,13 @@ MPPI_QUAD_CLONES void euler_lanes(
     const float dpsi = (ct * r - st * p) / cf_safe;
     const float dphi = ct * p + st * r;
     const float dth = q - sf * dpsi;
-    const float am = uF[k] * c.inv_m;
+    const float am = uF[k] * c.s.inv_m;
     const float ax = am * (cs * st + ct * sf * ss) + c.ex;
     const float ay = am * (ss * st - cs * ct * sf) + c.ey;
-    const float az = (am * (cf * ct) - c.g) + c.ez;
-    const float dp = (utx[k] + c.jyz * q * r) * c.inv_jx;
-    const float dq = (uty[k] + c.jzx * r * p) * c.inv_jy;
-    const float dr = (utz[k] + c.jxy * p * q) * c.inv_jz;
+    const float az = (am * (cf * ct) - c.s.g) + c.ez;
+    const float dp = (utx[k] + c.s.jyz * q * r) * c.s.inv_jx;
+    const float dq = (uty[k] + c.s.jzx * r * p) * c.s.inv_jy;
+    const float dr = (utz[k] + c.s.jxy * p * q) * c.s.inv_jz;
     ox[k] = px[k] + dt * vx;
     oy[k] = py[k] + dt * vy;
     oz[k] = pz[k] + dt * vz;
@@ -263,17 +265,9 @@ MPPI_QUAD_CLONES void euler_lanes(
 
 void QuadrotorDynamics::step_euler(const BatchView<const float>& x, const BatchView<const float>& u,
                                    float dt, const BatchView<float>& x_next) const {
-  const quad::Params<float>& P = params_f_;
   EulerConsts c;
   c.dt = dt;
-  c.inv_m = 1.f / P.mass;
-  c.g = P.gravity;
-  c.inv_jx = 1.f / P.Jxx;
-  c.inv_jy = 1.f / P.Jyy;
-  c.inv_jz = 1.f / P.Jzz;
-  c.jyz = P.Jyy - P.Jzz;
-  c.jzx = P.Jzz - P.Jxx;
-  c.jxy = P.Jxx - P.Jyy;
+  c.s = consts_.step;
   c.ex = ext_[0];
   c.ey = ext_[1];
   c.ez = ext_[2];
@@ -289,21 +283,18 @@ void QuadrotorDynamics::step_euler(const BatchView<const float>& x, const BatchV
 }
 
 namespace {
-struct ClampConsts {
-  float inv_kf, inv_kfl, inv_kfm, kf, kfl, kfm, lo, hi;
-};
 // Rotor-space clamp of n lanes of one step (see quad::clamp_wrench).
-MPPI_QUAD_CLONES void clamp_lanes(int n, const ClampConsts c, float* __restrict F,
+MPPI_QUAD_CLONES void clamp_lanes(int n, const QuadProjectionConstants c, float* __restrict F,
                                   float* __restrict tx, float* __restrict ty,
                                   float* __restrict tz) {
   for (int k = 0; k < n; ++k) {
     const float a = F[k] * c.inv_kf, b = tx[k] * c.inv_kfl, cc = ty[k] * c.inv_kfl,
                 d = tz[k] * c.inv_kfm;
     const float s13 = 0.5f * (a + d), s24 = 0.5f * (a - d);
-    const float s1 = std::min(std::max(0.5f * (s13 - cc), c.lo), c.hi);
-    const float s3 = std::min(std::max(0.5f * (s13 + cc), c.lo), c.hi);
-    const float s2 = std::min(std::max(0.5f * (s24 + b), c.lo), c.hi);
-    const float s4 = std::min(std::max(0.5f * (s24 - b), c.lo), c.hi);
+    const float s1 = std::min(std::max(0.5f * (s13 - cc), c.s_lo), c.s_hi);
+    const float s3 = std::min(std::max(0.5f * (s13 + cc), c.s_lo), c.s_hi);
+    const float s2 = std::min(std::max(0.5f * (s24 + b), c.s_lo), c.s_hi);
+    const float s4 = std::min(std::max(0.5f * (s24 - b), c.s_lo), c.s_hi);
     F[k] = c.kf * ((s1 + s2) + (s3 + s4));
     tx[k] = c.kfl * (s2 - s4);
     ty[k] = c.kfl * (s3 - s1);
@@ -313,16 +304,7 @@ MPPI_QUAD_CLONES void clamp_lanes(int n, const ClampConsts c, float* __restrict 
 }  // namespace
 
 void QuadrotorDynamics::project_controls(const BatchView<float>& u) const {
-  const quad::Params<float>& P = params_f_;
-  ClampConsts c;
-  c.inv_kf = 1.f / P.kF;
-  c.inv_kfl = 1.f / (P.kF * P.arm_length);
-  c.inv_kfm = 1.f / (P.kF * P.kM);
-  c.kf = P.kF;
-  c.kfl = P.kF * P.arm_length;
-  c.kfm = P.kF * P.kM;
-  c.lo = P.min_rotor_speed * P.min_rotor_speed;
-  c.hi = P.max_rotor_speed * P.max_rotor_speed;
+  const QuadProjectionConstants& c = consts_.projection;
   for (int t = 0; t < u.steps; ++t)
     clamp_lanes(u.lanes, c, u.at(t, quad::kF), u.at(t, quad::kTauX), u.at(t, quad::kTauY),
                 u.at(t, quad::kTauZ));
@@ -335,6 +317,14 @@ void QuadrotorDynamics::control_bounds(float* lo, float* hi) const {
 void QuadrotorDynamics::nominal_control(float* u) const {
   u[quad::kF] = static_cast<float>(params_d_.hover_thrust());
   u[quad::kTauX] = u[quad::kTauY] = u[quad::kTauZ] = 0.f;
+}
+
+std::vector<std::string> QuadrotorDynamics::failsafe_modes() const { return {"hover", "land"}; }
+
+void QuadrotorDynamics::failsafe_control(int mode, const float* x, float* u) const {
+  (void)x;
+  nominal_control(u);                          // hover: the hover thrust, no torque
+  if (mode == kFailsafeLand) u[quad::kF] *= 0.95f;  // land: a gentle descent below the hover thrust
 }
 
 void QuadrotorDynamics::normalize_state(float* x) const {

@@ -2,7 +2,7 @@
 //
 // State x = [x y z phi theta psi vx vy vz p q r] (world ENU position and
 // velocity, ZXY Euler angles, body rates FLU), control u = [F tau_x tau_y
-// tau_z] (body frame). The model math lives in mppi/models/quadrotor_model.hpp
+// tau_z] (body frame). The model math lives in mppi/quadrotor/model.hpp
 // (shared with the simulator and the CUDA kernels); this class adds the
 // vectorised batch step, the rotor-speed-space projection and the message
 // conversions.
@@ -13,7 +13,8 @@
 #include <vector>
 
 #include "mppi/dynamics.hpp"
-#include "mppi/models/quadrotor_model.hpp"
+#include "mppi/quadrotor/model.hpp"
+#include "quadrotor_constants.hpp"
 
 namespace mppi {
 namespace plugins {
@@ -30,6 +31,10 @@ class QuadrotorDynamics : public Dynamics {
   void project_controls(const BatchView<float>& u) const override;
   void control_bounds(float* lo, float* hi) const override;
   void nominal_control(float* u) const override;
+  /// "hover" (the hover thrust) and "land" (95 % of it: a slow descent).
+  std::vector<std::string> failsafe_modes() const override;
+  void failsafe_control(int mode, const float* x, float* u) const override;
+  static constexpr int kFailsafeHover = 0, kFailsafeLand = 1;
   void normalize_state(float* x) const override;
   void observe(const float* x, double time, const float* u_prev) override;
   void reset_observer() override;
@@ -48,6 +53,8 @@ class QuadrotorDynamics : public Dynamics {
   /// The physical parameters in use (after init; defaults before).
   const quad::Params<double>& params() const { return params_d_; }
   bool rk4() const { return rk4_; }
+  /// What the hot loops derive from the parameters (CPU and CUDA).
+  const QuadConstants& constants() const { return consts_; }
   /// Set the parameters directly (tests, tools) instead of through YAML.
   void set_params(const quad::Params<double>& p, bool rk4 = false);
 
@@ -86,6 +93,7 @@ class QuadrotorDynamics : public Dynamics {
   // derived
   quad::Params<double> params_d_;
   quad::Params<float> params_f_;
+  QuadConstants consts_{};  // QuadConstants::from(params_f_), set with it
   bool rk4_ = false;
   friend class QuadrotorCuda;
   std::unique_ptr<DynamicsCuda> cuda_;  // GPU half (quadrotor_cuda.cu), made on first use

@@ -126,8 +126,13 @@ bool DoubleIntegrator::odometry_from_state(const float* x, OdometryData* odom, s
   return true;
 }
 
-void DoubleIntegrator::position(const float* x, double* p3) const {
-  for (int i = 0; i < 3; ++i) p3[i] = i < dims_ ? x[i] : 0.0;
+bool DoubleIntegrator::declare_pose_layout(PoseLayout* out) const {
+  // position in the first `dims` elements, no heading
+  out->x = 0;
+  out->y = dims_ > 1 ? 1 : -1;
+  out->z = dims_ > 2 ? 2 : -1;
+  out->yaw = -1;
+  return true;
 }
 
 // ---- unicycle ----------------------------------------------------------------
@@ -204,12 +209,6 @@ bool Unicycle::odometry_from_state(const float* x, OdometryData* odom, std::stri
   odom->linear_velocity = {0, 0, 0};
   odom->angular_velocity = {0, 0, 0};
   return true;
-}
-
-void Unicycle::position(const float* x, double* p3) const {
-  p3[0] = x[0];
-  p3[1] = x[1];
-  p3[2] = 0.0;
 }
 
 }  // namespace mppi::plugins

@@ -22,7 +22,8 @@ class DoubleIntegrator : public Dynamics {
   void project_controls(const BatchView<float>& u) const override;  // vectorised box clamp
   bool state_from_odometry(const OdometryData& odom, float* x, std::string* error) const override;
   bool odometry_from_state(const float* x, OdometryData* odom, std::string* error) const override;
-  void position(const float* x, double* p3) const override;
+  /// Position in the first `dims` elements (x, y, z); no heading.
+  bool declare_pose_layout(PoseLayout* out) const override;
 
   /// Direct configuration (tests): dims 1..3, symmetric acceleration bound (inf = none).
   void configure(int dims, double max_accel);
@@ -56,7 +57,6 @@ class Unicycle : public Dynamics {
   void normalize_state(float* x) const override;
   bool state_from_odometry(const OdometryData& odom, float* x, std::string* error) const override;
   bool odometry_from_state(const float* x, OdometryData* odom, std::string* error) const override;
-  void position(const float* x, double* p3) const override;
 
   void configure(double max_speed, double max_turn_rate, double min_speed);
 #ifdef MPPI_PLUGIN_HAS_CUDA

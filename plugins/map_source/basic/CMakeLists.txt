@@ -1,5 +1,5 @@
 # ground_truth, fov_observer and grid_file map sources.
-set(_libs fmt::fmt)
+set(_libs fmt::fmt mppi_world)
 set(_defs "")
 if(octomap_FOUND)
   list(APPEND _libs ${OCTOMAP_LIBRARIES})

@@ -12,6 +12,7 @@
 
 #include "../map_common.hpp"
 #include "mppi/map_source.hpp"
+#include "mppi/world/geometry.hpp"
 
 namespace mppi {
 namespace maps {

@@ -93,19 +93,19 @@ double FovObserverSource::orientation(const MapUpdateInput& in) {
   if (ref && rule_ == Rule::kGoalAngle) {
     if (!have_leg_) {
       leg_from_ = have_start_ ? start_ : in.position;
-      leg_to_ = ref->position;
+      leg_to_ = ref->goal.position;
       leg_goal_index_ = ref->goal_index;
       have_leg_ = true;
     } else if (ref->goal_index != leg_goal_index_) {
       leg_from_ = leg_to_;  // the goal just reached starts the new leg
-      leg_to_ = ref->position;
+      leg_to_ = ref->goal.position;
       leg_goal_index_ = ref->goal_index;
     }
-    leg_to_ = ref->position;
+    leg_to_ = ref->goal.position;
     if (angle(leg_to_[0] - leg_from_[0], leg_to_[1] - leg_from_[1], &a)) return a;
   }
   if (ref && rule_ != Rule::kYaw) {
-    if (angle(ref->position[0] - in.position[0], ref->position[1] - in.position[1], &a)) return a;
+    if (angle(ref->goal.position[0] - in.position[0], ref->goal.position[1] - in.position[1], &a)) return a;
   }
   return in.yaw;
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mppi/voxel_grid.hpp"
+#include "mppi/world/geometry.hpp"
 
 namespace mppi {
 namespace maps {

@@ -12,6 +12,15 @@ namespace mppi {
 namespace maps {
 
 namespace {
+
+/// A landing leg after the last goal, as the reference provider declares it
+/// (extension values land_at_end and landing_height): its column is kept clear.
+bool landing_column(const InitContext& ctx, double* height) {
+  const int land = ctx.reference_extension("land_at_end"), h = ctx.reference_extension("landing_height");
+  if (!ctx.reference || land < 0 || ctx.reference->extension[static_cast<std::size_t>(land)] == 0.f) return false;
+  *height = h >= 0 ? ctx.reference->extension[static_cast<std::size_t>(h)] : 0.0;
+  return true;
+}
 constexpr double kEps = 1e-9;
 
 // Lattice positions p0 + k * spacing inside [lo, hi] (inclusive, with a tolerance).
@@ -172,12 +181,13 @@ void ForestSource::build_random(const InitContext& ctx, std::vector<Cylinder>* o
   bool landing = false;
   if (ctx.mission) {
     keep.push_back(ctx.mission->start_position);
-    for (const auto& g : ctx.mission->goals) keep.push_back(g);
-    if (ctx.mission->land && !ctx.mission->goals.empty()) {
+    for (const auto& g : ctx.mission->goals) keep.push_back(g.position);
+    double height = 0.0;
+    if (landing_column(ctx, &height) && !ctx.mission->goals.empty()) {
       landing = true;
-      land_top = ctx.mission->goals.back();
+      land_top = ctx.mission->goals.back().position;
       land_bottom = land_top;
-      land_bottom[2] = ctx.mission->landing_height;
+      land_bottom[2] = height;
     }
   }
   const double keep_r = radius_ + inflation_ + clearance_;
@@ -249,17 +259,18 @@ void ForestSource::check_mission(const InitContext& ctx) const {
   };
   check(ctx.mission->start_position, "start position");
   const auto& goals = ctx.mission->goals;
-  for (std::size_t i = 0; i < goals.size(); ++i) check(goals[i], fmt::format("goal G{}", i + 1));
-  if (ctx.mission->land && !goals.empty()) {
+  for (std::size_t i = 0; i < goals.size(); ++i) check(goals[i].position, fmt::format("goal G{}", i + 1));
+  double landing_height = 0.0;
+  if (landing_column(ctx, &landing_height) && !goals.empty()) {
     // The vertical descent from the last goal to the landing height must be clear.
-    const auto& top = goals.back();
-    const double bottom = std::max(ctx.mission->landing_height, g.origin[2]);
+    const auto& top = goals.back().position;
+    const double bottom = std::max(landing_height, g.origin[2]);
     const double step = 0.5 * g.resolution[2];
     for (double z = top[2]; z >= bottom - 1e-9; z -= step) {
       int ix, iy, iz;
       if (grid_.world_to_index(top[0], top[1], z, &ix, &iy, &iz) && grid_.at(ix, iy, iz) == Cell::kOccupied)
         throw PluginError(fmt::format("the landing below goal G{} ({:g}, {:g}) crosses occupied cell ({}, {}, {}) at "
-                                      "z = {:.2f} m; move the last goal, set mission.land: false, or change "
+                                      "z = {:.2f} m; move the last goal, set reference.params.land: false, or change "
                                       "`horizontal_offset`/`offset`",
                                       goals.size(), top[0], top[1], ix, iy, iz, z));
     }

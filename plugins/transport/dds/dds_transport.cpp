@@ -67,7 +67,7 @@ struct ReportBuf {
   std::vector<float> rollouts;  // rollout_count x (T+1) x nx
 };
 struct GoalBuf {
-  std::array<double, 3> p{0, 0, 0};
+  Pose pose;
 };
 struct CloudBuf {
   std::vector<std::array<float, 3>> points;
@@ -142,9 +142,9 @@ class DdsTransport : public Transport {
     return s;
   }
 
-  bool poll_goal(std::array<double, 3>* goal) override {
+  bool poll_goal(Pose* goal) override {
     if (!goal_slot_.update()) return false;
-    *goal = goal_slot_.front().p;
+    *goal = goal_slot_.front().pose;
     return true;
   }
 
@@ -557,7 +557,12 @@ class DdsTransport : public Transport {
       return;
     }
     std::lock_guard<std::mutex> lk(goal_mutex_);  // listener side only
-    goal_slot_.back().p = {p.x(), p.y(), p.z()};
+    const auto& q = m.pose().orientation();
+    Pose& goal = goal_slot_.back().pose;
+    goal.position = {p.x(), p.y(), p.z()};
+    const double qn = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
+    if (finite_bits(qn) && qn > 1e-9) goal.orientation = {q.x() / qn, q.y() / qn, q.z() / qn, q.w() / qn};
+    else goal.orientation = {0, 0, 0, 1};
     goal_slot_.publish();
     log_info("new goal (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " + std::to_string(p.z()) + ")");
   }
@@ -714,8 +719,7 @@ class DdsTransport : public Transport {
     mk.color().b(b);
     mk.color().a(a);
     for (int t = 0; t < steps; ++t) {
-      double p[3];
-      dyn_->position(states + t * nx, p);
+      const std::array<double, 3> p = dyn_->pose(states + t * nx).position;
       geometry_msgs::msg::dds_::Point_ pt;
       pt.x(p[0]);
       pt.y(p[1]);

@@ -16,6 +16,7 @@
 
 #include "mppi/dynamics.hpp"
 #include "mppi/mission.hpp"
+#include "mppi/world/progress.hpp"
 #include "mppi/transport.hpp"
 
 namespace mppi::plugins {
@@ -170,7 +171,7 @@ class ModelSim final : public Transport {
     std::copy(u_.begin(), u_.end(), last_cmd_.begin());
     if (ctx.mission && !ctx.mission->goals.empty())
       progress_ = std::make_unique<MissionProgress>(*ctx.mission);
-    dyn_->position(x_.data(), last_pos_.data());
+    last_pos_ = dyn_->pose(x_.data()).position;
     if (progress_) progress_->add(last_pos_.data());
     t_ = 0.0;
     fresh_ = true;
@@ -219,8 +220,7 @@ class ModelSim final : public Transport {
     }
     if (!finite_) return;  // keep the last finite state
     std::swap(x_, x_next_);
-    std::array<double, 3> p{};
-    dyn_->position(x_.data(), p.data());
+    const std::array<double, 3> p = dyn_->pose(x_.data()).position;
     distance_ += std::sqrt((p[0] - last_pos_[0]) * (p[0] - last_pos_[0]) +
                            (p[1] - last_pos_[1]) * (p[1] - last_pos_[1]) +
                            (p[2] - last_pos_[2]) * (p[2] - last_pos_[2]));

@@ -7,7 +7,7 @@
 // follow the commanded speeds through a first-order lag, it feels rotor drag
 // and wind, and its mass and inertia differ from the nominal values by the
 // per-trial model-error factors. Only the shared formulas of
-// mppi/models/quadrotor_model.hpp (rotation, allocation, derivative, power)
+// mppi/quadrotor/model.hpp (rotation, allocation, derivative, power)
 // are reused.
 #pragma once
 
@@ -15,7 +15,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "mppi/models/quadrotor_model.hpp"
+#include "mppi/quadrotor/model.hpp"
 
 namespace mppi {
 namespace sim {

@@ -132,6 +132,18 @@ void Simulator::on_init(const InitContext& ctx) {
   geometry_ = ctx.geometry;
   world_ = ctx.world;
   mission_ = ctx.mission ? *ctx.mission : MissionSpec{};
+  // The end of the mission as the reference provider declares it (goal_sequence:
+  // a landing leg after the last goal, complete when landed and slow).
+  auto ext = [&](const char* name, double fallback) {
+    const int i = ctx.reference_extension(name);
+    return (i >= 0 && ctx.reference) ? static_cast<double>(ctx.reference->extension[static_cast<std::size_t>(i)])
+                                     : fallback;
+  };
+  land_ = ext("land_at_end", 0.0) != 0.0;
+  landing_height_ = ext("landing_height", 0.0);
+  landed_tolerance_ = ext("landed_tolerance", 0.15);
+  landed_speed_ = ext("landed_speed", 0.3);
+  landing_index_ = ctx.reference_extension("landing");
   seed_ = ctx.seed;
   use_truth_ = estimator_mode_ == "truth";
   fixed_delay_ = delay_mode_ == "fixed";
@@ -321,7 +333,7 @@ void Simulator::physics_step() {
   // Collisions. At touchdown use the vertical speed just before the ground stopped it.
   if (p[2] - ground_height_ >= radius_) airborne_ = true;
   const double vz = plant_.on_ground() ? std::min(vz_before, plant_.touchdown_speed()) : x[quad::kVz];
-  const bool landing = landing_phase_ || !airborne_ || (mission_.land && progress_.all_reached());
+  const bool landing = landing_phase_ || !airborne_ || (land_ && progress_.all_reached());
   if (contact(p, vz, landing)) register_contact(t_);
 
   if (n_collisions_ > 0 && end_on_collision_) {
@@ -329,9 +341,8 @@ void Simulator::physics_step() {
     done_reason_ = "collision";
   } else if (progress_.all_reached()) {
     bool landed = true;
-    if (mission_.land) {
-      landed = std::fabs(p[2] - mission_.landing_height) < mission_.landed_tolerance + rest_height_ &&
-               sp < mission_.landed_speed;
+    if (land_) {
+      landed = std::fabs(p[2] - landing_height_) < landed_tolerance_ + rest_height_ && sp < landed_speed_;
     }
     if (landed) {
       done_ = true;
@@ -438,7 +449,8 @@ void Simulator::send_command(const CommandOut& cmd) {
 }
 
 void Simulator::report(const IterationReport& r) {
-  if (r.reference) landing_phase_ = r.reference->landing;
+  if (r.reference && landing_index_ >= 0)
+    landing_phase_ = r.reference->extension[static_cast<std::size_t>(landing_index_)] != 0.f;
   if (!row_pending_) return;
   const std::size_t c = static_cast<std::size_t>(1 + 2 * nx_ + nu_ + 7);
   row_[c] = r.min_cost;

@@ -32,6 +32,8 @@
 #include "mppi/mission.hpp"
 #include "mppi/transport.hpp"
 #include "mppi/voxel_grid.hpp"
+#include "mppi/world/geometry.hpp"
+#include "mppi/world/progress.hpp"
 #include "sim_models.hpp"
 
 namespace mppi {
@@ -144,6 +146,10 @@ class Simulator : public Transport {
   // mission/metrics (on the true trajectory)
   MissionProgress progress_{MissionSpec{}};
   bool landing_phase_ = false;
+  // the end of the mission (reference extension values, read at init)
+  bool land_ = false;
+  double landing_height_ = 0.0, landed_tolerance_ = 0.15, landed_speed_ = 0.3;
+  int landing_index_ = -1;
   bool airborne_ = false;
   bool done_ = false;
   std::string done_reason_;

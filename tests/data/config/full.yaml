@@ -45,9 +45,13 @@ mission:
   goals: [[23, 38, 1.5], [40, 23, 4], [22, 0, 8], [0, 22, 5]]
   goal_tolerance: 1.0
   max_speed: 1.5
-  land: true
-  yaw_mode: next_goal
   timeout: 400
+
+reference:
+  plugin: goal_sequence
+  params:
+    land: true
+    yaw_mode: next_goal
 run:
   duration: 0
   output: "out/run 1"

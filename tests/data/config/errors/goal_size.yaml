@@ -3,4 +3,4 @@ dynamics:
 costs:
   - plugin: quadratic_goal
 mission:
-  goals: [[1, 2, 3], [4, 5]]
+  goals: [[1, 2, 3], [4]]

@@ -1,12 +1,16 @@
 #include "fault_injection.hpp"
 
+#include "mppi/abi.hpp"
+#include "mppi/dynamics.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include <fmt/format.h>
 
-namespace mppi {
+namespace mppi::plugins {
 
 const char* to_string(FaultKind k) {
   switch (k) {
@@ -71,27 +75,78 @@ bool FaultSpec::parse(const std::string& text, FaultSpec* out, std::string* erro
   return true;
 }
 
-FaultInjector::FaultInjector(std::shared_ptr<Transport> inner, const FaultSpec& spec, int nx)
-    : inner_(std::move(inner)), spec_(spec), nx_(nx), rng_(spec.seed),
-      held_(nx, 0.f), nan_(nx, std::numeric_limits<float>::quiet_NaN()), history_(nx, 0.f) {
+FaultSchedule::FaultSchedule(const FaultSpec& spec) : spec_(spec), rng_(spec.seed) {
   std::exponential_distribution<double> gap(1.0 / spec_.period);
-  next_fault_ = 1.0 + gap(rng_);
+  start_ = 1.0 + gap(rng_);
+  std::uniform_int_distribution<std::size_t> pick(0, spec_.kinds.size() - 1);
+  kind_ = spec_.kinds[pick(rng_)];
+}
+
+void FaultSchedule::draw() {
+  std::exponential_distribution<double> gap(1.0 / spec_.period);
+  std::uniform_int_distribution<std::size_t> pick(0, spec_.kinds.size() - 1);
+  start_ += spec_.length + gap(rng_);
+  kind_ = spec_.kinds[pick(rng_)];
+}
+
+FaultKind FaultSchedule::next(double t, double* window_end) {
+  if (t < start_) return FaultKind::kCount;
+  // Episodes whose window has already passed entirely are skipped (a caller
+  // that was not asked for a while, e.g. the map during a failsafe).
+  while (start_ + spec_.length < t) draw();
+  if (t < start_) return FaultKind::kCount;
+  const FaultKind k = kind_;
+  *window_end = start_ + spec_.length;
+  draw();
+  return k;
+}
+
+void FaultParams::declare(ParameterDeclarer& p) {
+  p.add("spec", &spec, std::string("period=3,seed=1,length=0.8"))
+      .describe("period=S,seed=N,length=S,kinds=a+b+... (kinds: dropout, late, reorder, duplicate, nan, map_stall, "
+                "throw, clock_jump; default all)");
+}
+
+FaultSpec FaultParams::parse() const {
+  FaultSpec s;
+  std::string why;
+  if (!FaultSpec::parse(spec, &s, &why)) throw PluginError(why);
+  return s;
+}
+
+// ---------------------------------------------------------------- transport decorator
+
+FaultInjector::FaultInjector(std::shared_ptr<Transport> inner, const FaultSpec& spec, int nx) {
+  set_inner(std::move(inner));
+  setup(spec, nx);
+}
+
+void FaultInjector::on_init(const InitContext& ctx) {
+  if (!ctx.dynamics) throw PluginError("fault_injection needs the pipeline's dynamics (state size)");
+  setup(params_.parse(), ctx.dynamics->nx());
+}
+
+void FaultInjector::setup(const FaultSpec& spec, int nx) {
+  spec_ = spec;
+  nx_ = nx;
+  schedule_ = std::make_unique<FaultSchedule>(spec);
+  held_.assign(nx, 0.f);
+  nan_.assign(nx, std::numeric_limits<float>::quiet_NaN());
+  history_.assign(nx, 0.f);
 }
 
 void FaultInjector::schedule(double t) {
   if (active_ != FaultKind::kCount && t >= fault_end_) active_ = FaultKind::kCount;
-  if (t < next_fault_ || active_ != FaultKind::kCount) return;
-  std::uniform_int_distribution<std::size_t> pick(0, spec_.kinds.size() - 1);
-  std::exponential_distribution<double> gap(1.0 / spec_.period);
-  const FaultKind k = spec_.kinds[pick(rng_)];
+  if (active_ != FaultKind::kCount) return;
+  double end = t;
+  const FaultKind k = schedule_->next(t, &end);
+  if (k == FaultKind::kCount) return;
   ++counts_[static_cast<int>(k)];
-  next_fault_ = t + spec_.length + gap(rng_);
   switch (k) {
     case FaultKind::kDropout:
     case FaultKind::kLate:
-    case FaultKind::kMapStall:
       active_ = k;
-      fault_end_ = t + spec_.length;
+      fault_end_ = end;
       break;
     case FaultKind::kReorder:
     case FaultKind::kDuplicate:
@@ -105,6 +160,7 @@ void FaultInjector::schedule(double t) {
     case FaultKind::kClockJump:
       clock_offset_ += 0.75;  // the clock leaps forward; states look stale until the next sample
       break;
+    case FaultKind::kMapStall:  // the map decorator's (counted here, where every episode is seen)
     case FaultKind::kCount:
       break;
   }
@@ -156,13 +212,15 @@ StateSample FaultInjector::latest_state() {
   return out;
 }
 
-void FaultInjector::advance_to(double t) { inner_->advance_to(t - clock_offset_); }
-
-bool FaultInjector::take_throw() {
-  if (!throw_pending_) return false;
-  throw_pending_ = false;
-  return true;
+bool FaultInjector::poll_goal(Pose* g) {
+  if (throw_pending_) {  // the first call inside the cycle: the executive treats it as a failed cycle
+    throw_pending_ = false;
+    throw PluginError("injected fault: a plugin threw in the middle of the run");
+  }
+  return inner_->poll_goal(g);
 }
+
+void FaultInjector::advance_to(double t) { inner_->advance_to(t - clock_offset_); }
 
 std::vector<Metric> FaultInjector::metrics() const {
   std::vector<Metric> m = inner_->metrics();
@@ -175,4 +233,39 @@ std::vector<Metric> FaultInjector::metrics() const {
   return m;
 }
 
-}  // namespace mppi
+// ---------------------------------------------------------------- map-source decorator
+
+void MapStallInjector::on_init(const InitContext&) {
+  const FaultSpec spec = params_.parse();
+  uses_stalls_ = std::find(spec.kinds.begin(), spec.kinds.end(), FaultKind::kMapStall) != spec.kinds.end();
+  schedule_ = std::make_unique<FaultSchedule>(spec);
+}
+
+void MapStallInjector::update(const MapUpdateInput& in, VoxelGrid& grid) {
+  if (uses_stalls_ && in.time >= stall_end_) {
+    double end = in.time;
+    while (true) {
+      const FaultKind k = schedule_->next(in.time, &end);
+      if (k == FaultKind::kCount) break;
+      if (k == FaultKind::kMapStall) { stall_end_ = end; break; }
+    }
+  }
+  if (in.time < stall_end_) {
+    ++stalled_updates_;
+    return;
+  }
+  inner_->update(in, grid);
+}
+
+std::vector<Metric> MapStallInjector::metrics() const {
+  std::vector<Metric> m = inner_->metrics();
+  m.push_back({"map_stalled_updates", static_cast<double>(stalled_updates_)});
+  return m;
+}
+
+}  // namespace mppi::plugins
+
+MPPI_EXPORT_PLUGIN(mppi::plugins::FaultInjector, kTransport, fault_injection, "1.0.0",
+                   "transport decorator: dropouts, late, reordered, duplicate and NaN states, clock jumps, exceptions");
+MPPI_EXPORT_PLUGIN(mppi::plugins::MapStallInjector, kMapSource, fault_map_stall, "1.0.0",
+                   "map-source decorator: map update stalls on the fault_injection schedule");

@@ -1,4 +1,4 @@
-// mppi/models/quadrotor_model.hpp - the quadrotor model math, header-only.
+// mppi/quadrotor/model.hpp - the quadrotor model math, header-only.
 //
 // Shared by the `quadrotor` dynamics plugin (the prediction model), the
 // `quadrotor_navigation` cost, the simulator (the true plant) and the CUDA

@@ -1,0 +1,22 @@
+# Libraries that plugins and apps share (never the core's business):
+#   mppi_quadrotor_model  header-only quadrotor model math (dynamics, cost, simulators, CUDA kernels)
+#   mppi_world            exact world geometry and mission completion scoring (map sources, simulators)
+add_library(mppi_quadrotor_model INTERFACE)
+add_library(mppi::quadrotor_model ALIAS mppi_quadrotor_model)
+target_include_directories(mppi_quadrotor_model INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/quadrotor_model/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(mppi_quadrotor_model PROPERTIES EXPORT_NAME quadrotor_model)
+
+add_library(mppi_world STATIC world/src/world.cpp)
+add_library(mppi::world ALIAS mppi_world)
+target_include_directories(mppi_world PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/world/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(mppi_world PUBLIC mppi_core)
+set_target_properties(mppi_world PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME world
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+install(TARGETS mppi_quadrotor_model mppi_world EXPORT mppiTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY quadrotor_model/include/mppi world/include/mppi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
