@@ -107,12 +107,13 @@ int main(int argc, char** argv) {
   app.add_option("--json", json_path, "write the figures as JSON to this file");
   app.add_option("--set", sets, "override a YAML value, e.g. --set controller.lambda=0.5");
   app.add_flag("--cuda-stage-times", stage_events,
-               "backend cuda: record CUDA events between the stages inside the graph, so that the stage rows "
-               "are filled (each event adds about a microsecond to the full iteration; time it without)");
+               "backend cuda: shortcut for --set controller.cuda_stage_events=true (CUDA events between the "
+               "stages inside the graph, so that the stage rows are filled; each event adds about a microsecond "
+               "to the full iteration, time it without)");
   CLI11_PARSE(app, argc, argv);
-  if (stage_events) setenv("MPPI_CUDA_STAGE_EVENTS", "1", 1);  // read by the CUDA optimizer at creation
 
   std::vector<std::string> overrides = sets;
+  if (stage_events) overrides.push_back("controller.cuda_stage_events=true");
   if (!backend.empty()) overrides.push_back("controller.backend=" + backend);
   if (rollouts > 0) overrides.push_back(fmt::format("controller.rollouts={}", rollouts));
   if (horizon > 0) overrides.push_back(fmt::format("controller.horizon={}", horizon));

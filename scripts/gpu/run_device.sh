@@ -1,8 +1,11 @@
 #!/bin/bash
 # The one script for the GPU machine. Builds nothing there: it runs what
-# scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu).
+# scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu; for
+# `ab` also .gpu/base, made by scripts/gpu/base_build.sh from an earlier commit).
 #   run (device tool): carry build-gpu and .gpu, command:
 #     bash scripts/gpu/run_device.sh [tests] [ab] [bench] [fusion] [profile] [stall] [mission]   (default: tests bench mission)
+#   e.g. the CUDA tests and the A/B at the paper's size and at K = 131072:
+#     AB_K=2700,131072 AB_T=150 bash scripts/gpu/run_device.sh tests ab
 # Writes into $OUT (at most 8 files come back): nvidia-smi.txt, tests.log,
 # cuda_bench.txt, cuda_bench.json, mppi_bench.txt, mission.log, mission.tgz.
 set -u
@@ -51,21 +54,27 @@ for phase in $phases; do
     done
     ;;
   ab)
-    # The same sizes from the previous build (.gpu/base, made by copying build-gpu's bin, lib and
-    # the two CUDA test executables there before rebuilding) and from this one, alternating, on
-    # the same machine; then this build with its test switch (noise drawn in the chain) to
-    # attribute the change.
-    echo "== A/B: base (.gpu/base) vs this build, K ${AB_K:-256,2700}, T ${AB_T:-150}"
+    # The same sizes from the earlier build (.gpu/base: scripts/gpu/base_build.sh [commit]) and
+    # from this one, alternating, on the same machine; then this build with the noise drawn in
+    # the chain (cuda_bench --no-presample: controller.cuda_presample false) to attribute a change.
+    # AB_BASE_ENV: environment for the base runs (13f90ed reads its test switches from the
+    # environment, e.g. AB_BASE_ENV=MPPI_CUDA_NO_PRESAMPLE=1).
+    echo "== A/B: base (.gpu/base, $(cat "$ROOT/.gpu/base/COMMIT" 2>/dev/null)) vs this build," \
+         "K ${AB_K:-2700,131072}, T ${AB_T:-150}"
     mkdir -p "$OUT/ab"
     BASE="$ROOT/.gpu/base"
-    args="--rollouts ${AB_K:-256,2700} --horizons ${AB_T:-150} --reps ${AB_REPS:-400}"
+    args="--rollouts ${AB_K:-2700,131072} --horizons ${AB_T:-150} --reps ${AB_REPS:-400}"
     for r in 1 2 3; do
-      env -u MPPI_PLUGIN_PATH LD_LIBRARY_PATH="$ROOT/.gpu/lib:$BASE/lib" timeout 120 "$BASE/tests/cuda_bench" $args \
-        >"$OUT/ab/base_$r.txt" 2>&1
+      env -u MPPI_PLUGIN_PATH LD_LIBRARY_PATH="$ROOT/.gpu/lib:$BASE/lib" ${AB_BASE_ENV:-} timeout 120 \
+        "$BASE/tests/cuda_bench" $args >"$OUT/ab/base_$r.txt" 2>&1
       timeout 120 "$B/tests/cuda/cuda_bench" $args >"$OUT/ab/new_$r.txt" 2>&1
-      MPPI_CUDA_NO_PRESAMPLE=1 timeout 120 "$B/tests/cuda/cuda_bench" $args >"$OUT/ab/nopresample_$r.txt" 2>&1
-      for v in ${AB_VARIANTS:-}; do  # NAME=VALUE[,NAME=VALUE]: one more run of this build with those set
-        env $(tr , ' ' <<<"$v") timeout 120 "$B/tests/cuda/cuda_bench" $args >"$OUT/ab/$(echo "$v" | tr -c 'A-Za-z0-9\n' _)_$r.txt" 2>&1
+      timeout 120 "$B/tests/cuda/cuda_bench" $args --no-presample >"$OUT/ab/nopresample_$r.txt" 2>&1
+      # AB_VARIANTS: more runs of this build, one per ';'-separated set of cuda_bench
+      # arguments (e.g. "--no-graph;--fusion on").
+      IFS=';' read -r -a variants <<<"${AB_VARIANTS:-}"
+      for v in ${variants[@]+"${variants[@]}"}; do
+        [ -n "$v" ] || continue
+        timeout 120 "$B/tests/cuda/cuda_bench" $args $v >"$OUT/ab/$(echo "$v" | tr -c 'A-Za-z0-9\n' _)_$r.txt" 2>&1
       done
     done
     for f in "$OUT"/ab/*.txt; do echo "-- $(basename "$f")"; grep -E "^ +[0-9]+ +[0-9]+ \|" "$f"; done | tee "$OUT/ab.txt"

@@ -122,7 +122,7 @@ TEST(Config, FullExampleParses) {
   EXPECT_EQ(c.dir, kData);
   ASSERT_EQ(c.plugin_paths.size(), 1u);
   EXPECT_EQ(c.plugin_paths[0], kData + "/plugins");
-  EXPECT_EQ(c.controller.backend, "cpu");
+  EXPECT_EQ(c.controller.backend, mppi::BackendChoice::kCpu);
   EXPECT_EQ(c.controller.rollouts, 2700);
   EXPECT_EQ(c.controller.horizon, 150);
   EXPECT_DOUBLE_EQ(c.controller.dt, 0.02);
@@ -374,14 +374,17 @@ TEST(Config, PluginPathsResolveAgainstTheYamlFolder) {
 TEST(Config, MissionValuesAndChecks) {
   const mppi::PipelineConfig c = mppi::parse_pipeline(
       "dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission:\n  start: [1, 2, 0.5]\n  start_yaw: 0.5\n"
-      "  goals: [[1, 2, 3], [4, 5], [6, 7, 8, 1.5]]\n  yaw_tolerance: 0.1\n",
+      "  goals: [[1, 2, 3, 0], [4, 5, 0, 0], [6, 7, 8, 1.5]]\n  yaw_tolerance: 0.1\n",
       "m.yaml");
+  const mppi::PipelineConfig planar = mppi::parse_pipeline(
+      "dynamics: {plugin: d}\ncosts: [{plugin: c}]\nmission: {goals: [[4, 5]]}\n", "p.yaml");
+  EXPECT_DOUBLE_EQ(planar.mission.goals[0].position[2], 0.0) << "a planar goal [x, y] has z = 0";
+  EXPECT_FALSE(planar.mission.goals[0].has_yaw);
   EXPECT_TRUE(c.has_mission);
   EXPECT_DOUBLE_EQ(c.mission.start_position[2], 0.5);
   EXPECT_DOUBLE_EQ(c.mission.start_yaw, 0.5);
   ASSERT_EQ(c.mission.goals.size(), 3u);
-  EXPECT_DOUBLE_EQ(c.mission.goals[1].position[2], 0.0) << "a planar goal [x, y] has z = 0";
-  EXPECT_FALSE(c.mission.goals[1].has_yaw);
+  EXPECT_DOUBLE_EQ(c.mission.goals[1].position[2], 0.0);
   EXPECT_TRUE(c.mission.goals[2].has_yaw);
   EXPECT_DOUBLE_EQ(c.mission.goals[2].yaw, 1.5);
   EXPECT_DOUBLE_EQ(c.mission.yaw_tolerance, 0.1);
@@ -522,6 +525,43 @@ TEST(Config, DocumentationListsEveryCoreKey) {
           << "(regenerate the tables with build/tests/mppi_config_doc_tables)";
     }
   }
+}
+
+}  // namespace
+
+namespace {
+
+// The enum-valued controller settings read their YAML spellings; the CUDA
+// backend's switches are plain settings.
+TEST(Config, ControllerEnumsAndCudaSwitchesParse) {
+  const mppi::PipelineConfig c = mppi::parse_pipeline(
+      "dynamics: {plugin: d}\ncosts: [{plugin: c}]\n"
+      "controller: {backend: cuda, noise_convention: williams, weighting: cost_to_go, tail_init: repeat,\n"
+      "             cuda_fusion: off, cuda_graph: false, cuda_presample: false, cuda_stage_events: true,\n"
+      "             reference_path_capacity: 16}\n",
+      "inline.yaml");
+  EXPECT_EQ(c.controller.backend, mppi::BackendChoice::kCuda);
+  EXPECT_EQ(c.controller.noise_convention, mppi::NoiseConvention::kWilliams);
+  EXPECT_EQ(c.controller.weighting, mppi::Weighting::kCostToGo);
+  EXPECT_EQ(c.controller.tail_init, mppi::TailInit::kRepeat);
+  EXPECT_EQ(c.controller.cuda_fusion, mppi::CudaFusion::kOff);
+  EXPECT_FALSE(c.controller.cuda_graph);
+  EXPECT_FALSE(c.controller.cuda_presample);
+  EXPECT_TRUE(c.controller.cuda_stage_events);
+  EXPECT_EQ(c.controller.reference_path_capacity, 16);
+  const mppi::ControllerSettings d;
+  EXPECT_TRUE(d.cuda_graph);
+  EXPECT_TRUE(d.cuda_presample);
+  EXPECT_FALSE(d.cuda_stage_events);
+  EXPECT_EQ(d.reference_path_capacity, 1024);
+  EXPECT_EQ(d.cuda_fusion, mppi::CudaFusion::kAuto);
+  EXPECT_STREQ(mppi::setting_name(mppi::CudaFusion::kOn), "on");
+  EXPECT_STREQ(mppi::setting_name(mppi::TailInit::kNominal), "nominal");
+  EXPECT_EQ(mppi::setting_name(static_cast<mppi::Weighting>(5)), nullptr);
+  const mppi::ConfigError e =
+      parse_error("dynamics: {plugin: d}\ncosts: [{plugin: c}]\ncontroller: {tail_init: hold}\n");
+  EXPECT_EQ(std::string(e.what()),
+            "inline.yaml:3:25: controller.tail_init: 'hold' is not one of {zero, repeat, nominal}");
 }
 
 }  // namespace

@@ -157,3 +157,46 @@ TEST(ApplyParameters, CostInstancesUseTheirName) {
 }
 
 }  // namespace
+
+namespace {
+
+enum class Edge { kMirror, kHistory, kZero };
+
+struct EnumPlugin {
+  Edge edge = Edge::kZero;
+  void declare(mppi::ParameterDeclarer& p) {
+    p.add_enum("edge", &edge, Edge::kMirror,
+               {{"mirror", Edge::kMirror}, {"history", Edge::kHistory}, {"zero", Edge::kZero}})
+        .describe("how the ends are padded");
+  }
+};
+
+TEST(ApplyParameters, EnumParametersTakeTheirSpellingsAndNameTheChoices) {
+  EnumPlugin f;
+  mppi::ParameterDeclarer p;
+  f.declare(p);
+  EXPECT_EQ(f.edge, Edge::kMirror) << "the default is written at declaration";
+  const mppi::ParamSpec* s = p.find("edge");
+  ASSERT_NE(s, nullptr);
+  EXPECT_EQ(s->type, mppi::ParamType::kString);
+  EXPECT_EQ(std::get<std::string>(s->default_value), "mirror");
+  EXPECT_EQ(s->constraint_text(), "{mirror, history, zero}");
+  mppi::apply_parameters(instance("    edge: history\n"), p);
+  EXPECT_EQ(f.edge, Edge::kHistory);
+  mppi::apply_parameters(instance("    edge: zero\n"), p);
+  EXPECT_EQ(f.edge, Edge::kZero);
+  try {
+    mppi::apply_parameters(instance("    edge: wrap\n"), p);
+    ADD_FAILURE() << "accepted";
+  } catch (const mppi::ConfigError& e) {
+    EXPECT_EQ(e.cause(), "'wrap' is not one of {mirror, history, zero}");
+  }
+  EXPECT_STREQ(mppi::enum_name<Edge>({{"mirror", Edge::kMirror}}, Edge::kMirror), "mirror");
+  EXPECT_EQ(mppi::enum_name<Edge>({{"mirror", Edge::kMirror}}, Edge::kZero), nullptr);
+  mppi::ParameterDeclarer q;
+  Edge e = Edge::kZero;
+  EXPECT_THROW(q.add_enum("edge", &e, Edge::kZero, {{"mirror", Edge::kMirror}}), std::logic_error)
+      << "a default that is not a choice";
+}
+
+}  // namespace

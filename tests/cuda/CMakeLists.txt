@@ -1,4 +1,4 @@
-# CUDA backend tests (issue 5). Built only with CUDA; every test that needs a
+# CUDA backend tests. Built only with CUDA; every test that needs a
 # device skips with "no CUDA device: <reason>" where there is none (CI).
 if(NOT MPPI_WITH_CUDA)
   return()

@@ -5,12 +5,15 @@
 //   full iteration: host wall clock around iterate() (state on the host to the
 //                   command on the host: copies and synchronisation included),
 //                   median / p10 / p90 of many replays after warm-up;
-//   stages:         CUDA events captured into the graph (MPPI_CUDA_STAGE_EVENTS),
+//   stages:         CUDA events captured into the graph (controller.cuda_stage_events),
 //                   medians, from a second optimizer (events cost a little).
 // Also measures two floors on the card: device-to-device copy bandwidth and
 // the round trip of a one-kernel graph (launch + sync).
 //   cuda_bench [--rollouts 256,2700,...] [--horizons 50,150,...] [--reps N]
 //              [--warmup N] [--json FILE] [--cpu-baseline] [--fusion auto|on|off]
+//              [--no-presample] [--no-graph]
+// --no-presample and --no-graph set controller.cuda_presample and
+// controller.cuda_graph to false (noise drawn in the chain; no graph).
 #include <cuda_runtime.h>
 #include <unistd.h>
 
@@ -135,8 +138,17 @@ int main(int argc, char** argv) {
   std::vector<int> Ks = {256, 1024, 2700, 8192, 32768, 131072, 524288, 1048576};
   std::vector<int> Ts = {50, 100, 150, 300};
   int reps = 200, warmup = 30;
-  bool cpu_baseline = false;
-  std::string json, fusion = "auto";
+  bool cpu_baseline = false, presample = true, graph = true;
+  std::string json;
+  CudaFusion fusion = CudaFusion::kAuto;
+  auto fusion_of = [](const std::string& a, CudaFusion* f) {
+    for (const auto& c : setting_choices<CudaFusion>())
+      if (a == c.name) {
+        *f = c.value;
+        return true;
+      }
+    return false;
+  };
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--rollouts" && i + 1 < argc) Ks = parse_list(argv[++i]);
@@ -145,13 +157,13 @@ int main(int argc, char** argv) {
     else if (a == "--warmup" && i + 1 < argc) warmup = std::atoi(argv[++i]);
     else if (a == "--json" && i + 1 < argc) json = argv[++i];
     else if (a == "--cpu-baseline") cpu_baseline = true;
-    else if (a == "--fusion" && i + 1 < argc && (std::string(argv[i + 1]) == "auto" ||
-                                                  std::string(argv[i + 1]) == "on" ||
-                                                  std::string(argv[i + 1]) == "off"))
-      fusion = argv[++i];
+    else if (a == "--fusion" && i + 1 < argc && fusion_of(argv[i + 1], &fusion)) ++i;
+    else if (a == "--no-presample") presample = false;
+    else if (a == "--no-graph") graph = false;
     else {
       std::fprintf(stderr, "usage: cuda_bench [--rollouts K,..] [--horizons T,..] [--reps N] [--warmup N] "
-                           "[--json FILE] [--cpu-baseline] [--fusion auto|on|off]\n");
+                           "[--json FILE] [--cpu-baseline] [--fusion auto|on|off] [--no-presample] "
+                           "[--no-graph]\n");
       return 2;
     }
   }
@@ -181,7 +193,8 @@ int main(int argc, char** argv) {
     std::fprintf(jf, "{\"device\":\"%s\",\"sms\":%d,\"driver_api\":%d,\"runtime\":%d,\"graph_roundtrip_us\":%.3f,"
                      "\"copy_gbs\":%.1f,\"runs\":[\n",
                  prop.name, prop.multiProcessorCount, driver, runtime, floor_us, copy_gbs);
-  std::printf("controller.cuda_fusion: %s (auto: fused kernels from K = 16384)\n", fusion.c_str());
+  std::printf("controller.cuda_fusion: %s (auto: fused kernels from K = %d)%s%s\n", setting_name(fusion),
+              kCudaFusionMinRollouts, presample ? "" : ", cuda_presample: false", graph ? "" : ", cuda_graph: false");
   std::printf("%8s %4s | %9s %9s %9s | %8s %8s %8s %8s %8s | %s\n", "K", "T", "full_ms", "p10", "p90", "sample",
               "rollout", "cost", "update", "smooth", "note");
   bool first = true;
@@ -189,22 +202,23 @@ int main(int argc, char** argv) {
     for (int K : Ks) {
       const int r = std::max(20, std::min(reps, static_cast<int>(4e8 / (double(K) * T))));
       ControllerSettings s;
-      s.backend = "cuda";
+      s.backend = BackendChoice::kCuda;
       s.rollouts = K;
       s.horizon = T;
       s.lambda = 0.02;
       s.nu = 1000;
       s.seed = 1;
       s.cuda_fusion = fusion;
+      s.cuda_presample = presample;
+      s.cuda_graph = graph;
       double stage[5] = {0, 0, 0, 0, 0};
       std::vector<double> full;
       std::string note;
       for (int pass = 0; pass < 2; ++pass) {
-        if (pass == 1) setenv("MPPI_CUDA_STAGE_EVENTS", "1", 1);
+        s.cuda_stage_events = pass == 1;
         Pipeline p = make_pipeline(K, T);
         std::string err;
         auto opt = Optimizer::create(s, p.plugins(), &err);
-        unsetenv("MPPI_CUDA_STAGE_EVENTS");
         if (!opt) {
           note = err;
           break;
@@ -262,7 +276,7 @@ int main(int argc, char** argv) {
   if (cpu_baseline) {
     // The same problem on the CPU backend of this machine, K = 2700, T = 150.
     ControllerSettings s;
-    s.backend = "cpu";
+    s.backend = BackendChoice::kCpu;
     s.rollouts = 2700;
     s.horizon = 150;
     s.threads = 0;

@@ -1,9 +1,11 @@
 // cuda_test_util.hpp - pipeline setup shared by the CUDA backend tests
 // (test_cuda_backend.cpp) and the GPU timing sweep (cuda_bench.cpp): real
 // plugins from the build tree, created with parameters through the registry,
-// and the paper's quadrotor problem pieces. Host code only (g++ or nvcc).
+// and the paper's quadrotor problem pieces; a refresh block for device halves
+// driven without the optimizer. Host code only (g++ or nvcc).
 #pragma once
 
+#include <cuda_runtime.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "mppi/cost.hpp"
+#include "mppi/cuda_refresh.hpp"
 #include "mppi/dynamics.hpp"
 #include "mppi/optimizer.hpp"
 #include "mppi/registry.hpp"
@@ -66,6 +69,46 @@ std::shared_ptr<T> make_plugin(mppi::Registry& registry, const std::string& name
   if (!p->init(ctx, error)) return nullptr;
   return p;
 }
+
+/// The refresh block of device halves driven without the optimizer (the
+/// refresh contract of mppi/cuda.hpp): laid out by mppi::CudaRefreshLayout
+/// (no head), in pinned host and device memory, bound to the parts on
+/// construction (so before their prepare()).
+class RefreshDriver {
+ public:
+  explicit RefreshDriver(std::vector<mppi::CudaPart*> parts) : layout_(0, std::move(parts)) {
+    if (layout_.bytes() > 0 &&
+        (cudaMalloc(&device_, layout_.bytes()) != cudaSuccess ||
+         cudaMallocHost(&host_, layout_.bytes()) != cudaSuccess)) {
+      cudaGetLastError();
+      return;
+    }
+    ok_ = true;
+    layout_.bind(host_, device_);
+  }
+  ~RefreshDriver() {
+    if (device_) cudaFree(device_);
+    if (host_) cudaFreeHost(host_);
+  }
+  RefreshDriver(const RefreshDriver&) = delete;
+  RefreshDriver& operator=(const RefreshDriver&) = delete;
+  bool ok() const { return ok_; }
+  /// What a replay starts with: bind, every part's before_replay(), the
+  /// block copied host to device (waited for).
+  void refresh(cudaStream_t stream = nullptr) {
+    layout_.bind(host_, device_);
+    for (std::size_t i = 0; i < layout_.parts(); ++i)
+      if (layout_.part(i)) layout_.part(i)->before_replay(stream);
+    if (layout_.bytes() > 0) cudaMemcpyAsync(device_, host_, layout_.bytes(), cudaMemcpyHostToDevice, stream);
+    cudaStreamSynchronize(stream);
+  }
+
+ private:
+  mppi::CudaRefreshLayout layout_;
+  void* device_ = nullptr;
+  void* host_ = nullptr;
+  bool ok_ = false;
+};
 
 /// Plugin instances of one optimizer (one set per backend, so that a CPU and
 /// a GPU optimizer start from the same state).

@@ -1,4 +1,4 @@
-// CUDA backend (issue 5): CPU/GPU parity of the sampler, the dynamics, the
+// CUDA backend: CPU/GPU parity of the sampler, the dynamics, the
 // costs, a full iteration and a short closed loop; graph replay against the
 // ungraphed path; sizes that are not multiples of the block size; a map
 // update seen by the next iteration; clear errors (no device, out of memory)
@@ -68,7 +68,7 @@ struct CaptureLogger : Logger {
   void log(Level, const std::string& m) override { lines.push_back(m); }
 };
 
-ControllerSettings settings(const std::string& backend, int K, int T, double lambda) {
+ControllerSettings settings(BackendChoice backend, int K, int T, double lambda) {
   ControllerSettings s;
   s.backend = backend;
   s.rollouts = K;
@@ -147,9 +147,9 @@ TEST(CudaBackend, WithoutDeviceCudaIsRefusedAndAutoFallsBack) {
   Pipeline p = double_integrator(64, 20, false);
   const bool have = device_problem().empty();
   std::string err;
-  auto cuda = Optimizer::create(settings("cuda", 64, 20, 1.0), p.plugins(), &err);
+  auto cuda = Optimizer::create(settings(BackendChoice::kCuda, 64, 20, 1.0), p.plugins(), &err);
   CaptureLogger log;
-  auto aut = Optimizer::create(settings("auto", 64, 20, 1.0), p.plugins(), &err, &log);
+  auto aut = Optimizer::create(settings(BackendChoice::kAuto, 64, 20, 1.0), p.plugins(), &err, &log);
   ASSERT_NE(aut, nullptr) << err;
   if (have) {
     ASSERT_NE(cuda, nullptr) << err;
@@ -181,7 +181,7 @@ TEST(CudaBackend, OutOfDeviceMemoryNamesTheStageAndSizes) {
                                 ctx, "costs.goal"),
                      1.0});
   std::string err;
-  auto o = Optimizer::create(settings("cuda", K, T, 1.0), p.plugins(), &err);
+  auto o = Optimizer::create(settings(BackendChoice::kCuda, K, T, 1.0), p.plugins(), &err);
   EXPECT_EQ(o, nullptr);
   EXPECT_NE(err.find("cannot allocate"), std::string::npos) << err;
   EXPECT_NE(err.find("K=300000000"), std::string::npos) << err;
@@ -223,8 +223,11 @@ TEST(CudaBackend, SamplerParityDiagonalAndFullCovariance) {
     b.horizon = T;
     b.nu = nu;
     b.iter = d_it;
+    mppi_cuda_test::RefreshDriver refresh({s->cuda()});
+    ASSERT_TRUE(refresh.ok());
     std::string err;
     ASSERT_TRUE(s->cuda()->prepare(b, &err)) << err;
+    refresh.refresh();
     s->cuda()->enqueue_sample(b, d_eps, nullptr);
     ASSERT_EQ(cudaDeviceSynchronize(), cudaSuccess);
     cudaMemcpy(gpu.data(), d_eps, sizeof(float) * gpu.size(), cudaMemcpyDeviceToHost);
@@ -296,8 +299,13 @@ TEST(CudaBackend, DynamicsParityQuadrotorAndDoubleIntegrator) {
     b.nx = nx;
     b.nu = nu;
     b.iter = d_it;
+    // The part's per-replay values (the quadrotor's observer estimate) through
+    // a refresh block of its own: the core is not driving it here.
+    mppi_cuda_test::RefreshDriver refresh({d->cuda()});
+    ASSERT_TRUE(refresh.ok());
     std::string err;
     ASSERT_TRUE(d->cuda()->prepare(b, &err)) << err;
+    refresh.refresh();
     d->cuda()->enqueue_clamp(b, d_v, nullptr);
     d->cuda()->enqueue_rollout(b, d_v, d_x, nullptr);
     ASSERT_EQ(cudaDeviceSynchronize(), cudaSuccess);
@@ -338,8 +346,8 @@ TEST(CudaBackend, IterationParityDoubleIntegratorAtOddSizes) {
   const std::vector<std::pair<int, int>> sizes = {{1, 1}, {31, 5}, {33, 60}, {257, 7}, {1000, 50}, {2700, 150}};
   for (auto [K, T] : sizes) {
     Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
-    auto cpu = create(settings("cpu", K, T, 1.0), pc);
-    auto gpu = create(settings("cuda", K, T, 1.0), pg);
+    auto cpu = create(settings(BackendChoice::kCpu, K, T, 1.0), pc);
+    auto gpu = create(settings(BackendChoice::kCuda, K, T, 1.0), pg);
     ASSERT_TRUE(cpu && gpu);
     ASSERT_EQ(gpu->backend(), Backend::kCuda);
     const Reference ref = goal_ref(2.0, -1.0, 0.0);
@@ -376,8 +384,8 @@ TEST(CudaBackend, IterationParityQuadrotorNavigation) {
   for (const std::string mode : {"mirror", "history"}) {
     const int K = 2700, T = 150;
     Pipeline pc = quadrotor(K, T, mode), pg = quadrotor(K, T, mode);
-    auto cpu = create(settings("cpu", K, T, 1000.0), pc);
-    auto gpu = create(settings("cuda", K, T, 1000.0), pg);
+    auto cpu = create(settings(BackendChoice::kCpu, K, T, 1000.0), pc);
+    auto gpu = create(settings(BackendChoice::kCuda, K, T, 1000.0), pg);
     ASSERT_TRUE(cpu && gpu);
     const Reference ref = goal_ref(8.0, 2.0, 3.0);
     cpu->set_reference(ref);
@@ -420,13 +428,6 @@ TEST(CudaBackend, IterationParityQuadrotorNavigation) {
 // stored states) must give what the separate kernels give, at a K that is not
 // a multiple of the block sizes, with recorded rollouts on (states stored
 // for them) and off.
-// create() with the environment variable `var` set to 1 (the backend's test switches).
-std::unique_ptr<Optimizer> create_with(const char* var, const ControllerSettings& s, const Pipeline& p) {
-  setenv(var, "1", 1);
-  auto opt = create(s, p);
-  unsetenv(var);
-  return opt;
-}
 
 // a and b track `ref` for `steps` cycles from x0 (x0[0] += dx after each,
 // shift() in between): every cost, the command, the whole nominal sequence
@@ -459,9 +460,9 @@ TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
   for (int vis : {0, 5}) {
     const int K = 3001, T = 150;
     Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
-    ControllerSettings sa = settings("cuda", K, T, 1000.0), sb = sa;
-    sa.cuda_fusion = "off";
-    sb.cuda_fusion = "on";
+    ControllerSettings sa = settings(BackendChoice::kCuda, K, T, 1000.0), sb = sa;
+    sa.cuda_fusion = CudaFusion::kOff;
+    sb.cuda_fusion = CudaFusion::kOn;
     sa.visualize_rollouts = sb.visualize_rollouts = vis;
     CaptureLogger log;
     auto plain = create(sa, pa);
@@ -514,16 +515,19 @@ TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
 }
 
 // The separate-kernel path (K < 16384) draws the next replay's noise on a
-// side branch of the graph; drawing it in the chain (the test switch) must
+// side branch of the graph; drawing it in the chain (controller.cuda_presample
+// false) must
 // give the same numbers bit for bit, from the first replay (noise drawn
 // before the graph) on.
 TEST(CudaBackend, NoiseDrawnAheadGivesTheSameNumbers) {
   REQUIRE_DEVICE();
   const int K = 2700, T = 150;
   Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
-  const ControllerSettings st = settings("cuda", K, T, 1000.0);
+  const ControllerSettings st = settings(BackendChoice::kCuda, K, T, 1000.0);
   auto ahead = create(st, pa);
-  auto chain = create_with("MPPI_CUDA_NO_PRESAMPLE", st, pb);
+  ControllerSettings in_chain = st;
+  in_chain.cuda_presample = false;
+  auto chain = create(in_chain, pb);
   ASSERT_TRUE(ahead && chain);
   float x0[12] = {0, 0, 2.0f, 0, 0, 0.1f, 0.5f, 0, 0, 0, 0, 0};
   expect_identical_cycles(*ahead, *chain, goal_ref(8.0, 2.0, 3.0), K, T, x0, 4, 0.01f, "ahead");
@@ -534,7 +538,7 @@ TEST(CudaBackend, FusedPathAgreesWithTheCpuBackendAtLargeK) {
   REQUIRE_DEVICE();
   const int K = 20000, T = 150;
   Pipeline pc = quadrotor(K, T, "mirror"), pg = quadrotor(K, T, "mirror");
-  ControllerSettings sc = settings("cpu", K, T, 1000.0), sg = settings("cuda", K, T, 1000.0);
+  ControllerSettings sc = settings(BackendChoice::kCpu, K, T, 1000.0), sg = settings(BackendChoice::kCuda, K, T, 1000.0);
   sc.threads = 0;
   auto cpu = create(sc, pc);
   auto gpu = create(sg, pg);
@@ -565,8 +569,10 @@ TEST(CudaBackend, GraphReplayMatchesUngraphedPath) {
   REQUIRE_DEVICE();
   const int K = 1000, T = 120;
   Pipeline pa = quadrotor(K, T, "history"), pb = quadrotor(K, T, "history");
-  auto graphed = create(settings("cuda", K, T, 0.02), pa);
-  auto plain = create_with("MPPI_CUDA_NO_GRAPH", settings("cuda", K, T, 0.02), pb);
+  auto graphed = create(settings(BackendChoice::kCuda, K, T, 0.02), pa);
+  ControllerSettings ungraphed = settings(BackendChoice::kCuda, K, T, 0.02);
+  ungraphed.cuda_graph = false;
+  auto plain = create(ungraphed, pb);
   ASSERT_TRUE(graphed && plain);
   float x0[12] = {0, 0, 1.5f, 0, 0, 0, 0, 0, 0, 0, 0, 0};
   expect_identical_cycles(*graphed, *plain, goal_ref(5.0, 0.0, 2.0), K, T, x0, 6, 0.02f, "graph");
@@ -578,7 +584,7 @@ TEST(CudaBackend, MapUpdateIsSeenByTheNextIteration) {
   REQUIRE_DEVICE();
   const int K = 512, T = 40;
   Pipeline p = quadrotor(K, T, "mirror");
-  auto gpu = create(settings("cuda", K, T, 0.02), p);
+  auto gpu = create(settings(BackendChoice::kCuda, K, T, 0.02), p);
   ASSERT_TRUE(gpu);
   gpu->set_reference(goal_ref(3.0, 0.0, 2.0));
   const float x0[12] = {0.2f, 0.3f, 2.1f, 0, 0, 0, 0, 0, 0, 0, 0, 0};
@@ -602,8 +608,8 @@ TEST(CudaBackend, ClosedLoopStaysWithinCentimetres) {
   REQUIRE_DEVICE();
   const int K = 1024, T = 50;
   Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
-  auto cpu = create(settings("cpu", K, T, 1.0), pc);
-  auto gpu = create(settings("cuda", K, T, 1.0), pg);
+  auto cpu = create(settings(BackendChoice::kCpu, K, T, 1.0), pc);
+  auto gpu = create(settings(BackendChoice::kCuda, K, T, 1.0), pg);
   ASSERT_TRUE(cpu && gpu);
   const Reference ref = goal_ref(1.5, 1.0, 0.0);
   cpu->set_reference(ref);
@@ -639,8 +645,8 @@ TEST(CudaBackend, QuadrotorClosedLoopPaperSettingsStaysWithinCentimetres) {
   REQUIRE_DEVICE();
   const int K = 2700, T = 150;
   Pipeline pc = quadrotor(K, T, "mirror"), pg = quadrotor(K, T, "mirror");
-  auto cpu = create(settings("cpu", K, T, 0.02), pc);
-  auto gpu = create(settings("cuda", K, T, 0.02), pg);
+  auto cpu = create(settings(BackendChoice::kCpu, K, T, 0.02), pc);
+  auto gpu = create(settings(BackendChoice::kCuda, K, T, 0.02), pg);
   ASSERT_TRUE(cpu && gpu);
   const Reference ref = goal_ref(6.0, 1.0, 2.5);
   cpu->set_reference(ref);
@@ -686,7 +692,7 @@ TEST(CudaBackend, IterationParityWithSeveralUpdatesPerStep) {
   REQUIRE_DEVICE();
   const int K = 500, T = 40;
   Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
-  ControllerSettings sc = settings("cpu", K, T, 1.0), sg = settings("cuda", K, T, 1.0);
+  ControllerSettings sc = settings(BackendChoice::kCpu, K, T, 1.0), sg = settings(BackendChoice::kCuda, K, T, 1.0);
   sc.iterations = sg.iterations = 3;
   auto cpu = create(sc, pc);
   auto gpu = create(sg, pg);
@@ -720,7 +726,7 @@ TEST(CudaBackend, RecordedRolloutsMatchTheCpuBackend) {
   for (auto [K, N] : cases) {
     const int T = 40, nx = 4;
     Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
-    ControllerSettings sc = settings("cpu", K, T, 1.0), sg = settings("cuda", K, T, 1.0);
+    ControllerSettings sc = settings(BackendChoice::kCpu, K, T, 1.0), sg = settings(BackendChoice::kCuda, K, T, 1.0);
     sc.iterations = sg.iterations = 2;
     sc.visualize_rollouts = sg.visualize_rollouts = N;
     auto cpu = create(sc, pc);
@@ -752,7 +758,7 @@ TEST(CudaBackend, RecordedRolloutsMatchTheCpuBackend) {
   }
   // Off: nothing gathered, null and 0.
   Pipeline p = double_integrator(64, 10, false);
-  auto off = create(settings("cuda", 64, 10, 1.0), p);
+  auto off = create(settings(BackendChoice::kCuda, 64, 10, 1.0), p);
   ASSERT_TRUE(off);
   const float x0[4] = {0, 0, 0, 0};
   off->iterate(x0);

@@ -1,4 +1,4 @@
-# Issue 2 item 11: the CUDA side of the plugin ABI, proved by a spike.
+# The CUDA side of the plugin ABI, proved by a spike.
 # Two plugin libraries (a dynamics and a cost), each with its own kernels,
 # captured by core-side code into one CUDA graph and replayed many times.
 if(NOT MPPI_WITH_CUDA)

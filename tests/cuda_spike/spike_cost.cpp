@@ -4,7 +4,7 @@
 
 namespace mppi_spike {
 
-mppi::CostCuda* make_cost_cuda(float wv, float terminal);  // spike_cost_cuda.cu
+mppi::CostCuda* make_cost_cuda(const mppi::Cost* cpu, float wv, float terminal);  // spike_cost_cuda.cu
 
 class SpikeCost final : public mppi::Cost {
  public:
@@ -12,20 +12,20 @@ class SpikeCost final : public mppi::Cost {
   void running_cost(const mppi::BatchView<const float>& x, const mppi::BatchView<const float>& u,
                     float* out, int stride) const override {
     (void)u;
-    const float gx = static_cast<float>(reference_.position[0]);
-    const float gy = static_cast<float>(reference_.position[1]);
+    const float gx = static_cast<float>(reference_.goal.position[0]);
+    const float gy = static_cast<float>(reference_.goal.position[1]);
     for (int t = 0; t < x.steps; ++t)
       for (int l = 0; l < x.lanes; ++l)
         out[t * stride + l] = cost(x(t, 0, l), x(t, 1, l), x(t, 2, l), x(t, 3, l), gx, gy, float(wv_));
   }
   void terminal_cost(const mppi::BatchView<const float>& x, float* out) const override {
-    const float gx = static_cast<float>(reference_.position[0]);
-    const float gy = static_cast<float>(reference_.position[1]);
+    const float gx = static_cast<float>(reference_.goal.position[0]);
+    const float gy = static_cast<float>(reference_.goal.position[1]);
     for (int l = 0; l < x.lanes; ++l)
       out[l] = float(terminal_) * cost(x(0, 0, l), x(0, 1, l), x(0, 2, l), x(0, 3, l), gx, gy, float(wv_));
   }
   mppi::CostCuda* cuda() override {
-    if (!cuda_) cuda_ = make_cost_cuda(float(wv_), float(terminal_));
+    if (!cuda_) cuda_ = make_cost_cuda(this, float(wv_), float(terminal_));
     return cuda_;
   }
 

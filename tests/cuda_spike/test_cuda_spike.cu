@@ -1,11 +1,13 @@
-// Issue 2 item 11: two plugin libraries (a dynamics and a cost), loaded with
+// Two plugin libraries (a dynamics and a cost), loaded with
 // dlopen(RTLD_NOW | RTLD_LOCAL) like the registry does, whose kernels the core
-// side (this file) captures into ONE CUDA graph together with its own kernels;
-// per-iteration values (iteration counter, x0, goal) live in a device
-// IterationBlock refreshed by a captured copy from pinned host memory. The
-// graph is replayed many times with new values and every replay is checked
-// against the plugins' CPU halves, and against the same work enqueued without
-// a graph.
+// side (this file) captures into ONE CUDA graph together with its own kernels.
+// Per-iteration values reach the device through one refresh block, laid out by
+// mppi::CudaRefreshLayout as the core's optimizer lays out its own: this
+// file's IterationBlock (iteration counter, x0) first, then the parts' slices
+// (the cost's goal, written in its before_replay()), all refreshed by one
+// captured copy from pinned host memory. The graph is replayed many times with
+// new values and every replay is checked against the plugins' CPU halves, and
+// against the same work enqueued without a graph.
 #include <cuda_runtime.h>
 #include <dlfcn.h>
 #include <gtest/gtest.h>
@@ -18,6 +20,7 @@
 
 #include "mppi/cost.hpp"
 #include "mppi/cuda.hpp"
+#include "mppi/cuda_refresh.hpp"
 #include "mppi/dynamics.hpp"
 #include "spike_model.hpp"
 
@@ -130,8 +133,7 @@ class CudaSpike : public ::testing::Test {
 
   // The iteration as the core enqueues it: same calls with or without capture.
   void enqueue(cudaStream_t s) {
-    cudaMemcpyAsync(d_iter_, h_iter_, sizeof(mppi::IterationBlock), cudaMemcpyHostToDevice, s);
-    cost_->cuda()->enqueue_refresh(s);
+    cudaMemcpyAsync(d_refresh_, h_refresh_, layout_.bytes(), cudaMemcpyHostToDevice, s);  // every part's slice too
     sample_kernel<<<dim3((S + 127) / 128, T), 128, 0, s>>>(batch_, d_v_);
     dyn_->cuda()->enqueue_clamp(batch_, d_v_, s);
     dyn_->cuda()->enqueue_rollout(batch_, d_v_, d_x_, s);
@@ -159,9 +161,6 @@ class CudaSpike : public ::testing::Test {
       mppi::BatchView<float> xn{x.data() + size_t(t + 1) * kNx * S, 1, kNx, K, S};
       dyn_->step(xt, ut, dt, xn);
     }
-    mppi::Reference ref;
-    ref.goal.position = {it.reference.position[0], it.reference.position[1], it.reference.position[2]};
-    cost_->set_reference(ref);
     std::vector<float> q(size_t(T) * S), qt(S);
     cost_->running_cost({x.data() + size_t(kNx) * S, T, kNx, K, S}, {v.data(), T, kNu, K, S}, q.data(), S);
     cost_->terminal_cost({x.data() + size_t(T) * kNx * S, 1, kNx, K, S}, qt.data());
@@ -188,6 +187,8 @@ class CudaSpike : public ::testing::Test {
   cudaGraph_t graph_ = nullptr;
   cudaGraphExec_t exec_ = nullptr;
   mppi::DeviceBatch batch_;
+  mppi::CudaRefreshLayout layout_;
+  char *h_refresh_ = nullptr, *d_refresh_ = nullptr;  // the refresh block: IterationBlock, then the slices
   mppi::IterationBlock *h_iter_ = nullptr, *d_iter_ = nullptr;
   float *d_v_ = nullptr, *d_x_ = nullptr;
   double *d_out_ = nullptr, *d_term_ = nullptr, *d_total_ = nullptr, *h_total_ = nullptr;
@@ -195,8 +196,15 @@ class CudaSpike : public ::testing::Test {
 
 TEST_F(CudaSpike, TwoPluginLibrariesInOneGraphReplayedWithFreshValues) {
   CK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
-  h_iter_ = pinned<mppi::IterationBlock>(1);
-  d_iter_ = dev<mppi::IterationBlock>(1);
+  layout_ = mppi::CudaRefreshLayout(sizeof(mppi::IterationBlock), {dyn_->cuda(), cost_->cuda()});
+  EXPECT_EQ(layout_.offset(0), mppi::CudaRefreshLayout::kNoSlice) << "the dynamics has no per-replay values";
+  EXPECT_EQ(layout_.offset(1), mppi::CudaRefreshLayout::align(sizeof(mppi::IterationBlock)));
+  h_refresh_ = pinned<char>(layout_.bytes());
+  d_refresh_ = dev<char>(layout_.bytes());
+  ASSERT_TRUE(h_refresh_ && d_refresh_);
+  std::memset(h_refresh_, 0, layout_.bytes());
+  h_iter_ = reinterpret_cast<mppi::IterationBlock*>(h_refresh_);
+  d_iter_ = reinterpret_cast<mppi::IterationBlock*>(d_refresh_);
   d_v_ = dev<float>(size_t(T) * kNu * S);
   d_x_ = dev<float>(size_t(T + 1) * kNx * S);
   d_out_ = dev<double>(size_t(T) * S);
@@ -212,11 +220,11 @@ TEST_F(CudaSpike, TwoPluginLibrariesInOneGraphReplayedWithFreshValues) {
   batch_.nu = kNu;
   batch_.iter = d_iter_;
   std::string err;
+  layout_.bind(h_refresh_, d_refresh_);  // before prepare(), as the contract says
   ASSERT_TRUE(dyn_->cuda()->prepare(batch_, &err)) << err;
   ASSERT_TRUE(cost_->cuda()->prepare(batch_, &err)) << err;
 
   // Capture once.
-  std::memset(h_iter_, 0, sizeof(*h_iter_));
   CK(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeThreadLocal));
   enqueue(stream_);
   CK(cudaStreamEndCapture(stream_, &graph_));
@@ -235,9 +243,11 @@ TEST_F(CudaSpike, TwoPluginLibrariesInOneGraphReplayedWithFreshValues) {
     h_iter_->seed = 42;
     h_iter_->x0[0] = pos(rng); h_iter_->x0[1] = pos(rng);
     h_iter_->x0[2] = vel(rng); h_iter_->x0[3] = vel(rng);
-    h_iter_->reference.position[0] = pos(rng);
-    h_iter_->reference.position[1] = pos(rng);
+    mppi::Reference goal;  // the cost's goal: its CPU half's reference, into its slice in before_replay()
+    goal.goal.position = {pos(rng), pos(rng), 0.0};
+    cost_->set_reference(goal);
     h_total_[0] = std::nan("");
+    layout_.bind(h_refresh_, d_refresh_);
     dyn_->cuda()->before_replay(stream_);
     cost_->cuda()->before_replay(stream_);
     CK(cudaGraphLaunch(exec_, stream_));
@@ -254,7 +264,7 @@ TEST_F(CudaSpike, TwoPluginLibrariesInOneGraphReplayedWithFreshValues) {
   }
 
   // The same values enqueued without a graph give bit-identical results.
-  const mppi::IterationBlock saved = *h_iter_;
+  const mppi::IterationBlock saved = *h_iter_;  // (the cost's slice is unchanged since the last replay)
   enqueue(stream_);
   CK(cudaStreamSynchronize(stream_));
   CK(cudaGetLastError());

@@ -58,4 +58,4 @@ add_executable(mppi_maps_bench bench_maps.cpp
   ${MPPI_MAPS_PLUGIN_DIR}/basic/fov_observer.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/forest.cpp
   ${MPPI_MAPS_PLUGIN_DIR}/forest/cylinder_world.cpp)
 target_include_directories(mppi_maps_bench PRIVATE ${MPPI_MAPS_PLUGIN_DIR}/basic ${MPPI_MAPS_PLUGIN_DIR}/forest)
-target_link_libraries(mppi_maps_bench PRIVATE mppi_core fmt::fmt)
+target_link_libraries(mppi_maps_bench PRIVATE mppi_core fmt::fmt mppi_world)

@@ -74,9 +74,9 @@ TEST(Forest, Paper2dGrid) {
   EXPECT_EQ(g.at_point(0, 0, 1), Cell::kFree);
   EXPECT_EQ(g.at_point(4, 4, 1), Cell::kFree);
   // Goals and start are free.
-  for (const auto& p : f.mission.goals) EXPECT_EQ(g.at_point(p[0], p[1], p[2]), Cell::kFree);
+  for (const auto& goal : f.mission.goals) EXPECT_EQ(g.at_point(goal.position[0], goal.position[1], goal.position[2]), Cell::kFree);
   // Every goal is inside the map (G2-G4 lie on the forest's edge).
-  for (const auto& p : f.mission.goals) EXPECT_TRUE(g.contains_point(p[0], p[1], p[2]));
+  for (const auto& goal : f.mission.goals) EXPECT_TRUE(g.contains_point(goal.position[0], goal.position[1], goal.position[2]));
   EXPECT_EQ(g.outside(), Cell::kFree);
 
   // initialize() hands the same grid to the pipeline.
@@ -121,7 +121,7 @@ TEST(Forest, Paper3dHorizontalLayers) {
   EXPECT_EQ(iz_hi, 17);
   // Vertical cylinders are still there and goals are free.
   EXPECT_EQ(g.at_point(22, 38, 1.5), Cell::kOccupied);
-  for (const auto& p : f.mission.goals) EXPECT_EQ(g.at_point(p[0], p[1], p[2]), Cell::kFree);
+  for (const auto& goal : f.mission.goals) EXPECT_EQ(g.at_point(goal.position[0], goal.position[1], goal.position[2]), Cell::kFree);
   // The landing column below G4 (0, 22) is clear all the way down.
   for (double z = 0.1; z < 5.0; z += 0.2) EXPECT_EQ(g.at_point(0, 22, z), Cell::kFree) << z;
   // Axis y puts the bars along y.
@@ -276,7 +276,7 @@ TEST(Forest, RandomLayoutIsSeededAndKeepsGoalsFree) {
     std::string err;
     EXPECT_TRUE(f.init(&err)) << err;
     *out = f.src.world().cylinders();
-    for (const auto& p : f.mission.goals) EXPECT_EQ(f.src.grid().at_point(p[0], p[1], p[2]), Cell::kFree);
+    for (const auto& goal : f.mission.goals) EXPECT_EQ(f.src.grid().at_point(goal.position[0], goal.position[1], goal.position[2]), Cell::kFree);
     // Landing column of the last goal is clear.
     for (double z = 0.1; z < 5.0; z += 0.2) EXPECT_EQ(f.src.grid().at_point(0, 22, z), Cell::kFree) << z;
     for (const auto& c : *out)

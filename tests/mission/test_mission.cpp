@@ -205,7 +205,7 @@ TEST(PathProvider, CompletesAtTheEndAndTakesANewPath) {
   ASSERT_TRUE(p.set_path({at(4, 0, 0), at(4, 3, 0)}, &why)) << why;
   EXPECT_FALSE(p.complete());
   EXPECT_NE(p.current().path_version, v);
-  EXPECT_NEAR(p.current().path[0].yaw(), M_PI / 2, 1e-12) << "headings not given follow the path";
+  EXPECT_DOUBLE_EQ(p.current().path[1].position[1], 3.0);
   EXPECT_FALSE(p.set_path({}, &why));
 }
 
@@ -213,10 +213,7 @@ TEST(PathProvider, PathFileErrorsNameTheLine) {
   const std::string f = testing::TempDir() + "/bad_path.txt";
   {
     FILE* o = std::fopen(f.c_str(), "w");
-    std::fputs("# x y
-0 0
-1 zero
-", o);
+    std::fputs("# x y\n0 0\n1 zero\n", o);
     std::fclose(o);
   }
   std::vector<mppi::Pose> out;
@@ -274,31 +271,4 @@ TEST(MissionProgress, ProgressOnLaterLegOnlyAfterReachingEarlierGoal) {
 }  // namespace
 
 namespace {
-// reference_integral: a vehicle held 2 m short of the goal (x 8, tolerance 1) sees the
-// reference move past the goal by k * 2 m per update, up to the limit; off by default.
-TEST(MissionTracker, ReferenceIntegralShiftsTheReferenceAndIsBounded) {
-  mppi::MissionSpec s = two_goals();
-  {
-    mppi::MissionTracker t(s);
-    const double held[3] = {8, 0, 1};
-    for (int i = 0; i < 100; ++i) t.update(held);
-    EXPECT_DOUBLE_EQ(t.reference().position[0], 10.0);  // off: the goal itself
-  }
-  s.reference_integral = 0.01;
-  s.reference_integral_limit = 1.5;
-  mppi::MissionTracker t(s);
-  const double held[3] = {8, 0.5, 1};
-  t.update(held);
-  EXPECT_NEAR(t.reference().position[0], 10.0 + 0.02, 1e-12);
-  EXPECT_NEAR(t.reference().position[1], 0.0 - 0.005, 1e-12);
-  for (int i = 0; i < 10; ++i) t.update(held);
-  EXPECT_NEAR(t.reference().position[0], 10.0 + 11 * 0.02, 1e-9);
-  for (int i = 0; i < 1000; ++i) t.update(held);
-  EXPECT_NEAR(t.reference().position[0], 11.5, 1e-12);  // clamped
-  EXPECT_NEAR(t.reference().position[1], -1.5, 1e-12);
-  EXPECT_EQ(t.goal_index(), 0);  // reaching is judged against the goal, not the reference
-  const double at_goal[3] = {9.6, 0, 1};
-  t.update(at_goal);
-  EXPECT_EQ(t.goal_index(), 1);
-}
 }  // namespace

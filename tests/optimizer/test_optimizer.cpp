@@ -11,6 +11,7 @@
 #include "gaussian_sampler.hpp"
 #include "mppi/philox.hpp"
 #include "mppi/optimizer.hpp"
+#include "nominal_sequence.hpp"
 #include "optimizer_internal.hpp"
 #include "quadratic_goal.hpp"
 #include "savitzky_golay.hpp"
@@ -47,7 +48,7 @@ ControllerSettings small_settings(int K = 96, int T = 20) {
   s.nu = 10.0;
   s.threads = 1;
   s.seed = 7;
-  s.tail_init = "zero";
+  s.tail_init = TailInit::kZero;
   return s;
 }
 
@@ -208,7 +209,7 @@ TEST(Optimizer, TwoSampleExampleByHand) {
   s.lambda = 1.0;
   s.nu = 2.0;
   s.nominal_rollout = false;
-  s.tail_init = "zero";
+  s.tail_init = TailInit::kZero;
   s.threads = 1;
   auto opt = make_opt(s, p);
   const float x0 = 0.f;
@@ -237,7 +238,7 @@ TEST(Optimizer, ControlCostScale) {
     PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
     ControllerSettings s;
     s.rollouts = 2; s.horizon = 1; s.dt = 1.0; s.lambda = 1.0; s.nu = 2.0;
-    s.nominal_rollout = false; s.tail_init = "zero"; s.threads = 1;
+    s.nominal_rollout = false; s.tail_init = TailInit::kZero; s.threads = 1;
     s.control_cost_scale = scale;
     auto opt = make_opt(s, p);
     const float x0 = 0.f;
@@ -256,7 +257,7 @@ TEST(Optimizer, LambdaToZeroTakesTheBestRolloutsControls) {
   PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
   ControllerSettings s;
   s.rollouts = 4; s.horizon = 1; s.dt = 1.0; s.lambda = 1e-9; s.nu = 1.0;
-  s.nominal_rollout = false; s.tail_init = "zero"; s.threads = 1;
+  s.nominal_rollout = false; s.tail_init = TailInit::kZero; s.threads = 1;
   auto opt = make_opt(s, p);
   const float x0 = 0.f;
   EXPECT_EQ(opt->iterate(&x0)[0], -0.5f);  // S = eps: rollout 1 is the best
@@ -274,7 +275,7 @@ TEST(Optimizer, ClampedControlsAreWhatTheCostAndUpdateSee) {
   PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
   ControllerSettings s;
   s.rollouts = 2; s.horizon = 1; s.dt = 1.0; s.lambda = 1.0; s.nu = 2.0;
-  s.nominal_rollout = false; s.tail_init = "zero"; s.threads = 1;
+  s.nominal_rollout = false; s.tail_init = TailInit::kZero; s.threads = 1;
   auto opt = make_opt(s, p);
   const float x0 = 0.f;
   const float* u0 = opt->iterate(&x0);
@@ -290,7 +291,7 @@ TEST(Optimizer, ClampedControlsAreWhatTheCostAndUpdateSee) {
 // S_k from the optimizer vs a direct double evaluation of
 //   sum_t 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du,  R = lambda Sigma^-1
 // with a full covariance, a non-zero nominal sequence and no state cost.
-void check_control_terms(const std::string& convention) {
+void check_control_terms(NoiseConvention convention) {
   const int nu = 3, T = 6, K = 40;
   auto dyn = make_di(3, std::numeric_limits<double>::infinity());
   auto smp = std::make_shared<GaussianSampler>();
@@ -329,7 +330,7 @@ void check_control_terms(const std::string& convention) {
         }
         total += 0.5 * ut.dot(R * ut) + (1 - 1 / s.nu) / 2 * du.dot(R * du) + ut.dot(R * du);
       }
-      EXPECT_NEAR(S[k], total, 1e-4 * (1 + std::fabs(total))) << convention << " rollout " << k;
+      EXPECT_NEAR(S[k], total, 1e-4 * (1 + std::fabs(total))) << setting_name(convention) << " rollout " << k;
     }
   }
   // The Williams convention scales the noise by sqrt(nu): check the spread.
@@ -342,17 +343,17 @@ void check_control_terms(const std::string& convention) {
         var += e * e;
       }
   var /= n;
-  const double expect = cov[0][0] * (convention == "williams" ? s.nu : 1.0);
-  EXPECT_NEAR(var, expect, 0.3 * expect) << convention;
+  const double expect = cov[0][0] * (convention == NoiseConvention::kWilliams ? s.nu : 1.0);
+  EXPECT_NEAR(var, expect, 0.3 * expect) << setting_name(convention);
 }
 
-TEST(Optimizer, ControlTermsMatchTheFormulaPaperConvention) { check_control_terms("paper"); }
-TEST(Optimizer, ControlTermsMatchTheFormulaWilliamsConvention) { check_control_terms("williams"); }
+TEST(Optimizer, ControlTermsMatchTheFormulaPaperConvention) { check_control_terms(NoiseConvention::kPaper); }
+TEST(Optimizer, ControlTermsMatchTheFormulaWilliamsConvention) { check_control_terms(NoiseConvention::kWilliams); }
 
 // ---- determinism ---------------------------------------------------------------------------
 
 std::vector<float> run_di(int threads, std::int64_t seed, std::vector<double>* costs = nullptr,
-                          const std::string& weighting = "total_cost") {
+                          Weighting weighting = Weighting::kTotalCost) {
   auto p = di_pipeline(2);
   auto sg = std::make_shared<SavitzkyGolaySmoother>();
   sg->configure(9, 2, "history", 30);
@@ -378,15 +379,15 @@ std::vector<float> run_di(int threads, std::int64_t seed, std::vector<double>* c
 }
 
 TEST(Optimizer, SameSeedSameResultWhateverTheThreadCount) {
-  for (const std::string weighting : {"total_cost", "cost_to_go"}) {
+  for (const Weighting weighting : {Weighting::kTotalCost, Weighting::kCostToGo}) {
     std::vector<double> c1, c2, c3;
     const auto a = run_di(1, 11, &c1, weighting);
     const auto b = run_di(2, 11, &c2, weighting);
     const auto c = run_di(3, 11, &c3, weighting);
     ASSERT_EQ(a.size(), b.size());
-    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0) << weighting;
-    EXPECT_EQ(std::memcmp(a.data(), c.data(), a.size() * sizeof(float)), 0) << weighting;
-    EXPECT_EQ(std::memcmp(c1.data(), c2.data(), c1.size() * sizeof(double)), 0) << weighting;
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0) << setting_name(weighting);
+    EXPECT_EQ(std::memcmp(a.data(), c.data(), a.size() * sizeof(float)), 0) << setting_name(weighting);
+    EXPECT_EQ(std::memcmp(c1.data(), c2.data(), c1.size() * sizeof(double)), 0) << setting_name(weighting);
     // and the same again in a fresh optimizer
     EXPECT_EQ(run_di(2, 11, nullptr, weighting), a);
   }
@@ -400,8 +401,8 @@ TEST(Optimizer, DifferentSeedsDiffer) {
 
 TEST(Optimizer, CostToGoWeightingDiffersFromTotalCostButAgreesAtStepZero) {
   std::vector<double> ca, cb;
-  const auto a = run_di(1, 5, &ca, "total_cost");
-  const auto b = run_di(1, 5, &cb, "cost_to_go");
+  const auto a = run_di(1, 5, &ca, Weighting::kTotalCost);
+  const auto b = run_di(1, 5, &cb, Weighting::kCostToGo);
   EXPECT_NE(a, b);
 }
 
@@ -523,7 +524,7 @@ TEST(Optimizer, AllNonFiniteHoldsThePreviousSequence) {
 // ---- shift and tail ---------------------------------------------------------------------------
 
 TEST(Optimizer, ShiftMovesTheSequenceAndReinitialisesTheTail) {
-  for (const std::string tail : {"zero", "repeat", "nominal"}) {
+  for (const TailInit tail : {TailInit::kZero, TailInit::kRepeat, TailInit::kNominal}) {
     auto p = di_pipeline(1);
     ControllerSettings s = small_settings(32, 5);
     s.tail_init = tail;
@@ -534,8 +535,42 @@ TEST(Optimizer, ShiftMovesTheSequenceAndReinitialisesTheTail) {
     const float* u = opt->nominal_controls();
     EXPECT_EQ(u[0], 2.f);
     EXPECT_EQ(u[3], 5.f);
-    EXPECT_EQ(u[4], tail == "repeat" ? 5.f : 0.f) << tail;  // DI nominal input is zero
+    EXPECT_EQ(u[4], tail == TailInit::kRepeat ? 5.f : 0.f) << setting_name(tail);  // DI nominal input is zero
   }
+}
+
+// The bookkeeping both backends share: the command is u_0 of the last
+// publish()/reset(); shift() records it, moves the sequence and re-inits the tail.
+TEST(NominalSequence, ResetShiftHistoryAndCommand) {
+  NominalSequence seq(3, 2, TailInit::kNominal, {9.f, 8.f}, 2);
+  seq.reset(nullptr);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(seq.controls()[i], i % 2 ? 8.f : 9.f);
+  EXPECT_EQ(seq.history_length(), 0);
+  const float init[6] = {1, 2, 3, 4, 5, 6};
+  seq.reset(init);
+  EXPECT_EQ(seq.command()[0], 1.f);
+  seq.shift();
+  EXPECT_EQ(seq.history_length(), 1);
+  EXPECT_EQ(seq.history()[0], 1.f);
+  EXPECT_EQ(seq.history()[1], 2.f);
+  const float after[6] = {3, 4, 5, 6, 9, 8};
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(seq.controls()[i], after[i]) << i;
+  EXPECT_EQ(seq.command()[0], 1.f) << "the command changes only with publish()";
+  seq.publish();
+  seq.shift();
+  seq.publish();
+  seq.shift();  // capacity 2: the oldest entry (1, 2) is dropped
+  EXPECT_EQ(seq.history_length(), 2);
+  const float hist[4] = {3, 4, 5, 6};
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(seq.history()[i], hist[i]) << i;
+  NominalSequence repeat(2, 1, TailInit::kRepeat, {0.f}, 0);
+  const float two[2] = {1, 2};
+  repeat.reset(two);
+  repeat.shift();
+  EXPECT_EQ(repeat.controls()[0], 2.f);
+  EXPECT_EQ(repeat.controls()[1], 2.f);
+  EXPECT_EQ(repeat.history_length(), 0);
+  EXPECT_NE(repeat.history(), nullptr);
 }
 
 // ---- bad input --------------------------------------------------------------------------------
@@ -553,15 +588,15 @@ TEST(Optimizer, BadSettingsAreRejectedWithOneLine) {
   EXPECT_NE(create_error(s, p).find("controller.lambda"), std::string::npos);
   s = small_settings(); s.nu = 0;
   EXPECT_NE(create_error(s, p).find("controller.nu"), std::string::npos);
-  s = small_settings(); s.weighting = "sometimes";
-  EXPECT_NE(create_error(s, p).find("controller.weighting"), std::string::npos);
-  s = small_settings(); s.backend = "tpu";
-  EXPECT_NE(create_error(s, p).find("controller.backend"), std::string::npos);
+  s = small_settings(); s.weighting = static_cast<Weighting>(7);  // not a value of the enum
+  EXPECT_EQ(create_error(s, p), "controller.weighting: value 7 is not one of total_cost, cost_to_go");
+  s = small_settings(); s.backend = static_cast<BackendChoice>(9);
+  EXPECT_EQ(create_error(s, p), "controller.backend: value 9 is not one of cpu, cuda, auto");
 #if !defined(MPPI_WITH_CUDA)
-  s = small_settings(); s.backend = "cuda";
+  s = small_settings(); s.backend = BackendChoice::kCuda;
   EXPECT_EQ(create_error(s, p),
             "backend 'cuda' requested but this build has no CUDA support (configure with -DMPPI_CUDA=ON)");
-  s.backend = "auto";
+  s.backend = BackendChoice::kAuto;
   std::string err;
   auto opt = Optimizer::create(s, p, &err);
   ASSERT_TRUE(opt) << err;
@@ -663,7 +698,7 @@ TEST(RecordedRollouts, AreTheSampledRolloutsStates) {
   PipelinePlugins p{dyn, smp, nullptr, {{cost, 1.0}}, nullptr};
   ControllerSettings s;
   s.rollouts = K; s.horizon = T; s.dt = 0.5; s.lambda = 1.0; s.nu = 2.0;
-  s.nominal_rollout = true; s.tail_init = "zero"; s.threads = 1;
+  s.nominal_rollout = true; s.tail_init = TailInit::kZero; s.threads = 1;
   s.visualize_rollouts = N;
   auto opt = make_opt(s, p);
   int count = -1;

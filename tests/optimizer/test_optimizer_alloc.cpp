@@ -14,7 +14,7 @@ using namespace mppi;
 using namespace mppi::plugins;
 
 TEST(OptimizerAllocation, IterateAndShiftDoNotAllocate) {
-  for (const std::string weighting : {"total_cost", "cost_to_go"}) {
+  for (const Weighting weighting : {Weighting::kTotalCost, Weighting::kCostToGo}) {
     for (const std::string mode : {"mirror", "history"}) {
       auto dyn = std::make_shared<DoubleIntegrator>();
       dyn->configure(3, 4.0);
@@ -52,7 +52,7 @@ TEST(OptimizerAllocation, IterateAndShiftDoNotAllocate) {
         opt->shift();
         x[3] += u[0] * 0.05f;
       }
-      EXPECT_EQ(loop.stop(), 0) << weighting << " " << mode;
+      EXPECT_EQ(loop.stop(), 0) << setting_name(weighting) << " " << mode;
       // sanity: the counter works
       mppi_test::AllocationScope probe_scope;
       auto* probe = new int(3);

@@ -13,4 +13,5 @@ mppi_add_test(test_out_of_tree SOURCES test_out_of_tree.cpp LABELS out_of_tree
   PROPERTIES FIXTURES_REQUIRED mppi_oot_plugin)
 target_compile_definitions(test_out_of_tree PRIVATE
   MPPI_OOT_PLUGIN="${_oot_bin}/liboot_linear_cost.so"
+  MPPI_OOT_PLANAR="${_oot_bin}/liboot_planar_robot.so"
   MPPI_OOT_INSTALLED_DIR="${_oot_bin}/stage/${MPPI_PLUGIN_INSTALL_DIR}")

@@ -10,6 +10,8 @@
 
 #include "mppi/config.hpp"
 #include "mppi/cost.hpp"
+#include "mppi/dynamics.hpp"
+#include "mppi/executive.hpp"
 #include "mppi/registry.hpp"
 #include "common/registry_options.hpp"
 
@@ -141,6 +143,60 @@ TEST(OutOfTree, TheDocumentedExampleIsTheTestedOne) {
   cmake = cmake.substr(cmake.find('\n') + 1);  // without the comment line
   EXPECT_NE(doc.find("```cmake\n" + cmake + "```"), std::string::npos)
       << "docs/plugins.md section 1 differs from tests/out_of_tree/project/CMakeLists.txt";
+}
+
+}  // namespace
+
+namespace {
+
+// A planar robot whose dynamics and cost come from the out-of-tree library
+// alone flies closed loop (model_sim) to a goal with a heading.
+TEST(OutOfTree, PlanarRobotReachesAGoalPose) {
+  const std::string lib = MPPI_OOT_PLANAR;
+  const std::string dir = testing::TempDir() + "/oot_planar";
+  const std::string yaml =
+      "plugin_paths: [" + lib + "]\n"
+      "controller: {rollouts: 256, horizon: 30, dt: 0.05, rate: 20, lambda: 0.5, threads: 1, seed: 3,\n"
+      "             tail_init: zero, failsafe: nominal}\n"
+      "dynamics: {plugin: oot_planar_robot, params: {max_speed: 1.0, max_turn_rate: 1.5}}\n"
+      "sampler: {plugin: gaussian, params: {sigma: [0.5, 0.8]}}\n"
+      "costs:\n"
+      "  - {name: pose, plugin: oot_goal_pose, params: {position_weight: 2.0, heading_weight: 4.0}}\n"
+      "transport: {plugin: model_sim}\n"
+      "mission: {start: [0, 0, 0], start_yaw: 0, goals: [[2.0, 1.0, 0.0, 1.5708]], goal_tolerance: 0.2,\n"
+      "          yaw_tolerance: 0.3, max_speed: 1.0, timeout: 60}\n"
+      "reference: {plugin: goal_sequence, params: {yaw_mode: goal}}\n"
+      "run: {duration: 60, plots: false, save_maps: false}\n";
+  const mppi::PipelineConfig cfg = mppi::parse_pipeline(yaml, "planar.yaml");
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = dir;
+  eo.quiet = true;
+  eo.handle_signals = false;
+  std::string err;
+  auto exec = mppi::Executive::create(cfg, eo, &err);
+  ASSERT_TRUE(exec) << err;
+  const mppi::RunResult r = exec->run();
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.stop_reason, "model_sim: last goal reached") << "within 0.2 m and 0.3 rad of (2, 1, 90 deg)";
+  double t = -1;
+  for (const auto& m : r.metrics)
+    if (m.key == "iterations") t = m.value / 20.0;
+  EXPECT_GT(t, 1.0);
+  EXPECT_LT(t, 59.0);
+}
+
+TEST(OutOfTree, PlanarStateWithoutAHeadingNameIsALoadError) {
+  // The pose rule reads x, y and `heading`; a state the rule cannot read names its elements.
+  mppi::VectorSpec s;
+  s.elements = {{"x", "m", ""}, {"y", "m", ""}, {"angle", "rad", ""}};
+  mppi::PoseLayout l;
+  std::string err;
+  EXPECT_FALSE(mppi::resolve_pose_layout(s, &l, &err));
+  EXPECT_NE(err.find("[x, y, angle]"), std::string::npos) << err;
+  s.elements[2].name = "heading";
+  ASSERT_TRUE(mppi::resolve_pose_layout(s, &l, &err)) << err;
+  EXPECT_EQ(l.yaw, 2);
+  EXPECT_EQ(l.z, -1);
 }
 
 }  // namespace

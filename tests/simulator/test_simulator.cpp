@@ -643,7 +643,7 @@ TEST(SimulatorOutput, WritesPlotFixture) {
       for (int iy = 0; iy < 14; ++iy)
         for (int ix = 0; ix < 20; ++ix) {
           const auto ctr = seen.center(ix, iy, iz);
-          if (std::hypot(ctr[0] - pos[0], ctr[1] - pos[1], ctr[2] - pos[2]) < 3.0)
+          if (std::hypot(ctr[0] - s.x[0], ctr[1] - s.x[1], ctr[2] - s.x[2]) < 3.0)
             seen.set(ix, iy, iz, world.at(ix, iy, iz));
         }
     mppi::IterationReport r;

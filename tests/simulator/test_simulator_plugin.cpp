@@ -77,8 +77,8 @@ TEST(SimulatorPlugin, LoadsAndHoversWithTheQuadrotorModel) {
     t += 0.02;
   }
   auto s = L.sim->latest_state();
-  double p[3];
-  L.dyn->position(s.x, p);
+  ASSERT_TRUE(L.dyn->bind_pose_layout(nullptr));
+  const std::array<double, 3> p = L.dyn->pose(s.x).position;
   EXPECT_NEAR(p[0], 3, 1e-3);
   EXPECT_NEAR(p[1], 4, 1e-3);
   EXPECT_NEAR(p[2], 2, 1e-3);

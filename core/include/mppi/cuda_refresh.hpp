@@ -44,6 +44,8 @@ class CudaRefreshLayout {
   /// The whole block: head and slices, a multiple of kAlignment.
   std::size_t bytes() const { return bytes_; }
   std::size_t parts() const { return parts_.size(); }
+  /// Part i as given.
+  CudaPart* part(std::size_t i) const { return parts_[i]; }
   /// Offset of part i's slice from the start of the block, or kNoSlice.
   std::size_t offset(std::size_t i) const { return offsets_[i]; }
 

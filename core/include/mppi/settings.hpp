@@ -67,9 +67,10 @@ struct ControllerSettings {
   int threads = 0;                    ///< CPU threads, 0 = all cores
   std::int64_t seed = 1;              ///< base seed (a trial adds its index)
   /// Failsafe when no fresh state arrives for state_timeout seconds:
-  /// hover (nominal input), land, or stop (publish nothing).
+  /// nominal (Dynamics::nominal_control()), stop (publish nothing), or one of
+  /// Dynamics::failsafe_modes() (resolved when the pipeline is built).
   double state_timeout = 0.5;
-  std::string failsafe = "hover";
+  std::string failsafe = "nominal";
   /// Factor on the control terms 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du (R = lambda Sigma^-1).
   /// 1 = the paper. Their spread over rollouts does not scale with lambda (in the exponent it is
   /// u'Sigma^-1 du etc.), so with a large nominal input (hover thrust) it can decide the weights

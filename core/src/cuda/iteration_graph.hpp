@@ -1,17 +1,35 @@
-// iteration_graph.hpp - one iteration of the CUDA backend as a fixed list of
-// kernels and copies on its streams, captured once into a CUDA graph and
-// replayed (or, controller.cuda_graph false, enqueued again every time).
-// The order and the branches are the graph's topology (see
-// docs/architecture.md, "CUDA side of the ABI"):
+// iteration_graph.hpp - one iteration of the CUDA backend: a fixed list of
+// kernels and copies on its streams, captured once into a CUDA graph at
+// creation and replayed by every iterate() (controller.cuda_graph false:
+// enqueued again every time, the same work):
 //   for each of controller.iterations updates:
-//     sample (unless drawn ahead) -> perturb (refresh block copied in the
-//     first) -> clamp -> rollout -> [control terms on a side branch] -> costs
-//     -> totals -> weights (separate kernel for K > 8192) -> update;
-//     or with the fused kernels: perturb/sample_perturbed -> fused rollout
-//     -> totals -> ...
-//   gather of the recorded rollouts; the next replay's first noise on a
-//   low-priority side branch; smooth -> clamp of the nominal sequence ->
-//   finish (output block).
+//     sampler->enqueue_sample         eps (T x nu x Kp); with a counter-based sampler the
+//                                      first update's noise was drawn by the previous replay
+//     perturb                          v = u + eps (rollout 0: u); zeroes the costs, control
+//                                      constants; the first copies the refresh block (IterationBlocks,
+//                                      plugin values) from mapped pinned memory
+//     dynamics->enqueue_clamp          project v
+//     dynamics->enqueue_rollout        x (T+1 x nx x Kp)
+//     | side branch: control_terms     c0_t + a du'R du + Ru_t'du per (t, k), beside (K > 8192):
+//     costs[c]->enqueue_cost           per-step state costs (double, no atomics)
+//   (controller.cuda_fusion: the sampler writes v itself, and one dynamics
+//   kernel clamps, rolls out, costs and adds the control terms)
+//     totals                           S_k = terminal + sum_t (cost + control terms), backwards;
+//                                      K <= 8192: staged in shared memory with the control
+//                                      terms, and its last block computes the weights (no
+//                                      control terms or weights kernel)
+//     weights                          exp(-(S_k - S_min)/lambda), block partial sums
+//     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k, K in slices
+//                                      of 8192 added in a fixed order by the last block of t
+//   gather_rollouts                  visualize_rollouts > 0: the recorded lanes of x
+//                                    (copied to pinned memory only by rollout_states())
+//   | side branch: the sampler draws the next replay's first noise (counter-based samplers)
+//   smoother->enqueue_smooth, dynamics->enqueue_clamp on u (1 lane)
+//   finish                           restore u if every rollout was rejected, write the
+//                                    output block to mapped pinned memory: the only host round trip
+// (Where the device cannot map pinned memory, captured copies move the
+// refresh and output blocks instead.) The kernels are the core's
+// (kernels/launch.hpp) and the plugins' enqueue_*() calls.
 #pragma once
 
 #include <cuda_runtime.h>

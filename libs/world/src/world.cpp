@@ -27,13 +27,16 @@ bool write_primitives(const WorldGeometry& geometry, const std::string& path, st
   return true;
 }
 
-MissionProgress::MissionProgress(const MissionSpec& spec) : tolerance_(spec.goal_tolerance) {
+MissionProgress::MissionProgress(const MissionSpec& spec)
+    : tolerance_(spec.goal_tolerance), yaw_tolerance_(spec.yaw_tolerance) {
   std::array<double, 3> a = spec.start_position;
   legs_.reserve(spec.goals.size());
   for (const auto& g : spec.goals) {
     Leg leg;
     leg.a = a;
     leg.b = g.position;
+    leg.has_yaw = g.has_yaw;
+    leg.yaw = g.yaw;
     const double dx = g.position[0] - a[0], dy = g.position[1] - a[1], dz = g.position[2] - a[2];
     leg.length = std::sqrt(dx * dx + dy * dy + dz * dz);
     total_ += leg.length;
@@ -42,7 +45,14 @@ MissionProgress::MissionProgress(const MissionSpec& spec) : tolerance_(spec.goal
   }
 }
 
-void MissionProgress::add(const double* position) {
+void MissionProgress::add(const double* position) { add(position, nullptr); }
+
+void MissionProgress::add(const Pose& pose) {
+  const double yaw = pose.yaw();
+  add(pose.position.data(), &yaw);
+}
+
+void MissionProgress::add(const double* position, const double* yaw) {
   const int n = static_cast<int>(legs_.size());
   while (reached_ < n) {
     const Leg& leg = legs_[static_cast<std::size_t>(reached_)];
@@ -54,7 +64,8 @@ void MissionProgress::add(const double* position) {
       s = std::min(s / leg.length, leg.length - dist3(position, leg.b));
       best_on_leg_ = std::max(best_on_leg_, std::clamp(s, 0.0, leg.length));
     }
-    if (dist3(position, leg.b) < tolerance_) {
+    const bool heading_ok = !leg.has_yaw || (yaw && std::fabs(std::remainder(*yaw - leg.yaw, 2.0 * M_PI)) < yaw_tolerance_);
+    if (dist3(position, leg.b) < tolerance_ && heading_ok) {
       ++reached_;
       best_on_leg_ = 0.0;
       continue;  // the next goal may be within tolerance as well

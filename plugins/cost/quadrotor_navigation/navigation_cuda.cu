@@ -1,12 +1,13 @@
 // GPU half of quadrotor_navigation: one thread per (step, rollout), the voxel
 // map read from the core's device copy (DeviceBatch::map, uploaded where it
-// changed), the reference-dependent tables (NavCostParams) in the part's slice
-// of the core's refresh block (copied every replay with the iteration blocks;
-// written in before_replay()). Same formula and order of operations as the CPU path.
+// changed), the reference-dependent tables (NavCostParams) in the part's
+// refresh slice (written in before_replay(), copied with the whole refresh
+// block every replay). Same formula and order of operations as the CPU path.
 #include <cuda_runtime.h>
 
 #include <cstring>
 #include <memory>
+#include <string>
 
 #include "navigation_device.cuh"
 #include "quadrotor_navigation.hpp"
@@ -41,10 +42,6 @@ __global__ void navigation_kernel(DeviceBatch b, NavStatic st, const quad::NavCo
 class NavigationCuda final : public CostCuda {
  public:
   explicit NavigationCuda(const QuadrotorNavigationCost* c) : c_(c) {}
-  ~NavigationCuda() override {
-    if (d_params_) cudaFree(d_params_);
-    if (h_params_) cudaFreeHost(h_params_);
-  }
   bool prepare(const DeviceBatch& b, std::string* error) override {
     if (b.nx != quad::kStateDim) {
       *error = "quadrotor_navigation needs the 12-element quadrotor state";
@@ -54,19 +51,12 @@ class NavigationCuda final : public CostCuda {
       *error = "the cost reads a map but the optimizer has no device copy of it (PipelinePlugins::map is null)";
       return false;
     }
+    if (!params_h_ || !params_d_) {
+      *error = "quadrotor_navigation: no refresh slice bound for the cost tables (refresh_bytes() = " +
+               std::to_string(sizeof(quad::NavCostParams)) + "; the driver must bind_refresh() before prepare())";
+      return false;
+    }
     st_ = statics();
-    if (bound_h_) {  // the core's refresh block
-      before_replay(nullptr);
-      return true;
-    }
-    if (!d_params_) {
-      cudaError_t e = cudaMalloc(&d_params_, sizeof(quad::NavCostParams));
-      if (e == cudaSuccess) e = cudaMallocHost(&h_params_, sizeof(quad::NavCostParams));
-      if (e != cudaSuccess) {
-        *error = std::string("allocating the cost tables: ") + cudaGetErrorString(e);
-        return false;
-      }
-    }
     before_replay(nullptr);
     return true;
   }
@@ -76,35 +66,26 @@ class NavigationCuda final : public CostCuda {
   FusedCost fused() const override {
     FusedCost f;
     f.key = kNavFusedKey;
-    f.params = device_params();
+    f.params = params_d_;
     f.statics = &st_;
     f.statics_bytes = sizeof(NavStatic);
     return f;
   }
   void bind_refresh(void* host, const void* device) override {
-    bound_h_ = static_cast<quad::NavCostParams*>(host);
-    bound_d_ = static_cast<const quad::NavCostParams*>(device);
+    params_h_ = static_cast<quad::NavCostParams*>(host);
+    params_d_ = static_cast<const quad::NavCostParams*>(device);
   }
-  void before_replay(CudaStream) override {
-    std::memcpy(bound_h_ ? bound_h_ : h_params_, &c_->nav_, sizeof(quad::NavCostParams));
-  }
-  void enqueue_refresh(CudaStream stream) override {
-    if (bound_d_) return;
-    cudaMemcpyAsync(d_params_, h_params_, sizeof(quad::NavCostParams), cudaMemcpyHostToDevice,
-                    static_cast<cudaStream_t>(stream));
-  }
+  void before_replay(CudaStream) override { std::memcpy(params_h_, &c_->nav_, sizeof(quad::NavCostParams)); }
   void enqueue_cost(const DeviceBatch& b, const float* x, const float* v, double weight, double* out,
                     double* terminal, CudaStream stream) override {
     (void)v;
     const int threads = 128;
     const dim3 grid((b.rollouts + threads - 1) / threads, b.horizon + 1);
-    navigation_kernel<<<grid, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, st_, device_params(), x, weight,
-                                                                               out, terminal);
+    navigation_kernel<<<grid, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, st_, params_d_, x, weight, out,
+                                                                               terminal);
   }
 
  private:
-  // The tables the kernels read: the core's refresh slice, or this part's own buffer.
-  const quad::NavCostParams* device_params() const { return bound_d_ ? bound_d_ : d_params_; }
   NavStatic statics() const {
     NavStatic st{};
     st.use_map = c_->map_ ? 1 : 0;
@@ -114,10 +95,9 @@ class NavigationCuda final : public CostCuda {
   }
   const QuadrotorNavigationCost* c_;
   NavStatic st_{};  // statics(), set in prepare() (constant over a run)
-  quad::NavCostParams* d_params_ = nullptr;
-  quad::NavCostParams* h_params_ = nullptr;
-  quad::NavCostParams* bound_h_ = nullptr;        // slice of the core's refresh block
-  const quad::NavCostParams* bound_d_ = nullptr;  // and its device copy
+  // The reference-dependent tables: this part's refresh slice (host, device).
+  quad::NavCostParams* params_h_ = nullptr;
+  const quad::NavCostParams* params_d_ = nullptr;
 };
 
 CostCuda* QuadrotorNavigationCost::cuda() {

@@ -36,7 +36,10 @@ class QuadrotorNavigationCost : public Cost {
   /// Point the cost at a map directly (tests, tools); on_init takes ctx.map.
   void set_map(const VoxelGrid* map) { map_ = map; }
   /// Re-derive the tables from the members (after changing parameters by hand).
-  void refresh() { rebuild(); }
+  void refresh() {
+    apply_options();
+    rebuild();
+  }
 
   static constexpr int kChunk = 64;
 

@@ -5,6 +5,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(mppi_dynamics_quadrotor PRIVATE -ftree-vectorize -fvect-cost-model=dynamic -fno-trapping-math)
 endif()
 # The fused CUDA rollout with quadrotor_navigation compiles that cost's device
-# header (navigation_device.cuh) in.
-target_include_directories(mppi_dynamics_quadrotor PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../cost/quadrotor_navigation)
+# header (navigation_device.cuh) in: mppi::quadrotor_navigation_device,
+# defined by plugins/cost/quadrotor_navigation.
+target_link_libraries(mppi_dynamics_quadrotor PRIVATE mppi::quadrotor_navigation_device)
 target_link_libraries(mppi_dynamics_quadrotor PRIVATE mppi_quadrotor_model)

@@ -220,13 +220,14 @@ class ModelSim final : public Transport {
     }
     if (!finite_) return;  // keep the last finite state
     std::swap(x_, x_next_);
-    const std::array<double, 3> p = dyn_->pose(x_.data()).position;
+    const Pose pose = dyn_->pose(x_.data());
+    const std::array<double, 3>& p = pose.position;
     distance_ += std::sqrt((p[0] - last_pos_[0]) * (p[0] - last_pos_[0]) +
                            (p[1] - last_pos_[1]) * (p[1] - last_pos_[1]) +
                            (p[2] - last_pos_[2]) * (p[2] - last_pos_[2]));
     last_pos_ = p;
     if (progress_) {
-      progress_->add(p.data());
+      progress_->add(pose);
       if (progress_->all_reached()) goal_reached_ = true;
     }
   }

@@ -10,7 +10,7 @@ class LinearCost final : public mppi::Cost {
   void running_cost(const mppi::BatchView<const float>& x, const mppi::BatchView<const float>& u,
                     float* out, int stride) const override {
     (void)u;
-    const float g = static_cast<float>(reference().position[0]);
+    const float g = static_cast<float>(reference().goal.position[0]);
     for (int t = 0; t < x.steps; ++t) {
       const float* x0 = x.at(t, 0);
       float* o = out + t * stride;
