@@ -86,8 +86,8 @@ const ErrorCase kCases[] = {
      "YAML syntax error: illegal map value; check the indentation, and quote values that contain ': '"},
     {"goal_size.yaml", 6, 22, "mission.goals[1]", "expected [x, y], [x, y, z] or [x, y, z, yaw], got 1 values"},
     {"mission_no_goals.yaml", 5, 1, "mission",
-     "missing required key 'goals' (matrix (list of lists of double): goal positions [[x, y, z], ...], visited in "
-     "order)"},
+     "missing required key 'goals' (matrix (list of lists of double): goal poses in order: [x, y] (planar, "
+     "z = 0), [x, y, z] or [x, y, z, yaw])"},
     {"empty_costs.yaml", 3, 8, "costs", "at least one cost is required"},
     {"not_a_mapping.yaml", 1, 1, "",
      "expected a mapping of sections (controller, dynamics, costs, ...) at the top level, got list"},
