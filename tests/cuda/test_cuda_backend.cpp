@@ -579,7 +579,8 @@ TEST(CudaBackend, GraphReplayMatchesUngraphedPath) {
 }
 
 // The map lives on the device; a change made between two iterations must be
-// seen by the second one (only the changed cells are uploaded).
+// seen by the second one once map_changed() says so (only the changed cells
+// are uploaded, and only then).
 TEST(CudaBackend, MapUpdateIsSeenByTheNextIteration) {
   REQUIRE_DEVICE();
   const int K = 512, T = 40;
@@ -593,6 +594,8 @@ TEST(CudaBackend, MapUpdateIsSeenByTheNextIteration) {
   int ix, iy, iz;
   ASSERT_TRUE(p.map->world_to_index(0.2, 0.3, 2.1, &ix, &iy, &iz));
   p.map->set(ix, iy, iz, Cell::kOccupied);  // every rollout starts inside it now
+  gpu->iterate(x0);
+  EXPECT_LT(gpu->diagnostics().min_cost, 1e8) << "uploaded without map_changed()";
   gpu->map_changed();
   gpu->iterate(x0);
   EXPECT_GE(gpu->diagnostics().min_cost, 1e8) << "the occupied cell was not seen";
@@ -600,6 +603,115 @@ TEST(CudaBackend, MapUpdateIsSeenByTheNextIteration) {
   gpu->map_changed();
   gpu->iterate(x0);
   EXPECT_LT(gpu->diagnostics().min_cost, 1e8) << "the freed cell was not seen";
+}
+
+// A cost whose device half only copies what the core hands it - the reference
+// path (DeviceBatch::path) and the IterationBlock - into its own buffers,
+// from inside the graph (captured copies; it adds nothing to the costs).
+class PathProbe final : public Cost, public CostCuda {
+ public:
+  ~PathProbe() override {
+    if (path_) cudaFree(path_);
+    if (iter_) cudaFree(iter_);
+  }
+  void running_cost(const BatchView<const float>& x, const BatchView<const float>&, float* out,
+                    int stride) const override {
+    for (int t = 0; t < x.steps; ++t)
+      for (int l = 0; l < x.lanes; ++l) out[t * stride + l] = 0.f;
+  }
+  CostCuda* cuda() override { return this; }
+  bool prepare(const DeviceBatch& b, std::string* error) override {
+    capacity_ = b.path_capacity;
+    if (!b.path || capacity_ <= 0) {
+      *error = "no device path";
+      return false;
+    }
+    if (cudaMalloc(&path_, sizeof(float) * 4 * capacity_) != cudaSuccess ||
+        cudaMalloc(&iter_, sizeof(IterationBlock)) != cudaSuccess) {
+      *error = "probe buffers";
+      return false;
+    }
+    return true;
+  }
+  void enqueue_cost(const DeviceBatch& b, const float*, const float*, double, double*, double*,
+                    CudaStream stream) override {
+    auto s = static_cast<cudaStream_t>(stream);
+    cudaMemcpyAsync(path_, b.path, sizeof(float) * 4 * capacity_, cudaMemcpyDeviceToDevice, s);
+    cudaMemcpyAsync(iter_, b.iter, sizeof(IterationBlock), cudaMemcpyDeviceToDevice, s);
+  }
+  /// What the last replay saw: the path buffer (capacity x 4 floats) and the reference's path_size.
+  std::vector<float> path(int* size) const {
+    std::vector<float> out(static_cast<std::size_t>(capacity_) * 4);
+    IterationBlock it{};
+    cudaMemcpy(out.data(), path_, sizeof(float) * out.size(), cudaMemcpyDeviceToHost);
+    cudaMemcpy(&it, iter_, sizeof it, cudaMemcpyDeviceToHost);
+    *size = it.reference.path_size;
+    return out;
+  }
+
+ private:
+  int capacity_ = 0;
+  float* path_ = nullptr;
+  IterationBlock* iter_ = nullptr;
+};
+
+// Reference::path reaches the device (DeviceBatch::path) when its path_version
+// changes: the first reference_path_capacity poses as x, y, z, yaw, path_size
+// clipped to the capacity and the clipping counted.
+TEST(CudaBackend, ReferencePathReachesTheDeviceWhenItsVersionChanges) {
+  REQUIRE_DEVICE();
+  const int K = 64, T = 10;
+  Pipeline p = double_integrator(K, T, false);
+  auto probe = std::make_shared<PathProbe>();
+  p.costs.push_back({probe, 1.0});
+  ControllerSettings s = settings(BackendChoice::kCuda, K, T, 1.0);
+  s.reference_path_capacity = 4;
+  auto gpu = create(s, p);
+  ASSERT_TRUE(gpu);
+  std::vector<Pose> poses;
+  for (int i = 0; i < 6; ++i) poses.push_back(Pose::from_yaw({1.0 + i, 2.0 * i, 0.5}, 0.1 * i));
+  Reference ref = goal_ref(1.0, 1.0, 0.0);
+  ref.path = poses.data();
+  ref.path_size = 3;
+  ref.path_version = 1;
+  gpu->set_reference(ref);
+  const float x0[4] = {0, 0, 0, 0};
+  gpu->iterate(x0);
+  int size = -1;
+  std::vector<float> d = probe->path(&size);
+  EXPECT_EQ(size, 3);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(d[4 * i + 0], static_cast<float>(poses[i].position[0])) << i;
+    EXPECT_EQ(d[4 * i + 1], static_cast<float>(poses[i].position[1])) << i;
+    EXPECT_EQ(d[4 * i + 2], static_cast<float>(poses[i].position[2])) << i;
+    EXPECT_NEAR(d[4 * i + 3], 0.1f * i, 1e-6f) << i;
+  }
+  EXPECT_EQ(gpu->diagnostics().path_truncated, 0u);
+  // Longer than the capacity: the first 4 poses, counted once.
+  ref.path_size = 6;
+  ref.path_version = 2;
+  gpu->set_reference(ref);
+  gpu->iterate(x0);
+  gpu->set_reference(ref);  // the same version again: nothing staged
+  gpu->iterate(x0);
+  d = probe->path(&size);
+  EXPECT_EQ(size, 4);
+  EXPECT_EQ(d[4 * 3 + 0], static_cast<float>(poses[3].position[0]));
+  EXPECT_EQ(gpu->diagnostics().path_truncated, 1u);
+  // Same version, other poses: the device keeps what it has.
+  poses[0].position[0] = -7.0;
+  gpu->set_reference(ref);
+  gpu->iterate(x0);
+  d = probe->path(&size);
+  EXPECT_EQ(d[0], 1.f);
+  // No path.
+  ref.path = nullptr;
+  ref.path_size = 0;
+  ref.path_version = 3;
+  gpu->set_reference(ref);
+  gpu->iterate(x0);
+  probe->path(&size);
+  EXPECT_EQ(size, 0);
 }
 
 // A short closed loop (2 s at 50 Hz) on both backends with the same plant:

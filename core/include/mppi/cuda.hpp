@@ -76,8 +76,9 @@ struct IterationBlock {
 
 /// The controller's voxel map as the device sees it (VoxelGrid layout:
 /// index = (iz * ny + iy) * nx + ix; free 0, occupied 1, unknown -1). The core
-/// owns the device copy and uploads only the cells that changed
-/// (VoxelGrid::changes()) before each replay; `cells` is null without a map.
+/// owns the device copy and, when told by Optimizer::map_changed(), uploads
+/// only the cells that changed (VoxelGrid::changes()) ahead of the next
+/// replay; `cells` is null without a map.
 struct DeviceMap {
   const std::int8_t* cells = nullptr;  ///< device pointer, nx*ny*nz bytes
   int size[3] = {0, 0, 0};
@@ -96,7 +97,7 @@ struct DeviceBatch {
   DeviceMap map;                         ///< the controller's map on the device
   /// Reference::path on the device: iter->reference.path_size poses of 4 floats
   /// (x, y, z, yaw), uploaded by the core when Reference::path_version changes;
-  /// null when the pipeline's reference provider gives no path.
+  /// null when controller.reference_path_capacity is 0.
   const float* path = nullptr;
   int path_capacity = 0;                 ///< poses the device buffer holds
 };

@@ -33,7 +33,6 @@
 #include "cuda/stage_events.hpp"
 #include "cuda/update_buffers.hpp"
 #include "mppi/optimizer.hpp"
-#include "mppi/voxel_grid.hpp"
 #include "nominal_sequence.hpp"
 #include "optimizer_internal.hpp"
 
