@@ -99,7 +99,7 @@ bool resolve_pose_layout(const VectorSpec& state, PoseLayout* out, std::string* 
   return true;
 }
 
-bool Dynamics::bind_pose_layout(std::string* error) {
+bool Dynamics::bind_pose_layout(std::string* error) const {
   PoseLayout l;
   if (declare_pose_layout(&l)) {
     const int n = nx();
@@ -117,11 +117,20 @@ bool Dynamics::bind_pose_layout(std::string* error) {
     return false;
   }
   pose_layout_ = l;
+  pose_bound_ = true;
   return true;
 }
 
+const PoseLayout& Dynamics::pose_layout() const {
+  if (!pose_bound_) {
+    pose_bound_ = true;  // tried once; on failure the layout stays empty (pose at the origin)
+    bind_pose_layout(nullptr);
+  }
+  return pose_layout_;
+}
+
 Pose Dynamics::pose(const float* x) const {
-  const PoseLayout& l = pose_layout_;
+  const PoseLayout& l = pose_layout();
   const std::array<double, 3> p{l.x >= 0 ? x[l.x] : 0.0, l.y >= 0 ? x[l.y] : 0.0, l.z >= 0 ? x[l.z] : 0.0};
   return Pose::from_yaw(p, l.yaw >= 0 ? x[l.yaw] : 0.0);
 }

@@ -25,7 +25,8 @@ costs:
 transport:
   plugin: dds
   params: {domain_id: 91, lockstep: true, lockstep_state_grace: 0.05, lockstep_timeout: 20, wait_for_state: 10}
-mission: {start: [0, 0, 1], goals: [[1, 0, 1]], land: false, timeout: 100}
+mission: {start: [0, 0, 1], goals: [[1, 0, 1]], timeout: 100}
+reference: {plugin: goal_sequence, params: {land: false}}
 run: {duration: 3.0, plots: false, save_maps: false}
 )";
 

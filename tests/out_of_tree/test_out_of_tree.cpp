@@ -1,6 +1,7 @@
 // The plugin built by out_of_tree.build_plugin (a separate CMake project that
 // used find_package(mppi) + mppi_add_plugin) is loaded by path from a YAML
 // pipeline, configured through its declared parameters and run.
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -157,11 +158,11 @@ TEST(OutOfTree, PlanarRobotReachesAGoalPose) {
   const std::string yaml =
       "plugin_paths: [" + lib + "]\n"
       "controller: {rollouts: 256, horizon: 30, dt: 0.05, rate: 20, lambda: 0.5, threads: 1, seed: 3,\n"
-      "             tail_init: zero, failsafe: nominal}\n"
+      "             tail_init: zero, failsafe: nominal, control_cost_scale: 0.0}\n"
       "dynamics: {plugin: oot_planar_robot, params: {max_speed: 1.0, max_turn_rate: 1.5}}\n"
       "sampler: {plugin: gaussian, params: {sigma: [0.5, 0.8]}}\n"
       "costs:\n"
-      "  - {name: pose, plugin: oot_goal_pose, params: {position_weight: 2.0, heading_weight: 4.0}}\n"
+      "  - {name: pose, plugin: oot_goal_pose, params: {position_weight: 4.0, heading_weight: 1.0, blend_distance: 0.3}}\n"
       "transport: {plugin: model_sim}\n"
       "mission: {start: [0, 0, 0], start_yaw: 0, goals: [[2.0, 1.0, 0.0, 1.5708]], goal_tolerance: 0.2,\n"
       "          yaw_tolerance: 0.3, max_speed: 1.0, timeout: 60}\n"
@@ -180,9 +181,18 @@ TEST(OutOfTree, PlanarRobotReachesAGoalPose) {
   EXPECT_EQ(r.stop_reason, "model_sim: last goal reached") << "within 0.2 m and 0.3 rad of (2, 1, 90 deg)";
   double t = -1;
   for (const auto& m : r.metrics)
-    if (m.key == "iterations") t = m.value / 20.0;
+    if (m.key == "time_s") t = m.value;
   EXPECT_GT(t, 1.0);
-  EXPECT_LT(t, 59.0);
+  EXPECT_LT(t, 30.0);
+  // The last row of model_sim's trajectory.csv (t, x, y, heading, ...) is the state one control
+  // step (0.05 s) before the goal pose was reached: within the tolerances plus one step's motion
+  // (1 m/s and 1.5 rad/s at most).
+  const std::string traj = slurp(dir + "/trajectory.csv");
+  const auto last = traj.rfind('\n', traj.size() - 2);
+  double tt = 0, x = 0, y = 0, h = 0;
+  ASSERT_EQ(std::sscanf(traj.c_str() + last + 1, "%lf,%lf,%lf,%lf", &tt, &x, &y, &h), 4) << traj.substr(last);
+  EXPECT_LT(std::hypot(x - 2.0, y - 1.0), 0.2 + 0.05);
+  EXPECT_LT(std::fabs(std::remainder(h - 1.5708, 2 * M_PI)), 0.3 + 0.075);
 }
 
 TEST(OutOfTree, PlanarStateWithoutAHeadingNameIsALoadError) {

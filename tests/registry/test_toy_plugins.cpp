@@ -27,6 +27,10 @@ class SingleIntegrator final : public mppi::Dynamics {
     for (const char* n : {"vx", "vy", "vz"}) us_.elements.push_back({n, "m/s", "world ENU"});
   }
   const mppi::VectorSpec& state_spec() const override { return xs_; }
+  bool declare_pose_layout(mppi::PoseLayout* l) const override {  // a point: no heading
+    *l = {0, 1, 2, -1};
+    return true;
+  }
   const mppi::VectorSpec& control_spec() const override { return us_; }
   void step(const mppi::BatchView<const float>& x, const mppi::BatchView<const float>& u, float dt,
             const mppi::BatchView<float>& xn) const override {

@@ -85,11 +85,13 @@ class Dynamics : public Plugin {
   /// (resolve_pose_layout()) cannot read or a model without a heading: write
   /// *out and return true. Default: false (the rule applies).
   virtual bool declare_pose_layout(PoseLayout* out) const { (void)out; return false; }
-  /// The layout in use: set by the core at load time (bind_pose_layout()).
-  const PoseLayout& pose_layout() const { return pose_layout_; }
+  /// The layout in use: set by the core at load time (bind_pose_layout()),
+  /// or on the first pose() call of a model used without a pipeline.
+  const PoseLayout& pose_layout() const;
   /// Resolves and stores the layout (override or rule). False + reason.
-  bool bind_pose_layout(std::string* error);
-  /// Pose of a state (heading-only orientation). Needs bind_pose_layout().
+  bool bind_pose_layout(std::string* error) const;
+  /// Pose of a state (heading-only orientation). A model whose layout cannot
+  /// be resolved (bind_pose_layout() fails) has its pose at the origin.
   Pose pose(const float* x) const;
 
   /// Failsafe modes this model offers besides the core's `nominal` (the
@@ -108,7 +110,8 @@ class Dynamics : public Plugin {
   bool has_cuda() const override { return const_cast<Dynamics*>(this)->cuda() != nullptr; }
 
  private:
-  PoseLayout pose_layout_;
+  mutable PoseLayout pose_layout_;
+  mutable bool pose_bound_ = false;
 };
 
 }  // namespace mppi
