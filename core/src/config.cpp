@@ -708,6 +708,14 @@ InstanceConfig make_instance(const std::string& role, const std::string& key_pat
   return inst;
 }
 
+ParamValue parse_parameter_value(const ParamSpec& spec, const std::string& yaml_text, const std::string& name) {
+  NodePtr n = yaml::parse(yaml_text, name);
+  ParamValue v = convert(*n, spec, name);
+  std::string why;
+  if (!spec.IsValid(v, &why)) fail(n->mark, name, why);
+  return v;
+}
+
 void apply_parameters(const InstanceConfig& inst, const ParameterDeclarer& declared) {
   const std::string path = join(inst.key_path.empty() ? inst.role : inst.key_path, "params");
   const std::string owner = fmt::format("plugin '{}'", inst.plugin);

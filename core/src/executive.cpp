@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <condition_variable>
 #include <mutex>
 #include <thread>
 
@@ -69,6 +70,29 @@ struct Executive::Impl {
   std::string out;  // output folder ("" = none)
   double duration = 0.0;
   RunResult loop();
+
+  // Parameter changes handed to the loop: a caller fills `request` under
+  // `request_mu` and raises `request_pending`; the loop, between two cycles,
+  // sees the flag (an atomic load, no lock otherwise), applies it under the
+  // mutex and signals `request_done`.
+  struct ParameterRequest {
+    std::string name, value, why;
+    bool done = false, ok = false;
+  };
+  std::mutex callers_mu;  // one caller at a time
+  std::mutex request_mu;
+  std::condition_variable request_done;
+  ParameterRequest request;
+  std::atomic<bool> request_pending{false};
+  std::atomic<bool> looping{false};
+  void apply_pending_parameter() {
+    std::lock_guard<std::mutex> lk(request_mu);
+    if (!request_pending.load(std::memory_order_acquire)) return;
+    request.ok = p->parameters.set_yaml(request.name, request.value, &request.why);
+    request.done = true;
+    request_pending.store(false, std::memory_order_release);
+    request_done.notify_all();
+  }
 };
 
 Executive::Executive() : impl_(std::make_unique<Impl>()) {}
@@ -77,6 +101,31 @@ Executive::~Executive() {
 }
 
 void Executive::request_stop() { impl_->stop.store(true); }
+
+const RuntimeParameters& Executive::parameters() const { return impl_->p->parameters; }
+
+bool Executive::set_parameter(const std::string& name, const std::string& yaml_value, std::string* why,
+                              double timeout_s) {
+  Impl& I = *impl_;
+  std::lock_guard<std::mutex> caller(I.callers_mu);
+  std::unique_lock<std::mutex> lk(I.request_mu);
+  if (!I.looping.load(std::memory_order_acquire)) return I.p->parameters.set_yaml(name, yaml_value, why);
+  I.request = Impl::ParameterRequest{name, yaml_value, "", false, false};
+  I.request_pending.store(true, std::memory_order_release);
+  const bool done = I.request_done.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] {
+    return I.request.done || !I.looping.load(std::memory_order_acquire);
+  });
+  if (!I.request.done) {
+    I.request_pending.store(false, std::memory_order_release);
+    if (I.looping.load() || done) {
+      if (why) *why = fmt::format("{}: the control loop did not take the change within {:g} s", name, timeout_s);
+      return false;
+    }
+    return I.p->parameters.set_yaml(name, yaml_value, why);  // the loop ended meanwhile
+  }
+  if (why) *why = I.request.why;
+  return I.request.ok;
+}
 
 namespace {
 
@@ -263,6 +312,7 @@ RunResult Executive::Impl::loop() {
   c.opt.reset();
   const auto wall_start = clock::now();
   auto next_tick = wall_start;
+  looping.store(true, std::memory_order_release);
   try {
     tr.start();
     const double t_start = tr.now();
@@ -318,6 +368,9 @@ RunResult Executive::Impl::loop() {
       if (!options.quiet && ran && n % 500 == 0 && n > 0)
         push_event(rec.ring(), EventCode::kProgress, elapsed, ref.goal_index + 1, rep.iteration_ms, c.stats.mean_ms());
 
+      // ---- parameter changes, between two cycles
+      if (request_pending.load(std::memory_order_acquire)) apply_pending_parameter();
+
       // ---- time
       if (lockstep) {
         tr.advance_to(now + period);
@@ -334,6 +387,12 @@ RunResult Executive::Impl::loop() {
   } catch (...) {
     error = "unknown exception";
     stop_reason = "error: unknown exception";
+  }
+
+  {
+    std::lock_guard<std::mutex> lk(request_mu);
+    looping.store(false, std::memory_order_release);
+    request_done.notify_all();
   }
 
   // ---- always: write everything (the writer logs the loop's last events

@@ -153,7 +153,12 @@ ParamSpec* ParameterDeclarer::push(const std::string& name, ParamType t, ParamVa
   s->name = name;
   s->type = t;
   s->default_value = std::move(def);
-  s->assign = std::move(assign);
+  s->current = s->default_value;
+  ParamSpec* spec = s.get();
+  s->assign = [spec, a = std::move(assign)](const ParamValue& v) {
+    a(v);
+    spec->current = v;
+  };
   if (t == ParamType::kInt || t == ParamType::kDouble || t == ParamType::kBool || t == ParamType::kString) {
     s->min_size = 0;
     s->max_size = -1;

@@ -7,6 +7,7 @@
 namespace mppi {
 
 LoadedPipeline::~LoadedPipeline() {
+  parameters.clear();
   optimizer.reset();
   transport.reset();
   costs.clear();
@@ -45,7 +46,8 @@ std::string where(const InstanceConfig& inst) {
 
 // Create through the registry, check the C++ type, declare and apply parameters.
 template <class T>
-std::shared_ptr<T> make(const InstanceConfig& inst, PluginKind kind, const Registry& reg, std::string* error) {
+std::shared_ptr<T> make(const InstanceConfig& inst, PluginKind kind, const Registry& reg, RuntimeParameters* params,
+                        std::string* error) {
   std::string why;
   std::shared_ptr<Plugin> base = reg.create(inst.plugin, kind, &why);
   if (!base) {
@@ -58,9 +60,10 @@ std::shared_ptr<T> make(const InstanceConfig& inst, PluginKind kind, const Regis
                          to_string(kind));
     return nullptr;
   }
-  ParameterDeclarer decl;
-  obj->declare_parameters(decl);
-  apply_parameters(inst, decl);  // throws ConfigError with file:line:col
+  auto decl = std::make_unique<ParameterDeclarer>();
+  obj->declare_parameters(*decl);
+  apply_parameters(inst, *decl);  // throws ConfigError with file:line:col
+  params->add(instance_of(inst), inst.plugin, obj.get(), std::move(decl));
   return obj;
 }
 
@@ -68,9 +71,9 @@ std::shared_ptr<T> make(const InstanceConfig& inst, PluginKind kind, const Regis
 /// initialised by `init` once it holds the one inside.
 template <class Base, class Decorator, class Init>
 std::shared_ptr<Base> decorate(std::shared_ptr<Base> inner, const InstanceConfig& inst, PluginKind kind,
-                               const Registry& reg, Init&& init, std::string* error) {
+                               const Registry& reg, RuntimeParameters* params, Init&& init, std::string* error) {
   for (const auto& d : inst.decorators) {
-    std::shared_ptr<Base> outer = make<Base>(d, kind, reg, error);
+    std::shared_ptr<Base> outer = make<Base>(d, kind, reg, params, error);
     if (!outer) return nullptr;
     Decorator* dec = outer->as_decorator();
     if (!dec) {
@@ -117,7 +120,7 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
   const ControllerSettings& cs = P.config.controller;
   try {
     // 1 + 2: create and configure every plugin.
-    P.dynamics = make<Dynamics>(config.dynamics, PluginKind::kDynamics, registry, &err);
+    P.dynamics = make<Dynamics>(config.dynamics, PluginKind::kDynamics, registry, &P.parameters, &err);
     if (!P.dynamics) return nullptr;
     InstanceConfig world_inst = config.world, map_inst = config.map;
     if (!world_inst.present && map_inst.present) {  // a single source serves as both
@@ -125,30 +128,30 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
       map_inst = InstanceConfig{};
     }
     if (world_inst.present) {
-      P.world = make<MapSource>(world_inst, PluginKind::kMapSource, registry, &err);
+      P.world = make<MapSource>(world_inst, PluginKind::kMapSource, registry, &P.parameters, &err);
       if (!P.world) return nullptr;
     }
     if (map_inst.present) {
-      P.map = make<MapSource>(map_inst, PluginKind::kMapSource, registry, &err);
+      P.map = make<MapSource>(map_inst, PluginKind::kMapSource, registry, &P.parameters, &err);
       if (!P.map) return nullptr;
     }
     if (config.reference.present && !config.reference.plugin.empty()) {
-      P.reference = make<ReferenceProvider>(config.reference, PluginKind::kReference, registry, &err);
+      P.reference = make<ReferenceProvider>(config.reference, PluginKind::kReference, registry, &P.parameters, &err);
       if (!P.reference) return nullptr;
     }
-    P.sampler = make<Sampler>(config.sampler, PluginKind::kSampler, registry, &err);
+    P.sampler = make<Sampler>(config.sampler, PluginKind::kSampler, registry, &P.parameters, &err);
     if (!P.sampler) return nullptr;
     if (!config.smoother.plugin.empty()) {
-      P.smoother = make<Smoother>(config.smoother, PluginKind::kSmoother, registry, &err);
+      P.smoother = make<Smoother>(config.smoother, PluginKind::kSmoother, registry, &P.parameters, &err);
       if (!P.smoother) return nullptr;
     }
     for (const auto& ci : config.costs) {
-      auto c = make<Cost>(ci, PluginKind::kCost, registry, &err);
+      auto c = make<Cost>(ci, PluginKind::kCost, registry, &P.parameters, &err);
       if (!c) return nullptr;
       P.costs.push_back({c, ci.weight});
     }
     if (options.with_transport && !config.transport.plugin.empty()) {
-      P.transport = make<Transport>(config.transport, PluginKind::kTransport, registry, &err);
+      P.transport = make<Transport>(config.transport, PluginKind::kTransport, registry, &P.parameters, &err);
       if (!P.transport) return nullptr;
     }
 
@@ -228,7 +231,7 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
       ctx.map = P.world_grid.get();
       if (!init(*P.world, world_inst, ctx)) return nullptr;
       P.world = decorate<MapSource, MapSourceDecorator>(
-          P.world, world_inst, PluginKind::kMapSource, registry,
+          P.world, world_inst, PluginKind::kMapSource, registry, &P.parameters,
           [&](Plugin& d, const InstanceConfig& di) { return init(d, di, ctx); }, &err);
       if (!P.world) return nullptr;
       if (!initialize(*P.world, world_inst, *P.world_grid)) return nullptr;
@@ -241,7 +244,7 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
       ctx.map = P.map_grid.get();
       if (!init(*P.map, map_inst, ctx)) return nullptr;
       P.map = decorate<MapSource, MapSourceDecorator>(
-          P.map, map_inst, PluginKind::kMapSource, registry,
+          P.map, map_inst, PluginKind::kMapSource, registry, &P.parameters,
           [&](Plugin& d, const InstanceConfig& di) { return init(d, di, ctx); }, &err);
       if (!P.map) return nullptr;
       if (!initialize(*P.map, map_inst, *P.map_grid)) return nullptr;
@@ -265,7 +268,7 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
       ctx.mission = config.has_mission ? &P.config.mission : nullptr;
       if (!init(*P.transport, config.transport, ctx)) return nullptr;
       P.transport = decorate<Transport, TransportDecorator>(
-          P.transport, config.transport, PluginKind::kTransport, registry,
+          P.transport, config.transport, PluginKind::kTransport, registry, &P.parameters,
           [&](Plugin& d, const InstanceConfig& di) { return init(d, di, ctx); }, &err);
       if (!P.transport) return nullptr;
     }

@@ -3,7 +3,8 @@
 # scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu; for
 # `ab` also .gpu/base, made by scripts/gpu/base_build.sh from an earlier commit).
 #   run (device tool): carry build-gpu and .gpu, command:
-#     bash scripts/gpu/run_device.sh [tests] [ab] [bench] [fusion] [profile] [stall] [mission]   (default: tests bench mission)
+#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [fusion] [profile] [stall] [mission]
+#     (default: tests bench mission)
 #   e.g. the CUDA tests and the A/B at the paper's size and at K = 131072:
 #     AB_K=2700,131072 AB_T=150 bash scripts/gpu/run_device.sh tests ab
 # Writes into $OUT (at most 8 files come back): nvidia-smi.txt, tests.log,
@@ -118,6 +119,42 @@ PY
       --reps 3 --warmup 2 >"$OUT/stall.txt" 2>&1
     echo "rc=$?"; grep -v "^==PROF==" "$OUT/stall.txt" | grep -E "Stall|Warp Cycles|Issued|Eligible|Active Warps|No Eligible|Duration|Registers|Executed Ipc|Theoretical Occ|Achieved Occ|rollout" | head -60
     ;;
+  cpu_ab)
+    # mppi_bench on the CPU backend (the 3D POC pipeline, K 2700, T 150), the earlier build
+    # (.gpu/base/bin with its own configs in .gpu/base/config) and this one alternating, with
+    # CPU_AB_THREADS threads (default 2, the CI machine's cores) and with all cores.
+    echo "== CPU A/B: mppi_bench base ($(cat "$ROOT/.gpu/base/COMMIT" 2>/dev/null)) vs this build"
+    mkdir -p "$OUT/cpu_ab"
+    BASE="$ROOT/.gpu/base"
+    for th in ${CPU_AB_THREADS:-2} 0; do
+      for r in 1 2 3; do
+        env MPPI_PLUGIN_PATH="$BASE/lib/mppi/plugins" LD_LIBRARY_PATH="$ROOT/.gpu/lib:$BASE/lib" timeout 90 \
+          "$BASE/bin/mppi_bench" "$BASE/config/forest_3d_poc.yaml" --backend cpu --threads $th --iterations 300 \
+          --warmup 30 --json "$OUT/cpu_ab/base_t${th}_$r.json" >"$OUT/cpu_ab/base_t${th}_$r.txt" 2>&1
+        timeout 90 "$B/bin/mppi_bench" "$ROOT/config/forest_3d_poc.yaml" --backend cpu --threads $th --iterations 300 \
+          --warmup 30 --json "$OUT/cpu_ab/new_t${th}_$r.json" >"$OUT/cpu_ab/new_t${th}_$r.txt" 2>&1
+      done
+    done
+    for f in "$OUT"/cpu_ab/*.txt; do echo "-- $(basename "$f")"; grep -E "^  (iteration|total|rollout|cost) " "$f"; done \
+      | tee "$OUT/cpu_ab.txt"
+    tar czf "$OUT/cpu_ab.tgz" -C "$OUT" cpu_ab && rm -rf "$OUT/cpu_ab"
+    ;;
+  table2)
+    # Table II: TABLE2_N trials (seeds 1..N) of each of the four scenarios, all four at once,
+    # backend TABLE2_BACKEND (default cuda), the trial table of each.
+    echo "== Table II: ${TABLE2_N:-5} trials each, backend ${TABLE2_BACKEND:-cuda}"
+    mkdir -p "$OUT/mission"
+    for s in 2d_foc 2d_poc 3d_foc 3d_poc; do
+      ( timeout ${TABLE2_TIMEOUT:-300} "$B/bin/mppi_run" "$ROOT/config/forest_$s.yaml" --backend ${TABLE2_BACKEND:-cuda} \
+          --trials ${TABLE2_N:-5} --jobs ${TABLE2_N:-5} --seed 1 --no-plots --output "$OUT/mission/table2_$s" \
+          >"$OUT/mission/table2_$s.log" 2>&1; echo "rc=$?" >>"$OUT/mission/table2_$s.log" ) &
+    done
+    wait
+    for s in 2d_foc 2d_poc 3d_foc 3d_poc; do echo "-- $s"; tail -16 "$OUT/mission/table2_$s.log"; done \
+      | tee "$OUT/table2.txt"
+    find "$OUT/mission" -name trajectory.csv -delete; find "$OUT/mission" -name timing.csv -delete
+    find "$OUT/mission" -name '*.grid' -delete
+    ;;
   mission)
     echo "== 3D POC mission, 3 trials per backend"
     mkdir -p "$OUT/mission"
@@ -133,7 +170,7 @@ if [ -d "$OUT/mission" ]; then
   tar czf "$OUT/mission.tgz" -C "$OUT" mission && rm -rf "$OUT/mission"
 fi
 # At most 8 files come back: the summaries as they are, everything else in one archive.
-(cd "$OUT" && keep="tests.log ab.txt cuda_bench.txt mppi_bench.txt ncu_summary.txt stall.txt mission.log" &&
+(cd "$OUT" && keep="tests.log ab.txt cpu_ab.txt table2.txt cuda_bench.txt mppi_bench.txt mission.log" &&
   rest=$(ls | grep -v -x -F -f <(tr ' ' '\n' <<<"$keep")) &&
   if [ -n "$rest" ]; then tar czf rest.tgz $rest && rm -rf $rest; fi)
 ls -la "$OUT"

@@ -112,6 +112,11 @@ PipelineConfig parse_pipeline(const std::string& text, const std::string& filena
 /// ConfigError pointing at the offending key.
 void apply_parameters(const InstanceConfig& inst, const ParameterDeclarer& declared);
 
+/// Parses one value of a declared parameter from YAML text (scalar or flow,
+/// e.g. "2.5", "[1, 2]") and checks it against the declaration; `name` is
+/// used in the message. Throws ConfigError.
+ParamValue parse_parameter_value(const ParamSpec& spec, const std::string& yaml_text, const std::string& name);
+
 /// Nearest candidate by edit distance, or "" when none is close.
 std::string nearest_match(const std::string& word, const std::vector<std::string>& candidates);
 

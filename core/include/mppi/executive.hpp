@@ -28,6 +28,7 @@
 
 #include "mppi/config.hpp"
 #include "mppi/registry.hpp"
+#include "mppi/runtime_parameters.hpp"
 #include "mppi/transport.hpp"
 
 namespace mppi {
@@ -74,6 +75,15 @@ class Executive {
   RunResult run();
   /// Async-signal-safe.
   void request_stop();
+
+  /// Changes a dynamic plugin parameter (RuntimeParameters::set_yaml(): the
+  /// same validation as the YAML loader), between two control cycles while
+  /// run() is looping, at once otherwise. Thread-safe; waits at most
+  /// `timeout_s` for the loop. False + one-line reason, nothing changed.
+  bool set_parameter(const std::string& name, const std::string& yaml_value, std::string* why,
+                     double timeout_s = 2.0);
+  /// Every plugin parameter of the pipeline (names, declarations, current values).
+  const RuntimeParameters& parameters() const;
 
  private:
   Executive();

@@ -50,7 +50,9 @@ struct ParamSpec {
   int max_size = -1;
   std::string unit;                     ///< SI unit, e.g. "m/s", "" if dimensionless
   std::string description;
-  bool dynamic = false;                 ///< may change while running
+  bool dynamic = false;                 ///< may change while running (RuntimeParameters::set())
+  /// The value last written through `assign` (the default until then).
+  ParamValue current;
   /// Writes a validated value into the plugin's member. Set by add().
   std::function<void(const ParamValue&)> assign;
 

@@ -32,6 +32,7 @@
 #include "mppi/optimizer.hpp"
 #include "mppi/reference.hpp"
 #include "mppi/registry.hpp"
+#include "mppi/runtime_parameters.hpp"
 #include "mppi/transport.hpp"
 #include "mppi/voxel_grid.hpp"
 
@@ -63,6 +64,8 @@ struct LoadedPipeline {
   static constexpr int kFailsafeStop = -2;
   const WorldGeometry* geometry = nullptr;  ///< from the world source, may be null
   std::unique_ptr<Optimizer> optimizer;  ///< null when not requested
+  /// Every plugin parameter by name; dynamic ones can be changed (set()).
+  RuntimeParameters parameters;
 
   /// The controller's map: map_grid, else world_grid, else null.
   VoxelGrid* controller_map() const { return map_grid ? map_grid.get() : world_grid.get(); }

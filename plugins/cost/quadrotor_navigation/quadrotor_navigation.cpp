@@ -163,7 +163,7 @@ void QuadrotorNavigationCost::on_declare_parameters(ParameterDeclarer& p) {
       .describe("0: the paper's quadratic goal term; D > 0: its horizontal part q_x e_x^2 + q_y e_y^2 "
                 "turns linear beyond q_x D^2 (pseudo-Huber), so that the spread of the "
                 "rollout costs no longer grows with the distance to the goal");
-  p.add("terminal_weight", &terminal_weight_, 0.0).at_least(0.0).dynamic()
+  p.add("terminal_weight", &terminal_weight_, 0.0).at_least(0.0)
       .describe("terminal cost = terminal_weight * goal term of x_T (the paper: 0)");
 }
 
@@ -342,6 +342,3 @@ void QuadrotorNavigationCost::terminal_cost(const BatchView<const float>& x_fina
 
 }  // namespace plugins
 }  // namespace mppi
-
-MPPI_EXPORT_PLUGIN(mppi::plugins::QuadrotorNavigationCost, kCost, quadrotor_navigation, "1.0.0",
-                   "The paper's quadrotor navigation cost: goal term with the Q switch, C1 collisions, C2 limits");
