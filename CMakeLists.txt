@@ -101,6 +101,12 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(MppiPlugin)
 
+# Before the plugin folders: each registers its own tests with mppi_add_test().
+if(MPPI_BUILD_TESTS)
+  enable_testing()
+  include(MppiTesting)
+endif()
+
 # ---- targets ----------------------------------------------------------------
 add_subdirectory(core)
 add_subdirectory(libs)
@@ -125,9 +131,22 @@ foreach(dir ${MPPI_APP_DIRS})
 endforeach()
 
 if(MPPI_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
+
+# The build tree's plugin folder holds the plugin libraries of this
+# configuration only: a libmppi_*.so there that no target builds (a target
+# renamed or removed, a plugin switched off) would still be found by the
+# registry, and one exporting a plugin name that a built library exports too
+# makes that name ambiguous.
+get_property(_mppi_built GLOBAL PROPERTY MPPI_PLUGIN_LIBRARY_FILES)
+file(GLOB _mppi_present ${MPPI_PLUGIN_OUTPUT_DIR}/libmppi_*.so)
+foreach(_f ${_mppi_present})
+  if(NOT _f IN_LIST _mppi_built)
+    message(STATUS "mppi: removing ${_f}: no target of this configuration builds it")
+    file(REMOVE ${_f})
+  endif()
+endforeach()
 
 # ---- package for out-of-tree plugins -----------------------------------------
 include(CMakePackageConfigHelpers)

@@ -20,3 +20,9 @@ set_target_properties(mppi_world PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_
 install(TARGETS mppi_quadrotor_model mppi_world EXPORT mppiTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY quadrotor_model/include/mppi world/include/mppi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# mppi_dds  DDS participants shared per process and domain, wire conversions, both halves of the
+#           lock-step protocol (the dds transport, mppi_sim, the DDS tests); needs Fast DDS
+if(MPPI_WITH_DDS)
+  add_subdirectory(dds)
+endif()

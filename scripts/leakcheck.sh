@@ -29,12 +29,12 @@ else
   echo "leakcheck: $BUILD is not an ASan build and valgrind is not installed: configure with -DMPPI_SANITIZE='address;undefined'" >&2
   exit 2
 fi
-# liboctomap (linked by the map_basic plugin) allocates a tree-type registry in its
+# liboctomap (linked by the map_source_basic plugin library) allocates a tree-type registry in its
 # static initialisers and never frees it: reported as lost once the plugin unloads it,
 # and an unloaded library's frames cannot be symbolised to suppress them. Keep it
 # loaded for the whole process (its registry then stays reachable); the suppressions
 # in .ci/lsan.supp / .ci/valgrind.supp cover the case where this finds no liboctomap.
-octomap=$(ldd "$BUILD/lib/mppi/plugins/libmppi_map_basic.so" 2>/dev/null | awk '/liboctomap\.so/{print $3}')
+octomap=$(ldd "$BUILD/lib/mppi/plugins/libmppi_map_source_basic.so" 2>/dev/null | awk '/liboctomap\.so/{print $3}')
 if [[ -n $octomap ]]; then
   if [[ $MODE == lsan ]]; then
     # The ASan runtime must come first in the initial library list.

@@ -1,32 +1,6 @@
-find_package(GTest REQUIRED)
-include(GoogleTest)
-
-# mppi_add_test(<name> SOURCES <files...> [LIBRARIES <libs...>] [LABELS <labels...>])
-# One GoogleTest executable, each TEST registered with ctest.
-function(mppi_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBRARIES;LABELS;PROPERTIES" ${ARGN})
-  add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE mppi_core GTest::gtest GTest::gtest_main ${T_LIBRARIES})
-  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/core/src ${CMAKE_SOURCE_DIR}/tests)
-  target_compile_definitions(${name} PRIVATE
-    MPPI_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}" MPPI_TEST_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  set(_props "")
-  if(T_PROPERTIES)
-    set(_props PROPERTIES ${T_PROPERTIES})
-  endif()
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    TEST_LIST ${name}_TESTS ${_props}
-    WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-  # Labels are a list: gtest_discover_tests' PROPERTIES would flatten "a;b" into
-  # "LABELS a b" (b taken for a property name). Set them after discovery instead.
-  if(T_LABELS)
-    set(_inc ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
-    file(WRITE ${_inc} "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\")\nendif()\n")
-    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_inc})
-  endif()
-endfunction()
-
+# Cross-plugin, core and integration tests, one folder each; every plugin
+# registers its own tests from its folder (plugins/<kind>/<name>/tests/).
+# mppi_add_test(): cmake/MppiTesting.cmake.
 file(GLOB MPPI_TEST_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT MPPI_TEST_DIRS)
 foreach(dir ${MPPI_TEST_DIRS})

@@ -20,12 +20,12 @@ echo "asan: build $((SECONDS - t0)) s"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:new_delete_type_mismatch=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/.ci/lsan.supp:print_suppressions=0
-# liboctomap (linked by the map_basic plugin) allocates a tree-type registry in its
+# liboctomap (linked by the map_source_basic plugin library) allocates a tree-type registry in its
 # static initialisers and never frees it: every test that loads and unloads the plugin
 # would report it, from an unloaded library whose frames no suppression can name. Keep
 # it loaded in every test process (harmless for the non-ASan ones: cmake, compilers,
 # python); the ASan runtime then need not come first in the library list.
-octomap=$(ldd "$B/lib/mppi/plugins/libmppi_map_basic.so" 2>/dev/null | awk '/liboctomap\.so/{print $3}')
+octomap=$(ldd "$B/lib/mppi/plugins/libmppi_map_source_basic.so" 2>/dev/null | awk '/liboctomap\.so/{print $3}')
 t1=$SECONDS
 LD_PRELOAD=$octomap ASAN_OPTIONS=$ASAN_OPTIONS${octomap:+:verify_asan_link_order=0} \
 ctest --test-dir "$B" -j "$JOBS" --output-on-failure --timeout 1200 -LE "no_sanitizer|gpu"

@@ -1,6 +1,3 @@
 add_executable(mppi_run main.cpp trials.cpp)
-target_link_libraries(mppi_run PRIVATE mppi_core fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11)
-target_compile_definitions(mppi_run PRIVATE
-  MPPI_SOURCE_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts"
-  MPPI_INSTALL_SCRIPTS_DIR="${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/mppi/scripts")
+target_link_libraries(mppi_run PRIVATE mppi_core mppi_app_common fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11)
 install(TARGETS mppi_run RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

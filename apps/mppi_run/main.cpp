@@ -17,6 +17,7 @@
 
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "figures.hpp"
 #include "trials.hpp"
 
 namespace fs = std::filesystem;
@@ -27,25 +28,6 @@ std::string self_path(const char* argv0) {
   std::error_code ec;
   auto p = fs::read_symlink("/proc/self/exe", ec);
   return ec ? std::string(argv0) : p.string();
-}
-
-std::string find_plot_script() {
-  for (const char* dir : {MPPI_SOURCE_SCRIPTS_DIR, MPPI_INSTALL_SCRIPTS_DIR}) {
-    fs::path p = fs::path(dir) / "plot_run.py";
-    if (fs::exists(p)) return p.string();
-  }
-  return "";
-}
-
-void make_plots(const std::string& out, bool quiet) {
-  const std::string script = find_plot_script();
-  if (script.empty()) {
-    std::fprintf(stderr, "mppi_run: plot_run.py not found; skipping figures\n");
-    return;
-  }
-  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const std::string cmd = fmt::format("'{}' '{}' '{}'{}", python, script, out, quiet ? " >/dev/null 2>&1" : "");
-  if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "mppi_run: plotting failed (%s)\n", cmd.c_str());
 }
 
 void print_summary(const mppi::RunResult& r, const std::string& out) {
@@ -118,7 +100,7 @@ int main(int argc, char** argv) {
     o.jobs = jobs > 0 ? jobs : std::max(1u, std::thread::hardware_concurrency());
     o.quiet = quiet;
     const int rc = mppi_run::run_trials(o);
-    if (!no_plots && cfg.run.plots) make_plots((fs::path(o.output) / "trial_000").string(), true);
+    if (!no_plots && cfg.run.plots) mppi::apps::make_figures((fs::path(o.output) / "trial_000").string(), true, "mppi_run");
     return rc;
   }
 
@@ -142,7 +124,7 @@ int main(int argc, char** argv) {
   const std::string out = !output.empty() ? output : cfg.run.output;  // relative to the working directory
   exec.reset();  // plugins (and their libraries) go before the plots run
   if (!quiet || !r.ok) print_summary(r, out);
-  if (!out.empty() && cfg.run.plots && !no_plots && r.iterations > 0) make_plots(out, quiet);
+  if (!out.empty() && cfg.run.plots && !no_plots && r.iterations > 0) mppi::apps::make_figures(out, quiet, "mppi_run");
   if (!r.ok) {
     std::fprintf(stderr, "%s: run failed: %s\n", config.c_str(), r.error.c_str());
     return 4;

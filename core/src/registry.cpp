@@ -3,6 +3,8 @@
 // manifest_reader.cpp, before any library code runs.
 #include "mppi/registry.hpp"
 
+#include "mppi/config.hpp"  // nearest_match()
+
 #include <dlfcn.h>
 
 #include <algorithm>
@@ -34,40 +36,7 @@ namespace fs = std::filesystem;
 // ---------------------------------------------------------------------------
 namespace {
 
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
 
-/// Closest candidate within a tolerance that grows with the word, or "".
-std::string closest(const std::string& word, const std::vector<std::string>& candidates) {
-  std::string best;
-  std::size_t best_d = static_cast<std::size_t>(-1);
-  for (const auto& c : candidates) {
-    const std::size_t d = edit_distance(word, c);
-    if (d < best_d) {
-      best_d = d;
-      best = c;
-    }
-  }
-  const std::size_t limit = std::max<std::size_t>(2, word.size() / 3);
-  if (best.empty() || best_d > limit) {
-    // A prefix is also a good hint ("quadratic" -> "quadratic_goal").
-    for (const auto& c : candidates)
-      if (word.size() >= 3 && c.rfind(word, 0) == 0) return c;
-    return "";
-  }
-  return best;
-}
 
 std::string join(const std::vector<std::string>& v, const char* sep) {
   std::string s;
@@ -318,14 +287,14 @@ std::shared_ptr<Plugin> Registry::create(const std::string& name, PluginKind exp
   const PluginInfo* info = find(name);
   if (!info) {
     std::string suggestion;
-    if (std::string hint = closest(name, same_kind); !hint.empty()) {
+    if (std::string hint = nearest_match(name, same_kind); !hint.empty()) {
       suggestion = fmt::format("; did you mean '{}'?", hint);
     } else {
       // A near name of another kind is still a useful hint, with its kind.
       std::vector<std::string> all;
       for (const auto& p : d.plugins)
         if (!p.shadowed) all.push_back(p.name);
-      hint = closest(name, all);
+      hint = nearest_match(name, all);
       if (const PluginInfo* other = hint.empty() ? nullptr : find(hint))
         suggestion = fmt::format("; did you mean '{}' (a {} plugin)?", hint, to_string(other->kind));
     }

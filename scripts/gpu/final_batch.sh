@@ -1,6 +1,6 @@
 #!/bin/bash
 # Mission batches on the GPU machine (built here by scripts/gpu/snapshot_build.sh, carried with build-gpu and .gpu):
-#   1. the full 3D partially observable mission with backend cuda (issue 5, item 5), and the same seed on cpu
+#   1. the full 3D partially observable mission with backend cuda, and the same seed on cpu
 #   2. Table II: N trials of each of the four scenarios with backend cuda, all four scenarios at once
 # Writes $OUT/final.log and $OUT/results.tgz (summaries and trial tables; one trajectory for the figures).
 #   bash scripts/gpu/final_batch.sh [N=20] [time budget per scenario in s, default 240]

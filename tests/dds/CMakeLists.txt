@@ -1,8 +1,8 @@
-# DDS transport tests: loopback only (each test its own domain id).
+# DDS tests (the transport, mppi_dds, mppi_sim): loopback only, each test its own domain id.
 if(NOT MPPI_WITH_DDS)
   return()
 endif()
-mppi_add_test(test_dds_transport SOURCES test_dds_transport.cpp LIBRARIES mppi_dds_node LABELS dds)
+mppi_add_test(test_dds_transport SOURCES test_dds_transport.cpp LIBRARIES mppi_dds LABELS dds)
 add_dependencies(test_dds_transport mppi_transport_dds)
 
 # Interoperability: a Cyclone DDS program with types from Cyclone's own idlc,
@@ -15,21 +15,21 @@ if(CycloneDDS_FOUND)
   target_link_libraries(mppi_cyclone_peer PRIVATE mppi_cyclone_types CycloneDDS::ddsc)
   target_compile_options(mppi_cyclone_peer PRIVATE -w)
   set_target_properties(mppi_cyclone_peer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  mppi_add_test(test_dds_cyclone SOURCES test_dds_cyclone.cpp LIBRARIES mppi_dds_node LABELS dds)
+  mppi_add_test(test_dds_cyclone SOURCES test_dds_cyclone.cpp LIBRARIES mppi_dds LABELS dds)
   add_dependencies(test_dds_cyclone mppi_transport_dds mppi_cyclone_peer)
   target_compile_definitions(test_dds_cyclone PRIVATE MPPI_CYCLONE_PEER="$<TARGET_FILE:mppi_cyclone_peer>")
 else()
   message(STATUS "mppi: Cyclone DDS interop test skipped (cyclonedds-dev not found)")
 endif()
 
-mppi_add_test(test_dds_security SOURCES test_dds_security.cpp LIBRARIES mppi_dds_node LABELS dds)
+mppi_add_test(test_dds_security SOURCES test_dds_security.cpp LIBRARIES mppi_dds LABELS dds)
 add_dependencies(test_dds_security mppi_transport_dds)
 
 # Network namespaces: two processes on a veth link (skips without CAP_NET_ADMIN).
 add_executable(mppi_dds_probe netns_probe.cpp)
-target_link_libraries(mppi_dds_probe PRIVATE mppi_dds_node)
+target_link_libraries(mppi_dds_probe PRIVATE mppi_dds)
 set_target_properties(mppi_dds_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-mppi_add_test(test_dds_netns SOURCES test_dds_netns.cpp LIBRARIES mppi_dds_node LABELS dds)
+mppi_add_test(test_dds_netns SOURCES test_dds_netns.cpp LIBRARIES mppi_dds LABELS dds)
 add_dependencies(test_dds_netns mppi_dds_probe)
 target_compile_definitions(test_dds_netns PRIVATE MPPI_DDS_PROBE="$<TARGET_FILE:mppi_dds_probe>")
 
@@ -38,14 +38,30 @@ if(TARGET mppi_sim AND TARGET mppi_run)
   # no_sanitizer: under ASan the two child processes (mppi_sim, mppi_run) report LeakSanitizer leaks at
   # exit from Fast DDS's process-wide state; the in-process DDS tests stay in the sanitizer stage.
   mppi_add_test(test_dds_two_process SOURCES test_dds_two_process.cpp
-                LIBRARIES mppi_dds_node nlohmann_json::nlohmann_json LABELS dds no_sanitizer PROPERTIES TIMEOUT 600)
+                LIBRARIES mppi_dds nlohmann_json::nlohmann_json LABELS dds no_sanitizer PROPERTIES TIMEOUT 600)
   add_dependencies(test_dds_two_process mppi_sim mppi_run mppi_transport_dds)
 endif()
 
 # The executive's failsafe over the dds transport (lock-step, this test plays the simulator).
-mppi_add_test(test_dds_failsafe SOURCES test_dds_failsafe.cpp LIBRARIES mppi_dds_node LABELS dds)
+mppi_add_test(test_dds_failsafe SOURCES test_dds_failsafe.cpp LIBRARIES mppi_dds LABELS dds)
 add_dependencies(test_dds_failsafe mppi_transport_dds)
 
 # Rollout markers, optimal path and a map cloud through the executive (lock-step, this test plays the simulator).
-mppi_add_test(test_dds_viz SOURCES test_dds_viz.cpp LIBRARIES mppi_dds_node LABELS dds)
+mppi_add_test(test_dds_viz SOURCES test_dds_viz.cpp LIBRARIES mppi_dds LABELS dds)
 add_dependencies(test_dds_viz mppi_transport_dds)
+
+# Goals through the executive: wire checks in the transport, the map check in the executive.
+mppi_add_test(test_dds_goals SOURCES test_dds_goals.cpp LIBRARIES mppi_dds LABELS dds)
+add_dependencies(test_dds_goals mppi_transport_dds)
+
+# mppi_dds's pieces: both lock-step halves on a fake clock and over loopback, the command
+# inversion, the participant shared per process and domain.
+mppi_add_test(test_dds_lockstep SOURCES test_dds_lockstep.cpp LIBRARIES mppi_dds LABELS dds)
+
+# mppi_sim's command line and outputs, this test as its controller. no_sanitizer: the child
+# process (mppi_sim) is the one of test_dds_two_process.
+if(TARGET mppi_sim)
+  mppi_add_test(test_mppi_sim SOURCES test_mppi_sim.cpp LIBRARIES mppi_dds nlohmann_json::nlohmann_json
+                LABELS dds no_sanitizer)
+  add_dependencies(test_mppi_sim mppi_sim)
+endif()

@@ -21,7 +21,8 @@
 #include <vector>
 
 #include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
-#include "dds_node.hpp"
+#include "mppi/dds/participant.hpp"
+#include "mppi/dds/wire.hpp"
 #include "mppi/dynamics.hpp"
 #include "mppi/registry.hpp"
 #include "mppi/transport.hpp"
@@ -215,6 +216,7 @@ inline sensor_msgs::msg::dds_::PointCloud2_ xyz_cloud(const std::vector<std::arr
   return pc;
 }
 
+/// A node on a participant of its own: it plays another process.
 inline std::unique_ptr<mppi::dds::Node> make_peer(int domain, const std::string& name = "peer",
                                                   const std::string& ns = "") {
   mppi::dds::NodeOptions o;

@@ -1,6 +1,6 @@
-// mppi_dds_probe - one end of the network-namespace test, built on the same
-// DDS node code as the dds transport (Node, NodeOptions: interface whitelist,
-// unicast peers, no multicast, no shared memory).
+// mppi_dds_probe - one end of the network-namespace test, on mppi_dds's
+// Node (NodeOptions: interface whitelist, unicast peers, no multicast, no
+// shared memory), as the dds transport uses it.
 //   mppi_dds_probe echo    <domain> <own address> <peer address> <seconds>
 //       takes actuator_msgs/Actuators on rt/command/motor_speed and answers each
 //       with nav_msgs/Odometry on rt/odom whose x = velocity[0]
@@ -15,7 +15,8 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
-#include "dds_node.hpp"
+#include "mppi/dds/participant.hpp"
+#include "mppi/dds/wire.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 
 using namespace mppi::dds;

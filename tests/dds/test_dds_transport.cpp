@@ -273,7 +273,10 @@ TEST(DdsTransport, LooksLikeARos2NodeOnTheWire) {
   tr->stop();
 }
 
-TEST(DdsTransport, GoalsInsideTheMapAcceptedOutsideRefused) {
+// Goals get the wire-level checks only (finite position, frame id): one
+// outside the controller's map passes the transport, the executive refuses it
+// (test_dds_goals.cpp).
+TEST(DdsTransport, GoalsGetWireLevelChecksOnly) {
   PointDynamics dyn;
   CaptureLogger log;
   mppi::GridGeometry g;
@@ -291,16 +294,33 @@ TEST(DdsTransport, GoalsInsideTheMapAcceptedOutsideRefused) {
   ASSERT_TRUE(wait_until([&] { return matched_count(w) > 0; }));
   geometry_msgs::msg::dds_::PoseStamped_ ps;
   ps.header().frame_id("world");
-  ps.pose().position().x(50.0);  // outside the 10 x 10 x 5 m map
+  ps.pose().position().x(std::numeric_limits<double>::quiet_NaN());
   ps.pose().position().y(1.0);
   ps.pose().position().z(1.0);
   w->write(&ps);
+  ASSERT_TRUE(wait_until([&] { return metric(*tr, "dds_goals_received") == 1; }));
+  EXPECT_EQ(metric(*tr, "dds_goals_refused"), 1.0);
+  EXPECT_TRUE(log.contains("goal refused: NaN or infinite position"));
   ps.pose().position().x(4.0);
+  ps.header().frame_id("map");
   w->write(&ps);
   ASSERT_TRUE(wait_until([&] { return metric(*tr, "dds_goals_received") == 2; }));
-  EXPECT_EQ(metric(*tr, "dds_goals_refused"), 1.0);
-  EXPECT_TRUE(log.contains("outside the map: refused"));
+  EXPECT_EQ(metric(*tr, "dds_goals_refused"), 2.0);
+  EXPECT_TRUE(log.contains("goal refused: frame 'map', expected 'world'"));
   mppi::Pose goal;
+  EXPECT_FALSE(tr->poll_goal(&goal)) << "a refused goal reached the controller";
+  // Outside the 10 x 10 x 5 m map: not the transport's business.
+  ps.header().frame_id("world");
+  ps.pose().position().x(50.0);
+  w->write(&ps);
+  ASSERT_TRUE(wait_until([&] { return metric(*tr, "dds_goals_received") == 3; }));
+  EXPECT_EQ(metric(*tr, "dds_goals_refused"), 2.0);
+  ASSERT_TRUE(tr->poll_goal(&goal));
+  EXPECT_DOUBLE_EQ(goal.position[0], 50.0);
+  ps.pose().position().x(4.0);
+  w->write(&ps);
+  ASSERT_TRUE(wait_until([&] { return metric(*tr, "dds_goals_received") == 4; }));
+  EXPECT_EQ(metric(*tr, "dds_goals_refused"), 2.0);
   ASSERT_TRUE(tr->poll_goal(&goal));
   EXPECT_DOUBLE_EQ(goal.position[0], 4.0);
   EXPECT_FALSE(tr->poll_goal(&goal)) << "a goal is delivered once";

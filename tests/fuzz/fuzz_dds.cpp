@@ -1,7 +1,7 @@
 // libFuzzer target for the DDS reception path of the `dds` transport: bytes as
 // they arrive in a sample's serialized payload (CDR encapsulation + XCDR1
 // body) -> the generated PubSubType::deserialize Fast DDS calls on reception
-// -> the transport's conversion and validation functions (dds_node.hpp).
+// -> the conversion and validation functions of the mppi_dds library (mppi/dds/wire.hpp).
 // The first input byte picks the topic type (the ones the transport
 // subscribes to: odometry, goal, clock, map cloud, simulator diagnostics); the
 // rest is the payload.
@@ -24,7 +24,8 @@
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
-#include "dds_node.hpp"
+#include "mppi/dds/participant.hpp"
+#include "mppi/dds/wire.hpp"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"

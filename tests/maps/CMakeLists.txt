@@ -1,26 +1,6 @@
-# Voxel grid and map sources (plugins are compiled into the tests directly).
+# The voxel grid (core) and the map plugins loaded through the registry. Each
+# map source's own tests are in its folder (plugins/map_source/<name>/tests).
 mppi_add_test(test_voxel_grid SOURCES test_voxel_grid.cpp LIBRARIES fmt::fmt mppi_world LABELS maps unit)
-set(MPPI_MAPS_PLUGIN_DIR ${CMAKE_SOURCE_DIR}/plugins/map_source)
-mppi_add_test(test_forest
-  SOURCES test_forest.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/forest.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/cylinder_world.cpp
-  LIBRARIES fmt::fmt mppi_world LABELS maps unit)
-target_include_directories(test_forest PRIVATE ${MPPI_MAPS_PLUGIN_DIR}/forest)
-mppi_add_test(test_map_sources
-  SOURCES test_map_sources.cpp
-          ${MPPI_MAPS_PLUGIN_DIR}/basic/ground_truth.cpp ${MPPI_MAPS_PLUGIN_DIR}/basic/fov_observer.cpp
-          ${MPPI_MAPS_PLUGIN_DIR}/basic/grid_file.cpp
-          ${MPPI_MAPS_PLUGIN_DIR}/forest/forest.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/cylinder_world.cpp
-  LIBRARIES fmt::fmt mppi_world LABELS maps unit)
-target_include_directories(test_map_sources PRIVATE ${MPPI_MAPS_PLUGIN_DIR}/basic ${MPPI_MAPS_PLUGIN_DIR}/forest)
-if(octomap_FOUND)
-  target_compile_definitions(test_map_sources PRIVATE MPPI_MAPS_WITH_OCTOMAP=1)
-  target_include_directories(test_map_sources SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
-  target_link_libraries(test_map_sources PRIVATE ${OCTOMAP_LIBRARIES})
-  # Generator of the committed tests/data/maps/tiny.bt.
-  add_executable(mppi_make_tiny_octree make_tiny_octree.cpp)
-  target_include_directories(mppi_make_tiny_octree SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
-  target_link_libraries(mppi_make_tiny_octree PRIVATE ${OCTOMAP_LIBRARIES})
-endif()
 
 # Fuzz target for VoxelGrid::parse (tests/fuzz/fuzz_grid.cpp), unless
 # tests/fuzz registered it already: a corpus replay test with any compiler,
@@ -51,11 +31,8 @@ endif()
 
 # The plugin libraries themselves, loaded through the registry.
 mppi_add_test(test_map_plugins SOURCES test_map_plugins.cpp LABELS maps unit)
-add_dependencies(test_map_plugins mppi_map_forest mppi_map_basic)
+add_dependencies(test_map_plugins mppi_map_source_forest mppi_map_source_basic)
 
 # Timings of the map code, run by hand (docs/maps.md): not a test.
-add_executable(mppi_maps_bench bench_maps.cpp
-  ${MPPI_MAPS_PLUGIN_DIR}/basic/fov_observer.cpp ${MPPI_MAPS_PLUGIN_DIR}/forest/forest.cpp
-  ${MPPI_MAPS_PLUGIN_DIR}/forest/cylinder_world.cpp)
-target_include_directories(mppi_maps_bench PRIVATE ${MPPI_MAPS_PLUGIN_DIR}/basic ${MPPI_MAPS_PLUGIN_DIR}/forest)
-target_link_libraries(mppi_maps_bench PRIVATE mppi_core fmt::fmt mppi_world)
+add_executable(mppi_maps_bench bench_maps.cpp)
+target_link_libraries(mppi_maps_bench PRIVATE mppi_map_source_basic_objs mppi_map_source_forest_objs)

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "maps_test_util.hpp"
+#include "common/maps_test_util.hpp"
 #include "mppi/map_source.hpp"
 #include "mppi/mission.hpp"
 #include "mppi/registry.hpp"

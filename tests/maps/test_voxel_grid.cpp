@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "mppi/voxel_grid.hpp"
-#include "maps_test_util.hpp"
+#include "common/maps_test_util.hpp"
 
 using mppi::Cell;
 using mppi::GridGeometry;

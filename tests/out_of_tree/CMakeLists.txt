@@ -1,9 +1,10 @@
 # An out-of-tree plugin: a separate CMake project built by a test against the
-# build tree's exported package (find_package(mppi)), then loaded by path.
+# installed package (this build installed into a staging prefix first;
+# find_package(mppi) there), then loaded by path.
 set(_oot_bin ${CMAKE_CURRENT_BINARY_DIR}/project-build)
 add_test(NAME out_of_tree.build_plugin
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/project -DBIN=${_oot_bin}
-          -DMPPI_DIR=${CMAKE_BINARY_DIR} -DGENERATOR=${CMAKE_GENERATOR}
+          -DMPPI_BUILD=${CMAKE_BINARY_DIR} -DGENERATOR=${CMAKE_GENERATOR}
           -DCXX=${CMAKE_CXX_COMPILER} -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/build_project.cmake)
 set_tests_properties(out_of_tree.build_plugin PROPERTIES FIXTURES_SETUP mppi_oot_plugin

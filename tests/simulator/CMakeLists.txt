@@ -1,23 +1,19 @@
-if(TARGET mppi_simulator_objs)
-  mppi_add_test(test_simulator SOURCES test_simulator.cpp
-                LIBRARIES mppi_simulator_objs mppi_reference_goal_sequence_objs fmt::fmt LABELS simulator unit)
-  mppi_add_test(test_simulator_alloc SOURCES test_simulator_alloc.cpp LIBRARIES mppi_simulator_objs
-                LABELS simulator unit)
-endif()
-if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor AND TARGET mppi_map_forest)
+# The simulator plugin through the registry, and closed-loop flights; its own
+# tests (test_simulator, test_simulator_alloc) are in plugins/transport/simulator/tests.
+if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor AND TARGET mppi_map_source_forest)
   mppi_add_test(test_simulator_plugin SOURCES test_simulator_plugin.cpp LABELS simulator integration)
-  add_dependencies(test_simulator_plugin mppi_transport_simulator mppi_dynamics_quadrotor mppi_map_forest)
+  add_dependencies(test_simulator_plugin mppi_transport_simulator mppi_dynamics_quadrotor mppi_map_source_forest)
 endif()
 # MPPI flies config/forest_3d_poc.yaml to G1 at reduced K in the built-in simulator.
-if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor AND TARGET mppi_map_forest
-   AND TARGET mppi_cost_quadrotor_navigation AND TARGET mppi_map_basic AND TARGET mppi_sampler_gaussian
+if(TARGET mppi_transport_simulator AND TARGET mppi_dynamics_quadrotor AND TARGET mppi_map_source_forest
+   AND TARGET mppi_cost_quadrotor_navigation AND TARGET mppi_map_source_basic AND TARGET mppi_sampler_gaussian
    AND TARGET mppi_smoother_savitzky_golay)
   mppi_add_test(test_closed_loop_flight SOURCES test_closed_loop_flight.cpp LABELS simulator integration flight)
-  add_dependencies(test_closed_loop_flight mppi_transport_simulator mppi_dynamics_quadrotor mppi_map_forest
-                   mppi_cost_quadrotor_navigation mppi_map_basic mppi_sampler_gaussian mppi_smoother_savitzky_golay)
+  add_dependencies(test_closed_loop_flight mppi_transport_simulator mppi_dynamics_quadrotor mppi_map_source_forest
+                   mppi_cost_quadrotor_navigation mppi_map_source_basic mppi_sampler_gaussian mppi_smoother_savitzky_golay)
 endif()
 
-# scripts/plot_run.py on a complete run folder written by the simulator test
+# scripts/plot_run.py on a complete run folder written by test_simulator
 # (Debian's python3-matplotlib; skipped when /usr/bin/python3 lacks it).
 if(TARGET test_simulator)
   execute_process(COMMAND /usr/bin/python3 -c "import matplotlib, numpy" RESULT_VARIABLE _mpl_rc

@@ -108,6 +108,3 @@ void QuadraticGoalCost::terminal_cost(const BatchView<const float>& xf, float* o
 }
 
 }  // namespace mppi::plugins
-
-MPPI_EXPORT_PLUGIN(mppi::plugins::QuadraticGoalCost, kCost, quadratic_goal, "1.0.0",
-                   "Quadratic distance to a goal state, diagonal Q, optional terminal weight");

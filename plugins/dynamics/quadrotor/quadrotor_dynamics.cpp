@@ -415,6 +415,3 @@ bool QuadrotorDynamics::command_to_wrench(const float* u, WrenchData* out, std::
 
 }  // namespace plugins
 }  // namespace mppi
-
-MPPI_EXPORT_PLUGIN(mppi::plugins::QuadrotorDynamics, kDynamics, quadrotor, "1.0.0",
-                   "The paper's 12-state quadrotor (ZXY Euler, u = [F, tau]), rotor-speed-space clamping");

@@ -1,4 +1,4 @@
-// basic.hpp - map sources of the `mppi_map_basic` library:
+// basic.hpp - map sources of the `mppi_map_source_basic` library:
 //  * ground_truth  (FOC) copies the world grid once, and again whenever it changes;
 //  * fov_observer  (POC) starts all unknown and copies the world cells inside
 //                  a field-of-view mask around the vehicle every cycle;

@@ -151,6 +151,3 @@ void FovObserverSource::update(const MapUpdateInput& in, VoxelGrid& grid) {
 
 }  // namespace maps
 }  // namespace mppi
-
-MPPI_EXPORT_PLUGIN(mppi::maps::FovObserverSource, kMapSource, fov_observer, "1.0.0",
-                   "Partially observable map: starts unknown, filled from the world through a field-of-view mask");

@@ -224,6 +224,3 @@ void GridFileSource::initialize(VoxelGrid& grid) {
 
 }  // namespace maps
 }  // namespace mppi
-
-MPPI_EXPORT_PLUGIN(mppi::maps::GridFileSource, kMapSource, grid_file, "1.0.0",
-                   "World or map loaded from an MPPIGRID text file or an OctoMap .bt file");

@@ -33,6 +33,3 @@ void GroundTruthSource::update(const MapUpdateInput& in, VoxelGrid& grid) {
 
 }  // namespace maps
 }  // namespace mppi
-
-MPPI_EXPORT_PLUGIN(mppi::maps::GroundTruthSource, kMapSource, ground_truth, "1.0.0",
-                   "Fully observable map: a copy of the world grid, refreshed when the world changes");

@@ -1,1 +1,2 @@
-mppi_add_plugin(mppi_map_source_empty SOURCES empty_map.cpp)
+# `empty` map source.
+mppi_add_plugin(mppi_map_source_empty SOURCES empty_map.cpp EXPORT_SOURCES plugin.cpp)

@@ -306,6 +306,3 @@ void ForestSource::initialize(VoxelGrid& grid) {
 
 }  // namespace maps
 }  // namespace mppi
-
-MPPI_EXPORT_PLUGIN(mppi::maps::ForestSource, kMapSource, forest, "1.0.0",
-                   "Ground-truth forest of cylinders (the paper's 2D/3D worlds or random), grid and exact geometry");

@@ -190,6 +190,3 @@ void GaussianSampler::sample(const NoiseKey& key, const BatchView<float>& eps) c
 }
 
 }  // namespace mppi::plugins
-
-MPPI_EXPORT_PLUGIN(mppi::plugins::GaussianSampler, kSampler, gaussian, "1.0.0",
-                   "Gaussian exploration noise (diagonal sigma or full covariance, optional mean) from Philox4x32-10");

@@ -114,8 +114,3 @@ void SavitzkyGolaySmoother::smooth(float* u, int horizon, int nu, const float* h
 }
 
 }  // namespace mppi::plugins
-
-MPPI_EXPORT_PLUGIN(mppi::plugins::SavitzkyGolaySmoother, kSmoother, savitzky_golay, "1.0.0",
-                   "Savitzky-Golay smoothing per control channel (window, order; mirror or history edges)");
-MPPI_EXPORT_PLUGIN(mppi::plugins::NoSmoother, kSmoother, none, "1.0.0",
-                   "No smoothing: the updated sequence is used as it is");

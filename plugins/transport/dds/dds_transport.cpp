@@ -12,7 +12,12 @@
 // use_sim_time: now() follows the received clock topic, the state's time is
 // its header stamp. lockstep: ClockMode::kSimulated; the executive calls
 // advance_to(t), which waits until the simulator's clock reached t and the
-// odometry for t arrived (see docs/dds.md, "Lock-step").
+// odometry for t arrived. The clock, the lock-step waits, the step
+// acknowledgements and the simulator's end of run are the controller's half
+// of the protocol in mppi_dds (mppi/dds/lockstep.hpp, docs/dds.md).
+//
+// Goals: only wire-level checks here (finite position, frame id); the
+// executive decides whether a goal is inside the controller's map.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -27,16 +32,17 @@
 
 #include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
-#include "dds_node.hpp"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "geometry_msgs/msg/WrenchStampedPubSubTypes.h"
 #include "handoff.hpp"
+#include "mppi/dds/lockstep.hpp"
+#include "mppi/dds/participant.hpp"
+#include "mppi/dds/wire.hpp"
 #include "mppi/dynamics.hpp"
 #include "mppi/transport.hpp"
 #include "mppi/voxel_grid.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "nav_msgs/msg/PathPubSubTypes.h"
-#include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
 #include "visualization_msgs/msg/MarkerArrayPubSubTypes.h"
 
@@ -96,33 +102,25 @@ class DdsTransport : public Transport {
   ClockMode clock_mode() const override { return lockstep_ ? ClockMode::kSimulated : ClockMode::kWall; }
 
   double now() const override {
-    if (lockstep_ || use_sim_time_) return clock_.load(std::memory_order_acquire);
+    if (lockstep_ || use_sim_time_) return sync_->now();
     return wall_seconds();
   }
 
   void start() override {
     // Wait (bounded) for the first state (and clock) so the run does not begin in failsafe.
-    const auto deadline = std::chrono::steady_clock::now() +
-                          std::chrono::duration<double>(lockstep_ ? lockstep_timeout_ : wait_for_state_);
+    if (lockstep_) {
+      if (!sync_->await_simulator([this] { return state_count_.load() > 0; }, command_writer_))
+        log_warn("lock-step: no clock from the simulator on '" + clock_.name + "' within " +
+                 std::to_string(lockstep_timeout_) + " s (is mppi_sim running on domain " +
+                 std::to_string(domain_id_) + "?)");
+      return;
+    }
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_for_state_);
     while (std::chrono::steady_clock::now() < deadline) {
       const bool have_state = state_count_.load() > 0;
-      const bool have_clock = !(lockstep_ || use_sim_time_) || clock_count_.load() > 0;
+      const bool have_clock = !use_sim_time_ || sync_->clock_count() > 0;
       if (have_state && have_clock) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    // Lock-step: the simulator waits for our first command; make sure our
-    // command writer knows its reader before that command goes out.
-    while (lockstep_ && std::chrono::steady_clock::now() < deadline) {
-      fdds::PublicationMatchedStatus st;
-      command_writer_->get_publication_matched_status(st);
-      if (st.current_count > 0) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    if (lockstep_ && clock_count_.load() == 0) {
-      lockstep_failed_.store(true);
-      log_warn("lock-step: no clock from the simulator on '" + clock_.name + "' within " +
-               std::to_string(lockstep_timeout_) + " s (is mppi_sim running on domain " +
-               std::to_string(domain_id_) + "?)");
     }
   }
 
@@ -152,12 +150,12 @@ class DdsTransport : public Transport {
     CommandBuf& b = command_slot_.back();
     // Lock-step: the stamp names the step (the simulator waits for it), even
     // when the state it was computed from is older (a dropped state).
-    b.time = lockstep_ ? std::max(cmd.time, clock_.load(std::memory_order_acquire)) : cmd.time;
+    b.time = lockstep_ ? std::max(cmd.time, sync_->now()) : cmd.time;
     b.computation_time = cmd.computation_time;
     b.failsafe = cmd.failsafe;
     std::copy(cmd.u, cmd.u + nu_, b.u.begin());
     command_slot_.publish();
-    command_since_advance_ = true;
+    sync_->command_sent();
     ring();
   }
 
@@ -185,59 +183,10 @@ class DdsTransport : public Transport {
   }
 
   void advance_to(double t) override {
-    if (!lockstep_) return;
-    if (!command_since_advance_) {
-      // No command for this step (failsafe "stop"): tell the simulator we are done with it.
-      ack_time_.store(clock_.load());
-      ack_pending_.store(true);
-      ring();
-    }
-    command_since_advance_ = false;
-    const double eps = 1e-6;
-    const auto start = std::chrono::steady_clock::now();
-    const auto deadline = start + std::chrono::duration<double>(lockstep_timeout_);
-    // 1) the simulator's clock reaches t. Every lockstep_resend seconds (wall)
-    //    without progress the last command (or acknowledgement) goes out again,
-    //    in case it was lost while the peers were still matching; the
-    //    simulator takes the newest command stamped for its step, so a
-    //    duplicate is harmless.
-    auto next_resend = start + std::chrono::duration<double>(lockstep_resend_);
-    while (clock_.load(std::memory_order_acquire) < t - eps) {
-      const auto now_w = std::chrono::steady_clock::now();
-      if (sim_finished_.load() || now_w > deadline) {
-        if (!sim_finished_.load()) lockstep_failed_.store(true);
-        return;
-      }
-      if (now_w > next_resend) {
-        resend_.store(true);
-        ring();
-        next_resend = now_w + std::chrono::duration<double>(lockstep_resend_);
-      }
-      wait_event();
-    }
-    // 2) the odometry for that time (bounded grace: a dropped state is the failsafe's business)
-    const auto grace = std::chrono::steady_clock::now() + std::chrono::duration<double>(lockstep_state_grace_);
-    while (last_stamp_.load(std::memory_order_acquire) < clock_.load() - eps) {
-      if (std::chrono::steady_clock::now() > grace || sim_finished_.load()) return;
-      wait_event();
-    }
+    if (lockstep_) sync_->advance_to(t);
   }
 
-  bool finished(std::string* reason) const override {
-    if (sim_finished_.load()) {
-      if (reason) {
-        std::lock_guard<std::mutex> lk(status_mutex_);
-        *reason = sim_reason_.empty() ? "simulator finished" : sim_reason_;
-      }
-      return true;
-    }
-    if (lockstep_failed_.load()) {
-      if (reason) *reason = "error: lock-step: the simulator's clock stopped (timeout " +
-                            std::to_string(lockstep_timeout_) + " s)";
-      return true;
-    }
-    return false;
-  }
+  bool finished(std::string* reason) const override { return lockstep_ && sync_->finished(reason); }
 
   void stop() override { shutdown(); }
 
@@ -257,7 +206,7 @@ class DdsTransport : public Transport {
         {"dds_maps_dropped", static_cast<double>(maps_dropped_.load())},
         {"dds_commands_published", static_cast<double>(commands_published_.load())},
         {"dds_command_errors", static_cast<double>(command_errors_.load())},
-        {"dds_clock_received", static_cast<double>(clock_count_.load())},
+        {"dds_clock_received", static_cast<double>(sync_ ? sync_->clock_count() : 0)},
     };
   }
 
@@ -366,6 +315,7 @@ class DdsTransport : public Transport {
       resolve(s);
 
     NodeOptions o;
+    o.shared_participant = true;  // the process's participant of this domain
     o.domain_id = domain_id_;
     o.node_name = node_name_;
     o.node_namespace = namespace_;
@@ -380,21 +330,28 @@ class DdsTransport : public Transport {
     node_ = Node::create(o, &err);
     if (!node_) throw PluginError(err);
 
+    ControllerLockstep::Timing timing;
+    timing.timeout = lockstep_timeout_;
+    timing.state_grace = lockstep_state_grace_;
+    timing.resend = lockstep_resend_;
+    sync_ = std::make_unique<ControllerLockstep>(timing, nullptr, [this] { ring(); });
     odom_listener_.self = this;
     goal_listener_.self = this;
-    clock_listener_.self = this;
     map_listener_.self = this;
-    status_listener_.self = this;
     auto need = [&](auto* e) { if (!e) throw PluginError(err); return e; };
     need(node_->make_reader<nav_msgs::msg::dds_::Odometry_PubSubType>(odom_.name, odom_.qos(), &odom_listener_, &err));
     if (!goal_.name.empty())
       need(node_->make_reader<geometry_msgs::msg::dds_::PoseStamped_PubSubType>(goal_.name, goal_.qos(), &goal_listener_, &err));
-    if (!clock_.name.empty() && (use_sim_time_ || lockstep_))
-      need(node_->make_reader<rosgraph_msgs::msg::dds_::Clock_PubSubType>(clock_.name, clock_.qos(), &clock_listener_, &err));
     if (!map_.name.empty())
       need(node_->make_reader<sensor_msgs::msg::dds_::PointCloud2_PubSubType>(map_.name, map_.qos(), &map_listener_, &err));
-    if (!sim_status_.name.empty() && lockstep_)
-      need(node_->make_reader<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(sim_status_.name, sim_status_.qos(), &status_listener_, &err));
+    // The controller's half of the lock-step protocol (with use_sim_time: the clock alone).
+    if (use_sim_time_ || lockstep_) {
+      ControllerLockstep::Topics topics;
+      topics.clock = {clock_.name, clock_.qos()};
+      topics.step = {step_.name, step_.qos()};
+      topics.status = {sim_status_.name, sim_status_.qos()};
+      if (!sync_->attach(*node_, topics, lockstep_, &err)) throw PluginError(err);
+    }
     if (command_type_ == "wrench")
       command_writer_ = need(node_->make_writer<geometry_msgs::msg::dds_::WrenchStamped_PubSubType>(command_.name, command_.qos(), &err));
     else
@@ -405,8 +362,6 @@ class DdsTransport : public Transport {
       rollouts_writer_ = need(node_->make_writer<visualization_msgs::msg::dds_::MarkerArray_PubSubType>(rollouts_.name, rollouts_.qos(), &err));
     if (!diagnostics_.name.empty() && diagnostics_rate_ > 0)
       diagnostics_writer_ = need(node_->make_writer<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(diagnostics_.name, diagnostics_.qos(), &err));
-    if (lockstep_ && !step_.name.empty())
-      step_writer_ = need(node_->make_writer<rosgraph_msgs::msg::dds_::Clock_PubSubType>(step_.name, step_.qos(), &err));
     if (!node_->announce(&err)) throw PluginError(err);
     running_.store(true);
     io_thread_ = std::thread([this] { io_loop(); });
@@ -424,17 +379,11 @@ class DdsTransport : public Transport {
   void log_warn(const std::string& m) const { if (logger_) logger_->warn(instance_name() + ": " + m); }
   void log_info(const std::string& m) const { if (logger_) logger_->info(instance_name() + ": " + m); }
 
-  // ---- wake-ups between threads (never blocks the control thread) ----
+  // ---- wake-up of the I/O thread (never blocks the control thread) ----
   void ring() {
     bell_.store(true, std::memory_order_release);
     io_cv_.notify_one();
   }
-  void wait_event() {
-    // control thread in lock-step only (it waits for the simulator anyway)
-    std::unique_lock<std::mutex> lk(event_mutex_);
-    event_cv_.wait_for(lk, std::chrono::milliseconds(2));
-  }
-  void notify_event() { event_cv_.notify_all(); }
 
   // ---- listeners ----
   template <class Msg, class Fn>
@@ -458,43 +407,12 @@ class DdsTransport : public Transport {
       take_all<geometry_msgs::msg::dds_::PoseStamped_>(r, [&](const auto& m) { self->on_goal(m); });
     }
   };
-  struct ClockListener : fdds::DataReaderListener {
-    DdsTransport* self = nullptr;
-    void on_data_available(fdds::DataReader* r) override {
-      take_all<rosgraph_msgs::msg::dds_::Clock_>(r, [&](const auto& m) {
-        const double t = from_wire(m.clock()).seconds();
-        if (t > self->clock_.load()) self->clock_.store(t, std::memory_order_release);
-        self->clock_count_.fetch_add(1);
-        self->notify_event();
-      });
-    }
-  };
   struct MapListener : fdds::DataReaderListener {
     DdsTransport* self = nullptr;
     void on_data_available(fdds::DataReader* r) override {
       take_all<sensor_msgs::msg::dds_::PointCloud2_>(r, [&](const auto& m) { self->on_map(m); });
     }
   };
-  struct StatusListener : fdds::DataReaderListener {
-    DdsTransport* self = nullptr;
-    void on_data_available(fdds::DataReader* r) override {
-      take_all<diagnostic_msgs::msg::dds_::DiagnosticArray_>(r, [&](const auto& m) {
-        for (const auto& st : m.status()) {
-          for (const auto& kv : st.values()) {
-            if (kv.key() == "finished" && kv.value() == "true") {
-              {
-                std::lock_guard<std::mutex> lk(self->status_mutex_);
-                self->sim_reason_ = st.message();
-              }
-              self->sim_finished_.store(true);
-              self->notify_event();
-            }
-          }
-        }
-      });
-    }
-  };
-
   void on_odometry(const nav_msgs::msg::dds_::Odometry_& m) {
     std::lock_guard<std::mutex> lk(listener_mutex_);  // listener side only
     odom_received_.fetch_add(1);
@@ -532,9 +450,8 @@ class DdsTransport : public Transport {
     b.time = (lockstep_ || use_sim_time_) ? stamp : wall_seconds();
     std::copy(scratch_x_.begin(), scratch_x_.end(), b.x.begin());
     state_slot_.publish();
-    last_stamp_.store(stamp, std::memory_order_release);
     state_count_.fetch_add(1);
-    notify_event();
+    sync_->on_state(stamp);
   }
 
   void on_goal(const geometry_msgs::msg::dds_::PoseStamped_& m) {
@@ -548,12 +465,6 @@ class DdsTransport : public Transport {
     if (!frame_id_.empty() && m.header().frame_id() != frame_id_) {
       goals_refused_.fetch_add(1);
       log_warn("goal refused: frame '" + m.header().frame_id() + "', expected '" + frame_id_ + "'");
-      return;
-    }
-    if (map_grid_ && !map_grid_->contains_point(p.x(), p.y(), p.z())) {
-      goals_refused_.fetch_add(1);
-      log_warn("goal (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " + std::to_string(p.z()) +
-               ") is outside the map: refused");
       return;
     }
     std::lock_guard<std::mutex> lk(goal_mutex_);  // listener side only
@@ -633,11 +544,8 @@ class DdsTransport : public Transport {
         io_cv_.wait_for(lk, std::chrono::milliseconds(5), [this] { return bell_.load() || !running_.load(); });
         bell_.store(false);
       }
-      const bool resend = resend_.exchange(false);
       const bool fresh_command = command_slot_.update();
-      if (fresh_command) { have_command_ = true; last_was_ack_ = false; }
-      if (resend && last_was_ack_) ack_pending_.store(true);
-      if (fresh_command || (resend && have_command_ && !last_was_ack_)) {
+      if (sync_->command_due(fresh_command)) {
         const CommandBuf& c = command_slot_.front();
         std::copy(c.u.begin(), c.u.end(), wire_u_.begin());
         const Stamp st = Stamp::from_seconds((lockstep_ || use_sim_time_) ? c.time : wall_seconds());
@@ -655,16 +563,11 @@ class DdsTransport : public Transport {
         if (ok) commands_published_.fetch_add(1);
         else if (command_errors_.fetch_add(1) < 3) log_warn("command not published: " + (why.empty() ? "write failed" : why));
       }
-      if (ack_pending_.exchange(false) && step_writer_) {
-        rosgraph_msgs::msg::dds_::Clock_ ck;
-        to_wire(Stamp::from_seconds(ack_time_.load()), &ck.clock());
-        step_writer_->write(&ck);
-        last_was_ack_ = true;
-      }
+      sync_->send_acknowledgement();
       if (report_slot_.update()) {
         const ReportBuf& r = report_slot_.front();
         const double tw = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-        const double stamp_s = (lockstep_ || use_sim_time_) ? clock_.load() : wall_seconds();
+        const double stamp_s = (lockstep_ || use_sim_time_) ? sync_->now() : wall_seconds();
         if (path_writer_ && r.horizon >= 0 && (path_rate_ <= 0 || tw - last_path >= 1.0 / path_rate_)) {
           last_path = tw;
           publish_path(r, stamp_s);
@@ -771,20 +674,14 @@ class DdsTransport : public Transport {
       if (io_thread_.joinable()) io_thread_.join();
     }
     if (io_thread_.joinable()) io_thread_.join();
+    if (sync_) sync_->detach();  // its readers and writer go before the node
     node_.reset();  // deletes readers (listeners stop) before our members go
   }
 
   // parameters
   int domain_id_ = 0;
   std::string namespace_, node_name_, command_type_, profile_file_;
-  TopicParams odom_, goal_, command_, path_, rollouts_, diagnostics_, map_, step_, sim_status_;
-  // The clock topic's parameters and the received simulated time share one member.
-  struct ClockTopic : TopicParams {
-    std::atomic<double> t{0.0};
-    double load(std::memory_order mo = std::memory_order_seq_cst) const { return t.load(mo); }
-    void store(double v, std::memory_order mo = std::memory_order_seq_cst) { t.store(v, mo); }
-  };
-  ClockTopic clock_;
+  TopicParams odom_, goal_, command_, path_, rollouts_, diagnostics_, clock_, map_, step_, sim_status_;
   double path_rate_ = 10, rollouts_rate_ = 2, diagnostics_rate_ = 1;
   int max_rollouts_ = 20;
   bool use_sim_time_ = false, lockstep_ = false;
@@ -796,22 +693,20 @@ class DdsTransport : public Transport {
 
   // context
   const Dynamics* dyn_ = nullptr;
-  VoxelGrid* map_grid_ = nullptr;
+  VoxelGrid* map_grid_ = nullptr;  // map clouds mark it
   Logger* logger_ = nullptr;
   int nx_ = 0, nu_ = 0, max_steps_ = 1;
 
   // DDS
   std::unique_ptr<Node> node_;
+  std::unique_ptr<ControllerLockstep> sync_;  // after node_: goes first
   OdomListener odom_listener_;
   GoalListener goal_listener_;
-  ClockListener clock_listener_;
   MapListener map_listener_;
-  StatusListener status_listener_;
   fdds::DataWriter* command_writer_ = nullptr;
   fdds::DataWriter* path_writer_ = nullptr;
   fdds::DataWriter* rollouts_writer_ = nullptr;
   fdds::DataWriter* diagnostics_writer_ = nullptr;
-  fdds::DataWriter* step_writer_ = nullptr;
 
   // handoffs
   LatestSlot<StateBuf> state_slot_;
@@ -819,7 +714,7 @@ class DdsTransport : public Transport {
   LatestSlot<ReportBuf> report_slot_;
   LatestSlot<GoalBuf> goal_slot_;
   LatestSlot<CloudBuf> cloud_slot_;
-  bool have_state_ = false, fresh_pending_ = false, command_since_advance_ = false;
+  bool have_state_ = false, fresh_pending_ = false;
 
   // listener-side scratch (under listener_mutex_)
   std::mutex listener_mutex_, goal_mutex_, map_mutex_;
@@ -834,20 +729,9 @@ class DdsTransport : public Transport {
   std::mutex io_mutex_;
   std::condition_variable io_cv_;
   std::vector<float> wire_u_;
-  std::atomic<bool> ack_pending_{false}, resend_{false};
-  bool have_command_ = false, last_was_ack_ = false;  // I/O thread only
-  std::atomic<double> ack_time_{0.0};
-
-  // events for lock-step waits
-  std::mutex event_mutex_;
-  std::condition_variable event_cv_;
-  std::atomic<double> last_stamp_{-1e300};
-  std::atomic<bool> sim_finished_{false}, lockstep_failed_{false};
-  mutable std::mutex status_mutex_;
-  std::string sim_reason_;
 
   // counters
-  std::atomic<std::uint64_t> odom_received_{0}, state_count_{0}, clock_count_{0}, dropped_nan_{0}, dropped_frame_{0},
+  std::atomic<std::uint64_t> odom_received_{0}, state_count_{0}, dropped_nan_{0}, dropped_frame_{0},
       dropped_size_{0}, dropped_order_{0}, dropped_duplicate_{0}, dropped_convert_{0}, goals_received_{0}, goals_refused_{0},
       maps_received_{0}, maps_dropped_{0}, commands_published_{0}, command_errors_{0};
 };

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Reference data for tests/smoother (run: /usr/bin/python3 make_savgol_data.py in this folder).
+"""Reference data for the savitzky_golay smoother's test (plugins/smoother/savitzky_golay/tests;
+run: /usr/bin/python3 make_savgol_data.py in this folder).
 
 Writes, with scipy.signal:
   coeffs_W_P.txt        savgol_coeffs(W, P)            (one value per line, %.17g)

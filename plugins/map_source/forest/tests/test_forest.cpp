@@ -6,7 +6,7 @@
 #include <string>
 
 #include "forest.hpp"
-#include "maps_test_util.hpp"
+#include "common/maps_test_util.hpp"
 #include "mppi/mission.hpp"
 
 using mppi::Cell;

@@ -1,7 +1,6 @@
-// dds_node.cpp - see dds_node.hpp.
-#include "dds_node.hpp"
+// participant.cpp - see mppi/dds/participant.hpp.
+#include "mppi/dds/participant.hpp"
 
-#include <cmath>
 #include <cstring>
 #include <filesystem>
 
@@ -15,9 +14,6 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
-#include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
-#include "geometry_msgs/msg/WrenchStampedPubSubTypes.h"
-#include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "rmw_dds_common/msg/ParticipantEntitiesInfoPubSubTypes.h"
 
 namespace mppi {
@@ -26,6 +22,18 @@ namespace dds {
 using eprosima::fastrtps::rtps::IPLocator;
 using eprosima::fastrtps::rtps::Locator_t;
 using eprosima::fastrtps::types::ReturnCode_t;
+
+bool SecurityOptions::operator==(const SecurityOptions& o) const {
+  return enabled == o.enabled && identity_ca == o.identity_ca && identity_certificate == o.identity_certificate &&
+         private_key == o.private_key && permissions_ca == o.permissions_ca && governance == o.governance &&
+         permissions == o.permissions;
+}
+
+bool ParticipantOptions::same_settings(const ParticipantOptions& o) const {
+  return domain_id == o.domain_id && loopback_only == o.loopback_only && shared_memory == o.shared_memory &&
+         interfaces == o.interfaces && peers == o.peers && multicast == o.multicast &&
+         profile_file == o.profile_file && security == o.security;
+}
 
 bool parse_reliability(const std::string& word, bool* reliable) {
   if (word == "reliable") { *reliable = true; return true; }
@@ -41,7 +49,7 @@ std::string ros_topic(const std::string& ns, const std::string& name) {
   return "rt" + n + "/" + name;
 }
 
-Gid Node::gid_of(const eprosima::fastrtps::rtps::GUID_t& guid) {
+Gid Participant::gid_of(const eprosima::fastrtps::rtps::GUID_t& guid) {
   Gid g{};
   std::memcpy(g.data(), guid.guidPrefix.value, 12);
   std::memcpy(g.data() + 12, guid.entityId.value, 4);
@@ -72,10 +80,37 @@ Locator_t udp_locator(const std::string& address, std::uint32_t port) {
   return loc;
 }
 
+// The shared participants, by domain id (Participant::shared).
+std::mutex g_shared_mutex;
+std::map<int, std::weak_ptr<Participant>> g_shared;
+
 }  // namespace
 
-std::unique_ptr<Node> Node::create(const NodeOptions& o, std::string* error) {
-  std::unique_ptr<Node> node(new Node());
+std::shared_ptr<Participant> Participant::create(const ParticipantOptions& o, const std::string& name,
+                                                 std::string* error) {
+  return make(o, name, error);
+}
+
+std::shared_ptr<Participant> Participant::shared(const ParticipantOptions& o, const std::string& name,
+                                                 std::string* error) {
+  std::lock_guard<std::mutex> lk(g_shared_mutex);
+  if (auto p = g_shared[o.domain_id].lock()) {
+    if (!p->options().same_settings(o)) {
+      *error = "domain " + std::to_string(o.domain_id) +
+               " already has this process's participant with other network or security settings "
+               "(one participant per process and domain: give every piece the same settings)";
+      return nullptr;
+    }
+    return p;
+  }
+  auto p = make(o, name, error);
+  if (p) g_shared[o.domain_id] = p;
+  return p;
+}
+
+std::shared_ptr<Participant> Participant::make(const ParticipantOptions& o, const std::string& name,
+                                               std::string* error) {
+  std::shared_ptr<Participant> node(new Participant());
   node->options_ = o;
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   if (!o.profile_file.empty()) {
@@ -92,7 +127,7 @@ std::unique_ptr<Node> Node::create(const NodeOptions& o, std::string* error) {
     factory->load_profiles();
   }
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
-  qos.name(o.node_name);
+  qos.name(name);
   const char enclave[] = "enclave=/;";
   qos.user_data().data_vec().assign(enclave, enclave + sizeof(enclave) - 1);
 
@@ -168,20 +203,25 @@ std::unique_ptr<Node> Node::create(const NodeOptions& o, std::string* error) {
   dq.reliable = true;
   dq.depth = 1;
   dq.transient_local = true;
-  node->discovery_writer_ = node->make_writer_raw(
-      "ros_discovery_info", new rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_PubSubType(), dq, error);
+  node->discovery_writer_ = node->make_writer(
+      -1, "ros_discovery_info", new rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_PubSubType(), dq, error);
   if (!node->discovery_writer_) return nullptr;
   return node;
 }
 
-Node::~Node() {
+Participant::~Participant() {
   if (!participant_) return;
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   participant_ = nullptr;
 }
 
-fdds::Topic* Node::topic_for(const std::string& dds_topic, fdds::TopicDataType* type, std::string* error) {
+int Participant::node_count() const {
+  std::lock_guard<std::mutex> lk(mutex_);
+  return static_cast<int>(nodes_.size());
+}
+
+fdds::Topic* Participant::topic_for(const std::string& dds_topic, fdds::TopicDataType* type, std::string* error) {
   fdds::TypeSupport ts(type);
   auto it = topics_.find(dds_topic);
   if (it != topics_.end()) {
@@ -205,8 +245,29 @@ fdds::Topic* Node::topic_for(const std::string& dds_topic, fdds::TopicDataType* 
   return t;
 }
 
-fdds::DataWriter* Node::make_writer_raw(const std::string& dds_topic, fdds::TopicDataType* type,
-                                        const QosSpec& q, std::string* error) {
+int Participant::attach(const std::string& name, const std::string& node_namespace) {
+  std::lock_guard<std::mutex> lk(mutex_);
+  const int id = next_node_++;
+  NodeEntry& e = nodes_[id];
+  e.name = name;
+  e.node_namespace = node_namespace;
+  return id;
+}
+
+void Participant::detach(int node) {
+  std::lock_guard<std::mutex> lk(mutex_);
+  auto it = nodes_.find(node);
+  if (it == nodes_.end()) return;
+  for (auto* r : it->second.readers) subscriber_->delete_datareader(r);
+  for (auto* w : it->second.writers) publisher_->delete_datawriter(w);
+  nodes_.erase(it);
+  // The nodes that stay are announced without the one that left.
+  std::string ignored;
+  if (!nodes_.empty()) announce_locked(&ignored);
+}
+
+fdds::DataWriter* Participant::make_writer(int node, const std::string& dds_topic, fdds::TopicDataType* type,
+                                           const QosSpec& q, std::string* error) {
   std::lock_guard<std::mutex> lk(mutex_);
   fdds::Topic* t = topic_for(dds_topic, type, error);
   if (!t) return nullptr;
@@ -215,20 +276,21 @@ fdds::DataWriter* Node::make_writer_raw(const std::string& dds_topic, fdds::Topi
   wq.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   wq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   wq.history().depth = q.depth;
-  // Publishing from our own I/O thread: synchronous, no extra Fast DDS thread.
+  // Publishing from the caller's own thread: synchronous, no extra Fast DDS thread.
   wq.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
   fdds::DataWriter* w = publisher_->create_datawriter(t, wq);
   if (!w) {
     *error = "could not create a writer on '" + dds_topic + "'";
     return nullptr;
   }
-  writers_.push_back(w);
+  auto it = nodes_.find(node);
+  if (it != nodes_.end()) it->second.writers.push_back(w);
   return w;
 }
 
-fdds::DataReader* Node::make_reader_raw(const std::string& dds_topic, fdds::TopicDataType* type,
-                                        const QosSpec& q, fdds::DataReaderListener* listener,
-                                        std::string* error) {
+fdds::DataReader* Participant::make_reader(int node, const std::string& dds_topic, fdds::TopicDataType* type,
+                                           const QosSpec& q, fdds::DataReaderListener* listener,
+                                           std::string* error) {
   std::lock_guard<std::mutex> lk(mutex_);
   fdds::Topic* t = topic_for(dds_topic, type, error);
   if (!t) return nullptr;
@@ -242,48 +304,62 @@ fdds::DataReader* Node::make_reader_raw(const std::string& dds_topic, fdds::Topi
     *error = "could not create a reader on '" + dds_topic + "'";
     return nullptr;
   }
-  readers_.push_back(r);
+  auto it = nodes_.find(node);
+  if (it != nodes_.end()) it->second.readers.push_back(r);
   return r;
 }
 
-void Node::remove(fdds::DataReader* r) {
+void Participant::remove(int node, fdds::DataReader* r) {
   std::lock_guard<std::mutex> lk(mutex_);
-  for (auto it = readers_.begin(); it != readers_.end(); ++it) {
-    if (*it == r) { readers_.erase(it); subscriber_->delete_datareader(r); return; }
-  }
-}
-void Node::remove(fdds::DataWriter* w) {
-  std::lock_guard<std::mutex> lk(mutex_);
-  for (auto it = writers_.begin(); it != writers_.end(); ++it) {
-    if (*it == w) { writers_.erase(it); publisher_->delete_datawriter(w); return; }
+  auto n = nodes_.find(node);
+  if (n == nodes_.end()) return;
+  auto& v = n->second.readers;
+  for (auto it = v.begin(); it != v.end(); ++it) {
+    if (*it == r) { v.erase(it); subscriber_->delete_datareader(r); return; }
   }
 }
 
-bool Node::announce(std::string* error) {
+void Participant::remove(int node, fdds::DataWriter* w) {
   std::lock_guard<std::mutex> lk(mutex_);
+  auto n = nodes_.find(node);
+  if (n == nodes_.end()) return;
+  auto& v = n->second.writers;
+  for (auto it = v.begin(); it != v.end(); ++it) {
+    if (*it == w) { v.erase(it); publisher_->delete_datawriter(w); return; }
+  }
+}
+
+bool Participant::announce(std::string* error) {
+  std::lock_guard<std::mutex> lk(mutex_);
+  return announce_locked(error);
+}
+
+bool Participant::announce_locked(std::string* error) {
   rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_ info;
   auto copy_gid = [](const Gid& g, rmw_dds_common::msg::dds_::Gid_* out) {
     std::copy(g.begin(), g.end(), out->data().begin());
   };
   copy_gid(gid_of(participant_->guid()), &info.gid());
-  rmw_dds_common::msg::dds_::NodeEntitiesInfo_ n;
-  std::string ns = options_.node_namespace;
-  if (ns.empty() || ns[0] != '/') ns = "/" + ns;
-  while (ns.size() > 1 && ns.back() == '/') ns.pop_back();
-  n.node_namespace(ns);
-  n.node_name(options_.node_name);
-  for (auto* r : readers_) {
-    rmw_dds_common::msg::dds_::Gid_ g;
-    copy_gid(gid_of(r->guid()), &g);
-    n.reader_gid_seq().push_back(g);
+  for (const auto& [id, e] : nodes_) {
+    (void)id;
+    rmw_dds_common::msg::dds_::NodeEntitiesInfo_ n;
+    std::string ns = e.node_namespace;
+    if (ns.empty() || ns[0] != '/') ns = "/" + ns;
+    while (ns.size() > 1 && ns.back() == '/') ns.pop_back();
+    n.node_namespace(ns);
+    n.node_name(e.name);
+    for (auto* r : e.readers) {
+      rmw_dds_common::msg::dds_::Gid_ g;
+      copy_gid(gid_of(r->guid()), &g);
+      n.reader_gid_seq().push_back(g);
+    }
+    for (auto* w : e.writers) {
+      rmw_dds_common::msg::dds_::Gid_ g;
+      copy_gid(gid_of(w->guid()), &g);
+      n.writer_gid_seq().push_back(g);
+    }
+    info.node_entities_info_seq().push_back(n);
   }
-  for (auto* w : writers_) {
-    if (w == discovery_writer_) continue;
-    rmw_dds_common::msg::dds_::Gid_ g;
-    copy_gid(gid_of(w->guid()), &g);
-    n.writer_gid_seq().push_back(g);
-  }
-  info.node_entities_info_seq().push_back(n);
   if (!discovery_writer_->write(&info)) {
     *error = "could not publish ros_discovery_info";
     return false;
@@ -291,104 +367,42 @@ bool Node::announce(std::string* error) {
   return true;
 }
 
-// ---- conversions -------------------------------------------------------------
-void to_wire(const Stamp& in, builtin_interfaces::msg::dds_::Time_* out) {
-  out->sec(in.sec);
-  out->nanosec(in.nanosec);
-}
-Stamp from_wire(const builtin_interfaces::msg::dds_::Time_& in) {
-  Stamp s;
-  s.sec = in.sec();
-  s.nanosec = in.nanosec();
-  return s;
-}
-
-void to_wire(const OdometryData& in, nav_msgs::msg::dds_::Odometry_* out) {
-  to_wire(in.stamp, &out->header().stamp());
-  out->header().frame_id(in.frame_id);
-  out->child_frame_id(in.child_frame_id);
-  auto& p = out->pose().pose();
-  p.position().x(in.position[0]);
-  p.position().y(in.position[1]);
-  p.position().z(in.position[2]);
-  p.orientation().x(in.orientation[0]);
-  p.orientation().y(in.orientation[1]);
-  p.orientation().z(in.orientation[2]);
-  p.orientation().w(in.orientation[3]);
-  auto& t = out->twist().twist();
-  t.linear().x(in.linear_velocity[0]);
-  t.linear().y(in.linear_velocity[1]);
-  t.linear().z(in.linear_velocity[2]);
-  t.angular().x(in.angular_velocity[0]);
-  t.angular().y(in.angular_velocity[1]);
-  t.angular().z(in.angular_velocity[2]);
+// ---- Node --------------------------------------------------------------------
+std::unique_ptr<Node> Node::create(const NodeOptions& o, std::string* error) {
+  auto host = o.shared_participant ? Participant::shared(o, o.node_name, error)
+                                   : Participant::create(o, o.node_name, error);
+  if (!host) return nullptr;
+  std::unique_ptr<Node> n(new Node());
+  n->options_ = o;
+  n->host_ = std::move(host);
+  n->id_ = n->host_->attach(o.node_name, o.node_namespace);
+  return n;
 }
 
-void from_wire(const nav_msgs::msg::dds_::Odometry_& in, OdometryData* out) {
-  out->stamp = from_wire(in.header().stamp());
-  out->frame_id = in.header().frame_id();
-  out->child_frame_id = in.child_frame_id();
-  const auto& p = in.pose().pose();
-  out->position = {p.position().x(), p.position().y(), p.position().z()};
-  out->orientation = {p.orientation().x(), p.orientation().y(), p.orientation().z(), p.orientation().w()};
-  const auto& t = in.twist().twist();
-  out->linear_velocity = {t.linear().x(), t.linear().y(), t.linear().z()};
-  out->angular_velocity = {t.angular().x(), t.angular().y(), t.angular().z()};
+std::unique_ptr<Node> Node::attach(std::shared_ptr<Participant> participant, const std::string& name,
+                                   const std::string& node_namespace) {
+  if (!participant) return nullptr;
+  std::unique_ptr<Node> n(new Node());
+  static_cast<ParticipantOptions&>(n->options_) = participant->options();
+  n->options_.node_name = name;
+  n->options_.node_namespace = node_namespace;
+  n->host_ = std::move(participant);
+  n->id_ = n->host_->attach(name, node_namespace);
+  return n;
 }
 
-void to_wire(const ActuatorsData& in, actuator_msgs::msg::dds_::Actuators_* out) {
-  to_wire(in.stamp, &out->header().stamp());
-  out->header().frame_id("base_link");
-  out->position().clear();
-  out->velocity() = in.velocity;
-  out->normalized() = in.normalized;
-}
-void from_wire(const actuator_msgs::msg::dds_::Actuators_& in, ActuatorsData* out) {
-  out->stamp = from_wire(in.header().stamp());
-  out->velocity = in.velocity();
-  out->normalized = in.normalized();
-}
-void to_wire(const WrenchData& in, geometry_msgs::msg::dds_::WrenchStamped_* out) {
-  to_wire(in.stamp, &out->header().stamp());
-  out->header().frame_id(in.frame_id);
-  auto& w = out->wrench();
-  w.force().x(in.force[0]);
-  w.force().y(in.force[1]);
-  w.force().z(in.force[2]);
-  w.torque().x(in.torque[0]);
-  w.torque().y(in.torque[1]);
-  w.torque().z(in.torque[2]);
-}
-void from_wire(const geometry_msgs::msg::dds_::WrenchStamped_& in, WrenchData* out) {
-  out->stamp = from_wire(in.header().stamp());
-  out->frame_id = in.header().frame_id();
-  const auto& w = in.wrench();
-  out->force = {w.force().x(), w.force().y(), w.force().z()};
-  out->torque = {w.torque().x(), w.torque().y(), w.torque().z()};
+Node::~Node() {
+  if (host_) host_->detach(id_);
 }
 
-bool finite_bits(double v) {
-  std::uint64_t b;
-  std::memcpy(&b, &v, sizeof b);
-  return ((b >> 52) & 0x7ff) != 0x7ff;
+fdds::DataWriter* Node::make_writer_raw(const std::string& dds_topic, fdds::TopicDataType* type, const QosSpec& q,
+                                        std::string* error) {
+  return host_->make_writer(id_, dds_topic, type, q, error);
 }
 
-bool odometry_finite(const OdometryData& o, std::string* why) {
-  auto all = [](const auto& a) {
-    for (double v : a) if (!finite_bits(v)) return false;
-    return true;
-  };
-  if (!all(o.position) || !all(o.orientation) || !all(o.linear_velocity) || !all(o.angular_velocity)) {
-    if (why) *why = "NaN or infinite value";
-    return false;
-  }
-  const double n = std::sqrt(o.orientation[0] * o.orientation[0] + o.orientation[1] * o.orientation[1] +
-                             o.orientation[2] * o.orientation[2] + o.orientation[3] * o.orientation[3]);
-  if (!(n > 0.9 && n < 1.1)) {
-    if (why) *why = "quaternion not normalised (norm " + std::to_string(n) + ")";
-    return false;
-  }
-  return true;
+fdds::DataReader* Node::make_reader_raw(const std::string& dds_topic, fdds::TopicDataType* type, const QosSpec& q,
+                                        fdds::DataReaderListener* listener, std::string* error) {
+  return host_->make_reader(id_, dds_topic, type, q, listener, error);
 }
 
 }  // namespace dds

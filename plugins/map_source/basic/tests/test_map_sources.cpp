@@ -11,7 +11,7 @@
 
 #include "basic.hpp"
 #include "forest.hpp"
-#include "maps_test_util.hpp"
+#include "common/maps_test_util.hpp"
 #include "mppi/mission.hpp"
 #ifdef MPPI_MAPS_WITH_OCTOMAP
 #include "tiny_octree.hpp"
