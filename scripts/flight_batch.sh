@@ -16,7 +16,7 @@ for s in ${SEEDS:-1 2 3 4 5}; do
     echo "tableII_${sc}_s$s config/forest_${sc}.yaml --seed $s" >> "$jobs_file"
   done
 done
-G1="--set mission.goals=[[23,38,1.5]] --set mission.land=false --set mission.timeout=150"
+G1="--set mission.goals=[[23,38,1.5]] --set reference.params.land=false --set mission.timeout=150"
 for s in $([ "${TABLE3:-1}" = 0 ] || echo 1 2 3); do
   for T in 75 100 125; do
     echo "tableIII_T${T}_s$s config/forest_3d_poc.yaml --seed $s --set controller.horizon=$T --set controller.nu=1000 $G1" >> "$jobs_file"

@@ -3,7 +3,7 @@
 # of the 3D double integrator in model_sim, flying laps of a 40 m square
 # (400 goals), with faults injected every few seconds: state dropout, late,
 # reordered, duplicated and NaN states, map-update stalls, a plugin that
-# throws mid-run, wall-clock jumps (mppi_run --faults, core/src/fault_injection.hpp).
+# throws mid-run, wall-clock jumps (mppi_run --faults: plugins/transport/fault_injection).
 #   scripts/soak.sh [BUILD_DIR] [DURATION_S] [FAULT_SPEC]
 #     defaults: build, 3600, period=3,seed=1
 # Then checks the summary: a clean exit, every output file complete (one
@@ -34,8 +34,9 @@ smoother: {{plugin: savitzky_golay, params: {{window: 9, order: 2, mode: history
 costs:
   - {{name: goal, plugin: quadratic_goal, params: {{q: [4, 4, 4, 0.2, 0.2, 0.2], reference_dims: 3}}}}
 transport: {{plugin: model_sim}}
-mission: {{start: [0, 0, 1], goals: [{goals}], goal_tolerance: 0.5, max_speed: 2.0, land: false,
-          yaw_mode: fixed, timeout: {duration + 100:g}}}
+mission: {{start: [0, 0, 1], goals: [{goals}], goal_tolerance: 0.5, max_speed: 2.0,
+          timeout: {duration + 100:g}}}
+reference: {{plugin: goal_sequence, params: {{land: false, yaw_mode: fixed}}}}
 run: {{output: {OUT}, plots: false}}
 """)
 PY
@@ -54,7 +55,7 @@ def need(cond, what):
 need(rc == 0, f"mppi_run exit status {rc}")
 need(s.get("ok") is True or "duration" in str(s.get("stop_reason", "")), f"summary ok={s.get('ok')} stop_reason={s.get('stop_reason')}")
 # The run stops on the controller's clock, which each clock_jump fault moves 0.75 s ahead
-# of the simulator's (fault_injection.cpp): time_s is the simulator's.
+# of the simulator's (the fault_injection decorator): time_s is the simulator's.
 ctrl_time = s["time_s"] + 0.75 * s.get("faults_clock_jump", 0)
 need(ctrl_time >= duration - 1.0, f"controller time {ctrl_time} s < {duration} s")
 kinds = ["dropout", "late", "reorder", "duplicate", "nan", "map_stall", "throw", "clock_jump"]

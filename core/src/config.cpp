@@ -279,7 +279,7 @@ InstanceConfig parse_instance(const NodePtr& value, const SourceMark& mark, cons
     decl.add("name", &name, std::string()).describe("instance name (default: the plugin name)");
     decl.add("weight", &weight, 1.0).at_least(0.0).describe("multiplies the cost");
   }
-  const bool decorated = role == "transport" || role == "map";
+  const bool decorated = role == "transport" || role == "map" || role == "world";
   apply_declared(value, mark, path, decl, "", decorated ? std::vector<std::string>{"params", "decorators"}
                                                        : std::vector<std::string>{"params"},
                  is_cost ? "; a cost takes plugin, name, weight and params (plugin parameters go under 'params:')"

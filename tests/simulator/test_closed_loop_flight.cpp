@@ -1,4 +1,4 @@
-// The closed-loop test: the paper's main scenario (config/forest_3d_poc.yaml:
+// Closed loop: the paper's main scenario (config/forest_3d_poc.yaml:
 // 3D forest, partially observable map, wind, sensor noise and estimator, +-10 % model
 // error, motor lag, delayed commands) flown by MPPI at reduced K (256) and T (100) in the built-in
 // simulator, in lock-step, to its first goal G1. It must arrive without a collision and

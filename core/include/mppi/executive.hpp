@@ -41,7 +41,7 @@ struct ExecutiveOptions {
   bool quiet = false;              ///< no progress lines on stderr
   Logger* logger = nullptr;        ///< default: stderr logger
   /// Fault injection for soak tests, e.g. "period=3,seed=1,kinds=dropout+nan"
-  /// (see core/src/fault_injection.hpp); empty = off.
+  /// (the fault_injection decorators, plugins/transport/fault_injection); empty = off.
   std::string faults;
 };
 
@@ -92,7 +92,7 @@ class Executive {
 };
 
 /// Writes summary.json: {"metrics": {...}, "<metric>": value (top level too, for the
-/// issue's keys), "stop_reason": ..., "config": <effective_json>, ...}. Atomic
+/// keys scripts read), "stop_reason": ..., "config": <effective_json>, ...}. Atomic
 /// (written to a temporary file, then renamed). Used by mppi_run and mppi_sim.
 bool write_summary(const std::string& path, const RunResult& result, const std::string& config_json,
                    std::string* error);

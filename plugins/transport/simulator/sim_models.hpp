@@ -44,7 +44,7 @@ class Rng {
 std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t tag);
 
 // ---------------------------------------------------------------------------
-/// Wind force (world frame, N), REFERENCE section 3: a mean force with a
+/// Wind force (world frame, N), as BOARR models it: a mean force with a
 /// variance redrawn every physics step, plus a gust of its own mean and
 /// variance during the last `gust_duration` seconds of every `gust_period`.
 struct WindParams {
@@ -116,7 +116,7 @@ class Plant {
 };
 
 // ---------------------------------------------------------------------------
-/// Sensor noise (REFERENCE section 2: ADIS16448 IMU, GPS 0.05 m / 0.05 m/s)
+/// Sensor noise (BOARR's sensors: ADIS16448 IMU, GPS 0.05 m / 0.05 m/s)
 /// and the estimator. The estimator ("filter") is
 ///  * attitude: a complementary filter on the rotation matrix, propagated with
 ///    the bias-corrected gyro at the IMU (physics) rate and pulled towards the

@@ -52,7 +52,7 @@ void Simulator::on_declare_parameters(ParameterDeclarer& p) {
   p.add("inertia_factor", &inertia_factor_param_, 0.0).range(0.0, 10.0)
       .describe("if > 0: use this plant/nominal inertia factor instead of drawing one");
   // wind
-  p.add("wind", &wind_, true).describe("wind force on (REFERENCE section 3: BOARR's noisy mode)");
+  p.add("wind", &wind_, true).describe("wind force on (BOARR's noisy mode, as in the paper)");
   p.add("wind_mean", &wind_mean_, std::vector<double>{1.0, 0.0, 0.0}).size(3).unit("N")
       .describe("mean wind force (world frame); its magnitude is redrawn every physics step");
   p.add("wind_variance", &wind_variance_, 0.5).at_least(0.0).unit("N^2")

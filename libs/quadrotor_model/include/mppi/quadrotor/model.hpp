@@ -5,7 +5,7 @@
 // kernels. Everything is a template on the scalar (float or double) and is
 // marked MPPI_HD so that a .cu file can call it on the device.
 //
-// Conventions (see shared REFERENCE.md sections 1-3 and the paper):
+// Conventions (those of the paper and its BOARR simulator):
 //  * State x = [x y z phi theta psi vx vy vz p q r]: world ENU position and
 //    velocity, ZXY Euler angles (roll phi about x_B, pitch theta about y_B,
 //    yaw psi about z_B), body angular rates.
