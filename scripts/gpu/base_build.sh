@@ -20,7 +20,8 @@ for d in "$SNAP"/tests/*/; do
   case "$(basename "$d")" in cuda|cuda_spike|common|data) ;; *) rm -rf "$d" ;; esac
 done
 cmake -S "$SNAP" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DMPPI_CUDA=ON -DMPPI_DDS=OFF >/dev/null
-cmake --build "$BUILD" --target cuda_bench mppi_bench -j2
+plugins=$(ninja -C "$BUILD" -t targets all | sed -n 's#^\(lib/mppi/plugins/[^:]*\.so\):.*#\1#p')
+cmake --build "$BUILD" --target cuda_bench mppi_bench -j2 -- $plugins
 rm -rf "$REPO/.gpu/base"
 mkdir -p "$REPO/.gpu/base/tests" "$REPO/.gpu/base/bin" "$REPO/.gpu/base/lib/mppi/plugins"
 cp "$BUILD/tests/cuda/cuda_bench" "$REPO/.gpu/base/tests/"
