@@ -51,7 +51,7 @@ bool Dynamics::odometry_from_state(const float*, OdometryData*, std::string* err
   return false;
 }
 bool Dynamics::command_to_actuators(const float*, ActuatorsData*, std::string* error) const {
-  if (error) *error = "this dynamics plugin has no actuator (rotor speed) command";
+  if (error) *error = "this dynamics plugin has no actuator command";
   return false;
 }
 bool Dynamics::command_to_wrench(const float*, WrenchData*, std::string* error) const {

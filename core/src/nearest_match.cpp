@@ -45,7 +45,7 @@ std::string nearest_match(const std::string& word, const std::vector<std::string
   const std::size_t limit = std::max<std::size_t>(2, word.size() / 3);
   // (and fewer edits than letters: "a" is not a typo of "map")
   if (!best.empty() && best_d <= limit && best_d < word.size()) return best;
-  // A prefix of a longer name ("quad" for "quadrotor").
+  // A prefix of a longer name ("gauss" for "gaussian").
   if (word.size() >= 3) {
     for (const auto& c : candidates) {
       if (lower(c).rfind(w, 0) == 0) return c;

@@ -60,7 +60,7 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
       .describe("no fresh state for this long engages the failsafe");
   p.add("failsafe", &failsafe, failsafe)
       .describe("failsafe command: nominal (the dynamics' nominal input), stop (publish nothing), or a mode the "
-                "dynamics plugin offers (Dynamics::failsafe_modes(), e.g. the quadrotor's hover, land); checked "
+                "dynamics plugin offers (Dynamics::failsafe_modes()); checked "
                 "when the pipeline is built");
   p.add("control_cost_scale", &control_cost_scale, control_cost_scale).at_least(0.0)
       .describe("factor on the control terms (1 = the paper's 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du, "

@@ -125,7 +125,7 @@ struct FusedControl {
 
 /// A cost that can be evaluated inside another part's rollout kernel
 /// describes itself here (CostCuda::fused()). `key` names the header-only
-/// device function and parameter layout (e.g. "mppi.quadrotor_navigation/1");
+/// device function and parameter layout (e.g. "mppi.my_cost/1");
 /// a dynamics that compiled that header in accepts it in can_fuse().
 struct FusedCost {
   const char* key = nullptr;        ///< null: this cost cannot be fused

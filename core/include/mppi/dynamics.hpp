@@ -45,14 +45,14 @@ class Dynamics : public Plugin {
                     const BatchView<float>& x_next) const = 0;
 
   /// Hot path. Project the applied controls of a block (any number of steps)
-  /// onto the feasible set in place (a box by default; the quadrotor clamps in
-  /// rotor-speed space). The cost and the update see the projected controls.
+  /// onto the feasible set in place (a box by default; a model may clamp in
+  /// its actuators' space). The cost and the update see the projected controls.
   virtual void project_controls(const BatchView<float>& u) const;
 
   /// Element-wise bounds used by the default projection (+-inf if none).
   virtual void control_bounds(float* lo, float* hi) const;
 
-  /// Nominal input (e.g. hover thrust); zeros by default.
+  /// Nominal input (the input that holds the model at rest); zeros by default.
   virtual void nominal_control(float* u) const;
 
   /// Wrap or normalise a state in place (e.g. angles); identity by default.
@@ -61,7 +61,7 @@ class Dynamics : public Plugin {
   /// Once per control cycle, before the optimizer runs: the state just
   /// received (normalised), its time [s], and the command sent in the previous
   /// cycle (null before the first and after a failsafe). A model may estimate
-  /// an unmodelled disturbance from the stream (the quadrotor's optional
+  /// an unmodelled disturbance from the stream (e.g. an optional
   /// external-force observer) and include it in step() and in its CUDA half
   /// until the next call. Control thread, not concurrent with step(); must
   /// not allocate, lock or log. Default: nothing.
@@ -95,8 +95,8 @@ class Dynamics : public Plugin {
   Pose pose(const float* x) const;
 
   /// Failsafe modes this model offers besides the core's `nominal` (the
-  /// nominal input) and `stop` (no command), e.g. a quadrotor's "hover",
-  /// "land". Read once at load time; controller.failsafe must name one.
+  /// nominal input) and `stop` (no command), e.g. "hold", "brake". Read once
+  /// at load time; controller.failsafe must name one.
   virtual std::vector<std::string> failsafe_modes() const { return {}; }
   /// The command for failsafe mode `mode` (an index into failsafe_modes())
   /// at state `x` (the last valid estimate; may be null). Control thread,

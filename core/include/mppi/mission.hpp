@@ -3,7 +3,7 @@
 // Vehicle-agnostic data read by the core and handed to plugins through
 // InitContext::mission: where the run starts, the goal poses in order, the
 // tolerance that counts a goal as reached, the speed limit and the time
-// allowed. What a vehicle does with it (goal switching, a landing leg, a yaw
+// allowed. What a vehicle does with it (goal switching, a final leg, a heading
 // rule) belongs to the reference provider (mppi/reference.hpp); how a
 // simulator scores it belongs to the simulator.
 #pragma once

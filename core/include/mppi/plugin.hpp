@@ -62,7 +62,7 @@ struct InitContext {
   /// known to every plugin initialised after the reference provider (all but dynamics and it).
   std::vector<std::string> reference_extensions;
   /// The provider's initial reference (ReferenceProvider::current() after its init), for plugins
-  /// that prepare for it (e.g. a world keeping a landing column clear); null without a provider.
+  /// that prepare for it (e.g. a world keeping the approach to the last goal clear); null without a provider.
   const Reference* reference = nullptr;
   Logger* logger = nullptr;
 

@@ -5,7 +5,7 @@
 // the Reference every cost reads (mppi/types.hpp). It runs once per control
 // cycle on the control thread, before the map update and the optimizer.
 // Built-ins: `goal_sequence` (the mission's goals in order, with a tolerance;
-// domain behaviour such as a final landing leg or a yaw rule are its
+// domain behaviour, such as what happens after the last goal or a heading rule, are its
 // parameters) and `path` (a path of poses, from a file or a transport, with
 // progress along it).
 //

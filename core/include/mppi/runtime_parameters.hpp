@@ -29,7 +29,7 @@ class RuntimeParameters {
   struct Entry {
     std::string name;      ///< "costs.navigation.w_collision"
     std::string instance;  ///< "costs.navigation"
-    std::string plugin;    ///< "quadrotor_navigation"
+    std::string plugin;    ///< the plugin's name
     ParamSpec* spec = nullptr;
     Plugin* owner = nullptr;
   };

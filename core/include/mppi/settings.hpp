@@ -73,7 +73,7 @@ struct ControllerSettings {
   std::string failsafe = "nominal";
   /// Factor on the control terms 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du (R = lambda Sigma^-1).
   /// 1 = the paper. Their spread over rollouts does not scale with lambda (in the exponent it is
-  /// u'Sigma^-1 du etc.), so with a large nominal input (hover thrust) it can decide the weights
+  /// u'Sigma^-1 du etc.), so with a large nominal input it can decide the weights
   /// alone; 0 drops them (weights from the state costs only).
   double control_cost_scale = 1.0;
   /// Record the states of this many sampled rollouts (evenly spaced over K,

@@ -110,7 +110,7 @@ struct OdometryData {
 enum class CommandType { kActuators, kWrench };
 struct ActuatorsData {  ///< actuator_msgs/Actuators
   Stamp stamp;
-  std::vector<double> velocity;  ///< rotor speeds [rad/s]
+  std::vector<double> velocity;  ///< actuator velocities (e.g. motor speeds) [rad/s]
   std::vector<double> normalized;
 };
 struct WrenchData {  ///< geometry_msgs/WrenchStamped
