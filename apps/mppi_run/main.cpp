@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
   eo.duration = duration;
   eo.quiet = quiet;
   eo.faults = faults;
+  eo.write_outputs = !check;  // --check writes nothing
   std::string error;
   auto exec = mppi::Executive::create(cfg, eo, &error);
   if (!exec) {

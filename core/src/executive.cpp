@@ -155,7 +155,7 @@ std::unique_ptr<Executive> Executive::create(const PipelineConfig& config, const
     I.log = I.own_logger.get();
   }
   if (options.seed >= 0) I.config.controller.seed = options.seed;
-  I.out = options.output_dir.empty() ? config.run.output : options.output_dir;
+  I.out = !options.write_outputs ? std::string() : options.output_dir.empty() ? config.run.output : options.output_dir;
   I.duration = options.duration >= 0 ? options.duration : config.run.duration;
   if (!I.out.empty()) {
     std::error_code ec;
@@ -327,6 +327,10 @@ RunResult Executive::Impl::loop() {
       if (duration > 0 && elapsed >= duration) { stop_reason = "duration"; break; }
       std::string why;
       if (tr.finished(&why)) { stop_reason = why.empty() ? "transport finished" : why; break; }
+      if (config.has_mission && config.mission.timeout > 0 && elapsed >= config.mission.timeout) {
+        stop_reason = "mission timeout";  // whatever the transport (a simulator may end it first, with its metrics)
+        break;
+      }
 
       // ---- state in, failsafe
       const bool have_state = c.gate.accept(tr.latest_state(), now);

@@ -35,16 +35,25 @@ void ThreadPool::drain(int worker) {
   for (;;) {
     const int i = next_.fetch_add(1, std::memory_order_relaxed);
     if (i >= n) break;
-    fn_(ctx_, i, worker);
+    try {
+      fn_(ctx_, i, worker);
+    } catch (...) {
+      // The first failure is kept for run() to rethrow; the tasks not started yet are skipped.
+      bool expected = false;
+      if (failed_.compare_exchange_strong(expected, true, std::memory_order_acq_rel)) error_ = std::current_exception();
+      next_.store(n, std::memory_order_relaxed);
+    }
   }
 }
 
 void ThreadPool::run(TaskFn fn, void* ctx, int ntasks) {
   if (ntasks <= 0) return;
   if (workers_.empty() || ntasks == 1) {
-    for (int i = 0; i < ntasks; ++i) fn(ctx, i, 0);
+    for (int i = 0; i < ntasks; ++i) fn(ctx, i, 0);  // an exception goes straight to the caller
     return;
   }
+  failed_.store(false, std::memory_order_relaxed);
+  error_ = nullptr;
   fn_ = fn;
   ctx_ = ctx;
   ntasks_ = ntasks;
@@ -67,6 +76,11 @@ void ThreadPool::run(TaskFn fn, void* ctx, int ntasks) {
       done_.wait(lock, [this] { return pending_.load(std::memory_order_acquire) == 0; });
       break;
     }
+  }
+  if (failed_.load(std::memory_order_acquire)) {
+    std::exception_ptr e = error_;
+    error_ = nullptr;
+    std::rethrow_exception(e);
   }
 }
 

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -33,6 +34,9 @@ class ThreadPool {
   int size() const { return static_cast<int>(workers_.size()) + 1; }
 
   /// Runs every task once; returns when all have finished. Not reentrant.
+  /// A task that throws, on any thread, makes run() rethrow that exception
+  /// (the first one) on the calling thread once every worker has left the
+  /// job; the tasks no thread had started by then are skipped.
   void run(TaskFn fn, void* ctx, int ntasks);
 
  private:
@@ -47,6 +51,8 @@ class ThreadPool {
   std::atomic<int> pending_{0};          // workers still inside the current job
   std::atomic<std::uint64_t> generation_{0};
   std::atomic<bool> stop_{false};
+  std::atomic<bool> failed_{false};  // a task threw in the current job
+  std::exception_ptr error_;         // written once per job by the first failing task
   std::atomic<int> sleepers_{0};
   std::mutex mutex_;
   std::condition_variable wake_;

@@ -363,3 +363,43 @@ TEST(MapWatch, NotifiesTheOptimizerOfEveryChangeWhoeverMadeIt) {
   mppi::MapWatch none(nullptr);
   EXPECT_FALSE(none.sync(opt));
 }
+
+// mission.timeout ends the run whatever the transport (model_sim has no timeout of its own).
+TEST(Executive, MissionTimeoutEndsAModelSimRun) {
+  const fs::path dir = fresh_dir("mission_timeout");
+  // goal 1000 m away, no run duration, a 2 s mission timeout at 20 Hz
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 0.0, 2.0)));
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = (dir / "out").string();
+  eo.quiet = true;
+  eo.handle_signals = false;
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  ASSERT_TRUE(exec) << error;
+  const mppi::RunResult r = exec->run();
+  EXPECT_EQ(r.stop_reason, "mission timeout");
+  EXPECT_GE(r.iterations, 39u);
+  EXPECT_LE(r.iterations, 41u);
+}
+
+// A pipeline built only to be checked (mppi_run --check) writes nothing: a
+// previous run's files in the output folder stay as they are.
+TEST(Executive, BuildingWithoutOutputsLeavesAnEarlierRunAlone) {
+  const fs::path dir = fresh_dir("check_only");
+  const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(3.0, 0.5)));
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  { std::ofstream(out / "trajectory.csv") << "t,x\n0,1\n1,2\n"; }
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = out.string();
+  eo.quiet = true;
+  eo.handle_signals = false;
+  eo.write_outputs = false;
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  ASSERT_TRUE(exec) << error;
+  exec.reset();
+  bool nl = false;
+  EXPECT_EQ(count_lines(out / "trajectory.csv", &nl), 3) << "the earlier trajectory was truncated";
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+}

@@ -68,7 +68,7 @@ set(_core ${CMAKE_SOURCE_DIR}/core/src)
 
 # The YAML pipeline loader (owner: cfg).
 mppi_add_fuzzer(fuzz_config SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_config.cpp
-  INSTRUMENT ${_core}/config.cpp ${_core}/yaml_tree.cpp ${_core}/parameters.cpp ${_core}/settings.cpp
+  INSTRUMENT ${_core}/config.cpp ${_core}/nearest_match.cpp ${_core}/yaml_tree.cpp ${_core}/parameters.cpp ${_core}/settings.cpp
   LIBRARIES yaml-cpp
   CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/config RUNS 50000 MAX_LEN 2048 TEST_NAME config_loader)
 

@@ -1,4 +1,5 @@
 // The CPU optimizer: weights, control terms, determinism, closed loop, bad input.
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -140,6 +141,18 @@ class PoisonCost : public Cost {
   mutable int calls_ = 0;
   int blocks_ = 1;
   bool all_ = false;
+};
+
+// Throws from the hot path while `armed` (whatever thread runs the block).
+class ThrowingCost : public Cost {
+ public:
+  void running_cost(const BatchView<const float>& x, const BatchView<const float>&, float* out,
+                    int stride) const override {
+    if (armed_.load()) throw PluginError("throwing_cost: failed in the hot path");
+    for (int t = 0; t < x.steps; ++t)
+      for (int l = 0; l < x.lanes; ++l) out[t * stride + l] = 0.f;
+  }
+  mutable std::atomic<bool> armed_{false};
 };
 
 }  // namespace
@@ -467,6 +480,33 @@ TEST(Optimizer, UnicycleReachesItsGoal) {
     opt->shift();
   }
   EXPECT_LT(std::hypot(x[0] - 2.0, x[1] - 1.5), 0.15) << x[0] << " " << x[1];
+}
+
+// ---- a plugin that throws in the hot path -----------------------------------------------------
+
+// The exception reaches iterate()'s caller on every thread count (the executive
+// turns it into a failed cycle); the optimizer iterates normally afterwards.
+TEST(Optimizer, AHotPathExceptionReachesTheCallerWithAnyThreadCount) {
+  for (int threads : {1, 2, 4}) {
+    auto p = di_pipeline(2);
+    auto thrower = std::make_shared<ThrowingCost>();
+    p.costs.push_back({thrower, 1.0});
+    ControllerSettings s = small_settings(256, 10);
+    s.threads = threads;
+    auto opt = make_opt(s, p);
+    float x[4] = {0, 0, 0, 0};
+    thrower->armed_ = true;
+    try {
+      opt->iterate(x);
+      FAIL() << "no exception with " << threads << " threads";
+    } catch (const PluginError& e) {
+      EXPECT_NE(std::string(e.what()).find("hot path"), std::string::npos);
+    }
+    thrower->armed_ = false;
+    opt->reset();
+    const float* u = opt->iterate(x);
+    EXPECT_TRUE(std::isfinite(u[0]) && std::isfinite(u[1])) << threads;
+  }
 }
 
 // ---- non-finite costs ----------------------------------------------------------------------

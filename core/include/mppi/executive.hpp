@@ -39,6 +39,9 @@ struct ExecutiveOptions {
   double duration = -1.0;          ///< overrides run.duration when >= 0
   bool handle_signals = true;      ///< install SIGINT/SIGTERM handlers for the run
   bool quiet = false;              ///< no progress lines on stderr
+  /// false (mppi_run --check): no output folder is made and no plugin is given
+  /// one, so nothing is written or truncated there.
+  bool write_outputs = true;
   Logger* logger = nullptr;        ///< default: stderr logger
   /// Fault injection for soak tests, e.g. "period=3,seed=1,kinds=dropout+nan"
   /// (the fault_injection decorators, plugins/transport/fault_injection); empty = off.
