@@ -112,16 +112,15 @@ bool Executive::set_parameter(const std::string& name, const std::string& yaml_v
   if (!I.looping.load(std::memory_order_acquire)) return I.p->parameters.set_yaml(name, yaml_value, why);
   I.request = Impl::ParameterRequest{name, yaml_value, "", false, false};
   I.request_pending.store(true, std::memory_order_release);
-  const bool done = I.request_done.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] {
+  I.request_done.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] {
     return I.request.done || !I.looping.load(std::memory_order_acquire);
   });
   if (!I.request.done) {
     I.request_pending.store(false, std::memory_order_release);
-    if (I.looping.load() || done) {
-      if (why) *why = fmt::format("{}: the control loop did not take the change within {:g} s", name, timeout_s);
-      return false;
-    }
-    return I.p->parameters.set_yaml(name, yaml_value, why);  // the loop ended meanwhile
+    if (!I.looping.load(std::memory_order_acquire))
+      return I.p->parameters.set_yaml(name, yaml_value, why);  // the loop ended meanwhile
+    if (why) *why = fmt::format("{}: the control loop did not take the change within {:g} s", name, timeout_s);
+    return false;
   }
   if (why) *why = I.request.why;
   return I.request.ok;

@@ -68,15 +68,21 @@ int count_lines(const fs::path& f, bool* ends_with_newline) {
 
 using mppi_test::metric;
 
+/// A quiet run into <dir>/out, without signal handlers.
+mppi::ExecutiveOptions test_options(const fs::path& dir) {
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = (dir / "out").string();
+  eo.quiet = true;
+  eo.handle_signals = false;
+  return eo;
+}
+
 }  // namespace
 
 TEST(Executive, DoubleIntegratorReachesGoalAndRecordsTimings) {
   const fs::path dir = fresh_dir("reach");
   const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(3.0, 0.0)));
-  mppi::ExecutiveOptions eo;
-  eo.output_dir = (dir / "out").string();
-  eo.quiet = true;
-  eo.handle_signals = false;
+  mppi::ExecutiveOptions eo = test_options(dir);
   std::string error;
   auto exec = mppi::Executive::create(cfg, eo, &error);
   ASSERT_TRUE(exec) << error;
@@ -160,10 +166,7 @@ TEST(Executive, FaultInjectionSoakRecovers) {
   const fs::path dir = fresh_dir("faults");
   // Goal far away so the run lasts the whole duration; faults every ~0.5 s of every kind.
   const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 120.0, 100000.0)));
-  mppi::ExecutiveOptions eo;
-  eo.output_dir = (dir / "out").string();
-  eo.quiet = true;
-  eo.handle_signals = false;
+  mppi::ExecutiveOptions eo = test_options(dir);
   eo.faults = "period=0.5,seed=3,length=0.8";
   std::string error;
   auto exec = mppi::Executive::create(cfg, eo, &error);
@@ -369,10 +372,7 @@ TEST(Executive, MissionTimeoutEndsAModelSimRun) {
   const fs::path dir = fresh_dir("mission_timeout");
   // goal 1000 m away, no run duration, a 2 s mission timeout at 20 Hz
   const auto cfg = mppi::load_pipeline(write_yaml(dir, toy_yaml(1000.0, 0.0, 2.0)));
-  mppi::ExecutiveOptions eo;
-  eo.output_dir = (dir / "out").string();
-  eo.quiet = true;
-  eo.handle_signals = false;
+  mppi::ExecutiveOptions eo = test_options(dir);
   std::string error;
   auto exec = mppi::Executive::create(cfg, eo, &error);
   ASSERT_TRUE(exec) << error;
@@ -402,4 +402,23 @@ TEST(Executive, BuildingWithoutOutputsLeavesAnEarlierRunAlone) {
   bool nl = false;
   EXPECT_EQ(count_lines(out / "trajectory.csv", &nl), 3) << "the earlier trajectory was truncated";
   EXPECT_FALSE(fs::exists(out / "summary.json"));
+}
+
+// controller.failsafe must be a mode of the dynamics (or nominal, stop); a
+// transport decorator must be one: both one-line errors when the pipeline is built.
+TEST(Executive, UnknownFailsafeModeAndNonDecoratorAreOneLineErrors) {
+  const fs::path dir = fresh_dir("bad_modes");
+  const std::string yaml = write_yaml(dir, toy_yaml(3.0, 0.5));
+  std::string error;
+  auto cfg = mppi::load_pipeline(yaml, {"controller.failsafe=hover"});
+  EXPECT_FALSE(mppi::Executive::create(cfg, test_options(dir), &error));
+  EXPECT_NE(error.find("controller.failsafe: 'hover' is not a failsafe mode of dynamics plugin "
+                       "'double_integrator' (modes: nominal, stop)"),
+            std::string::npos)
+      << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos);
+  cfg = mppi::load_pipeline(yaml, {"transport.decorators=[{plugin: model_sim}]"});
+  EXPECT_FALSE(mppi::Executive::create(cfg, test_options(dir), &error));
+  EXPECT_NE(error.find("plugin 'model_sim' is a transport but not a decorator"), std::string::npos) << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos);
 }
