@@ -24,8 +24,17 @@ for phase in $phases; do
   case $phase in
   tests)
     echo "== tests"
-    { timeout 120 "$B/tests/test_cuda_spike"; echo "rc=$?";
-      timeout 180 "$B/tests/test_cuda_backend"; echo "rc=$?"; } >"$OUT/tests.log" 2>&1
+    # Tests find the repository and the build where they were built (MPPI_TEST_SOURCE_DIR, _BINARY_DIR).
+    [ -e /tmp/mppi-gpu-snapshot ] || ln -s "$ROOT" /tmp/mppi-gpu-snapshot 2>/dev/null
+    [ -e /work/main/build-gpu ] || { mkdir -p /work/main 2>/dev/null && ln -s "$B" /work/main/build-gpu 2>/dev/null; }
+    # The CUDA tests, then every other test binary of the build (the plugins' CPU/GPU parity tests).
+    { timeout 120 "$B/tests/test_cuda_spike"; echo "rc=$? (test_cuda_spike)";
+      timeout 180 "$B/tests/test_cuda_backend"; echo "rc=$? (test_cuda_backend)";
+      for t in "$B"/tests/test_* "$B"/plugins/*/*/tests/test_*; do
+        [ -x "$t" ] && [ -f "$t" ] || continue
+        case $(basename "$t") in test_cuda_spike|test_cuda_backend) continue ;; esac
+        timeout ${TESTS_TIMEOUT:-120} "$t" --gtest_brief=1; echo "rc=$? ($(basename "$t"))"
+      done; } >"$OUT/tests.log" 2>&1
     grep -E "^\[  (PASSED|FAILED|SKIPPED) |^\[ (sampler|dynamics|parity|closed)|rc=|Failure|Expected|Which is|error" \
       "$OUT/tests.log" | head -60
     ;;
