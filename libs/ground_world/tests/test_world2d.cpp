@@ -1,0 +1,223 @@
+// World2D queries against closed forms: distance, ray cast, footprints, walls.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "mppi/ground_world/world2d.hpp"
+
+namespace gw = mppi::ground_world;
+using gw::Vec2;
+using gw::World2D;
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+World2D sample_world() {
+  World2D w;
+  std::string err;
+  EXPECT_EQ(w.add_circle({{5, 0}, 1}, &err), 0) << err;
+  EXPECT_EQ(w.add_box({{0, 5}, {2, 1}, 0}, &err), 1) << err;  // [-1, 1] x [4.5, 5.5]
+  EXPECT_EQ(w.add_polygon({{-6, -1}, {-4, -1}, {-5, 1}}, &err), 2) << err;
+  return w;
+}
+}  // namespace
+
+TEST(GroundWorldWorld, RejectsBadShapes) {
+  World2D w;
+  std::string err;
+  EXPECT_EQ(w.add_circle({{0, 0}, -1}, &err), World2D::kNone);
+  EXPECT_NE(err.find("radius must be > 0"), std::string::npos) << err;
+  EXPECT_EQ(w.add_circle({{0, kInf}, 1}, &err), World2D::kNone);
+  EXPECT_NE(err.find("finite"), std::string::npos) << err;
+  EXPECT_EQ(w.add_box({{0, 0}, {0, 1}, 0}, &err), World2D::kNone);
+  EXPECT_EQ(w.add_polygon({{0, 0}, {2, 2}, {2, 0}, {0, 2}}, &err), World2D::kNone);
+  EXPECT_NE(err.find("not simple"), std::string::npos) << err;
+  EXPECT_FALSE(w.set_bounds({0, 0, -1, 1}, gw::Outside::kWall, &err));
+  EXPECT_EQ(w.size(), 0u);
+}
+
+TEST(GroundWorldWorld, SignedDistanceClosedForm) {
+  const World2D w = sample_world();
+  // Between the circle and the box: from (2, 2) the circle is at sqrt(9+4)-1,
+  // the box bottom edge (y = 4.5) at 2.5 -> circle.
+  auto n = w.nearest({2, 2});
+  EXPECT_EQ(n.obstacle, 0);
+  EXPECT_NEAR(n.distance, std::sqrt(13.0) - 1.0, 1e-12);
+  n = w.nearest({0, 4});
+  EXPECT_EQ(n.obstacle, 1);
+  EXPECT_NEAR(n.distance, 0.5, 1e-12);
+  // Inside the box: 0.25 from its top edge.
+  n = w.nearest({0.3, 5.25});
+  EXPECT_EQ(n.obstacle, 1);
+  EXPECT_NEAR(n.distance, -0.25, 1e-12);
+  // Inside the circle.
+  n = w.nearest({5.5, 0});
+  EXPECT_EQ(n.obstacle, 0);
+  EXPECT_NEAR(n.distance, -0.5, 1e-12);
+  // Near the triangle's apex (-5, 1): straight above it.
+  n = w.nearest({-5, 3});
+  EXPECT_EQ(n.obstacle, 2);
+  EXPECT_NEAR(n.distance, 2.0, 1e-12);
+  EXPECT_TRUE(w.inside({-5, 0}));
+  EXPECT_FALSE(w.inside({-5, 1.01}));
+  EXPECT_TRUE(w.inside({4, 0}));  // on the circle
+  // As a WorldGeometry (z ignored).
+  const double p[3] = {2, 2, 7};
+  EXPECT_NEAR(w.distance(p), std::sqrt(13.0) - 1.0, 1e-12);
+  const mppi::WorldGeometry& geo = w;
+  EXPECT_TRUE(geo.collides(p, 2.7));
+  EXPECT_FALSE(geo.collides(p, 2.5));
+  // Empty world.
+  World2D empty;
+  EXPECT_EQ(empty.nearest({0, 0}).obstacle, World2D::kNone);
+  EXPECT_EQ(empty.nearest({0, 0}).distance, kInf);
+}
+
+TEST(GroundWorldWorld, RayCastHitsFirstObstacle) {
+  const World2D w = sample_world();
+  auto h = w.ray_cast({0, 0}, 0.0, 100.0);
+  EXPECT_EQ(h.obstacle, 0);
+  EXPECT_NEAR(h.distance, 4.0, 1e-12);
+  h = w.ray_cast({0, 0}, M_PI / 2, 100.0);
+  EXPECT_EQ(h.obstacle, 1);
+  EXPECT_NEAR(h.distance, 4.5, 1e-12);
+  h = w.ray_cast({0, 0}, M_PI, 100.0);  // the triangle's vertical... its edges at y = 0
+  EXPECT_EQ(h.obstacle, 2);
+  // Edge (-4,-1)-(-5,1) at y = 0: x = -4.5.
+  EXPECT_NEAR(h.distance, 4.5, 1e-12);
+  h = w.ray_cast({0, 0}, -M_PI / 2, 100.0);
+  EXPECT_EQ(h.obstacle, World2D::kNone);
+  EXPECT_EQ(h.distance, kInf);
+  // Out of range.
+  h = w.ray_cast({0, 0}, 0.0, 3.9);
+  EXPECT_EQ(h.obstacle, World2D::kNone);
+  // Exactly at range counts.
+  h = w.ray_cast({0, 0}, 0.0, 4.0);
+  EXPECT_EQ(h.obstacle, 0);
+  // Diagonal into the box corner region: from (3, 3) towards (0, 5): the box's right edge x = 1
+  // is reached at y = 3 + 2 * (2/3) = 4.33 < 4.5 (below the box), so it enters through y = 4.5
+  // at x = 3 - 1.5 * 1.5 = 0.75.
+  const Vec2 o{3, 3};
+  const double dx = -3, dy = 2, len = std::hypot(dx, dy);
+  h = w.ray_cast(o, Vec2{dx / len, dy / len}, 100.0);
+  EXPECT_EQ(h.obstacle, 1);
+  EXPECT_NEAR(h.distance, std::hypot(3 - 0.75, 1.5), 1e-12);
+  // Origin inside an obstacle.
+  h = w.ray_cast({5, 0.2}, 1.0, 10.0);
+  EXPECT_EQ(h.obstacle, 0);
+  EXPECT_EQ(h.distance, 0.0);
+}
+
+TEST(GroundWorldWorld, WallBoundsAndFreeBounds) {
+  World2D w;
+  std::string err;
+  ASSERT_TRUE(w.set_bounds({-10, -5, 10, 5}, gw::Outside::kWall, &err)) << err;
+  auto n = w.nearest({0, 0});
+  EXPECT_EQ(n.obstacle, World2D::kWall);
+  EXPECT_DOUBLE_EQ(n.distance, 5.0);
+  n = w.nearest({12, 0});
+  EXPECT_DOUBLE_EQ(n.distance, -2.0);
+  EXPECT_TRUE(w.inside({12, 0}));
+  auto h = w.ray_cast({0, 0}, 0.0, 100.0);
+  EXPECT_EQ(h.obstacle, World2D::kWall);
+  EXPECT_DOUBLE_EQ(h.distance, 10.0);
+  h = w.ray_cast({0, 0}, M_PI / 4, 100.0);
+  EXPECT_NEAR(h.distance, 5.0 * std::sqrt(2.0), 1e-12);
+  h = w.ray_cast({0, 0}, 0.0, 9.0);
+  EXPECT_EQ(h.obstacle, World2D::kNone);
+  EXPECT_TRUE(w.collides(gw::Footprint::circle(0.5), {9.6, 0, 0}));
+  EXPECT_FALSE(w.collides(gw::Footprint::circle(0.5), {9.4, 0, 0}));
+  EXPECT_NEAR(w.clearance(gw::Footprint::circle(0.5), {9.4, 0, 0}).distance, 0.1, 1e-12);
+
+  ASSERT_TRUE(w.set_bounds({-10, -5, 10, 5}, gw::Outside::kFree, &err));
+  EXPECT_EQ(w.nearest({0, 0}).obstacle, World2D::kNone);
+  EXPECT_FALSE(w.inside({12, 0}));
+  EXPECT_EQ(w.ray_cast({0, 0}, 0.0, 100.0).obstacle, World2D::kNone);
+  const auto b = w.bounds();
+  EXPECT_EQ(b[0], -10);
+  EXPECT_EQ(b[4], 5);
+}
+
+TEST(GroundWorldWorld, CircleFootprintClearance) {
+  const World2D w = sample_world();
+  const auto fp = gw::Footprint::circle(0.5);
+  auto c = w.clearance(fp, {2, 0, 0});
+  EXPECT_EQ(c.obstacle, 0);
+  EXPECT_NEAR(c.distance, 1.5, 1e-12);
+  EXPECT_FALSE(w.collides(fp, {2, 0, 0}));
+  c = w.clearance(fp, {3.7, 0, 0});
+  EXPECT_NEAR(c.distance, -0.2, 1e-12);
+  EXPECT_TRUE(w.collides(fp, {3.7, 0, 0}));
+  EXPECT_TRUE(w.collides(fp, {3.5, 0, 0}));  // touching counts
+  EXPECT_NEAR(w.obstacle_clearance(1, fp, {0, 3, 0}), 1.0, 1e-12);
+}
+
+TEST(GroundWorldWorld, PolygonFootprintClearance) {
+  const World2D w = sample_world();
+  gw::Footprint fp;
+  std::string err;
+  // A 1 m x 0.6 m rectangle about the robot's origin.
+  ASSERT_TRUE(gw::Footprint::polygon({{-0.5, -0.3}, {0.5, -0.3}, {0.5, 0.3}, {-0.5, 0.3}}, &fp, &err)) << err;
+  EXPECT_NEAR(fp.radius(), std::hypot(0.5, 0.3), 1e-15);
+  // Facing the circle: front edge at x = 3, circle surface at 4.
+  auto c = w.clearance(fp, {2.5, 0, 0});
+  EXPECT_EQ(c.obstacle, 0);
+  EXPECT_NEAR(c.distance, 1.0, 1e-12);
+  // Turned a quarter: the front is now 0.3 from the centre.
+  c = w.clearance(fp, {2.5, 0, M_PI / 2});
+  EXPECT_NEAR(c.distance, 4.0 - 2.8, 1e-12);
+  // Below the box (bottom at 4.5): top edge at 4.3.
+  c = w.clearance(fp, {0, 4.0, 0});
+  EXPECT_EQ(c.obstacle, 1);
+  EXPECT_NEAR(c.distance, 0.2, 1e-12);
+  // Corner to corner: footprint corner (2 - 0.5, 3.2 + 0.3) = (1.5, 3.5) vs box corner (1, 4.5).
+  c = w.clearance(fp, {2.0, 3.2, 0});
+  EXPECT_EQ(c.obstacle, 1);
+  EXPECT_NEAR(c.distance, std::hypot(0.5, 1.0), 1e-12);
+  // Overlap: the footprint's top corners 0.2 inside the box.
+  c = w.clearance(fp, {0, 4.4, 0});
+  EXPECT_TRUE(w.collides(fp, {0, 4.4, 0}));
+  EXPECT_NEAR(c.distance, -0.2, 1e-12);
+  // Crossing without a vertex inside the other: a long thin footprint through the box.
+  gw::Footprint bar;
+  ASSERT_TRUE(gw::Footprint::polygon({{-3, -0.05}, {3, -0.05}, {3, 0.05}, {-3, 0.05}}, &bar, &err));
+  EXPECT_TRUE(w.collides(bar, {0, 5, 0}));
+  EXPECT_LE(w.clearance(bar, {0, 5, 0}).distance, 0.0);
+  // A circle obstacle inside a big footprint.
+  gw::Footprint big;
+  ASSERT_TRUE(gw::Footprint::polygon({{-3, -3}, {3, -3}, {3, 3}, {-3, 3}}, &big, &err));
+  EXPECT_TRUE(w.collides(big, {5, 0, 0}));
+  EXPECT_NEAR(w.obstacle_clearance(0, big, {5, 0, 0}), -4.0, 1e-12);  // centre 3 deep, plus radius
+  // Bad footprints.
+  EXPECT_FALSE(gw::Footprint::polygon({{0, 0}, {1, 1}, {1, 0}, {0, 1}}, &fp, &err));
+  EXPECT_NE(err.find("not a simple polygon"), std::string::npos) << err;
+}
+
+TEST(GroundWorldWorld, PolygonFootprintAgainstWall) {
+  World2D w;
+  std::string err;
+  ASSERT_TRUE(w.set_bounds({0, 0, 10, 10}, gw::Outside::kWall, &err));
+  gw::Footprint fp;
+  ASSERT_TRUE(gw::Footprint::polygon({{-0.5, -0.3}, {0.5, -0.3}, {0.5, 0.3}, {-0.5, 0.3}}, &fp, &err));
+  auto c = w.clearance(fp, {5, 1, 0});
+  EXPECT_EQ(c.obstacle, World2D::kWall);
+  EXPECT_NEAR(c.distance, 0.7, 1e-12);
+  c = w.clearance(fp, {5, 1, M_PI / 2});
+  EXPECT_NEAR(c.distance, 0.5, 1e-12);
+  c = w.clearance(fp, {9.7, 5, 0});
+  EXPECT_NEAR(c.distance, -0.2, 1e-12);
+  EXPECT_TRUE(w.collides(fp, {9.7, 5, 0}));
+}
+
+TEST(GroundWorldWorld, PrimitivesListEveryObstacle) {
+  World2D w = sample_world();
+  std::string err;
+  ASSERT_TRUE(w.set_bounds({-10, -10, 10, 10}, gw::Outside::kWall, &err));
+  const auto p = w.primitives();
+  ASSERT_EQ(p.size(), 4u);
+  EXPECT_EQ(p[0], "circle 5 0 1");
+  EXPECT_EQ(p[1], "box 0 5 2 1 0");
+  EXPECT_EQ(p[2].rfind("polygon 3 ", 0), 0u);
+  EXPECT_EQ(p[3], "bounds -10 -10 10 10 wall");
+}
