@@ -1,11 +1,27 @@
 // The simulated LiDAR on a known world, its validation, noise reproducibility, and the mapper.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <new>
 
 #include "mppi/ground_world/lidar.hpp"
 #include "mppi/ground_world/rasterize.hpp"
+
+// Counts every allocation of this test binary (scan and integrate must make none).
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace gw = mppi::ground_world;
 using mppi::Cell;
@@ -229,4 +245,42 @@ TEST(GroundWorldLidar, FullScanMapMatchesTheRasterisedWorld) {
   int ix, iy, iz;
   ASSERT_TRUE(grid.world_to_index(3.5, 1.75, 0.1, &ix, &iy, &iz));
   EXPECT_EQ(grid.at(ix, iy, 0), Cell::kUnknown);
+}
+
+TEST(GroundWorldLidar, ScanIntegrateAndFootprintQueriesDoNotAllocate) {
+  gw::World2D w;
+  std::string err;
+  ASSERT_TRUE(w.set_bounds({-6, -6, 6, 6}, gw::Outside::kWall, &err));
+  for (int i = 0; i < 20; ++i) w.add_circle({{-5.0 + 0.5 * i, 3.0}, 0.2}, &err);
+  w.add_box({{0, -3}, {2, 1}, 0.4}, &err);
+  w.add_polygon({{2, 0}, {4, 0}, {3, 1}}, &err);
+  gw::LidarParams p;
+  p.beams = 360;
+  p.noise_stddev = 0.01;
+  auto l = make(p);
+  mppi::GridGeometry g;
+  ASSERT_TRUE(gw::grid_geometry_for({-6, -6, 6, 6}, 0.1, &g, &err));
+  mppi::VoxelGrid grid;
+  ASSERT_TRUE(gw::ScanMapper::make_observed(g, &grid, &err));
+  const gw::ScanMapper mapper;
+  gw::Footprint fp;
+  ASSERT_TRUE(gw::Footprint::polygon({{-0.3, -0.2}, {0.3, -0.2}, {0.3, 0.2}, {-0.3, 0.2}}, &fp, &err));
+  const gw::Footprint disc = gw::Footprint::circle(0.3);
+  gw::ScanMapper::Stats st;
+  double sink = 0;
+  const long before = g_allocations.load();
+  for (int k = 0; k < 20; ++k) {
+    const gw::Pose2 pose{-1.0 + 0.1 * k, 0.5, 0.2 * k};
+    l.scan(w, pose);
+    ASSERT_TRUE(mapper.integrate(l, pose, l.ranges().data(), &grid, &st, nullptr));
+    sink += w.clearance(fp, pose).distance + w.clearance(disc, pose).distance;
+    sink += w.collides(fp, pose) + w.nearest({pose.x, pose.y}).distance;
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  // The counter sees allocations (this one escapes into err).
+  err.assign(200, 'x');
+  EXPECT_GT(g_allocations.load() - before, 0);
+  EXPECT_EQ(err.size(), 200u);
+  EXPECT_TRUE(std::isfinite(sink));
+  EXPECT_GT(grid.count(Cell::kFree), 1000u);
 }

@@ -221,3 +221,83 @@ TEST(GroundWorldWorld, PrimitivesListEveryObstacle) {
   EXPECT_EQ(p[2].rfind("polygon 3 ", 0), 0u);
   EXPECT_EQ(p[3], "bounds -10 -10 10 10 wall");
 }
+
+namespace {
+/// A cluttered world: trees, rotated boxes and an L-shaped polygon, walled.
+World2D cluttered() {
+  World2D w;
+  std::string err;
+  EXPECT_TRUE(w.set_bounds({-10, -10, 10, 10}, gw::Outside::kWall, &err));
+  std::uint64_t s = 12345;
+  auto next = [&s]() {  // a fixed LCG, enough for test positions
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) / 9007199254740992.0;
+  };
+  for (int i = 0; i < 25; ++i) w.add_circle({{-9 + 18 * next(), -9 + 18 * next()}, 0.2 + 0.5 * next()}, &err);
+  for (int i = 0; i < 8; ++i)
+    w.add_box({{-9 + 18 * next(), -9 + 18 * next()}, {0.3 + 2 * next(), 0.3 + next()}, 6.28 * next()}, &err);
+  w.add_polygon({{2, 2}, {5, 2}, {5, 3}, {3, 3}, {3, 6}, {2, 6}}, &err);
+  return w;
+}
+}  // namespace
+
+TEST(GroundWorldWorld, RayHitsLieOnSurfacesAndRaysBeforeThemAreFree) {
+  const World2D w = cluttered();
+  int hits = 0;
+  for (int k = 0; k < 400; ++k) {
+    const Vec2 o{-8 + 16 * ((k * 37) % 101) / 100.0, -8 + 16 * ((k * 53) % 97) / 96.0};
+    if (w.inside(o)) continue;
+    const double a = k * 0.7853981 + 0.1 * k;
+    const Vec2 d{std::cos(a), std::sin(a)};
+    const auto h = w.ray_cast(o, d, 50.0);
+    ASSERT_NE(h.obstacle, World2D::kNone);  // walled: every ray ends somewhere
+    ++hits;
+    const Vec2 p{o.x + h.distance * d.x, o.y + h.distance * d.y};
+    EXPECT_NEAR(w.obstacle_distance(h.obstacle, p), 0.0, 1e-9) << k;
+    for (int j = 0; j < 50; ++j) {
+      const double t = h.distance * j / 50.0;
+      EXPECT_GT(w.signed_distance({o.x + t * d.x, o.y + t * d.y}), -1e-9) << k << " " << j;
+    }
+  }
+  EXPECT_GT(hits, 200);
+}
+
+TEST(GroundWorldWorld, PolygonFootprintClearanceMatchesBoundarySampling) {
+  // Away from obstacles, the clearance of a polygon is the least signed
+  // distance over its boundary: sampled every 1 mm it is within 1 mm above.
+  const World2D w = cluttered();
+  gw::Footprint fp;
+  std::string err;
+  ASSERT_TRUE(gw::Footprint::polygon({{-0.6, -0.4}, {0.6, -0.4}, {0.8, 0}, {0.6, 0.4}, {-0.6, 0.4}}, &fp, &err));
+  int free_poses = 0, colliding = 0;
+  for (int k = 0; k < 150; ++k) {
+    const gw::Pose2 pose{-8 + 16 * ((k * 41) % 89) / 88.0, -8 + 16 * ((k * 29) % 83) / 82.0, 0.37 * k};
+    const auto c = w.clearance(fp, pose);
+    const auto& v = fp.vertices();
+    double sampled = std::numeric_limits<double>::infinity();
+    bool any_inside = false;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const Vec2 a = gw::transform(pose, v[i]), b = gw::transform(pose, v[(i + 1) % v.size()]);
+      const double len = std::hypot(b.x - a.x, b.y - a.y);
+      const int n = static_cast<int>(len / 0.001) + 1;
+      for (int j = 0; j <= n; ++j) {
+        const Vec2 p{a.x + (b.x - a.x) * j / n, a.y + (b.y - a.y) * j / n};
+        const double d = w.signed_distance(p);
+        sampled = std::min(sampled, d);
+        any_inside = any_inside || d <= 0.0;
+      }
+    }
+    if (c.distance > 0.0) {
+      ++free_poses;
+      EXPECT_FALSE(any_inside) << k;
+      EXPECT_LE(c.distance, sampled + 1e-12) << k;
+      EXPECT_GE(c.distance, sampled - 0.001) << k;
+      EXPECT_FALSE(w.collides(fp, pose));
+    } else {
+      ++colliding;
+      EXPECT_TRUE(w.collides(fp, pose));
+    }
+  }
+  EXPECT_GT(free_poses, 30);
+  EXPECT_GT(colliding, 10);
+}
