@@ -137,6 +137,7 @@ int add_forest(const Forest& forest, World2D* world) {
     const int id = world->add_circle(t, nullptr);
     if (first == World2D::kNone) first = id;
   }
+  world->build_index();
   return first;
 }
 

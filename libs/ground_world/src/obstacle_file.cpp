@@ -241,6 +241,7 @@ World2D read_world(const Reader& r, const YAML::Node& root) {
   if (const YAML::Node list = c["forests"]) {
     for (const auto& item : r.sequence(list, "forests")) read_forest(r, item, &w);
   }
+  w.build_index();
   return w;
 }
 

@@ -90,6 +90,13 @@ double polygon_polygon_clearance(const Vec2* a, std::size_t na, const Vec2* b, s
   return -depth;
 }
 
+/// Keeps the smaller distance; on a tie the wall, then the lower id (the
+/// result does not depend on the order obstacles are visited in).
+template <class N>
+void update(N* best, double d, int id) {
+  if (d < best->distance || (d == best->distance && best->obstacle >= 0 && id < best->obstacle)) *best = {d, id};
+}
+
 /// The footprint's vertices at a pose, on the caller's stack.
 struct Placed {
   Vec2 v[Footprint::kMaxVertices];
@@ -161,6 +168,7 @@ bool Footprint::polygon(const std::vector<Vec2>& points, Footprint* out, std::st
 // ---- building ----
 
 int World2D::add(Obstacle o) {
+  index_ = Index{};
   obstacles_.push_back(std::move(o));
   return static_cast<int>(obstacles_.size() - 1);
 }
@@ -224,6 +232,7 @@ bool World2D::set_bounds(const Rect& r, Outside outside, std::string* error) {
 }
 
 void World2D::clear() {
+  index_ = Index{};
   obstacles_.clear();
   has_bounds_ = false;
   outside_ = Outside::kFree;
@@ -243,6 +252,84 @@ Rect World2D::extent() const {
   return r;
 }
 
+// ---- index ----
+
+void World2D::build_index(double cell) {
+  index_ = Index{};
+  if (obstacles_.empty()) return;
+  Rect e{kInf, kInf, -kInf, -kInf};
+  for (const auto& o : obstacles_) {
+    e.min_x = std::min(e.min_x, o.aabb[0]);
+    e.min_y = std::min(e.min_y, o.aabb[1]);
+    e.max_x = std::max(e.max_x, o.aabb[2]);
+    e.max_y = std::max(e.max_y, o.aabb[3]);
+  }
+  const double w = std::max(e.width(), 1e-9), h = std::max(e.height(), 1e-9);
+  const double n = static_cast<double>(obstacles_.size());
+  if (!std::isfinite(cell) || !(cell > 0.0)) cell = std::sqrt(w * h / n);
+  cell = std::max(cell, 1e-6 * std::max(w, h));
+  while ((w / cell + 1.0) * (h / cell + 1.0) > 4.0 * n + 64.0) cell *= 1.5;
+  Index& ix = index_;
+  ix.x0 = e.min_x;
+  ix.y0 = e.min_y;
+  ix.cell = cell;
+  ix.nx = std::max(1, static_cast<int>(std::ceil(w / cell)));
+  ix.ny = std::max(1, static_cast<int>(std::ceil(h / cell)));
+  const std::size_t buckets = static_cast<std::size_t>(ix.nx) * ix.ny;
+  auto bx = [&](double x) { return std::min(ix.nx - 1, std::max(0, static_cast<int>(std::floor((x - ix.x0) / cell)))); };
+  auto by = [&](double y) { return std::min(ix.ny - 1, std::max(0, static_cast<int>(std::floor((y - ix.y0) / cell)))); };
+  std::vector<std::uint32_t> count(buckets + 1, 0);
+  for (const auto& o : obstacles_) {
+    for (int y = by(o.aabb[1]); y <= by(o.aabb[3]); ++y)
+      for (int x = bx(o.aabb[0]); x <= bx(o.aabb[2]); ++x) ++count[static_cast<std::size_t>(y) * ix.nx + x + 1];
+  }
+  for (std::size_t b = 0; b < buckets; ++b) count[b + 1] += count[b];
+  ix.start = count;
+  ix.items.assign(count[buckets], 0);
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    const Obstacle& o = obstacles_[i];
+    for (int y = by(o.aabb[1]); y <= by(o.aabb[3]); ++y)
+      for (int x = bx(o.aabb[0]); x <= bx(o.aabb[2]); ++x)
+        ix.items[count[static_cast<std::size_t>(y) * ix.nx + x]++] = static_cast<int>(i);
+  }
+}
+
+template <class F>
+void World2D::for_each_near(double x0, double y0, double x1, double y1, F&& f) const {
+  const Index& ix = index_;
+  if (ix.nx == 0) {
+    for (std::size_t i = 0; i < obstacles_.size(); ++i) f(static_cast<int>(i));
+    return;
+  }
+  const double gx1 = ix.x0 + ix.nx * ix.cell, gy1 = ix.y0 + ix.ny * ix.cell;
+  if (x1 < ix.x0 || y1 < ix.y0 || x0 > gx1 || y0 > gy1) return;
+  auto cx = [&](double x) { return std::min(ix.nx - 1, std::max(0, static_cast<int>(std::floor((x - ix.x0) / ix.cell)))); };
+  auto cy = [&](double y) { return std::min(ix.ny - 1, std::max(0, static_cast<int>(std::floor((y - ix.y0) / ix.cell)))); };
+  const int bx0 = cx(x0), bx1 = cx(x1), by0 = cy(y0), by1 = cy(y1);
+  for (int y = by0; y <= by1; ++y) {
+    for (int x = bx0; x <= bx1; ++x) {
+      const std::size_t b = static_cast<std::size_t>(y) * ix.nx + x;
+      for (std::uint32_t k = ix.start[b]; k < ix.start[b + 1]; ++k) f(ix.items[k]);
+    }
+  }
+}
+
+template <class F, class Stop>
+void World2D::search_from(const Vec2& p, F&& f, Stop&& stop) const {
+  const Index& ix = index_;
+  if (ix.nx == 0) {
+    for (std::size_t i = 0; i < obstacles_.size(); ++i) f(static_cast<int>(i));
+    return;
+  }
+  const double gx1 = ix.x0 + ix.nx * ix.cell, gy1 = ix.y0 + ix.ny * ix.cell;
+  for (double r = ix.cell;; r *= 2.0) {
+    for_each_near(p.x - r, p.y - r, p.x + r, p.y + r, f);
+    // Anything not visited lies outside the window: farther than r from p.
+    if (stop(r)) return;
+    if (p.x - r <= ix.x0 && p.y - r <= ix.y0 && p.x + r >= gx1 && p.y + r >= gy1) return;
+  }
+}
+
 // ---- queries ----
 
 double World2D::wall_distance(const Vec2& p) const {
@@ -256,15 +343,14 @@ double World2D::wall_distance(const Vec2& p) const {
 
 bool World2D::inside(const Vec2& p) const {
   if (has_bounds_ && outside_ == Outside::kWall && wall_distance(p) <= 0.0) return true;
-  for (const auto& o : obstacles_) {
-    if (p.x < o.aabb[0] || p.x > o.aabb[2] || p.y < o.aabb[1] || p.y > o.aabb[3]) continue;
-    if (o.kind == ObstacleKind::kCircle) {
-      if (circle_signed_distance(o.circle, p) <= 0.0) return true;
-    } else if (point_in_polygon(o.vertices.data(), o.vertices.size(), p)) {
-      return true;
-    }
-  }
-  return false;
+  bool in = false;
+  for_each_near(p.x, p.y, p.x, p.y, [&](int id) {
+    const Obstacle& o = obstacles_[static_cast<std::size_t>(id)];
+    if (in || p.x < o.aabb[0] || p.x > o.aabb[2] || p.y < o.aabb[1] || p.y > o.aabb[3]) return;
+    in = o.kind == ObstacleKind::kCircle ? circle_signed_distance(o.circle, p) <= 0.0
+                                          : point_in_polygon(o.vertices.data(), o.vertices.size(), p);
+  });
+  return in;
 }
 
 double World2D::obstacle_distance(int id, const Vec2& p) const {
@@ -277,12 +363,14 @@ double World2D::obstacle_distance(int id, const Vec2& p) const {
 World2D::Nearest World2D::nearest(const Vec2& p) const {
   Nearest best{kInf, kNone};
   if (has_bounds_ && outside_ == Outside::kWall) best = {wall_distance(p), kWall};
-  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    const Obstacle& o = obstacles_[i];
-    if (aabb_distance(o.aabb, p) >= best.distance && best.distance >= 0.0) continue;
-    const double d = obstacle_distance(static_cast<int>(i), p);
-    if (d < best.distance) best = {d, static_cast<int>(i)};
-  }
+  search_from(
+      p,
+      [&](int id) {
+        const Obstacle& o = obstacles_[static_cast<std::size_t>(id)];
+        if (aabb_distance(o.aabb, p) > best.distance && best.distance >= 0.0) return;
+        update(&best, obstacle_distance(id, p), id);
+      },
+      [&](double r) { return best.distance <= r; });
   return best;
 }
 
@@ -305,9 +393,9 @@ World2D::Hit World2D::ray_cast(const Vec2& o, const Vec2& d, double max_range) c
       limit = t;
     }
   }
-  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    const Obstacle& ob = obstacles_[i];
-    if (ray_aabb(o, d, ob.aabb, limit) > limit) continue;
+  auto test = [&](int id) {
+    const Obstacle& ob = obstacles_[static_cast<std::size_t>(id)];
+    if (ray_aabb(o, d, ob.aabb, limit) > limit) return;
     double t = kInf;
     if (ob.kind == ObstacleKind::kCircle) {
       t = ray_circle(o, d, ob.circle);
@@ -320,10 +408,41 @@ World2D::Hit World2D::ray_cast(const Vec2& o, const Vec2& d, double max_range) c
         for (std::size_t k = 0, pk = n - 1; k < n; pk = k++) t = std::min(t, ray_segment(o, d, v[pk], v[k]));
       }
     }
-    if (t <= limit && t < best.distance) {
-      best = {t, static_cast<int>(i)};
+    if (t <= limit && (t < best.distance || (t == best.distance && best.obstacle >= 0 && id < best.obstacle))) {
+      best = {t, id};
       limit = t;
     }
+  };
+  const Index& ix = index_;
+  if (ix.nx == 0) {
+    for (std::size_t i = 0; i < obstacles_.size(); ++i) test(static_cast<int>(i));
+    return best;
+  }
+  // Walk the buckets along the ray (Amanatides-Woo) from where it enters the
+  // index; stop once a hit lies within the buckets already visited.
+  const std::array<double, 4> grid{ix.x0, ix.y0, ix.x0 + ix.nx * ix.cell, ix.y0 + ix.ny * ix.cell};
+  const double t_in = ray_aabb(o, d, grid, limit);
+  if (!(t_in <= limit)) return best;
+  const Vec2 e{o.x + t_in * d.x, o.y + t_in * d.y};
+  int bx = std::min(ix.nx - 1, std::max(0, static_cast<int>(std::floor((e.x - ix.x0) / ix.cell))));
+  int by = std::min(ix.ny - 1, std::max(0, static_cast<int>(std::floor((e.y - ix.y0) / ix.cell))));
+  const int sx = d.x > 0 ? 1 : -1, sy = d.y > 0 ? 1 : -1;
+  const double tdx = d.x != 0 ? ix.cell / std::abs(d.x) : kInf, tdy = d.y != 0 ? ix.cell / std::abs(d.y) : kInf;
+  double tmx = d.x > 0 ? (ix.x0 + (bx + 1) * ix.cell - o.x) / d.x : d.x < 0 ? (ix.x0 + bx * ix.cell - o.x) / d.x : kInf;
+  double tmy = d.y > 0 ? (ix.y0 + (by + 1) * ix.cell - o.y) / d.y : d.y < 0 ? (ix.y0 + by * ix.cell - o.y) / d.y : kInf;
+  for (int step = 0; step < ix.nx + ix.ny + 2; ++step) {
+    const std::size_t b = static_cast<std::size_t>(by) * ix.nx + bx;
+    for (std::uint32_t k = ix.start[b]; k < ix.start[b + 1]; ++k) test(ix.items[k]);
+    const double t_exit = std::min(tmx, tmy);
+    if (best.distance <= t_exit || t_exit > limit) break;
+    if (tmx < tmy) {
+      tmx += tdx;
+      bx += sx;
+    } else {
+      tmy += tdy;
+      by += sy;
+    }
+    if (bx < 0 || by < 0 || bx >= ix.nx || by >= ix.ny) break;
   }
   return best;
 }
@@ -349,22 +468,17 @@ World2D::Nearest World2D::clearance(const Footprint& fp, const Pose2& pose) cons
   Nearest best{kInf, kNone};
   if (has_bounds_ && outside_ == Outside::kWall) best = {wall_clearance(fp, pose), kWall};
   const Vec2 c{pose.x, pose.y};
-  if (fp.is_circle()) {
-    for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-      const Obstacle& o = obstacles_[i];
-      if (aabb_distance(o.aabb, c) - fp.radius() >= best.distance && best.distance >= 0.0) continue;
-      const double d = clearance_placed(o, fp, pose, nullptr);
-      if (d < best.distance) best = {d, static_cast<int>(i)};
-    }
-    return best;
-  }
+  const double reach = fp.radius();
   const Placed placed(fp, pose);
-  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    const Obstacle& o = obstacles_[i];
-    if (aabb_distance(o.aabb, c) - fp.radius() >= best.distance && best.distance >= 0.0) continue;
-    const double d = clearance_placed(o, fp, pose, &placed);
-    if (d < best.distance) best = {d, static_cast<int>(i)};
-  }
+  const Placed* pp = fp.is_circle() ? nullptr : &placed;
+  search_from(
+      c,
+      [&](int id) {
+        const Obstacle& o = obstacles_[static_cast<std::size_t>(id)];
+        if (aabb_distance(o.aabb, c) - reach > best.distance && best.distance >= 0.0) return;
+        update(&best, clearance_placed(o, fp, pose, pp), id);
+      },
+      [&](double r) { return best.distance <= r - reach; });
   return best;
 }
 

@@ -301,3 +301,47 @@ TEST(GroundWorldWorld, PolygonFootprintClearanceMatchesBoundarySampling) {
   EXPECT_GT(free_poses, 30);
   EXPECT_GT(colliding, 10);
 }
+
+TEST(GroundWorldWorld, IndexGivesTheSameAnswersAsTheFullScan) {
+  const World2D plain = cluttered();
+  ASSERT_FALSE(plain.has_index());
+  for (double cell : {0.0, 0.3, 4.0}) {
+    World2D indexed = cluttered();
+    indexed.build_index(cell);
+    ASSERT_TRUE(indexed.has_index());
+    gw::Footprint box;
+    std::string err;
+    ASSERT_TRUE(gw::Footprint::polygon({{-0.5, -0.3}, {0.5, -0.3}, {0.5, 0.3}, {-0.5, 0.3}}, &box, &err));
+    const auto disc = gw::Footprint::circle(0.4);
+    for (int k = 0; k < 600; ++k) {
+      // Queries inside and well outside the obstacles' extent.
+      const Vec2 p{-14 + 28 * ((k * 37) % 211) / 210.0, -14 + 28 * ((k * 53) % 199) / 198.0};
+      const gw::Pose2 pose{p.x, p.y, 0.21 * k};
+      const auto a = plain.nearest(p), b = indexed.nearest(p);
+      EXPECT_EQ(a.distance, b.distance) << k;
+      EXPECT_EQ(a.obstacle, b.obstacle) << k;
+      EXPECT_EQ(plain.inside(p), indexed.inside(p)) << k;
+      const auto ra = plain.ray_cast(p, 0.77 * k, 12.0), rb = indexed.ray_cast(p, 0.77 * k, 12.0);
+      EXPECT_EQ(ra.distance, rb.distance) << k;
+      EXPECT_EQ(ra.obstacle, rb.obstacle) << k;
+      const gw::Footprint* fps[] = {&box, &disc};
+      for (const gw::Footprint* fp : fps) {
+        const auto ca = plain.clearance(*fp, pose), cb = indexed.clearance(*fp, pose);
+        EXPECT_EQ(ca.distance, cb.distance) << k;
+        EXPECT_EQ(ca.obstacle, cb.obstacle) << k;
+      }
+    }
+    // Adding an obstacle drops the index (answers stay right).
+    indexed.add_circle({{0, 0}, 0.1}, &err);
+    EXPECT_FALSE(indexed.has_index());
+  }
+  // Without bounds, far away: the window grows until it covers everything.
+  World2D open = cluttered();
+  open.clear_bounds();
+  World2D open_indexed = open;
+  open_indexed.build_index();
+  const auto a = open.nearest({100, -80}), b = open_indexed.nearest({100, -80});
+  EXPECT_EQ(a.distance, b.distance);
+  EXPECT_EQ(a.obstacle, b.obstacle);
+  EXPECT_GT(a.distance, 100.0);
+}

@@ -55,8 +55,8 @@ struct Forest {
 /// (density too high for the radii, gap and keep-outs); *out is then left unchanged.
 bool generate_forest(const ForestParams& params, Forest* out, std::string* error);
 
-/// Adds the trees to the world as circles; returns the id of the first one
-/// (World2D::kNone when the forest is empty).
+/// Adds the trees to the world as circles and rebuilds its index; returns the
+/// id of the first one (World2D::kNone when the forest is empty).
 int add_forest(const Forest& forest, World2D* world);
 
 /// The forest's uniform in [0, 1) for candidate `index`, word pair `slot`

@@ -4,9 +4,13 @@
 // A World2D holds circles, oriented boxes and simple polygons (each with an
 // id, its index in insertion order) and optional bounds: a rectangle outside
 // which the world is either free or a wall (an obstacle with id kWall). All
-// queries are exact (closed-form per shape, no grid) and const, so one world
-// may be queried from several threads once built; none allocates. Obstacles
-// are closed sets: touching counts as collision.
+// queries are exact (closed-form per shape) and const, so one world may be
+// queried from several threads once built; none allocates. Obstacles are
+// closed sets: touching counts as collision.
+//
+// build_index() adds a uniform bucket grid over the obstacles that the
+// queries use to visit only nearby obstacles (same results, fewer tests);
+// adding an obstacle drops it. load_obstacle_file() and add_forest() build it.
 //
 // It is also a WorldGeometry (mppi/world/geometry.hpp), so a map source can
 // hand it to a simulator through MapSource::geometry(): distance(p) and
@@ -15,6 +19,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -104,6 +109,11 @@ class World2D : public WorldGeometry {
   bool set_bounds(const Rect& r, Outside outside, std::string* error);
   void clear_bounds() { has_bounds_ = false; }
   void clear();
+  /// Buckets the obstacles (by bounding box) into square cells of
+  /// `cell_size` [m]; 0 picks sqrt(area / obstacles) over their bounding box.
+  /// Worth it from a few tens of obstacles on.
+  void build_index(double cell_size = 0.0);
+  bool has_index() const { return index_.nx > 0; }
 
   // ---- contents ----
   std::size_t size() const { return obstacles_.size(); }
@@ -163,6 +173,21 @@ class World2D : public WorldGeometry {
   int add(Obstacle o);
   double wall_distance(const Vec2& p) const;
   double wall_clearance(const Footprint& fp, const Pose2& pose) const;
+  /// Calls f(id) for every obstacle whose box meets [x0, x1] x [y0, y1]
+  /// (some more than once); all of them without an index.
+  template <class F>
+  void for_each_near(double x0, double y0, double x1, double y1, F&& f) const;
+  /// Window search: f over the obstacles near p within a window growing from
+  /// one cell until stop(window half-size) holds or the window covers all.
+  template <class F, class Stop>
+  void search_from(const Vec2& p, F&& f, Stop&& stop) const;
+  struct Index {
+    double x0 = 0, y0 = 0, cell = 1;
+    int nx = 0, ny = 0;
+    std::vector<std::uint32_t> start;  ///< bucket b's items: items[start[b] .. start[b+1])
+    std::vector<int> items;
+  };
+  Index index_;
   std::vector<Obstacle> obstacles_;
   Rect rect_;
   bool has_bounds_ = false;
