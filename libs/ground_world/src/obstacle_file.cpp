@@ -95,7 +95,9 @@ class Reader {
     fail(n, what + " must be a whole number in [0, 2^64), got '" + s + "'");
   }
 
+  /// A list; an empty value (`circles:`) is an empty list.
   YAML::Node sequence(const YAML::Node& n, const std::string& what) const {
+    if (n.IsNull()) return YAML::Node(YAML::NodeType::Sequence);
     if (!n.IsSequence()) fail(n, what + " must be a list (- item or [a, b])");
     return n;
   }

@@ -124,4 +124,7 @@ TEST(GroundWorldObstacleFile, EmptyFileIsAnEmptyWorld) {
   ASSERT_TRUE(gw::parse_obstacle_file("", "e.yaml", &w, &err)) << err;
   EXPECT_EQ(w.size(), 0u);
   EXPECT_FALSE(w.has_bounds());
+  ASSERT_TRUE(gw::parse_obstacle_file("circles:\nboxes: []\n", "e.yaml", &w, &err)) << err;
+  EXPECT_EQ(w.size(), 0u);
+  EXPECT_NE(parse_error("- 1\n").find("obs.yaml:1:1: the obstacle file must be a mapping"), std::string::npos);
 }
