@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 
+#include "grid_index.hpp"
 #include "mppi/philox.hpp"
 
 namespace mppi {
@@ -94,6 +95,11 @@ Pose2 Lidar2D::sensor_pose(const Pose2& robot) const {
 
 const float* Lidar2D::scan(const World2D& world, const Pose2& robot, std::uint64_t scan_index) {
   const Pose2 s = sensor_pose(robot);
+  if (!std::isfinite(s.x) || !std::isfinite(s.y) || !std::isfinite(s.yaw)) {
+    std::fill(ranges_.begin(), ranges_.end(), std::numeric_limits<float>::quiet_NaN());
+    std::fill(hit_ids_.begin(), hit_ids_.end(), World2D::kNone);
+    return ranges_.data();
+  }
   const double c = std::cos(s.yaw), sn = std::sin(s.yaw);
   const Vec2 origin{s.x, s.y};
   const double lo = params_.min_range, hi = params_.max_range;
@@ -121,13 +127,35 @@ const float* Lidar2D::scan(const World2D& world, const Pose2& robot, std::uint64
 
 namespace {
 
-/// Calls visit(ix, iy) for the cells from the one holding (sx, sy) to the one
-/// holding (ex, ey), in grid units, along the segment (Amanatides-Woo);
-/// `last` false skips the final cell.
+/// Calls visit(ix, iy) for the cells of a grid nx x ny from the one holding
+/// (sx, sy) to the one holding (ex, ey), in grid units, along the segment
+/// (Amanatides-Woo), clipped to the grid; `last` false skips the final cell
+/// (when it lies in the grid).
 template <class F>
-void traverse(double sx, double sy, double ex, double ey, bool last, F&& visit) {
-  int ix = static_cast<int>(std::floor(sx)), iy = static_cast<int>(std::floor(sy));
-  const int jx = static_cast<int>(std::floor(ex)), jy = static_cast<int>(std::floor(ey));
+void traverse(double sx, double sy, double ex, double ey, bool last, int nx, int ny, F&& visit) {
+  // Liang-Barsky clip of the segment to [0, nx] x [0, ny].
+  double u0 = 0.0, u1 = 1.0;
+  const double ddx = ex - sx, ddy = ey - sy;
+  const double p[4] = {-ddx, ddx, -ddy, ddy};
+  const double q[4] = {sx, nx - sx, sy, ny - sy};
+  for (int k = 0; k < 4; ++k) {
+    if (p[k] == 0.0) {
+      if (q[k] < 0.0) return;
+      continue;
+    }
+    const double u = q[k] / p[k];
+    if (p[k] < 0.0) u0 = std::max(u0, u);
+    else u1 = std::min(u1, u);
+  }
+  if (!(u0 <= u1)) return;
+  if (u1 < 1.0) last = true;  // the end lies outside: every cell inside is passed through
+  const double cx0 = sx + u0 * ddx, cy0 = sy + u0 * ddy;
+  ex = sx + u1 * ddx;
+  ey = sy + u1 * ddy;
+  sx = cx0;
+  sy = cy0;
+  int ix = floor_clamped(sx, -1, nx), iy = floor_clamped(sy, -1, ny);
+  const int jx = floor_clamped(ex, -1, nx), jy = floor_clamped(ey, -1, ny);
   const double dx = ex - sx, dy = ey - sy;
   const int stx = dx > 0 ? 1 : -1, sty = dy > 0 ? 1 : -1;
   const double inf = std::numeric_limits<double>::infinity();
@@ -181,6 +209,10 @@ bool ScanMapper::integrate(const Lidar2D& lidar, const Pose2& robot, const float
   const GridGeometry& g = grid->geometry();
   const double ox = g.origin[0], oy = g.origin[1], rx = g.resolution[0], ry = g.resolution[1];
   const Pose2 s = lidar.sensor_pose(robot);
+  if (!std::isfinite(s.x) || !std::isfinite(s.y) || !std::isfinite(s.yaw)) {
+    if (error) *error = "scan mapper: the robot pose is not finite; pass the pose the scan was taken from";
+    return false;
+  }
   const double c = std::cos(s.yaw), sn = std::sin(s.yaw);
   const double sx = (s.x - ox) / rx, sy = (s.y - oy) / ry;
   const double max_range = lidar.params().max_range;
@@ -208,9 +240,10 @@ bool ScanMapper::integrate(const Lidar2D& lidar, const Pose2& robot, const float
       const double len = ret ? std::min(static_cast<double>(r), max_range) + nudge : max_range;
       const double ex = sx + dx * len / rx, ey = sy + dy * len / ry;
       if (pass == 0) {
-        traverse(sx, sy, ex, ey, !ret, [&](int ix, int iy) { write(ix, iy, Cell::kFree, &st.freed); });
+        traverse(sx, sy, ex, ey, !ret, grid->nx(), grid->ny(),
+                 [&](int ix, int iy) { write(ix, iy, Cell::kFree, &st.freed); });
       } else {
-        write(static_cast<int>(std::floor(ex)), static_cast<int>(std::floor(ey)), Cell::kOccupied, &st.occupied);
+        write(floor_clamped(ex, -1, grid->nx()), floor_clamped(ey, -1, grid->ny()), Cell::kOccupied, &st.occupied);
       }
     }
   }

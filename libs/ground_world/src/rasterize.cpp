@@ -1,6 +1,8 @@
 // Rasterisation of a World2D onto a one-layer VoxelGrid (mppi/ground_world/rasterize.hpp).
 #include "mppi/ground_world/rasterize.hpp"
 
+#include "grid_index.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -74,11 +76,11 @@ bool rasterize(const World2D& world, const RasterOptions& opt, VoxelGrid* grid, 
   ClipScratch scratch;
   for (const Obstacle& o : world.obstacles()) {
     // Cells that can be affected: the obstacle's box grown by the inflation.
-    const int ix0 = std::max(0, static_cast<int>(std::floor((o.aabb[0] - infl - ox) / rx)) - 1);
-    const int iy0 = std::max(0, static_cast<int>(std::floor((o.aabb[1] - infl - oy) / ry)) - 1);
-    const int ix1 = std::min(nx - 1, static_cast<int>(std::floor((o.aabb[2] + infl - ox) / rx)) + 1);
-    const int iy1 = std::min(ny - 1, static_cast<int>(std::floor((o.aabb[3] + infl - oy) / ry)) + 1);
-    if (ix0 > ix1 || iy0 > iy1 || ix1 < 0 || iy1 < 0 || ix0 >= nx || iy0 >= ny) continue;
+    const int ix0 = std::max(0, floor_clamped((o.aabb[0] - infl - ox) / rx, -1, nx) - 1);
+    const int iy0 = std::max(0, floor_clamped((o.aabb[1] - infl - oy) / ry, -1, ny) - 1);
+    const int ix1 = std::min(nx - 1, floor_clamped((o.aabb[2] + infl - ox) / rx, -1, nx) + 1);
+    const int iy1 = std::min(ny - 1, floor_clamped((o.aabb[3] + infl - oy) / ry, -1, ny) + 1);
+    if (ix0 > ix1 || iy0 > iy1) continue;
     for (int iy = iy0; iy <= iy1; ++iy) {
       const double y0 = oy + iy * ry, y1 = y0 + ry;
       for (int ix = ix0; ix <= ix1; ++ix) {

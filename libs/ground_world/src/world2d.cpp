@@ -1,6 +1,8 @@
 // World2D and Footprint (mppi/ground_world/world2d.hpp).
 #include "mppi/ground_world/world2d.hpp"
 
+#include "grid_index.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -276,8 +278,8 @@ void World2D::build_index(double cell) {
   ix.nx = std::max(1, static_cast<int>(std::ceil(w / cell)));
   ix.ny = std::max(1, static_cast<int>(std::ceil(h / cell)));
   const std::size_t buckets = static_cast<std::size_t>(ix.nx) * ix.ny;
-  auto bx = [&](double x) { return std::min(ix.nx - 1, std::max(0, static_cast<int>(std::floor((x - ix.x0) / cell)))); };
-  auto by = [&](double y) { return std::min(ix.ny - 1, std::max(0, static_cast<int>(std::floor((y - ix.y0) / cell)))); };
+  auto bx = [&](double x) { return floor_clamped((x - ix.x0) / cell, 0, ix.nx - 1); };
+  auto by = [&](double y) { return floor_clamped((y - ix.y0) / cell, 0, ix.ny - 1); };
   std::vector<std::uint32_t> count(buckets + 1, 0);
   for (const auto& o : obstacles_) {
     for (int y = by(o.aabb[1]); y <= by(o.aabb[3]); ++y)
@@ -303,8 +305,8 @@ void World2D::for_each_near(double x0, double y0, double x1, double y1, F&& f) c
   }
   const double gx1 = ix.x0 + ix.nx * ix.cell, gy1 = ix.y0 + ix.ny * ix.cell;
   if (x1 < ix.x0 || y1 < ix.y0 || x0 > gx1 || y0 > gy1) return;
-  auto cx = [&](double x) { return std::min(ix.nx - 1, std::max(0, static_cast<int>(std::floor((x - ix.x0) / ix.cell)))); };
-  auto cy = [&](double y) { return std::min(ix.ny - 1, std::max(0, static_cast<int>(std::floor((y - ix.y0) / ix.cell)))); };
+  auto cx = [&](double x) { return floor_clamped((x - ix.x0) / ix.cell, 0, ix.nx - 1); };
+  auto cy = [&](double y) { return floor_clamped((y - ix.y0) / ix.cell, 0, ix.ny - 1); };
   const int bx0 = cx(x0), bx1 = cx(x1), by0 = cy(y0), by1 = cy(y1);
   for (int y = by0; y <= by1; ++y) {
     for (int x = bx0; x <= bx1; ++x) {
@@ -342,6 +344,7 @@ double World2D::wall_distance(const Vec2& p) const {
 }
 
 bool World2D::inside(const Vec2& p) const {
+  if (!finite(p.x) || !finite(p.y)) return false;
   if (has_bounds_ && outside_ == Outside::kWall && wall_distance(p) <= 0.0) return true;
   bool in = false;
   for_each_near(p.x, p.y, p.x, p.y, [&](int id) {
@@ -361,6 +364,7 @@ double World2D::obstacle_distance(int id, const Vec2& p) const {
 }
 
 World2D::Nearest World2D::nearest(const Vec2& p) const {
+  if (!finite(p.x) || !finite(p.y)) return {std::nan(""), kNone};
   Nearest best{kInf, kNone};
   if (has_bounds_ && outside_ == Outside::kWall) best = {wall_distance(p), kWall};
   search_from(
@@ -379,6 +383,8 @@ World2D::Hit World2D::ray_cast(const Vec2& origin, double angle, double max_rang
 }
 
 World2D::Hit World2D::ray_cast(const Vec2& o, const Vec2& d, double max_range) const {
+  if (!finite(o.x) || !finite(o.y) || !finite(d.x) || !finite(d.y) || std::isnan(max_range))
+    return {std::nan(""), kNone};
   Hit best{kInf, kNone};
   double limit = max_range;
   if (has_bounds_ && outside_ == Outside::kWall) {
@@ -424,8 +430,8 @@ World2D::Hit World2D::ray_cast(const Vec2& o, const Vec2& d, double max_range) c
   const double t_in = ray_aabb(o, d, grid, limit);
   if (!(t_in <= limit)) return best;
   const Vec2 e{o.x + t_in * d.x, o.y + t_in * d.y};
-  int bx = std::min(ix.nx - 1, std::max(0, static_cast<int>(std::floor((e.x - ix.x0) / ix.cell))));
-  int by = std::min(ix.ny - 1, std::max(0, static_cast<int>(std::floor((e.y - ix.y0) / ix.cell))));
+  int bx = floor_clamped((e.x - ix.x0) / ix.cell, 0, ix.nx - 1);
+  int by = floor_clamped((e.y - ix.y0) / ix.cell, 0, ix.ny - 1);
   const int sx = d.x > 0 ? 1 : -1, sy = d.y > 0 ? 1 : -1;
   const double tdx = d.x != 0 ? ix.cell / std::abs(d.x) : kInf, tdy = d.y != 0 ? ix.cell / std::abs(d.y) : kInf;
   double tmx = d.x > 0 ? (ix.x0 + (bx + 1) * ix.cell - o.x) / d.x : d.x < 0 ? (ix.x0 + bx * ix.cell - o.x) / d.x : kInf;
@@ -465,6 +471,7 @@ double World2D::obstacle_clearance(int id, const Footprint& fp, const Pose2& pos
 }
 
 World2D::Nearest World2D::clearance(const Footprint& fp, const Pose2& pose) const {
+  if (!finite(pose.x) || !finite(pose.y) || !finite(pose.yaw)) return {std::nan(""), kNone};
   Nearest best{kInf, kNone};
   if (has_bounds_ && outside_ == Outside::kWall) best = {wall_clearance(fp, pose), kWall};
   const Vec2 c{pose.x, pose.y};
@@ -483,7 +490,7 @@ World2D::Nearest World2D::clearance(const Footprint& fp, const Pose2& pose) cons
 }
 
 bool World2D::collides(const Footprint& fp, const Pose2& pose) const {
-  return clearance(fp, pose).distance <= 0.0;
+  return !(clearance(fp, pose).distance > 0.0);
 }
 
 std::array<double, 6> World2D::bounds() const {

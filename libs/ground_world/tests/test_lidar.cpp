@@ -284,3 +284,39 @@ TEST(GroundWorldLidar, ScanIntegrateAndFootprintQueriesDoNotAllocate) {
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_GT(grid.count(Cell::kFree), 1000u);
 }
+
+TEST(GroundWorldLidar, MapperClipsBeamsToTheGridAndRejectsBadPoses) {
+  // Sensor 3 m left of a 4 m x 1 m grid, beam along +x to a wall at x = 3.
+  gw::World2D w;
+  std::string err;
+  ASSERT_GE(w.add_box({{3.5, 0.5}, {1, 4}, 0}, &err), 0);
+  gw::LidarParams p;
+  p.beams = 1;
+  p.fov = 0.1;
+  p.max_range = 50;
+  auto l = make(p);
+  mppi::GridGeometry g;
+  ASSERT_TRUE(gw::grid_geometry_for({0, 0, 4, 1}, 1.0, &g, &err));
+  mppi::VoxelGrid grid;
+  ASSERT_TRUE(gw::ScanMapper::make_observed(g, &grid, &err));
+  const gw::ScanMapper mapper;
+  const gw::Pose2 pose{-3, 0.5, 0};
+  l.scan(w, pose);
+  EXPECT_NEAR(l.ranges()[0], 6.0f, 1e-6);
+  ASSERT_TRUE(mapper.integrate(l, pose, &grid, &err)) << err;
+  EXPECT_EQ(grid.at(0, 0, 0), Cell::kFree);
+  EXPECT_EQ(grid.at(2, 0, 0), Cell::kFree);
+  EXPECT_EQ(grid.at(3, 0, 0), Cell::kOccupied);
+  // A beam that misses the grid entirely, from far away, changes nothing.
+  gw::ScanMapper::Stats st;
+  const float far = 40.0f;
+  ASSERT_TRUE(mapper.integrate(l, {-1e12, 7, 0}, &far, &grid, &st, &err)) << err;
+  EXPECT_EQ(st.freed + st.occupied, 0u);
+  // A non-finite pose: an error, nothing changed; the scan itself is NaN.
+  const auto version = grid.version();
+  EXPECT_FALSE(mapper.integrate(l, {std::nan(""), 0, 0}, &grid, &err));
+  EXPECT_NE(err.find("not finite"), std::string::npos) << err;
+  EXPECT_EQ(grid.version(), version);
+  l.scan(w, {0, std::nan(""), 0});
+  EXPECT_TRUE(std::isnan(l.ranges()[0]));
+}

@@ -345,3 +345,23 @@ TEST(GroundWorldWorld, IndexGivesTheSameAnswersAsTheFullScan) {
   EXPECT_EQ(a.obstacle, b.obstacle);
   EXPECT_GT(a.distance, 100.0);
 }
+
+TEST(GroundWorldWorld, NonFiniteQueriesAreNaNAndCollide) {
+  World2D w = cluttered();
+  w.build_index();
+  const double nan = std::nan("");
+  EXPECT_TRUE(std::isnan(w.nearest({nan, 0}).distance));
+  EXPECT_EQ(w.nearest({0, kInf}).obstacle, World2D::kNone);
+  EXPECT_FALSE(w.inside({nan, nan}));
+  EXPECT_TRUE(std::isnan(w.ray_cast({0, nan}, 0.0, 10.0).distance));
+  EXPECT_TRUE(std::isnan(w.ray_cast({0, 0}, nan, 10.0).distance));
+  EXPECT_TRUE(w.collides(gw::Footprint::circle(0.1), {nan, 0, 0}));
+  EXPECT_TRUE(std::isnan(w.clearance(gw::Footprint::circle(0.1), {0, 0, kInf}).distance));
+  // Huge but finite: exact answers, no overflow in the index.
+  EXPECT_LT(w.nearest({1e300, -1e300}).distance, -1e299);  // deep in the wall
+  World2D open = w;
+  open.clear_bounds();
+  EXPECT_GT(open.nearest({1e300, -1e300}).distance, 1e299);
+  EXPECT_EQ(open.ray_cast({1e200, 0}, 0.0, 10.0).obstacle, World2D::kNone);
+  EXPECT_EQ(w.ray_cast({1e200, 0}, 0.0, 10.0).obstacle, World2D::kWall);  // outside the walled bounds
+}

@@ -126,6 +126,7 @@ class World2D : public WorldGeometry {
   Rect extent() const;
 
   // ---- exact queries ----
+  // A non-finite point or pose gives a NaN distance with kNone (inside(): false).
   /// p inside (or on) an obstacle or in the wall.
   bool inside(const Vec2& p) const;
   /// Signed distance to the nearest obstacle surface (the wall included) and
@@ -152,7 +153,7 @@ class World2D : public WorldGeometry {
   /// +infinity with kNone for an empty world.
   Nearest clearance(const Footprint& fp, const Pose2& pose) const;
   /// The footprint at `pose` touches or overlaps an obstacle or the wall
-  /// (clearance(fp, pose).distance <= 0).
+  /// (clearance(fp, pose).distance <= 0; a non-finite pose counts as a collision).
   bool collides(const Footprint& fp, const Pose2& pose) const;
   /// Clearance of the footprint from one obstacle (id >= 0) or the wall.
   double obstacle_clearance(int id, const Footprint& fp, const Pose2& pose) const;
