@@ -234,8 +234,7 @@ bool ScanMapper::integrate(const Lidar2D& lidar, const Pose2& robot, const float
       if (std::isnan(r) || r == -std::numeric_limits<float>::infinity()) continue;
       const bool ret = std::isfinite(r);
       if (pass == 1 && !ret) continue;
-      const double a = lidar.beam_angle(b);
-      const double ca = std::cos(a), sa = std::sin(a);
+      const double ca = lidar.beam_cos(b), sa = lidar.beam_sin(b);
       const double dx = c * ca - sn * sa, dy = sn * ca + c * sa;
       const double len = ret ? std::min(static_cast<double>(r), max_range) + nudge : max_range;
       const double ex = sx + dx * len / rx, ey = sy + dy * len / ry;

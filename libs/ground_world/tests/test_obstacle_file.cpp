@@ -128,3 +128,22 @@ TEST(GroundWorldObstacleFile, EmptyFileIsAnEmptyWorld) {
   EXPECT_EQ(w.size(), 0u);
   EXPECT_NE(parse_error("- 1\n").find("obs.yaml:1:1: the obstacle file must be a mapping"), std::string::npos);
 }
+
+TEST(GroundWorldObstacleFile, ExamplesLoad) {
+  const std::string dir = std::string(MPPI_TEST_SOURCE_DIR) + "/libs/ground_world/examples/";
+  for (const auto& [name, trees] : {std::pair<const char*, std::size_t>{"forest_0.1.yaml", 150},
+                                    std::pair<const char*, std::size_t>{"forest_0.2.yaml", 300}}) {
+    gw::World2D w;
+    std::string err;
+    ASSERT_TRUE(gw::load_obstacle_file(dir + name, &w, &err)) << err;
+    EXPECT_EQ(w.size(), trees) << name;
+    EXPECT_TRUE(w.has_index());
+    EXPECT_GE(w.signed_distance({0, 0}), 2.5 - 1e-12) << name;  // the start is clear
+    EXPECT_GE(w.signed_distance({45, 0}), 2.5 - 1e-12) << name;
+  }
+  gw::World2D w;
+  std::string err;
+  ASSERT_TRUE(gw::load_obstacle_file(dir + "obstacles.yaml", &w, &err)) << err;
+  EXPECT_EQ(w.size(), 4u + 8u);  // 1 circle, 2 boxes, 1 polygon, 0.2 * 4 * 10 trees
+  EXPECT_EQ(w.obstacle(3).kind, gw::ObstacleKind::kPolygon);
+}

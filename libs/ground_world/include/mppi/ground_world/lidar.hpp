@@ -57,6 +57,9 @@ class Lidar2D {
   double angle_min() const { return angle_min_; }
   double angle_increment() const { return angle_increment_; }
   double beam_angle(int b) const { return angle_min_ + b * angle_increment_; }
+  /// cos and sin of beam_angle(b) (from the table set up by configure()).
+  double beam_cos(int b) const { return cos_[static_cast<std::size_t>(b)]; }
+  double beam_sin(int b) const { return sin_[static_cast<std::size_t>(b)]; }
 
   /// The sensor's pose in the world for a robot at `robot`.
   Pose2 sensor_pose(const Pose2& robot) const;
