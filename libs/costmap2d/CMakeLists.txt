@@ -9,7 +9,8 @@ add_library(mppi_costmap2d STATIC
   src/occupancy.cpp
   src/map_io.cpp
   src/footprint.cpp
-  src/planner.cpp)
+  src/planner.cpp
+  src/params.cpp)
 add_library(mppi::costmap2d ALIAS mppi_costmap2d)
 target_include_directories(mppi_costmap2d PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

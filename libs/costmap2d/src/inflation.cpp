@@ -126,6 +126,11 @@ void InflationLayer::update(const Costmap2D& in, const std::vector<Window>& chan
   for (const Window& w : changed) update(in, w, out);
 }
 
+void InflationLayer::update(const Costmap2D& in, Costmap2D* out) {
+  if (in.all_dirty()) inflate(in, out);
+  else update(in, in.dirty_windows(), out);
+}
+
 void InflationLayer::recompute(const Costmap2D& in, const Window& t, Costmap2D* out) {
   const int R = cell_radius_;
   const int nx = in.nx(), ny = in.ny();

@@ -78,6 +78,8 @@ bool PlannerParams::validate(std::string* error) const {
        << ": must be in [1, 254] (253: avoid the inscribed zone, 254: only lethal cells)";
   } else if (unknown_cost < 0 || unknown_cost > 252) {
     os << "planner unknown_cost " << unknown_cost << ": must be in [0, 252]";
+  } else if (max_expansions < 0) {
+    os << "planner max_expansions " << max_expansions << ": must be >= 0 (0: no limit)";
   } else {
     return true;
   }
@@ -264,7 +266,8 @@ bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, do
   parent_[start] = start;
   f_[start] = heuristic(start, goal, nx);
   heap_push_or_decrease(start);
-  const std::size_t budget = p_.max_expansions ? p_.max_expansions : map.cell_count();
+  const std::size_t budget =
+      p_.max_expansions > 0 ? static_cast<std::size_t>(p_.max_expansions) : map.cell_count();
   const bool theta = p_.algorithm == PlannerAlgorithm::kThetaStar;
   static const int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static const int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};

@@ -9,6 +9,7 @@ endif()
 mppi_add_test(test_costmap2d_inflation SOURCES test_inflation.cpp LIBRARIES mppi_costmap2d LABELS costmap2d unit)
 mppi_add_test(test_costmap2d_footprint SOURCES test_footprint.cpp LIBRARIES mppi_costmap2d LABELS costmap2d unit)
 mppi_add_test(test_costmap2d_planner SOURCES test_planner.cpp LIBRARIES mppi_costmap2d LABELS costmap2d unit)
+mppi_add_test(test_costmap2d_params SOURCES test_params.cpp LIBRARIES mppi_costmap2d LABELS costmap2d unit)
 if(MPPI_WITH_CUDA)
   # The lookup header compiled by nvcc and run in a kernel (skips without a device).
   mppi_add_test(test_costmap2d_device SOURCES test_device_costmap.cu LIBRARIES mppi_costmap2d CUDA::cudart

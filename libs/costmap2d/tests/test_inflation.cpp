@@ -168,19 +168,23 @@ TEST(Inflation, IncrementalEqualsFull) {
         if (rng() % 2) in.set(x, y, v);
         else in.fill({x, y, x + 1 + static_cast<int>(rng() % 6), y + 1 + static_cast<int>(rng() % 4)}, v);
       }
+      // What changes in the output lies in the recorded windows.
+      Costmap2D before;
+      before.copy_from(out);
       out.clear_changes();
       layer.update(in, in.dirty_windows(), &out);
-      // What changed in the output lies in the recorded windows.
       const Window b = out.dirty_bounds();
+      for (int y = 0; y < out.ny(); ++y)
+        for (int x = 0; x < out.nx(); ++x)
+          if (out.at(x, y) != before.at(x, y))
+            ASSERT_TRUE(x >= b.x0 && x < b.x1 && y >= b.y0 && y < b.y1) << x << "," << y;
       in.clear_changes();
-      Costmap2D before;
       ref_layer.inflate(in, &ref);
       expect_same(out, ref, "incremental");
       if (HasFailure()) {
         ADD_FAILURE() << "variant " << variant << " step " << step;
         return;
       }
-      (void)b;
     }
   }
 }
@@ -300,7 +304,8 @@ TEST(Occupancy, IncrementalRefreshThenInflationEqualsFull) {
   std::string err;
   ASSERT_TRUE(conv.refresh(grid, &occ, &err)) << err;
   EXPECT_TRUE(occ.all_dirty());
-  layer.inflate(occ, &infl);
+  layer.update(occ, &infl);  // all dirty: a full inflation
+  EXPECT_TRUE(infl.all_dirty());
   grid.clear_changes();
   occ.clear_changes();
   for (int step = 0; step < 25; ++step) {
@@ -311,7 +316,9 @@ TEST(Occupancy, IncrementalRefreshThenInflationEqualsFull) {
     }
     ASSERT_TRUE(conv.refresh(grid, &occ, &err)) << err;
     EXPECT_FALSE(occ.all_dirty());  // incremental
-    layer.update(occ, occ.dirty_windows(), &infl);
+    infl.clear_changes();
+    layer.update(occ, &infl);
+    EXPECT_FALSE(infl.all_dirty());
     grid.clear_changes();
     occ.clear_changes();
     Costmap2D full_occ, full_infl;

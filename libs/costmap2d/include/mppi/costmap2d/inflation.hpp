@@ -64,6 +64,9 @@ class InflationLayer {
   /// differs from in's.
   void update(const Costmap2D& in, const std::vector<Window>& changed, Costmap2D* out);
   void update(const Costmap2D& in, const Window& changed, Costmap2D* out);
+  /// From in's own change record: inflate() when in.all_dirty(), else
+  /// update(in, in.dirty_windows(), out). The caller clears in's changes.
+  void update(const Costmap2D& in, Costmap2D* out);
 
  private:
   void prepare(double resolution);

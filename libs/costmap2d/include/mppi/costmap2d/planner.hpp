@@ -43,8 +43,8 @@ struct PlannerParams {
   UnknownSpace unknown = UnknownSpace::kForbidden;
   /// Value an unknown cell counts as when unknown = costly, in [0, 252].
   int unknown_cost = 200;
-  /// Most nodes expanded per plan (0: no limit beyond the cell count).
-  std::size_t max_expansions = 0;
+  /// Most nodes expanded per plan, >= 0 (0: no limit beyond the cell count).
+  std::int64_t max_expansions = 0;
   bool validate(std::string* error) const;
 };
 
