@@ -41,7 +41,7 @@ void declare_static_layer_params(ParameterDeclarer& d, StaticLayerOptions* o, co
 }
 
 void declare_occupancy_params(ParameterDeclarer& d, OccupancyOptions* o, const std::string& prefix) {
-  d.add_enum<UnknownPolicy>(prefix + "unknown", &o->unknown, OccupancyOptions{}.unknown,
+  d.add_enum<UnknownPolicy>(prefix + "unknown_cells", &o->unknown, OccupancyOptions{}.unknown,
                             {{"free", UnknownPolicy::kFree},
                              {"unknown", UnknownPolicy::kUnknown},
                              {"lethal", UnknownPolicy::kLethal}})
@@ -60,14 +60,14 @@ void declare_planner_params(ParameterDeclarer& d, PlannerParams* p, const std::s
   d.add(prefix + "lethal_cost", &p->lethal_cost, def.lethal_cost)
       .range(1, 254)
       .describe("cells at or above this value (255 aside) are obstacles");
-  d.add_enum<UnknownSpace>(prefix + "unknown", &p->unknown, def.unknown,
+  d.add_enum<UnknownSpace>(prefix + "unknown_space", &p->unknown, def.unknown,
                            {{"free", UnknownSpace::kFree},
                             {"costly", UnknownSpace::kCostly},
                             {"forbidden", UnknownSpace::kForbidden}})
       .describe("how the planner treats unknown (255) cells");
   d.add(prefix + "unknown_cost", &p->unknown_cost, def.unknown_cost)
       .range(0, 252)
-      .describe("value an unknown cell counts as when unknown is costly");
+      .describe("value an unknown cell counts as when unknown_space is costly");
   d.add(prefix + "max_expansions", &p->max_expansions, def.max_expansions)
       .at_least(0)
       .describe("most nodes expanded per plan (0: no limit)");

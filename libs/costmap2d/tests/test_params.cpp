@@ -19,30 +19,30 @@ TEST(Params, InflationAndPlannerReachTheirStructs) {
   PlannerParams pp;
   StaticLayerOptions so;
   OccupancyOptions oo;
-  declare_inflation_params(d, &ip, "inflation.");
+  declare_inflation_params(d, &ip, "global_");
   declare_planner_params(d, &pp, "planner.");
   declare_static_layer_params(d, &so);
   declare_occupancy_params(d, &oo);
   std::string err;
-  const auto& r = spec(d, "inflation.inflation_radius");
+  const auto& r = spec(d, "global_inflation_radius");
   EXPECT_EQ(r.unit, "m");
   EXPECT_FALSE(r.IsValid(mppi::ParamValue(-0.1), &err));
   ASSERT_TRUE(r.IsValid(mppi::ParamValue(0.8), &err)) << err;
   r.assign(mppi::ParamValue(0.8));
   EXPECT_DOUBLE_EQ(ip.inflation_radius, 0.8);
-  spec(d, "inflation.cost_scaling_factor").assign(mppi::ParamValue(2.5));
+  spec(d, "global_cost_scaling_factor").assign(mppi::ParamValue(2.5));
   EXPECT_DOUBLE_EQ(ip.cost_scaling_factor, 2.5);
   const auto& algo = spec(d, "planner.algorithm");
   EXPECT_FALSE(algo.IsValid(mppi::ParamValue(std::string("dijkstra")), &err));
   algo.assign(mppi::ParamValue(std::string("theta_star")));
   EXPECT_EQ(pp.algorithm, PlannerAlgorithm::kThetaStar);
-  spec(d, "planner.unknown").assign(mppi::ParamValue(std::string("costly")));
+  spec(d, "planner.unknown_space").assign(mppi::ParamValue(std::string("costly")));
   EXPECT_EQ(pp.unknown, UnknownSpace::kCostly);
   EXPECT_FALSE(spec(d, "planner.lethal_cost").IsValid(mppi::ParamValue(std::int64_t{255}), &err));
   spec(d, "planner.max_expansions").assign(mppi::ParamValue(std::int64_t{1000}));
   EXPECT_EQ(pp.max_expansions, 1000);
   EXPECT_FALSE(spec(d, "lethal_threshold").IsValid(mppi::ParamValue(std::int64_t{101}), &err));
-  spec(d, "unknown").assign(mppi::ParamValue(std::string("lethal")));
+  spec(d, "unknown_cells").assign(mppi::ParamValue(std::string("lethal")));
   EXPECT_EQ(oo.unknown, UnknownPolicy::kLethal);
 }
 

@@ -2,7 +2,7 @@
 // (mppi/parameters.hpp), with Nav2's names, types, ranges and units.
 //
 // Each declare_* adds the parameters of one group, named prefix + name (e.g.
-// prefix "inflation." gives "inflation.inflation_radius"). Ranges of single
+// prefix "global_" gives "global_inflation_radius"). Ranges of single
 // values are checked by the core when the YAML is applied; constraints across
 // parameters (inscribed_radius <= inflation_radius, a simple footprint) are
 // checked by the structs' validate() / make_footprint(), which a plugin calls
@@ -29,10 +29,10 @@ void declare_inflation_params(ParameterDeclarer& d, InflationParams* p, const st
 void declare_static_layer_params(ParameterDeclarer& d, StaticLayerOptions* o,
                                  const std::string& prefix = "");
 
-/// unknown: free | unknown | lethal (the occupancy grid's unknown cells).
+/// unknown_cells: free | unknown | lethal (the occupancy grid's unknown cells).
 void declare_occupancy_params(ParameterDeclarer& d, OccupancyOptions* o, const std::string& prefix = "");
 
-/// algorithm (astar | theta_star), cost_penalty, lethal_cost, unknown
+/// algorithm (astar | theta_star), cost_penalty, lethal_cost, unknown_space
 /// (free | costly | forbidden), unknown_cost, max_expansions.
 void declare_planner_params(ParameterDeclarer& d, PlannerParams* p, const std::string& prefix = "");
 
