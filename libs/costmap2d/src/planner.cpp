@@ -107,13 +107,8 @@ void GridPlanner::set_params(const PlannerParams& p) {
 }
 
 void GridPlanner::resize(std::size_t n) {
-  if (g_.size() == n) return;
-  g_.assign(n, 0.0);
-  f_.assign(n, 0.0);
-  parent_.assign(n, -1);
-  stamp_.assign(n, 0);
-  closed_.assign(n, 0);
-  heap_pos_.assign(n, -1);
+  if (nodes_.size() == n) return;
+  nodes_.assign(n, Node{0.0, -1, -1, 0u, 0u});
   heap_.clear();
   heap_.reserve(n);
   cells_.reserve(1024);
@@ -146,53 +141,53 @@ double GridPlanner::heuristic(int a, int goal, int nx) const {
 }
 
 void GridPlanner::sift_up(std::size_t i) {
-  const int node = heap_[i];
-  const double f = f_[node];
+  const HeapEntry e = heap_[i];
   while (i > 0) {
     const std::size_t parent = (i - 1) / 2;
-    if (f_[heap_[parent]] <= f) break;
+    if (heap_[parent].f <= e.f) break;
     heap_[i] = heap_[parent];
-    heap_pos_[heap_[i]] = static_cast<int>(i);
+    nodes_[heap_[i].node].heap_pos = static_cast<int>(i);
     i = parent;
   }
-  heap_[i] = node;
-  heap_pos_[node] = static_cast<int>(i);
+  heap_[i] = e;
+  nodes_[e.node].heap_pos = static_cast<int>(i);
 }
 
 void GridPlanner::sift_down(std::size_t i) {
   const std::size_t n = heap_.size();
-  const int node = heap_[i];
-  const double f = f_[node];
+  const HeapEntry e = heap_[i];
   while (true) {
     std::size_t c = 2 * i + 1;
     if (c >= n) break;
-    if (c + 1 < n && f_[heap_[c + 1]] < f_[heap_[c]]) ++c;
-    if (f <= f_[heap_[c]]) break;
+    if (c + 1 < n && heap_[c + 1].f < heap_[c].f) ++c;
+    if (e.f <= heap_[c].f) break;
     heap_[i] = heap_[c];
-    heap_pos_[heap_[i]] = static_cast<int>(i);
+    nodes_[heap_[i].node].heap_pos = static_cast<int>(i);
     i = c;
   }
-  heap_[i] = node;
-  heap_pos_[node] = static_cast<int>(i);
+  heap_[i] = e;
+  nodes_[e.node].heap_pos = static_cast<int>(i);
 }
 
-void GridPlanner::heap_push_or_decrease(int node) {
-  if (heap_pos_[node] < 0) {
-    heap_.push_back(node);
+void GridPlanner::heap_push_or_decrease(int node, double f) {
+  const int pos = nodes_[node].heap_pos;
+  if (pos < 0) {
+    heap_.push_back({f, node});
     sift_up(heap_.size() - 1);
   } else {
-    sift_up(static_cast<std::size_t>(heap_pos_[node]));
+    heap_[static_cast<std::size_t>(pos)].f = f;  // f only decreases
+    sift_up(static_cast<std::size_t>(pos));
   }
 }
 
 int GridPlanner::heap_pop() {
-  const int top = heap_[0];
-  heap_pos_[top] = -1;
-  const int last = heap_.back();
+  const int top = heap_[0].node;
+  nodes_[top].heap_pos = -1;
+  const HeapEntry last = heap_.back();
   heap_.pop_back();
   if (!heap_.empty()) {
     heap_[0] = last;
-    heap_pos_[last] = 0;
+    nodes_[last.node].heap_pos = 0;
     sift_down(0);
   }
   return top;
@@ -246,31 +241,26 @@ bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, do
   resize(map.cell_count());
   res_ = map.resolution();
   if (++generation_ == 0) {
-    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    for (Node& nd : nodes_) nd.stamp = 0u;
     generation_ = 1;
   }
   heap_.clear();
   const int start = static_cast<int>(map.index(six, siy));
   const int goal = static_cast<int>(map.index(gix, giy));
-  auto touch = [&](int n) {
-    if (stamp_[n] != generation_) {
-      stamp_[n] = generation_;
-      g_[n] = std::numeric_limits<double>::infinity();
-      parent_[n] = -1;
-      closed_[n] = 0;
-      heap_pos_[n] = -1;
-    }
+  auto touch = [&](int n) -> Node& {
+    Node& nd = nodes_[n];
+    if (nd.stamp != generation_) nd = Node{std::numeric_limits<double>::infinity(), -1, -1, generation_, 0u};
+    return nd;
   };
-  touch(start);
-  g_[start] = 0.0;
-  parent_[start] = start;
-  f_[start] = heuristic(start, goal, nx);
-  heap_push_or_decrease(start);
+  touch(start).g = 0.0;
+  nodes_[start].parent = start;
+  heap_push_or_decrease(start, heuristic(start, goal, nx));
   const std::size_t budget =
       p_.max_expansions > 0 ? static_cast<std::size_t>(p_.max_expansions) : map.cell_count();
   const bool theta = p_.algorithm == PlannerAlgorithm::kThetaStar;
   static const int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static const int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  const std::uint8_t* cells = map.data();
   bool found = false;
   while (!heap_.empty()) {
     const int s = heap_pop();
@@ -278,7 +268,7 @@ bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, do
       found = true;
       break;
     }
-    closed_[s] = 1;
+    nodes_[s].closed = 1;
     if (last_expansions_ >= budget) {
       std::ostringstream os;
       os << "planner: expansion budget of " << budget << " nodes exhausted before reaching the goal "
@@ -287,33 +277,47 @@ bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, do
     }
     ++last_expansions_;
     const int x = s % nx, y = s / nx;
-    const int ps = parent_[s];
+    const int ps = nodes_[s].parent;
+    const double gs = nodes_[s].g;
     for (int k = 0; k < 8; ++k) {
       const int xn = x + kDx[k], yn = y + kDy[k];
       if (xn < 0 || yn < 0 || xn >= nx || yn >= ny) continue;
       const int n = yn * nx + xn;
-      touch(n);
-      if (closed_[n]) continue;
-      double g = std::numeric_limits<double>::infinity();
-      int parent = -1;
+      Node& nn = touch(n);
+      if (nn.closed) continue;
+      // Path 1: the move from s (its cells: s, n and, diagonally, the two
+      // corner cells), the same arithmetic as segment_cost().
+      const float cs = lut_[cells[s]], cn = lut_[cells[n]];
+      if (cn < 0.f) continue;
+      double sum = double(cs) + double(cn);
+      double len = res_;
+      int count = 2;
+      if (k >= 4) {
+        const float c1 = lut_[cells[y * nx + xn]], c2 = lut_[cells[yn * nx + x]];
+        if (c1 < 0.f || c2 < 0.f) continue;
+        sum = double(cs) + double(c1) + double(c2) + double(cn);
+        count = 4;
+        len = kSqrt2 * res_;
+      }
+      double g = gs + len * (1.0 + p_.cost_penalty * (sum / count) / MAX_NON_OBSTACLE);
+      int parent = s;
+      // Path 2 (Theta*): straight from s's parent, when it can beat the best
+      // known cost (a move costs at least its length).
       if (theta && ps != s) {
-        const double c = segment_cost(map, ps, n);
-        if (c >= 0.0) {
-          g = g_[ps] + c;
-          parent = ps;
+        const double gp = nodes_[ps].g;
+        const double lb = gp + std::hypot(double(xn - ps % nx), double(yn - ps / nx)) * res_;
+        if (lb < std::min(g, nn.g)) {
+          const double c = segment_cost(map, ps, n);
+          if (c >= 0.0 && gp + c < g) {
+            g = gp + c;
+            parent = ps;
+          }
         }
       }
-      if (parent < 0) {
-        const double c = segment_cost(map, s, n);
-        if (c < 0.0) continue;
-        g = g_[s] + c;
-        parent = s;
-      }
-      if (g < g_[n]) {
-        g_[n] = g;
-        parent_[n] = parent;
-        f_[n] = g + heuristic(n, goal, nx);
-        heap_push_or_decrease(n);
+      if (g < nn.g) {
+        nn.g = g;
+        nn.parent = parent;
+        heap_push_or_decrease(n, g + heuristic(n, goal, nx));
       }
     }
   }
@@ -325,8 +329,8 @@ bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, do
        << " cells expanded)";
     return fail(os.str());
   }
-  last_cost_ = g_[goal];
-  for (int n = goal;; n = parent_[n]) {
+  last_cost_ = nodes_[goal].g;
+  for (int n = goal;; n = nodes_[n].parent) {
     cells_.push_back(n);
     if (n == start) break;
   }

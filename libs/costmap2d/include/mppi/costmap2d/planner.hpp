@@ -82,7 +82,7 @@ class GridPlanner {
   void resize(std::size_t n);
   double heuristic(int a, int goal, int nx) const;
   // Indexed binary heap on f_.
-  void heap_push_or_decrease(int node);
+  void heap_push_or_decrease(int node, double f);
   int heap_pop();
   void sift_up(std::size_t i);
   void sift_down(std::size_t i);
@@ -90,12 +90,21 @@ class GridPlanner {
   PlannerParams p_;
   float lut_[256];  // per cell value: cost used in the mean, negative: blocked
   double res_ = 1.0;
-  std::vector<double> g_, f_;
-  std::vector<int> parent_;
-  std::vector<std::uint32_t> stamp_;  // == generation_: g_/parent_ valid this plan
-  std::vector<std::uint8_t> closed_;
-  std::vector<int> heap_;
-  std::vector<int> heap_pos_;  // -1: not in the heap
+  // One record per cell (one cache line holds two): valid in this plan
+  // when stamp == generation_.
+  struct Node {
+    double g;
+    int parent;
+    int heap_pos;  // -1: not in the heap
+    std::uint32_t stamp;
+    std::uint32_t closed;
+  };
+  struct HeapEntry {
+    double f;
+    int node;
+  };
+  std::vector<Node> nodes_;
+  std::vector<HeapEntry> heap_;
   std::vector<int> cells_;
   std::uint32_t generation_ = 0;
   double last_cost_ = 0.0;
