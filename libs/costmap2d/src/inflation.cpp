@@ -1,5 +1,6 @@
 // inflation.cpp - exact-distance inflation (Felzenszwalb-Huttenlocher squared
-// distance transform on the window of influence).
+// distance transform on the window of influence: per-column distances by two
+// sweeps, then the exact 1D lower envelope along each row).
 #include "mppi/costmap2d/inflation.hpp"
 
 #include <algorithm>
@@ -140,7 +141,7 @@ void InflationLayer::recompute(const Costmap2D& in, const Window& t, Costmap2D* 
   const Window b = t.grown(R).clipped(nx, ny);
   const int bw = b.x1 - b.x0, bh = b.y1 - b.y0;
   const std::size_t bn = static_cast<std::size_t>(bw) * bh;
-  if (d2_.size() < bn) d2_.resize(bn);
+  if (col_dist_.size() < bn) col_dist_.resize(bn);
   const std::size_t line = static_cast<std::size_t>(std::max(bw, bh));
   if (f_.size() < line) {
     f_.resize(line);
@@ -159,17 +160,28 @@ void InflationLayer::recompute(const Costmap2D& in, const Window& t, Costmap2D* 
       }
     return;
   }
-  // Columns: 1D transform along y of the source indicator, over b.
-  for (int x = 0; x < bw; ++x) {
-    for (int y = 0; y < bh; ++y) f_[y] = is_source(src[in.index(b.x0 + x, b.y0 + y)]) ? 0.0 : kInf;
-    dt1d(f_.data(), bh, col_.data(), v_.data(), z_.data());
-    for (int y = 0; y < bh; ++y) d2_[static_cast<std::size_t>(y) * bw + x] = col_[y];
+  // Columns: distance along y to the nearest source of the same column, by a
+  // forward and a backward sweep over whole rows (contiguous, vectorisable).
+  constexpr std::int32_t kFar = 1 << 29;
+  std::int32_t* g = col_dist_.data();
+  for (int y = 0; y < bh; ++y) {
+    const std::uint8_t* s = src + in.index(b.x0, b.y0 + y);
+    std::int32_t* row = g + static_cast<std::size_t>(y) * bw;
+    const std::int32_t* prev = y > 0 ? row - bw : nullptr;
+    for (int x = 0; x < bw; ++x)
+      row[x] = is_source(s[x]) ? 0 : (prev ? std::min(prev[x] + 1, kFar) : kFar);
+  }
+  for (int y = bh - 2; y >= 0; --y) {
+    std::int32_t* row = g + static_cast<std::size_t>(y) * bw;
+    const std::int32_t* next = row + bw;
+    for (int x = 0; x < bw; ++x) row[x] = std::min(row[x], next[x] + 1);
   }
   // Rows: only those of the target are needed.
   const double r2 = static_cast<double>(R) * R;
   for (int y = t.y0; y < t.y1; ++y) {
-    double* row = &d2_[static_cast<std::size_t>(y - b.y0) * bw];
-    dt1d(row, bw, col_.data(), v_.data(), z_.data());
+    const std::int32_t* gr = g + static_cast<std::size_t>(y - b.y0) * bw;
+    for (int x = 0; x < bw; ++x) f_[x] = gr[x] >= kFar ? kInf : double(gr[x]) * gr[x];
+    dt1d(f_.data(), bw, col_.data(), v_.data(), z_.data());
     for (int x = t.x0; x < t.x1; ++x) {
       const double d2 = col_[x - b.x0];
       const std::uint8_t c = d2 <= r2 ? cost_by_d2_[static_cast<std::size_t>(d2)] : FREE_SPACE;

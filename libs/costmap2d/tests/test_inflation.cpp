@@ -175,9 +175,11 @@ TEST(Inflation, IncrementalEqualsFull) {
       layer.update(in, in.dirty_windows(), &out);
       const Window b = out.dirty_bounds();
       for (int y = 0; y < out.ny(); ++y)
-        for (int x = 0; x < out.nx(); ++x)
-          if (out.at(x, y) != before.at(x, y))
+        for (int x = 0; x < out.nx(); ++x) {
+          if (out.at(x, y) != before.at(x, y)) {
             ASSERT_TRUE(x >= b.x0 && x < b.x1 && y >= b.y0 && y < b.y1) << x << "," << y;
+          }
+        }
       in.clear_changes();
       ref_layer.inflate(in, &ref);
       expect_same(out, ref, "incremental");

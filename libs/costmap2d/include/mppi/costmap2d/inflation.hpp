@@ -80,7 +80,8 @@ class InflationLayer {
   int cell_radius_ = 0;
   std::vector<std::uint8_t> cost_by_d2_;  // cost for squared distance 0..R^2
   // Distance transform buffers, reused.
-  std::vector<double> d2_, f_, z_, col_;
+  std::vector<std::int32_t> col_dist_;  // per-column distance to a source [cells]
+  std::vector<double> f_, z_, col_;
   std::vector<int> v_;
 };
 
