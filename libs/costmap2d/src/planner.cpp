@@ -227,7 +227,7 @@ bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, do
     os << "planner: " << what << " " << pt(x, y) << " is in ";
     if (v == NO_INFORMATION)
       os << "unknown space (cell (" << ix << ", " << iy
-         << ") is 255) and unknown space is forbidden; set unknown to free or costly, or move the "
+         << ") is 255) and unknown space is forbidden; set unknown_space to free or costly, or move the "
          << what;
     else
       os << (v == LETHAL_OBSTACLE ? "lethal" : "inscribed") << " space (cell (" << ix << ", " << iy
