@@ -4,6 +4,8 @@
 // take by value: `cells` points to nx * ny row-major cells (index iy * nx + ix,
 // row 0 at the minimum y) in whatever memory the caller's code runs on. The
 // lookups are MPPI_HD, so the same header serves .cpp and .cu files.
+// Coordinates are float (as the rollouts'): a float has about 1 mm resolution
+// at 10 km, so maps far from the world origin lose precision.
 #pragma once
 
 #include <cstdint>

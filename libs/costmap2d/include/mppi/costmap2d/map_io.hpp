@@ -19,7 +19,7 @@
 //   raw:     round(shade * 255) in [0, 100] -> that value, else -1
 // The result is an OccupancyGrid's data (-1 unknown, 0..100).
 //
-// Images: PGM (P2 and P5, maxval <= 255) always; PNG when built with libpng
+// Images: PGM (P2 and P5, maxval <= 255; colour P3/P6 too) always; PNG when built with libpng
 // (MPPI_COSTMAP2D_HAS_PNG), else a one-line error saying to convert to PGM.
 // Errors are one line: "file:line:col: cause; fix" for YAML problems, the
 // image path and the cause for image problems.
