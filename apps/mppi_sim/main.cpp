@@ -45,10 +45,10 @@ int main(int argc, char** argv) {
   CLI::App app{"mppi_sim: the built-in simulator as its own process over DDS (ROS 2 on the wire)"};
   std::string config, output, ns, command_type = "actuators", profile, security_dir, identity = "sim";
   std::vector<std::string> sets, interfaces, peers;
-  std::int64_t seed = -1;
+  std::string seed, duration;
   int domain = 0;
   bool free_run = false, quiet = false, no_plots = false, network = false, shm = false;
-  double rate = 0.0, duration = -1.0, lockstep_timeout = 30.0;
+  double rate = 0.0, lockstep_timeout = 30.0;
   app.add_option("config", config, "pipeline YAML with transport: simulator")->required()->check(CLI::ExistingFile);
   app.add_option("--set", sets, "override a key, e.g. --set transport.params.wind=false (repeatable)");
   app.add_option("--output,-o", output, "output folder (overrides run.output)");
@@ -74,6 +74,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   StderrLogger logger(quiet ? Logger::Level::kWarn : Logger::Level::kInfo);
+  // Validated like the YAML keys they stand for (controller.seed, run.duration).
+  if (!seed.empty()) sets.push_back("controller.seed=" + seed);
+  if (!duration.empty()) sets.push_back("run.duration=" + duration);
   PipelineConfig cfg;
   try {
     cfg = load_pipeline(config, sets);
@@ -81,10 +84,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "mppi_sim: %s\n", e.what());
     return 2;
   }
-  if (seed >= 0) cfg.controller.seed = seed;
   if (!output.empty()) cfg.run.output = output;
   const std::string out = cfg.run.output;
-  if (duration < 0) duration = cfg.run.duration;
   if (rate <= 0) rate = cfg.controller.rate;
   if (!out.empty()) {
     std::error_code ec;
@@ -105,7 +106,7 @@ int main(int argc, char** argv) {
   auto lp = build_pipeline(cfg, registry, bo, &logger, &error);
   if (!lp) {
     std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());
-    return 2;
+    return exit_code::kBuild;
   }
   Transport& sim = *lp->transport;
   if (sim.clock_mode() != ClockMode::kSimulated) {
@@ -150,7 +151,7 @@ int main(int argc, char** argv) {
 
   mppi::dds::SimulatorLoopOptions lo;
   lo.rate = rate;
-  lo.duration = duration;
+  lo.duration = cfg.run.duration;
   lo.free_run = free_run;
   lo.quiet = quiet;
   // The simulator scores the mission with the reference the controller would track (its landing leg).
@@ -158,8 +159,9 @@ int main(int argc, char** argv) {
       mppi::dds::run_simulator_loop(sim, *lp->dynamics, lp->reference.get(), sim_side, lo, logger, g_stop);
   sim.stop();
   RunResult rr;
-  rr.ok = res.ok;
   rr.stop_reason = res.stop_reason;
+  rr.status = res.ok ? classify_stop(res.stop_reason) : RunStatus::kError;
+  rr.ok = run_status_ok(rr.status);
   rr.iterations = res.steps;
   rr.metrics = sim.metrics();
   for (const Metric& m : res.metrics()) rr.metrics.push_back(m);
@@ -173,5 +175,5 @@ int main(int argc, char** argv) {
     for (const char* k : {"n_collisions", "completion_percent", "time_s", "distance_m", "goals_reached", "sim_steps"})
       if (m.key == k) std::printf("%s: %g\n", k, m.value);
   }
-  return rr.ok ? 0 : 1;
+  return run_exit_code(rr.status);  // docs/robustness.md, "Exit codes"
 }

@@ -18,8 +18,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "mppi/crash_report.hpp"
 #include "mppi/optimizer.hpp"
 #include "mppi/pipeline.hpp"
+#include "mppi/registry.hpp"
 #include "mppi/voxel_grid.hpp"
 #include "executive/failsafe_policy.hpp"
 #include "executive/map_stage.hpp"
@@ -104,6 +106,40 @@ void Executive::request_stop() { impl_->stop.store(true); }
 
 const RuntimeParameters& Executive::parameters() const { return impl_->p->parameters; }
 
+const PipelineConfig& Executive::config() const { return impl_->config; }
+
+std::vector<Executive::PluginRecord> Executive::plugins() const {
+  const Impl& I = *impl_;
+  std::vector<PluginRecord> out;
+  auto add = [&](const InstanceConfig& ic, const std::string& key) {
+    if (!ic.present || ic.plugin.empty()) return;
+    PluginRecord r;
+    r.instance = key.empty() ? ic.key_path : key;
+    r.role = ic.role;
+    r.plugin = ic.plugin;
+    if (const PluginInfo* info = I.registry->find(ic.plugin)) {
+      r.library = info->library;
+      r.version = info->version;
+    }
+    out.push_back(std::move(r));
+  };
+  auto with_decorators = [&](const InstanceConfig& ic) {
+    add(ic, ic.role);
+    for (std::size_t i = 0; i < ic.decorators.size(); ++i)
+      add(ic.decorators[i], fmt::format("{}.decorators[{}]", ic.role, i));
+  };
+  const PipelineConfig& c = I.config;
+  add(c.dynamics, "dynamics");
+  add(c.sampler, "sampler");
+  add(c.smoother, "smoother");
+  for (const auto& k : c.costs) add(k, "costs." + k.name);
+  add(c.world, "world");
+  with_decorators(c.map);
+  add(c.reference, "reference");
+  with_decorators(c.transport);
+  return out;
+}
+
 bool Executive::set_parameter(const std::string& name, const std::string& yaml_value, std::string* why,
                               double timeout_s) {
   Impl& I = *impl_;
@@ -172,6 +208,7 @@ std::unique_ptr<Executive> Executive::create(const PipelineConfig& config, const
   }
   RegistryOptions ro;
   ro.plugin_paths = I.config.plugin_paths;
+  ro.use_build_tree = options.use_build_tree;
   I.registry = std::make_unique<Registry>(ro);
   BuildOptions bo;
   bo.with_transport = true;
@@ -216,7 +253,9 @@ struct Cycle {
       : tr(*p.transport), dyn(*p.dynamics), opt(*p.optimizer), cs(cs), rec(rec),
         gate(dyn, cs.state_timeout), failsafe(dyn, p.failsafe_mode, rec.ring()),
         reference(p.reference.get(), dyn, p.controller_map(), rec.ring()),
-        map(p.map.get(), p.map_grid.get(), p.controller_map()), u_last(dyn.nu(), 0.f) {
+        map(p.map.get(), p.map_grid.get(), p.controller_map()), u_last(dyn.nu(), 0.f),
+        reference_name(p.reference ? p.reference->instance_name() : std::string("reference")),
+        map_name(p.map ? p.map->instance_name() : std::string("map")) {
     dyn.nominal_control(u_last.data());
   }
   Transport& tr;
@@ -232,16 +271,28 @@ struct Cycle {
   OdometryData odom;          // preallocated (short frame names stay in the small-string buffer)
   std::vector<float> u_last;  // the last command the optimizer sent (for Dynamics::observe)
   bool have_u_last = false;
+  const std::string reference_name, map_name;  // for the crash reporter's slot
   std::uint64_t plugin_errors = 0, all_rejected = 0, clock_backwards = 0;
   int consecutive_errors = 0;
 
   /// Reference, map, observer, optimizer, command; fills the report's optimizer fields.
   void optimize(double elapsed, IterationReport* rep, StageTimes* st) {
     const float* x = gate.state();
-    const Reference& ref = reference.update(tr, elapsed, x, odom);
+    const Reference* refp = nullptr;
+    {
+      crash::CallScope in(reference_name, "ReferenceProvider::update");
+      refp = &reference.update(tr, elapsed, x, odom);
+    }
+    const Reference& ref = *refp;
     opt.set_reference(ref);
-    map.update(elapsed, x, dyn.pose(x), ref, opt);
-    dyn.observe(x, gate.last_time(), have_u_last ? u_last.data() : nullptr);
+    {
+      crash::CallScope in(map_name, "MapSource::update");
+      map.update(elapsed, x, dyn.pose(x), ref, opt);
+    }
+    {
+      crash::CallScope in(dyn.instance_name(), "Dynamics::observe");
+      dyn.observe(x, gate.last_time(), have_u_last ? u_last.data() : nullptr);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const float* u0 = opt.iterate(x);
     rep->iteration_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -251,7 +302,10 @@ struct Cycle {
     cmd.time = gate.last_time();
     cmd.computation_time = rep->iteration_ms * 1e-3;
     cmd.u = u_last.data();
-    tr.send_command(cmd);
+    {
+      crash::CallScope in(tr.instance_name(), "Transport::send_command");
+      tr.send_command(cmd);
+    }
     // For the transport's report (after the command went out, before the shift):
     // the optimal trajectory from x0 and the recorded rollouts (visualize_rollouts).
     const OptimizerDiagnostics& d = opt.diagnostics();
@@ -307,12 +361,16 @@ RunResult Executive::Impl::loop() {
   const double period = 1.0 / cs.rate;
   const bool lockstep = tr.clock_mode() == ClockMode::kSimulated;
   std::string stop_reason, error;
+  // A fatal signal from here on leaves a summary.json saying so (crash_report.hpp).
+  if (crash::installed() && !out.empty())
+    crash::prepare_summary((fs::path(out) / "summary.json").string(), config.effective_json);
   rec.start(p->world_grid.get(), p->map ? p->controller_map() : nullptr, p->controller_map());
   c.opt.reset();
   const auto wall_start = clock::now();
   auto next_tick = wall_start;
   looping.store(true, std::memory_order_release);
   try {
+    crash::CallScope in_transport(tr.instance_name(), "Transport::start/now/finished/latest_state/report/advance_to");
     tr.start();
     const double t_start = tr.now();
     double prev_now = t_start;
@@ -405,9 +463,10 @@ RunResult Executive::Impl::loop() {
   try { tr.stop(); } catch (const std::exception& e) { log->error(fmt::format("transport stop: {}", e.what())); }
 
   RunResult result;
-  result.ok = error.empty();
-  result.error = error;
   result.stop_reason = stop_reason;
+  result.status = error.empty() ? classify_stop(stop_reason) : RunStatus::kError;
+  result.ok = run_status_ok(result.status);
+  result.error = !error.empty() ? error : result.ok ? std::string() : stop_reason;
   result.iterations = c.stats.iterations();
   try {
     for (const auto& m : tr.metrics()) result.metrics.push_back(m);
@@ -425,7 +484,50 @@ RunResult Executive::Impl::loop() {
     if (!write_summary((fs::path(out) / "summary.json").string(), result, config.effective_json, &why))
       log->error(why);
   }
+  crash::prepare_summary("", "");  // the run's own summary stays
   return result;
+}
+
+const char* run_status_name(RunStatus s) {
+  switch (s) {
+    case RunStatus::kCompleted: return "completed";
+    case RunStatus::kDuration: return "duration";
+    case RunStatus::kCollision: return "collision";
+    case RunStatus::kMissionTimeout: return "mission_timeout";
+    case RunStatus::kError: return "error";
+    case RunStatus::kDiverged: return "diverged";
+    case RunStatus::kPartnerLost: return "partner_lost";
+    case RunStatus::kCrashed: return "crashed";
+    case RunStatus::kStopped: return "stopped";
+  }
+  return "error";
+}
+
+int run_exit_code(RunStatus s) {
+  switch (s) {
+    case RunStatus::kCompleted:
+    case RunStatus::kDuration:
+    case RunStatus::kCollision:
+    case RunStatus::kMissionTimeout: return exit_code::kOk;
+    case RunStatus::kError: return exit_code::kError;
+    case RunStatus::kDiverged: return exit_code::kDiverged;
+    case RunStatus::kPartnerLost: return exit_code::kPartnerLost;
+    case RunStatus::kCrashed: return exit_code::kCrashed;
+    case RunStatus::kStopped: return exit_code::kStopped;
+  }
+  return exit_code::kError;
+}
+
+RunStatus classify_stop(const std::string& r) {
+  auto has = [&](const char* w) { return r.find(w) != std::string::npos; };
+  if (r == "duration") return RunStatus::kDuration;
+  if (r == "signal") return RunStatus::kStopped;
+  if (r == "mission timeout") return RunStatus::kMissionTimeout;
+  if (r == "collision") return RunStatus::kCollision;
+  if (has("non-finite") || has("diverged")) return RunStatus::kDiverged;
+  if (has("lock-step")) return RunStatus::kPartnerLost;
+  if (r.rfind("error", 0) == 0) return RunStatus::kError;
+  return RunStatus::kCompleted;
 }
 
 bool write_summary(const std::string& path, const RunResult& result, const std::string& config_json,
@@ -436,6 +538,7 @@ bool write_summary(const std::string& path, const RunResult& result, const std::
     if (std::isfinite(m.value)) { j[m.key] = m.value; metrics[m.key] = m.value; }
     else { j[m.key] = nullptr; metrics[m.key] = nullptr; }
   }
+  j["status"] = run_status_name(result.status);
   j["stop_reason"] = result.stop_reason;
   j["ok"] = result.ok;
   if (!result.error.empty()) j["error"] = result.error;

@@ -23,6 +23,7 @@
 
 #include "mppi/optimizer.hpp"
 #include "nominal_sequence.hpp"
+#include "mppi/crash_report.hpp"
 #include "optimizer_internal.hpp"
 #include "thread_pool.hpp"
 
@@ -104,7 +105,10 @@ class CpuOptimizer final : public Optimizer {
   void reset(const float* u_init) override { seq_.reset(u_init); }
 
   void set_reference(const Reference& ref) override {
-    for (auto& c : p_.costs) c.cost->set_reference(ref);
+    for (auto& c : p_.costs) {
+      crash::CallScope in(c.cost->instance_name(), "Cost::set_reference");
+      c.cost->set_reference(ref);
+    }
   }
 
   const float* iterate(const float* x0) override {
@@ -137,8 +141,12 @@ class CpuOptimizer final : public Optimizer {
     }
     const auto t_s0 = Clock::now();
     if (any_update) {
-      if (p_.smoother) p_.smoother->smooth(u_, T, nu, seq_.history(), seq_.history_length());
+      if (p_.smoother) {
+        crash::CallScope in(p_.smoother->instance_name(), "Smoother::smooth");
+        p_.smoother->smooth(u_, T, nu, seq_.history(), seq_.history_length());
+      }
       BatchView<float> seq{u_, T, nu, 1, 1};
+      crash::CallScope in(p_.dynamics->instance_name(), "Dynamics::project_controls");
       p_.dynamics->project_controls(seq);
     }
     seq_.publish();
@@ -207,6 +215,7 @@ class CpuOptimizer final : public Optimizer {
     const int nx = ps_.nx, nu = ps_.nu, T = ps_.T;
     for (int i = 0; i < nx; ++i)
       for (int l = 0; l < L; ++l) x[i * L + l] = x0_[i];
+    crash::CallScope in(p_.dynamics->instance_name(), "Dynamics::step");
     for (int t = 0; t < T; ++t) {
       BatchView<const float> xv{x + static_cast<std::size_t>(t) * nx * L, 1, nx, L, L};
       BatchView<const float> uv{v + static_cast<std::size_t>(t) * nu * L, 1, nu, L, L};
@@ -222,7 +231,10 @@ class CpuOptimizer final : public Optimizer {
     const auto t0 = Clock::now();
     // 1. noise, 2. v = u + eps (rollout 0 unperturbed), 3. projection.
     BatchView<float> vv{V, T, nu, L, L};
-    p_.sampler->sample(NoiseKey{ps_.seed, noise_iteration_, b * L}, vv);
+    {
+      crash::CallScope in(p_.sampler->instance_name(), "Sampler::sample");
+      p_.sampler->sample(NoiseKey{ps_.seed, noise_iteration_, b * L}, vv);
+    }
     for (int t = 0; t < T; ++t)
       for (int j = 0; j < nu; ++j) {
         const float uj = u_[static_cast<std::size_t>(t) * nu + j];
@@ -233,7 +245,10 @@ class CpuOptimizer final : public Optimizer {
       for (int t = 0; t < T; ++t)
         for (int j = 0; j < nu; ++j)
           V[(static_cast<std::size_t>(t) * nu + j) * L] = u_[static_cast<std::size_t>(t) * nu + j];
-    p_.dynamics->project_controls(vv);
+    {
+      crash::CallScope in(p_.dynamics->instance_name(), "Dynamics::project_controls");
+      p_.dynamics->project_controls(vv);
+    }
     const auto t1 = Clock::now();
     // 4. roll out.
     float* x = sc.x.data();
@@ -248,10 +263,14 @@ class CpuOptimizer final : public Optimizer {
     BatchView<const float> us{V, T, nu, L, L};
     BatchView<const float> xT{x + static_cast<std::size_t>(T) * nx * L, 1, nx, L, L};
     for (const auto& wc : p_.costs) {
-      wc.cost->running_cost(xs, us, sc.qbuf.data(), L);
+      {
+        crash::CallScope in(wc.cost->instance_name(), "Cost::running_cost");
+        wc.cost->running_cost(xs, us, sc.qbuf.data(), L);
+      }
       const double w = wc.weight;
       const float* q = sc.qbuf.data();
       for (int i = 0; i < T * L; ++i) step[i] += w * static_cast<double>(q[i]);
+      crash::CallScope in(wc.cost->instance_name(), "Cost::terminal_cost");
       wc.cost->terminal_cost(xT, sc.term);
       for (int l = 0; l < L; ++l) sc.term_d[l] += w * static_cast<double>(sc.term[l]);
     }

@@ -1,5 +1,7 @@
 #include "thread_pool.hpp"
 
+#include "mppi/crash_report.hpp"
+
 namespace mppi {
 
 namespace {
@@ -85,6 +87,7 @@ void ThreadPool::run(TaskFn fn, void* ctx, int ntasks) {
 }
 
 void ThreadPool::worker_main(int index) {
+  crash::thread_started();  // its own alternate signal stack for the crash reporter
   std::uint64_t seen = 0;
   for (;;) {
     std::uint64_t g = generation_.load(std::memory_order_acquire);

@@ -42,14 +42,59 @@ struct ExecutiveOptions {
   /// false (mppi_run --check): no output folder is made and no plugin is given
   /// one, so nothing is written or truncated there.
   bool write_outputs = true;
+  /// false: the registry does not search the build tree this core was built
+  /// in (an installed program searches its own prefix, not its origin).
+  bool use_build_tree = true;
   Logger* logger = nullptr;        ///< default: stderr logger
   /// Fault injection for soak tests, e.g. "period=3,seed=1,kinds=dropout+nan"
   /// (the fault_injection decorators, plugins/transport/fault_injection); empty = off.
   std::string faults;
 };
 
+/// How a run ended: summary.json's "status" and the process exit code
+/// (run_exit_code(); the table is in docs/robustness.md, "Exit codes", and
+/// in `mppi_run --help`).
+enum class RunStatus {
+  kCompleted,       ///< "completed": the mission's last goal, or the transport ended the run (exit 0)
+  kDuration,        ///< "duration": run.duration elapsed (exit 0)
+  kCollision,       ///< "collision": the simulator ended the run on a collision (exit 0: a mission outcome)
+  kMissionTimeout,  ///< "mission_timeout": mission.timeout elapsed before the last goal (exit 0)
+  kError,           ///< "error": an exception or persistently failing plugin ended the run (exit 4)
+  kDiverged,        ///< "diverged": the simulated state became non-finite (exit 5)
+  kPartnerLost,     ///< "partner_lost": the lock-step partner's clock stopped (exit 6)
+  kCrashed,         ///< "crashed": a fatal signal (written by the crash reporter; exit 7)
+  kStopped,         ///< "stopped": SIGINT/SIGTERM (exit 130)
+};
+const char* run_status_name(RunStatus s);
+/// False for error, diverged, partner_lost and crashed: summary.json's "ok".
+inline bool run_status_ok(RunStatus s) {
+  return s != RunStatus::kError && s != RunStatus::kDiverged && s != RunStatus::kPartnerLost &&
+         s != RunStatus::kCrashed;
+}
+/// The process exit code of a run that ended with `s`.
+int run_exit_code(RunStatus s);
+/// The status for a stop reason: "duration", "signal", "mission timeout",
+/// "collision", a transport's reason ("... non-finite ...", "... diverged ...":
+/// diverged; "lock-step: ...": partner lost; "error: ...": error), anything
+/// else completed.
+RunStatus classify_stop(const std::string& stop_reason);
+
+/// Exit codes of mppi_run, mppi_sim and mppi_run --trials besides run_exit_code().
+namespace exit_code {
+constexpr int kOk = 0;
+constexpr int kTrialsFailed = 1;   ///< --trials: a trial exited with a code other than 0
+constexpr int kConfig = 2;         ///< bad YAML, bad command line value, output folder refused
+constexpr int kBuild = 3;          ///< the pipeline could not be built (plugins, maps, transport)
+constexpr int kError = 4;
+constexpr int kDiverged = 5;
+constexpr int kPartnerLost = 6;
+constexpr int kCrashed = 7;
+constexpr int kStopped = 130;
+}  // namespace exit_code
+
 struct RunResult {
-  bool ok = false;                 ///< false: error (see error)
+  bool ok = false;                 ///< false: the run did not end as planned (status error, diverged, partner_lost, crashed)
+  RunStatus status = RunStatus::kError;
   std::string stop_reason;         ///< "mission complete", "collision", "duration", "signal", "error: ..."
   std::string error;
   std::vector<Metric> metrics;     ///< what summary.json holds (numbers)
@@ -87,6 +132,20 @@ class Executive {
                      double timeout_s = 2.0);
   /// Every plugin parameter of the pipeline (names, declarations, current values).
   const RuntimeParameters& parameters() const;
+
+  /// One plugin instance of the built pipeline and the library it came from (run manifests).
+  struct PluginRecord {
+    std::string instance;  ///< key path, e.g. "costs.goal", "transport.decorators[0]"
+    std::string role;
+    std::string plugin;
+    std::string library;   ///< absolute path ("" when the registry does not know it)
+    std::string version;
+  };
+  /// Every instance: dynamics, sampler, smoother, costs, world, map (and its
+  /// decorators), reference, transport (and its decorators).
+  std::vector<PluginRecord> plugins() const;
+  /// The configuration the run uses (with the trial seed and --faults applied).
+  const PipelineConfig& config() const;
 
  private:
   Executive();

@@ -1,9 +1,12 @@
 #include "run_recorder.hpp"
 
 #include <chrono>
+#include <string>
 #include <filesystem>
 
 #include <fmt/format.h>
+
+#include "mppi/crash_report.hpp"
 
 namespace fs = std::filesystem;
 
@@ -18,6 +21,14 @@ RunRecorder::~RunRecorder() {
     done_.store(true);
     writer_.join();
   }
+  close_timing();
+}
+
+void RunRecorder::close_timing() {
+  if (!timing_) return;
+  crash::remove_fd(fileno(timing_));
+  std::fclose(timing_);
+  timing_ = nullptr;
 }
 
 void RunRecorder::start(const VoxelGrid* world, const VoxelGrid* map, const VoxelGrid* final_map) {
@@ -34,10 +45,15 @@ void RunRecorder::start(const VoxelGrid* world, const VoxelGrid* map, const Voxe
     snap_.clear_changes();
   }
   if (!out_.empty()) {
-    timing_.open(fs::path(out_) / "timing.csv", std::ios::trunc);
-    timing_ << "iteration,time,sample_ms,rollout_ms,cost_ms,update_ms,smooth_ms,total_ms,cycle_ms,"
-               "ess,min_cost,mean_cost,rejected,failsafe,goal\n";
-    timing_.flush();
+    timing_ = std::fopen((fs::path(out_) / "timing.csv").c_str(), "w");
+    if (timing_) {
+      std::fputs("iteration,time,sample_ms,rollout_ms,cost_ms,update_ms,smooth_ms,total_ms,cycle_ms,"
+                 "ess,min_cost,mean_cost,rejected,failsafe,goal\n", timing_);
+      std::fflush(timing_);
+      crash::add_fd(fileno(timing_));
+    } else {
+      log_.warn(fmt::format("cannot write '{}'", (fs::path(out_) / "timing.csv").string()));
+    }
   }
   done_.store(false);
   writer_ = std::thread([this] { writer_main(); });
@@ -61,12 +77,12 @@ void RunRecorder::finish() {
     done_.store(true);
     writer_.join();
   }
-  if (timing_.is_open()) timing_.close();
+  close_timing();
   if (final_) save_map(*final_, "map_final.grid");
 }
 
 void RunRecorder::writer_main() {
-  const bool rows = timing_.is_open();
+  const bool rows = timing_ != nullptr;
   EventAssembler events;
   auto log_event = [this](const EventRecord& e, const std::string& text) {
     switch (e.code) {
@@ -94,20 +110,20 @@ void RunRecorder::writer_main() {
   };
   auto write_row = [this, rows](const TimingRow& t) {
     if (!rows) return;
-    timing_ << fmt::format("{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.6g},{:.6g},{},{},{}\n",
-                           t.iteration, t.time, t.sample, t.rollout, t.cost, t.update, t.smooth, t.total, t.cycle,
-                           t.ess, t.min_cost, t.mean_cost, t.rejected, t.failsafe, t.goal);
+    fmt::print(timing_, "{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.6g},{:.6g},{},{},{}\n",
+               t.iteration, t.time, t.sample, t.rollout, t.cost, t.update, t.smooth, t.total, t.cycle,
+               t.ess, t.min_cost, t.mean_cost, t.rejected, t.failsafe, t.goal);
   };
   auto emit = [&](const LoopRecord& r) { events.feed(r, log_event, write_row); };
   while (!done_.load()) {
-    if (ring_->drain(emit) > 0 && rows) timing_.flush();
+    if (ring_->drain(emit) > 0 && rows) std::fflush(timing_);
     save_pending_snapshot();
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   ring_->drain(emit);
   save_pending_snapshot();
   events.flush(log_event);
-  if (rows) timing_.flush();
+  if (rows) std::fflush(timing_);
 }
 
 void RunRecorder::save_pending_snapshot() {

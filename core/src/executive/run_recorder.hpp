@@ -3,13 +3,14 @@
 // timing.csv, events into the log, in the order the loop pushed them) and
 // saves the periodic map snapshots the loop hands over (maps/map_NNNN.grid);
 // the recorder also writes maps/world.grid at the start and
-// maps/map_final.grid at the end. The loop's side (row(), snapshot()) does no
+// maps/map_final.grid at the end; timing.csv is flushed after each drain
+// and its descriptor handed to the crash reporter. The loop's side (row(), snapshot()) does no
 // allocation, formatting, locking or I/O. Internal to mppi_core.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
-#include <fstream>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <thread>
@@ -57,12 +58,13 @@ class RunRecorder {
   void writer_main();
   void save_pending_snapshot();
   void save_map(const VoxelGrid& g, const std::string& name);
+  void close_timing();
   std::string out_;
   RunSettings run_;
   std::string failsafe_;
   Logger& log_;
   std::unique_ptr<TimingRing> ring_;
-  std::ofstream timing_;
+  std::FILE* timing_ = nullptr;  // flushed after each drain; its descriptor is fsync'ed on a crash (crash_report.hpp)
   std::thread writer_;
   std::atomic<bool> done_{false};
   // Periodic map snapshots: the control thread copies the grid into snap_

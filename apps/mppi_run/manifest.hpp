@@ -1,0 +1,39 @@
+// run.yaml, the run manifest mppi_run writes beside every run: enough to run
+// it again (`mppi_run --replay RUN_DIR`) and to tell which code ran it. Keys:
+//   manifest_version, command_line (argv), working_directory, config_file,
+//   seed (the effective controller.seed), trials ({trial, seed} each; --trials),
+//   faults (--faults), core {version, abi, git_revision, git_dirty},
+//   machine {cpu, cores, gpu, gpu_driver}, plugins ({instance, role, plugin,
+//   library, version, sha256} each), config (the effective configuration
+//   after every override, as YAML text).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "mppi/executive.hpp"
+
+namespace mppi_run {
+
+struct Manifest {
+  std::vector<std::string> command_line;
+  std::string working_directory;
+  std::string config_file;      ///< absolute path of the pipeline YAML (relative paths in it resolve there)
+  std::string config_yaml;      ///< effective configuration
+  long long seed = 0;
+  std::vector<long long> trial_seeds;  ///< --trials only
+  std::string faults;
+  std::string backend;          ///< controller.backend (the GPU is recorded for cuda and auto)
+  std::vector<mppi::Executive::PluginRecord> plugins;
+};
+
+/// SHA-256 of a file as 64 hex digits ("" when it cannot be read).
+std::string sha256_file(const std::string& path);
+
+/// Writes <dir>/run.yaml (atomically). False + one-line reason.
+bool write_manifest(const std::string& dir, const Manifest& m, std::string* error);
+
+/// Reads <dir>/run.yaml (config_file, config_yaml, faults, seed, trial_seeds).
+/// False + one-line reason.
+bool read_manifest(const std::string& dir, Manifest* m, std::string* error);
+
+}  // namespace mppi_run
