@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -17,14 +19,22 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "mppi/executive.hpp"
+
 extern char** environ;
 namespace fs = std::filesystem;
 
 namespace mppi_run {
 namespace {
 
-std::atomic<bool> g_interrupted{false};
-extern "C" void on_sigint(int) { g_interrupted.store(true); }
+// SIGINT/SIGTERM to the parent: counted here, forwarded to every running
+// trial by the loop; no trial is started after the first.
+std::atomic<int> g_signals{0};
+std::atomic<int> g_last_signal{SIGINT};
+extern "C" void on_stop_signal(int sig) {
+  g_last_signal.store(sig);
+  g_signals.fetch_add(1);
+}
 
 struct Child {
   pid_t pid = -1;
@@ -53,6 +63,20 @@ pid_t spawn(const TrialOptions& o, int i, const std::string& dir) {
   return rc == 0 ? pid : -1;
 }
 
+/// A trial's status from its exit code alone (its summary.json, when there is
+/// one, says more).
+const char* status_of_exit(int code) {
+  switch (code) {
+    case mppi::exit_code::kOk: return "completed";
+    case mppi::exit_code::kError: return "error";
+    case mppi::exit_code::kDiverged: return "diverged";
+    case mppi::exit_code::kPartnerLost: return "partner_lost";
+    case mppi::exit_code::kCrashed: return "crashed";
+    case mppi::exit_code::kStopped: return "stopped";
+    default: return code > 128 ? "crashed" : "error";
+  }
+}
+
 void progress(int done, int total, int failed) {
   const int width = 30;
   const int fill = total > 0 ? done * width / total : width;
@@ -71,16 +95,23 @@ int run_trials(const TrialOptions& o) {
     std::fprintf(stderr, "mppi_run: cannot create output folder '%s': %s\n", o.output.c_str(), ec.message().c_str());
     return 2;
   }
-  auto old = std::signal(SIGINT, on_sigint);
+  struct sigaction sa {}, old_int {}, old_term {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  g_signals.store(0);
   std::vector<Child> running;
-  int next = 0, done = 0, failed = 0;
+  int next = 0, done = 0, failed = 0, forwarded = 0;
   std::vector<int> exit_codes(o.trials, -1);
+  std::vector<bool> started(o.trials, false);
   progress(0, o.trials, 0);
   while (done < o.trials) {
-    while (!g_interrupted.load() && next < o.trials && static_cast<int>(running.size()) < o.jobs) {
+    while (g_signals.load() == 0 && next < o.trials && static_cast<int>(running.size()) < o.jobs) {
       const std::string dir = (fs::path(o.output) / fmt::format("trial_{:03d}", next)).string();
       fs::create_directories(dir, ec);
       const pid_t pid = spawn(o, next, dir);
+      started[next] = true;
       if (pid < 0) {
         ++failed;
         ++done;
@@ -90,17 +121,25 @@ int run_trials(const TrialOptions& o) {
       ++next;
     }
     if (running.empty()) break;
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
-    if (pid < 0) {
-      if (errno == EINTR) continue;
-      break;
+    // Each signal the parent got goes to every running trial (it then ends
+    // its run and writes its outputs, status "stopped").
+    const int signals = g_signals.load();
+    if (signals > forwarded) {
+      for (const Child& c : running) kill(c.pid, g_last_signal.load());
+      forwarded = signals;
     }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid == 0 || (pid < 0 && errno == EINTR)) {
+      usleep(20 * 1000);  // poll: a signal is forwarded within 20 ms
+      continue;
+    }
+    if (pid < 0) break;
     for (std::size_t k = 0; k < running.size(); ++k) {
       if (running[k].pid != pid) continue;
       const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       exit_codes[running[k].index] = code;
-      if (code != 0) ++failed;
+      if (code != 0 && code != mppi::exit_code::kStopped) ++failed;
       ++done;
       running.erase(running.begin() + static_cast<long>(k));
       break;
@@ -108,23 +147,41 @@ int run_trials(const TrialOptions& o) {
     progress(done, o.trials, failed);
   }
   std::fprintf(stderr, "\n");
-  std::signal(SIGINT, old);
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+  const bool interrupted = g_signals.load() > 0;
 
   // ---- aggregate
   const std::vector<std::string> keys = {"n_collisions", "completion_percent", "time_s",      "distance_m",
                                          "mean_speed_mps", "energy_wh",        "mppi_ms_mean", "mppi_ms_std"};
   std::map<std::string, std::vector<double>> values;
+  int stopped = 0;
   nlohmann::ordered_json all = nlohmann::ordered_json::array();
   for (int i = 0; i < o.trials; ++i) {
     const fs::path f = fs::path(o.output) / fmt::format("trial_{:03d}", i) / "summary.json";
     nlohmann::ordered_json t;
     t["trial"] = i;
     t["seed"] = o.seed + i;
-    t["exit_code"] = exit_codes[i];
+    if (!started[i]) {
+      // Never ran: the parent was stopped first.
+      t["status"] = "stopped";
+      t["ran"] = false;
+      t["exit_code"] = nullptr;
+      ++stopped;
+      all.push_back(t);
+      continue;
+    }
+    const int code = exit_codes[i];
+    t["ran"] = true;
+    t["exit_code"] = code;
+    t["status"] = status_of_exit(code);
+    if (code > 128 && code != mppi::exit_code::kStopped) t["signal"] = strsignal(code - 128);
+    if (code == mppi::exit_code::kStopped) ++stopped;
     std::ifstream in(f);
     if (in) {
       try {
         nlohmann::json s = nlohmann::json::parse(in);
+        if (s.contains("status") && s["status"].is_string()) t["status"] = s["status"];
         t["stop_reason"] = s.value("stop_reason", "");
         for (const auto& k : keys)
           if (s.contains(k) && s[k].is_number()) {
@@ -142,6 +199,7 @@ int run_trials(const TrialOptions& o) {
   nlohmann::ordered_json agg;
   agg["trials"] = o.trials;
   agg["failed"] = failed;
+  agg["stopped"] = stopped;
   agg["seed"] = o.seed;
   std::string table = "| metric | mean | sd | n |\n|---|---|---|---|\n";
   for (const auto& k : keys) {
@@ -164,10 +222,14 @@ int run_trials(const TrialOptions& o) {
     std::ofstream f(fs::path(o.output) / "trials.md");
     f << table;
   }
-  std::printf("%d trials (%d failed), seeds %lld..%lld, results in %s\n%s", o.trials, failed, o.seed,
-              o.seed + o.trials - 1, o.output.c_str(), table.c_str());
-  if (g_interrupted.load()) return 130;
-  return failed ? 1 : 0;
+  std::printf("%d trials (%d failed, %d stopped), seeds %lld..%lld, results in %s\n%s", o.trials, failed, stopped,
+              o.seed, o.seed + o.trials - 1, o.output.c_str(), table.c_str());
+  for (const auto& t : all)
+    if (t["status"] != "completed" && t["status"] != "duration")
+      std::printf("  trial %d (seed %lld): %s%s\n", t["trial"].get<int>(), t["seed"].get<long long>(),
+                  t["status"].get<std::string>().c_str(), t.value("ran", true) ? "" : " (not run)");
+  if (interrupted) return mppi::exit_code::kStopped;
+  return failed ? mppi::exit_code::kTrialsFailed : mppi::exit_code::kOk;
 }
 
 }  // namespace mppi_run
