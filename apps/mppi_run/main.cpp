@@ -209,7 +209,11 @@ int main(int argc, char** argv) {
   eo.use_build_tree = in_build_tree(self);
   auto exec = mppi::Executive::create(cfg, eo, &error);
   if (!exec) {
-    std::fprintf(stderr, "%s: %s\n", config.c_str(), error.c_str());
+    // Errors that already name the file (file:line:col) are printed as they are.
+    if (error.rfind(cfg.file, 0) == 0 || error.rfind(config, 0) == 0)
+      std::fprintf(stderr, "%s\n", error.c_str());
+    else
+      std::fprintf(stderr, "%s: %s\n", config.c_str(), error.c_str());
     return ec::kBuild;
   }
   if (check) {

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -21,6 +22,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#define MPPI_TEST_ALLOC_COUNTER_DEFINE_OPERATORS
+#include "common/alloc_counter.hpp"
+#include "mppi/crash_report.hpp"
 #include "mppi/executive.hpp"
 
 extern char** environ;
@@ -76,8 +80,8 @@ struct Child {
   fs::path log;
 };
 
-Child start(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> all = {MPPI_RUN_EXE};
+Child start(const std::vector<std::string>& args, const fs::path& log, const std::string& exe = MPPI_RUN_EXE) {
+  std::vector<std::string> all = {exe};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : all) argv.push_back(a.data());
@@ -88,7 +92,7 @@ Child start(const std::vector<std::string>& args, const fs::path& log) {
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   Child c;
   c.log = log;
-  EXPECT_EQ(posix_spawn(&c.pid, MPPI_RUN_EXE, &fa, nullptr, argv.data(), environ), 0);
+  EXPECT_EQ(posix_spawn(&c.pid, exe.c_str(), &fa, nullptr, argv.data(), environ), 0);
   posix_spawn_file_actions_destroy(&fa);
   return c;
 }
@@ -105,8 +109,8 @@ struct Result {
   std::string output;
 };
 
-Result run(const std::vector<std::string>& args, const fs::path& dir) {
-  const Child c = start(args, dir / "mppi_run.out");
+Result run(const std::vector<std::string>& args, const fs::path& dir, const std::string& exe = MPPI_RUN_EXE) {
+  const Child c = start(args, dir / "mppi_run.out", exe);
   Result r;
   r.code = wait_for(c);
   r.output = slurp(c.log);
@@ -171,6 +175,25 @@ TEST(MppiRun, CompletedRunExitsZeroWithStatus) {
 }
 
 // ---------------------------------------------------------------- crash reporter
+// The record the hot path makes before each plugin call: no allocation, and
+// the enclosing call's record comes back after a nested one.
+TEST(CrashSlot, CallScopeRecordsAndRestoresWithoutAllocating) {
+  const std::string outer = "costs.goal", inner = "transport.decorators[0]";
+  mppi_test::AllocationScope scope;
+  {
+    mppi::crash::CallScope a(outer, "Cost::running_cost");
+    EXPECT_STREQ(mppi::crash::slot().instance, "costs.goal");
+    {
+      mppi::crash::CallScope b(inner, "Transport::send_command");
+      EXPECT_STREQ(mppi::crash::slot().method, "Transport::send_command");
+    }
+    EXPECT_STREQ(mppi::crash::slot().method, "Cost::running_cost");
+    for (int i = 0; i < 1000; ++i) mppi::crash::CallScope c(outer, "Dynamics::step");
+  }
+  EXPECT_EQ(scope.stop(), 0);
+  EXPECT_EQ(mppi::crash::slot().instance, nullptr);
+}
+
 TEST(MppiRunCrash, SegfaultInAPluginNamesItWritesTheSummaryAndExits7) {
   for (int threads : {1, 2}) {
     SCOPED_TRACE(threads);
@@ -313,6 +336,35 @@ TEST(MppiRunCli, ValuesAreValidatedLikeTheirYamlKeys) {
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.output.find("Exit codes"), std::string::npos);
   EXPECT_NE(help.output.find("7    crashed"), std::string::npos) << help.output;
+}
+
+// An mppi_run outside its build tree's bin/ (an installed one) does not load
+// plugins from the build tree it was built in; MPPI_PLUGIN_PATH still works.
+TEST(MppiRunCli, ABinaryOutsideItsBuildTreeDoesNotSearchIt) {
+  const fs::path dir = fresh_dir("installed");
+  std::string yaml = slurp(pipeline(dir));
+  yaml = yaml.substr(yaml.find('\n') + 1);  // no plugin_paths
+  std::ofstream(dir / "plain.yaml") << yaml;
+  fs::create_directories(dir / "bin");
+  const std::string copy = (dir / "bin" / "mppi_run").string();
+  fs::copy_file(MPPI_RUN_EXE, copy, fs::copy_options::overwrite_existing);
+  const char* env = std::getenv("MPPI_PLUGIN_PATH");
+  const std::string saved = env ? env : "";
+  unsetenv("MPPI_PLUGIN_PATH");
+  const Result in_tree = run({(dir / "plain.yaml").string(), "--check"}, dir);
+  const Result outside = run({(dir / "plain.yaml").string(), "--check"}, dir, copy);
+  setenv("MPPI_PLUGIN_PATH", (fs::path(MPPI_RUN_EXE).parent_path().parent_path() / "lib" / "mppi" / "plugins").c_str(), 1);
+  const Result with_path = run({(dir / "plain.yaml").string(), "--check"}, dir, copy);
+  if (env) setenv("MPPI_PLUGIN_PATH", saved.c_str(), 1); else unsetenv("MPPI_PLUGIN_PATH");
+  EXPECT_EQ(in_tree.code, 0) << in_tree.output;
+  EXPECT_EQ(outside.code, 3) << outside.output;
+  EXPECT_NE(outside.output.find("plugin 'double_integrator' not found"), std::string::npos) << outside.output;
+  EXPECT_NE(outside.output.find("build tree: (none)"), std::string::npos) << outside.output;
+  // The file is named once, at the start of the line.
+  const std::string file = (dir / "plain.yaml").string();
+  EXPECT_EQ(outside.output.rfind(file + ":2:1: ", 0), 0u) << outside.output;
+  EXPECT_EQ(outside.output.find(file, file.size()), std::string::npos) << outside.output;
+  EXPECT_EQ(with_path.code, 0) << with_path.output;
 }
 
 // ---------------------------------------------------------------- provenance
