@@ -8,7 +8,7 @@
 //
 // Outputs (when an output folder is set), all complete even when the run is
 // stopped by SIGINT/SIGTERM or by an error:
-//   summary.json   metrics of the transport, mppi_ms_mean/std, stop reason, config
+//   summary.json   metrics of the transport, mppi_ms_mean/std, status, stop reason, config
 //   timing.csv     one row per iteration: stage times [ms], ESS, costs, failsafe
 //   maps/world.grid, maps/map_<NNNN>.grid, maps/map_final.grid (MPPIGRID text)
 //   world_primitives.txt (exact obstacles, when the world has geometry)
@@ -154,7 +154,8 @@ class Executive {
 };
 
 /// Writes summary.json: {"metrics": {...}, "<metric>": value (top level too, for the
-/// keys scripts read), "stop_reason": ..., "config": <effective_json>, ...}. Atomic
+/// keys scripts read), "status": run_status_name(), "stop_reason": ..., "ok": ...,
+/// "config": <effective_json>, ...}. Atomic
 /// (written to a temporary file, then renamed). Used by mppi_run and mppi_sim.
 bool write_summary(const std::string& path, const RunResult& result, const std::string& config_json,
                    std::string* error);
