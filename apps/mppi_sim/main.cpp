@@ -160,7 +160,8 @@ int main(int argc, char** argv) {
   sim.stop();
   RunResult rr;
   rr.stop_reason = res.stop_reason;
-  rr.status = res.ok ? classify_stop(res.stop_reason) : RunStatus::kError;
+  rr.status = classify_stop(res.stop_reason);
+  if (!res.ok && run_status_ok(rr.status)) rr.status = RunStatus::kError;
   rr.ok = run_status_ok(rr.status);
   rr.iterations = res.steps;
   rr.metrics = sim.metrics();

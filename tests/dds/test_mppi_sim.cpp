@@ -42,7 +42,7 @@ TEST(MppiSim, WithoutAControllerItStopsWithAOneLineReason) {
   fs::remove_all(out);
   Child sim(mppi_sim(98, out, " --lockstep-timeout 1"));
   ASSERT_TRUE(sim.started());
-  EXPECT_EQ(sim.wait(), 1) << sim.output();
+  EXPECT_EQ(sim.wait(), 6) << sim.output();  // partner_lost (docs/robustness.md, "Exit codes")
   EXPECT_TRUE(sim.output_contains("stop: error: lock-step: no command for t=0.000 s within 1 s (is the controller "
                                   "running on domain 98 with lockstep: true?)\n"))
       << sim.output();
@@ -53,6 +53,7 @@ TEST(MppiSim, WithoutAControllerItStopsWithAOneLineReason) {
   EXPECT_EQ(s["metrics"]["sim_steps"].get<double>(), 0.0);
   EXPECT_GE(s["metrics"]["sim_lockstep_repeats"].get<double>(), 3.0) << "the step went out every 0.25 s";
   EXPECT_FALSE(s.value("ok", true));
+  EXPECT_EQ(s.value("status", std::string()), "partner_lost");
 }
 
 TEST(MppiSim, StepsWithTheLibrarysControllerHalfAndEndsOnDuration) {
