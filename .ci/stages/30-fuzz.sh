@@ -7,6 +7,7 @@
 #   fuzz_manifest the registry's ELF manifest reader              (corpus/manifest)
 #   fuzz_grid     the MPPIGRID map file reader                    (corpus/grid)
 #   fuzz_dds      DDS sample payloads -> deserialize -> validation (corpus/dds; with Fast DDS)
+#   fuzz_run_manifest mppi_run's run.yaml reader + the loader on its config (corpus/run_manifest)
 # FUZZ_SECONDS (default 60) per target. A crash, leak, sanitizer report or
 # timeout fails the stage; the reproducer is kept in $B/fuzz-artifacts/ (fix
 # it, then commit the input into the target's corpus: the *_corpus ctest of

@@ -159,18 +159,40 @@ bool read_manifest(const std::string& dir, Manifest* m, std::string* error) {
     if (error) *error = fmt::format("{}: no run manifest (a folder written by mppi_run holds run.yaml)", path);
     return false;
   }
+  if (fs::file_size(path, ec) > kMaxManifestBytes) {
+    if (error) *error = fmt::format("{}: larger than {} bytes: not a run manifest", path, kMaxManifestBytes);
+    return false;
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_manifest(text.str(), path, m, error);
+}
+
+bool parse_manifest(const std::string& text, const std::string& path, Manifest* m, std::string* error) {
   try {
-    const YAML::Node n = YAML::LoadFile(path);
-    if (!n["config"] || !n["config_file"]) {
-      if (error) *error = fmt::format("{}: not a run manifest (no 'config' or 'config_file')", path);
+    const YAML::Node n = YAML::Load(text);
+    if (!n.IsMap() || !n["config"] || !n["config_file"] || !n["config"].IsScalar() || !n["config_file"].IsScalar()) {
+      if (error) *error = fmt::format("{}: not a run manifest (no 'config' or 'config_file' text)", path);
       return false;
     }
     m->config_yaml = n["config"].as<std::string>();
     m->config_file = n["config_file"].as<std::string>();
     if (n["faults"]) m->faults = n["faults"].as<std::string>();
     if (n["seed"]) m->seed = n["seed"].as<long long>();
-    if (n["trials"])
-      for (const auto& t : n["trials"]) m->trial_seeds.push_back(t["seed"].as<long long>());
+    if (n["trials"]) {
+      if (!n["trials"].IsSequence()) {
+        if (error) *error = fmt::format("{}: trials: expected a list of {{trial, seed}}", path);
+        return false;
+      }
+      for (const auto& t : n["trials"]) {
+        if (!t.IsMap() || !t["seed"]) {
+          if (error) *error = fmt::format("{}: trials: expected a list of {{trial, seed}}", path);
+          return false;
+        }
+        m->trial_seeds.push_back(t["seed"].as<long long>());
+      }
+    }
   } catch (const YAML::Exception& ex) {
     if (error) *error = fmt::format("{}:{}:{}: {}", path, ex.mark.line + 1, ex.mark.column + 1, ex.msg);
     return false;

@@ -7,6 +7,7 @@
 //   library, version, sha256} each), config (the effective configuration
 //   after every override, as YAML text).
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,8 +33,13 @@ std::string sha256_file(const std::string& path);
 /// Writes <dir>/run.yaml (atomically). False + one-line reason.
 bool write_manifest(const std::string& dir, const Manifest& m, std::string* error);
 
+/// A run.yaml larger than this is refused unread.
+constexpr std::uintmax_t kMaxManifestBytes = 16u << 20;
+
 /// Reads <dir>/run.yaml (config_file, config_yaml, faults, seed, trial_seeds).
 /// False + one-line reason.
 bool read_manifest(const std::string& dir, Manifest* m, std::string* error);
+/// The same on text (`path` names it in messages); fuzzed (tests/fuzz/fuzz_run_manifest.cpp).
+bool parse_manifest(const std::string& text, const std::string& path, Manifest* m, std::string* error);
 
 }  // namespace mppi_run
