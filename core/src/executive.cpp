@@ -370,27 +370,43 @@ RunResult Executive::Impl::loop() {
   auto next_tick = wall_start;
   looping.store(true, std::memory_order_release);
   try {
-    crash::CallScope in_transport(tr.instance_name(), "Transport::start/now/finished/latest_state/report/advance_to");
-    tr.start();
+    const std::string& tn = tr.instance_name();
+    {
+      crash::CallScope in(tn, "Transport::start");
+      tr.start();
+    }
     const double t_start = tr.now();
     double prev_now = t_start;
     c.gate.start(t_start);
     while (!stop.load()) {
       const auto cycle_begin = clock::now();
-      const double now = tr.now();
+      const double now = [&] {
+        crash::CallScope in(tn, "Transport::now");
+        return tr.now();
+      }();
       if (now < prev_now) ++c.clock_backwards;
       prev_now = now;
       const double elapsed = now - t_start;
       if (duration > 0 && elapsed >= duration) { stop_reason = "duration"; break; }
       std::string why;
-      if (tr.finished(&why)) { stop_reason = why.empty() ? "transport finished" : why; break; }
+      bool finished;
+      {
+        crash::CallScope in(tn, "Transport::finished");
+        finished = tr.finished(&why);
+      }
+      if (finished) { stop_reason = why.empty() ? "transport finished" : why; break; }
       if (config.has_mission && config.mission.timeout > 0 && elapsed >= config.mission.timeout) {
         stop_reason = "mission timeout";  // whatever the transport (a simulator may end it first, with its metrics)
         break;
       }
 
       // ---- state in, failsafe
-      const bool have_state = c.gate.accept(tr.latest_state(), now);
+      const bool have_state = c.gate.accept(
+          [&] {
+            crash::CallScope in(tn, "Transport::latest_state");
+            return tr.latest_state();
+          }(),
+          now);
       if (c.failsafe.update(have_state, elapsed, now - c.gate.last_time())) {
         c.opt.reset();
         c.dyn.reset_observer();
@@ -409,7 +425,10 @@ RunResult Executive::Impl::loop() {
           c.failed(e, elapsed);
         }
       }
-      if (!ran) c.failsafe.send(tr, now, c.gate.state());
+      if (!ran) {
+        crash::CallScope in(tn, "failsafe command (Dynamics::failsafe_control, Transport::send_command)");
+        c.failsafe.send(tr, now, c.gate.state());
+      }
 
       // ---- diagnostics
       const Reference& ref = c.reference.current();
@@ -419,7 +438,10 @@ RunResult Executive::Impl::loop() {
       rep.reference = &ref;
       rep.horizon = c.opt.horizon();
       rep.nx = c.dyn.nx();
-      tr.report(rep);
+      {
+        crash::CallScope in(tn, "Transport::report");
+        tr.report(rep);
+      }
       rec.row(TimingRow{c.stats.iterations(), elapsed, st.sample, st.rollout, st.cost, st.update, st.smooth,
                         rep.iteration_ms, std::chrono::duration<double, std::milli>(clock::now() - cycle_begin).count(),
                         ran ? rep.effective_sample_size : 0.0, ran ? rep.min_cost : 0.0, ran ? rep.mean_cost : 0.0,
@@ -434,6 +456,7 @@ RunResult Executive::Impl::loop() {
 
       // ---- time
       if (lockstep) {
+        crash::CallScope in(tn, "Transport::advance_to");
         tr.advance_to(now + period);
       } else {
         next_tick += std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(period));
