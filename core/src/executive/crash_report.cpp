@@ -19,7 +19,19 @@ namespace {
 
 // Static TLS: the handler reads the crashing thread's slot.
 __attribute__((tls_model("initial-exec"))) thread_local Slot t_slot;
-__attribute__((tls_model("initial-exec"))) thread_local bool t_has_stack = false;
+// The thread's alternate signal stack, released when the thread ends (after
+// the stack is switched off).
+struct AltStack {
+  void* mem = nullptr;
+  ~AltStack() {
+    if (!mem) return;
+    stack_t st{};
+    st.ss_flags = SS_DISABLE;
+    ::sigaltstack(&st, nullptr);
+    std::free(mem);
+  }
+};
+thread_local AltStack t_stack;
 
 constexpr int kSignals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT};
 constexpr std::size_t kStackSize = 64 * 1024;
@@ -138,16 +150,14 @@ extern "C" void mppi_crash_handler(int sig, siginfo_t*, void*) {
 }
 
 void give_thread_stack() {
-  if (t_has_stack) return;
-  // Allocated once per thread, before any crash; never freed (a thread's alternate
-  // stack must outlive every signal it may take).
-  void* mem = std::malloc(kStackSize);
+  if (t_stack.mem) return;
+  void* mem = std::malloc(kStackSize);  // once per thread, before any crash
   if (!mem) return;
   stack_t st{};
   st.ss_sp = mem;
   st.ss_size = kStackSize;
   st.ss_flags = 0;
-  if (::sigaltstack(&st, nullptr) == 0) t_has_stack = true;
+  if (::sigaltstack(&st, nullptr) == 0) t_stack.mem = mem;
   else std::free(mem);
 }
 
