@@ -72,7 +72,8 @@ const char* status_of_exit(int code) {
     case mppi::exit_code::kDiverged: return "diverged";
     case mppi::exit_code::kPartnerLost: return "partner_lost";
     case mppi::exit_code::kCrashed: return "crashed";
-    case mppi::exit_code::kStopped: return "stopped";
+    case mppi::exit_code::kStopped: return "stopped";  // also 128 + SIGINT: stopped before its handler was set
+    case 128 + SIGTERM: return "stopped";
     default: return code > 128 ? "crashed" : "error";
   }
 }
@@ -139,7 +140,7 @@ int run_trials(const TrialOptions& o) {
       if (running[k].pid != pid) continue;
       const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       exit_codes[running[k].index] = code;
-      if (code != 0 && code != mppi::exit_code::kStopped) ++failed;
+      if (code != 0 && code != mppi::exit_code::kStopped && code != 128 + SIGTERM) ++failed;
       ++done;
       running.erase(running.begin() + static_cast<long>(k));
       break;
@@ -175,8 +176,8 @@ int run_trials(const TrialOptions& o) {
     t["ran"] = true;
     t["exit_code"] = code;
     t["status"] = status_of_exit(code);
-    if (code > 128 && code != mppi::exit_code::kStopped) t["signal"] = strsignal(code - 128);
-    if (code == mppi::exit_code::kStopped) ++stopped;
+    if (code > 128 && code != mppi::exit_code::kStopped && code != 128 + SIGTERM) t["signal"] = strsignal(code - 128);
+    if (code == mppi::exit_code::kStopped || code == 128 + SIGTERM) ++stopped;
     std::ifstream in(f);
     if (in) {
       try {
