@@ -43,6 +43,17 @@ std::string first_line_after(const std::string& file, const std::string& key) {
   return "";
 }
 
+// yaml-cpp quotes the offending character in some messages (a line break,
+// a NUL): escaped, so that the error stays one line.
+std::string one_line(const std::string& m) {
+  std::string out;
+  for (unsigned char c : m) {
+    if (c < 0x20 || c == 0x7f) out += fmt::format("\\x{:02X}", c);
+    else out += static_cast<char>(c);
+  }
+  return out;
+}
+
 std::string gpu_model() {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator("/proc/driver/nvidia/gpus", ec)) {
@@ -194,7 +205,7 @@ bool parse_manifest(const std::string& text, const std::string& path, Manifest* 
       }
     }
   } catch (const YAML::Exception& ex) {
-    if (error) *error = fmt::format("{}:{}:{}: {}", path, ex.mark.line + 1, ex.mark.column + 1, ex.msg);
+    if (error) *error = fmt::format("{}:{}:{}: {}", path, ex.mark.line + 1, ex.mark.column + 1, one_line(ex.msg));
     return false;
   }
   return true;
