@@ -38,7 +38,7 @@ namespace {
 const char* const kExitCodes =
     "Exit codes (mppi_run, mppi_sim, mppi_run --trials; summary.json \"status\"):\n"
     "  0    the run ended as planned: completed, duration, collision, mission_timeout\n"
-    "  1    --trials: a trial exited with a code other than 0 (trials.json: per trial)\n"
+    "  1    --trials: a trial exited with a code other than 0 and 130 (trials.json: per trial)\n"
     "  2    bad configuration or command line value, or the output folder holds an earlier run\n"
     "  3    the pipeline could not be built (plugins, maps, transport)\n"
     "  4    error: an exception or a persistently failing plugin ended the run\n"
@@ -96,10 +96,12 @@ int main(int argc, char** argv) {
   app.add_option("--set", sets, "override a key: --set controller.rollouts=1024 (repeatable)");
   app.add_option("--output,-o", output, "output folder (overrides run.output)");
   app.add_flag("--force", force, "replace an earlier run in the output folder (only its files are removed)");
-  app.add_option("--seed", seed, "trial seed (controller.seed: wind, noise, model error and controller noise)");
+  app.add_option("--seed", seed, "trial seed (controller.seed: wind, noise, model error and controller noise)")
+      ->type_name("INT");
   app.add_option("--trials", trials, "number of trials (seeds S, S+1, ...)")->check(CLI::PositiveNumber);
   app.add_option("--jobs,-j", jobs, "trials run at a time (0 = number of cores)")->check(CLI::NonNegativeNumber);
-  app.add_option("--duration", duration, "stop after this many seconds of run time (run.duration)");
+  app.add_option("--duration", duration, "stop after this many seconds of run time (run.duration)")
+      ->type_name("SECONDS");
   app.add_option("--backend", backend, "shortcut for --set controller.backend=...")
       ->check(CLI::IsMember({"cpu", "cuda", "auto"}));
   app.add_option("--faults", faults, "fault-injection soak: period=S,seed=N,kinds=dropout+late+reorder+duplicate+nan+"
