@@ -4,6 +4,10 @@
 if(TARGET mppi_run)
   set(_apps_plugins ${CMAKE_CURRENT_BINARY_DIR}/plugins)
   mppi_add_plugin(test_crash_cost SOURCES crash_cost.cpp OUTPUT_DIRECTORY ${_apps_plugins} NO_INSTALL)
+  if(MPPI_SANITIZE)
+    # The null dereference under test must fault (SIGSEGV), not stop in UBSan's null check.
+    set_source_files_properties(crash_cost.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=null")
+  endif()
   mppi_add_test(test_mppi_run SOURCES test_mppi_run.cpp LIBRARIES nlohmann_json::nlohmann_json LABELS apps)
   target_compile_definitions(test_mppi_run PRIVATE MPPI_RUN_EXE="$<TARGET_FILE:mppi_run>"
                              MPPI_APPS_TEST_PLUGINS="${_apps_plugins}")
