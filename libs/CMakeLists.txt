@@ -21,6 +21,8 @@ install(TARGETS mppi_quadrotor_model mppi_world EXPORT mppiTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY quadrotor_model/include/mppi world/include/mppi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
+add_subdirectory(ground_model)  # mppi_ground_model: header-only ground-robot motion models
+
 # mppi_dds  DDS participants shared per process and domain, wire conversions, both halves of the
 #           lock-step protocol (the dds transport, mppi_sim, the DDS tests); needs Fast DDS
 if(MPPI_WITH_DDS)

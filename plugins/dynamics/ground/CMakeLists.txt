@@ -1,0 +1,17 @@
+# `diff_drive`, `omni`, `ackermann` and `diff_drive_wheels` dynamics (docs/ground.md).
+mppi_add_plugin(mppi_dynamics_ground SOURCES ground_dynamics.cpp EXPORT_SOURCES plugin.cpp
+                CUDA_SOURCES ground_cuda.cu LIBRARIES mppi_ground_model fmt::fmt)
+# CPU and GPU evaluate mppi/ground/models.hpp with the same rounding: no
+# contraction into FMA on either side (ISO C++ already means
+# -ffp-contract=off for GCC; nvcc contracts unless told not to).
+target_compile_options(mppi_dynamics_ground_objs PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>
+                       $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
+
+if(MPPI_BUILD_TESTS)
+  mppi_add_test(test_ground_dynamics SOURCES tests/test_ground_dynamics.cpp
+                LIBRARIES mppi_dynamics_ground_objs LABELS ground unit)
+  if(MPPI_WITH_CUDA)
+    mppi_add_test(test_ground_cuda SOURCES tests/test_ground_cuda.cpp
+                  LIBRARIES mppi_dynamics_ground_objs CUDA::cudart LABELS ground cuda gpu)
+  endif()
+endif()
