@@ -6,6 +6,14 @@ mppi_add_plugin(mppi_dynamics_ground SOURCES ground_dynamics.cpp EXPORT_SOURCES 
 # -ffp-contract=off for GCC; nvcc contracts unless told not to).
 target_compile_options(mppi_dynamics_ground_objs PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>
                        $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
+# The lane loops (selects between computed values) vectorise only when GCC may
+# evaluate both sides of a select: -fno-trapping-math (no FP traps; the
+# values are the same). RelWithDebInfo's -O2 very-cheap cost model rejects
+# loops that need a scalar epilogue: the dynamic model in every build type.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(mppi_dynamics_ground_objs PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-trapping-math>
+                         $<$<COMPILE_LANGUAGE:CXX>:-ftree-vectorize> $<$<COMPILE_LANGUAGE:CXX>:-fvect-cost-model=dynamic>)
+endif()
 
 if(MPPI_BUILD_TESTS)
   mppi_add_test(test_ground_dynamics SOURCES tests/test_ground_dynamics.cpp

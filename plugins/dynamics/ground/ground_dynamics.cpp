@@ -24,38 +24,65 @@ bool finite_all(const double* v, int n) {
   return true;
 }
 
-// The lane loop: Model, reached velocities and delay flag known at compile time.
+// One step of n lanes of model M (VS: with reached velocities): the model
+// and the layout known at compile time, every stream its own __restrict
+// parameter (GCC ignores __restrict on block-scope pointers), so that the
+// loop vectorises. Streams a model does not have are null and never read.
+template <int M, bool VS>
+__attribute__((noinline)) void model_lanes(
+    int n, const ground::ModelParams P, const ground::StepConstants C, const float* __restrict px,
+    const float* __restrict py, const float* __restrict pth, const float* __restrict pv0,
+    const float* __restrict pv1, const float* __restrict pv2, const float* __restrict pu0,
+    const float* __restrict pu1, const float* __restrict pu2, float* __restrict ox, float* __restrict oy,
+    float* __restrict oth, float* __restrict ov0, float* __restrict ov1, float* __restrict ov2) {
+  for (int k = 0; k < n; ++k) {
+    float x = px[k], y = py[k], th = pth[k];
+    float v0 = VS ? pv0[k] : 0.f, v1 = VS ? pv1[k] : 0.f, v2 = VS && M == ground::kOmni ? pv2[k] : 0.f;
+    const float u2 = M == ground::kOmni ? pu2[k] : 0.f;
+    ground::step_model<M, VS>(P, C, x, y, th, v0, v1, v2, pu0[k], pu1[k], u2);
+    ox[k] = x;
+    oy[k] = y;
+    oth[k] = th;
+    if (VS) {
+      ov0[k] = v0;
+      ov1[k] = v1;
+      if (M == ground::kOmni) ov2[k] = v2;
+    }
+  }
+}
+
+// The step of a block: the vectorised lanes, except for measured states
+// (delay_pending = 1: the first step of every rollout with a command delay),
+// which first apply the commands in flight one lane at a time.
 template <int M, bool VS, bool DELAY>
-void lanes(const ground::ModelParams& params, const ground::StepConstants& C, const float* in_flight,
+void lanes(const ground::ModelParams& P, const ground::StepConstants& C, const float* in_flight,
            const BatchView<const float>& x, const BatchView<const float>& u, const BatchView<float>& xn) {
-  ground::ModelParams P = params;
-  P.model = M;
-  P.channels = M == ground::kOmni ? 3 : 2;
-  P.velocity_states = VS ? 1 : 0;
   constexpr int m = M == ground::kOmni ? 3 : 2;
   constexpr int ns = ground::kPoseDim + (VS ? m : 0);
-  const float* xi[ns];
-  float* xo[ns];
-  const float* ui[m];
-  for (int i = 0; i < ns; ++i) {
-    xi[i] = x.at(0, i);
-    xo[i] = xn.at(0, i);
-  }
-  for (int j = 0; j < m; ++j) ui[j] = u.at(0, j);
-  const float* flag_in = DELAY ? x.at(0, P.delay_flag) : nullptr;
-  float* flag_out = DELAY ? xn.at(0, P.delay_flag) : nullptr;
   const int n = x.lanes;
-  for (int k = 0; k < n; ++k) {
-    float s[ns], c[m];
-    for (int i = 0; i < ns; ++i) s[i] = xi[i][k];
-    for (int j = 0; j < m; ++j) c[j] = ui[j][k];
-    if (DELAY) {
-      if (flag_in[k] > 0.5f) ground::apply_in_flight(P, C, s, in_flight);
+  if (DELAY) {
+    const float* flag_in = x.at(0, P.delay_flag);
+    float* flag_out = xn.at(0, P.delay_flag);
+    bool measured = false;
+    for (int k = 0; k < n; ++k) measured = measured || flag_in[k] > 0.5f;
+    if (measured) {
+      for (int k = 0; k < n; ++k) {
+        float s[ground::kMaxStateDim] = {}, c[ground::kMaxChannels] = {};
+        for (int i = 0; i < ns; ++i) s[i] = x(0, i, k);
+        for (int j = 0; j < m; ++j) c[j] = u(0, j, k);
+        if (flag_in[k] > 0.5f) ground::apply_in_flight(P, C, s, in_flight);
+        ground::step_lane(P, C, s, c);
+        for (int i = 0; i < ns; ++i) xn(0, i, k) = s[i];
+      }
+      for (int k = 0; k < n; ++k) flag_out[k] = 0.f;
+      return;
     }
-    ground::step_lane(P, C, s, c);
-    for (int i = 0; i < ns; ++i) xo[i][k] = s[i];
-    if (DELAY) flag_out[k] = 0.f;
+    for (int k = 0; k < n; ++k) flag_out[k] = 0.f;
   }
+  auto X = [&](int i) { return i < ns ? x.at(0, i) : nullptr; };
+  auto O = [&](int i) { return i < ns ? xn.at(0, i) : nullptr; };
+  model_lanes<M, VS>(n, P, C, X(0), X(1), X(2), X(3), X(4), X(5), u.at(0, 0), u.at(0, 1),
+                     m > 2 ? u.at(0, 2) : nullptr, O(0), O(1), O(2), O(3), O(4), O(5));
 }
 
 using LaneFn = void (*)(const ground::ModelParams&, const ground::StepConstants&, const float*,

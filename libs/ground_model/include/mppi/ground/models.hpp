@@ -36,6 +36,13 @@
 #define MPPI_HD inline
 #endif
 #endif
+// The hot functions are always inlined on the host too (GCC would otherwise
+// call sincos() per lane and leave the lane loops scalar).
+#if defined(__CUDACC__)
+#define MPPI_GROUND_FN __host__ __device__ __forceinline__
+#else
+#define MPPI_GROUND_FN inline __attribute__((always_inline))
+#endif
 
 namespace mppi {
 namespace ground {
@@ -90,13 +97,13 @@ inline StepConstants make_step_constants(const ModelParams& P, float dt, double 
   return c;
 }
 
-MPPI_HD float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
+MPPI_GROUND_FN float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 /// sin and cos of a, branch-free (vectorises over lanes with SSE2; the same
 /// floats on the device). Reduction by pi/2 in three parts (Cody-Waite),
 /// minimax polynomials on [-pi/4, pi/4]; absolute error below 1e-7 for
 /// |a| < 1e4. Needs strict float semantics (no -ffast-math).
-MPPI_HD void sincos(float a, float* s_out, float* c_out) {
+MPPI_GROUND_FN void sincos(float a, float* s_out, float* c_out) {
   const float kRound = 12582912.0f;  // 1.5 * 2^23: (y + kRound) - kRound rounds y to an integer
   float y = a * 0.636619772367581343f;  // 2 / pi
   y = y > 4.0e6f ? 4.0e6f : (y < -4.0e6f ? -4.0e6f : y);
@@ -123,7 +130,7 @@ MPPI_HD void sincos(float a, float* s_out, float* c_out) {
 /// change bounded by the acceleration limits: |v| growing (v > 0 and the
 /// change positive, v < 0 and negative, or v == 0) by `up`, shrinking by
 /// `down`. A change within the bounds gives the target exactly.
-MPPI_HD float reach(float v, float c, int lag, float alpha, float up, float down) {
+MPPI_GROUND_FN float reach(float v, float c, int lag, float alpha, float up, float down) {
   const float target = lag ? v + (c - v) * alpha : c;
   const float d = target - v;
   const float lo = v > 0.f ? -down : -up;
@@ -132,49 +139,83 @@ MPPI_HD float reach(float v, float c, int lag, float alpha, float up, float down
   return dc == d ? target : v + dc;
 }
 
-/// Pose rates (x', y', theta') of the model at heading th under velocities w
-/// (the command, or the reached velocities).
-MPPI_HD void pose_rates(const ModelParams& P, float th, const float* w, float* dx, float* dy, float* dth) {
+/// Pose rates (x', y', theta') of model M at heading th under velocities
+/// w0..w2 (the command, or the reached velocities; w2 only for kOmni).
+template <int M>
+MPPI_GROUND_FN void pose_rates(const ModelParams& P, float th, float w0, float w1, float w2, float* dx, float* dy,
+                        float* dth) {
   float s, c;
   sincos(th, &s, &c);
-  if (P.model == kOmni) {
-    *dx = w[0] * c - w[1] * s;
-    *dy = w[0] * s + w[1] * c;
-    *dth = w[2];
-  } else if (P.model == kWheels) {
-    const float v = P.half_radius * (w[0] + w[1]);
+  if (M == kOmni) {
+    *dx = w0 * c - w1 * s;
+    *dy = w0 * s + w1 * c;
+    *dth = w2;
+  } else if (M == kWheels) {
+    const float v = P.half_radius * (w0 + w1);
     *dx = v * c;
     *dy = v * s;
-    *dth = P.radius_over_track * (w[0] - w[1]);
+    *dth = P.radius_over_track * (w0 - w1);
   } else {
-    float kappa = w[1];  // kDiffDrive: wz; kAckermann curvature mode: kappa
-    if (P.model == kAckermann) {
-      if (P.steer_angle) {
-        float ss, cs;
-        sincos(w[1], &ss, &cs);  // |steering angle| < pi/2 (min_turning_radius): cs > 0
-        kappa = ss / cs * P.inv_wheelbase;
-      }
-      kappa = w[0] * kappa;
+    float rate = w1;  // kDiffDrive: wz
+    if (M == kAckermann) {
+      float kappa = w1;  // curvature mode
+      float ss, cs;
+      sincos(w1, &ss, &cs);  // |steering angle| < pi/2 (min_turning_radius): cs > 0
+      kappa = P.steer_angle ? ss / cs * P.inv_wheelbase : kappa;
+      rate = w0 * kappa;
     }
-    *dx = w[0] * c;
-    *dy = w[0] * s;
-    *dth = kappa;
+    *dx = w0 * c;
+    *dy = w0 * s;
+    *dth = rate;
+  }
+}
+
+/// One step of model M (VS: with reached velocities v0..v2) in place under
+/// the command u0..u2 (v2, u2 only for kOmni). Branch-free for a given M
+/// and VS, so that a loop over lanes vectorises.
+template <int M, bool VS>
+MPPI_GROUND_FN void step_model(const ModelParams& P, const StepConstants& C, float& x, float& y, float& th, float& v0,
+                        float& v1, float& v2, float u0, float u1, float u2) {
+  float w0 = u0, w1 = u1, w2 = u2;
+  if (VS) {
+    w0 = reach(v0, u0, C.lag, C.alpha, C.up[0], C.down[0]);
+    w1 = reach(v1, u1, C.lag, C.alpha, C.up[1], C.down[1]);
+    if (M == kOmni) w2 = reach(v2, u2, C.lag, C.alpha, C.up[2], C.down[2]);
+  }
+  float dx, dy, dth;
+  pose_rates<M>(P, th, w0, w1, w2, &dx, &dy, &dth);
+  x = x + C.dt * dx;
+  y = y + C.dt * dy;
+  th = th + C.dt * dth;
+  if (VS) {
+    v0 = w0;
+    v1 = w1;
+    if (M == kOmni) v2 = w2;
   }
 }
 
 /// One step of one lane: s = [x, y, theta, (reached velocities)] in place
-/// under the command u (m values).
+/// under the command u (m values); step_model() for P's model.
 MPPI_HD void step_lane(const ModelParams& P, const StepConstants& C, float* s, const float* u) {
-  float w[kMaxChannels] = {0.f, 0.f, 0.f};
-  for (int j = 0; j < P.channels; ++j)
-    w[j] = P.velocity_states ? reach(s[kPoseDim + j], u[j], C.lag, C.alpha, C.up[j], C.down[j]) : u[j];
-  float dx, dy, dth;
-  pose_rates(P, s[2], w, &dx, &dy, &dth);
-  s[0] = s[0] + C.dt * dx;
-  s[1] = s[1] + C.dt * dy;
-  s[2] = s[2] + C.dt * dth;
-  if (P.velocity_states)
-    for (int j = 0; j < P.channels; ++j) s[kPoseDim + j] = w[j];
+  const int m = P.channels;
+  const bool vs = P.velocity_states != 0;
+  float v0 = vs ? s[kPoseDim] : 0.f, v1 = vs ? s[kPoseDim + 1] : 0.f, v2 = vs && m > 2 ? s[kPoseDim + 2] : 0.f;
+  const float u2 = m > 2 ? u[2] : 0.f;
+  switch (P.model * 2 + (vs ? 1 : 0)) {
+    case kOmni * 2: step_model<kOmni, false>(P, C, s[0], s[1], s[2], v0, v1, v2, u[0], u[1], u2); break;
+    case kOmni * 2 + 1: step_model<kOmni, true>(P, C, s[0], s[1], s[2], v0, v1, v2, u[0], u[1], u2); break;
+    case kAckermann * 2: step_model<kAckermann, false>(P, C, s[0], s[1], s[2], v0, v1, v2, u[0], u[1], u2); break;
+    case kAckermann * 2 + 1: step_model<kAckermann, true>(P, C, s[0], s[1], s[2], v0, v1, v2, u[0], u[1], u2); break;
+    case kWheels * 2: step_model<kWheels, false>(P, C, s[0], s[1], s[2], v0, v1, v2, u[0], u[1], u2); break;
+    case kWheels * 2 + 1: step_model<kWheels, true>(P, C, s[0], s[1], s[2], v0, v1, v2, u[0], u[1], u2); break;
+    case kDiffDrive * 2 + 1: step_model<kDiffDrive, true>(P, C, s[0], s[1], s[2], v0, v1, v2, u[0], u[1], u2); break;
+    default: step_model<kDiffDrive, false>(P, C, s[0], s[1], s[2], v0, v1, v2, u[0], u[1], u2); break;
+  }
+  if (vs) {
+    s[kPoseDim] = v0;
+    s[kPoseDim + 1] = v1;
+    if (m > 2) s[kPoseDim + 2] = v2;
+  }
 }
 
 /// The commands in flight (D = P.delay_steps of them, m values each, oldest
