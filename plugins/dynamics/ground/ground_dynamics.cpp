@@ -493,7 +493,8 @@ bool GroundDynamics::command_to_actuators(const float* u, ActuatorsData* out, st
   out->velocity.assign(ud, ud + m);
   out->normalized.resize(static_cast<std::size_t>(m));
   for (int j = 0; j < m; ++j) {
-    const double scale = std::max(std::abs(static_cast<double>(params_.lo[j])), std::abs(static_cast<double>(params_.hi[j])));
+    const double scale =
+        std::max(std::abs(static_cast<double>(params_.lo[j])), std::abs(static_cast<double>(params_.hi[j])));
     out->normalized[static_cast<std::size_t>(j)] = scale > 0.0 ? ud[j] / scale : 0.0;
   }
   return true;

@@ -3,7 +3,7 @@
 #include "mppi/abi.hpp"
 
 MPPI_EXPORT_PLUGIN(mppi::plugins::DiffDriveDynamics, kDynamics, diff_drive, "1.0.0",
-                   "Differential drive: state [x, y, theta] (+ reached vx, wz), control [vx, wz]; Nav2 limits, lag, delay");
+                   "Differential drive: state [x, y, theta] (+ reached vx, wz), control [vx, wz]; limits, lag, delay");
 MPPI_EXPORT_PLUGIN(mppi::plugins::OmniDynamics, kDynamics, omni, "1.0.0",
                    "Omnidirectional base: state [x, y, theta] (+ reached vx, vy, wz), control [vx, vy, wz]");
 MPPI_EXPORT_PLUGIN(mppi::plugins::AckermannDynamics, kDynamics, ackermann, "1.0.0",

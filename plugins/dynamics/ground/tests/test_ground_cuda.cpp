@@ -79,7 +79,8 @@ std::vector<Case> cases() {
                    {"track_width", 0.5}, {"command_delay", 0.04}};
   std::vector<Case> c;
   auto add = [&c](const std::string& n, auto factory) { c.push_back({n, factory}); };
-  for (const auto& [tag, p] : std::vector<std::pair<std::string, Params>>{{"", plain}, {"+lag", lag}, {"+delay", delay}}) {
+  const std::vector<std::pair<std::string, Params>> variants = {{"", plain}, {"+lag", lag}, {"+delay", delay}};
+  for (const auto& [tag, p] : variants) {
     add("diff_drive" + tag, [p = p](double dt) { return make<DiffDriveDynamics>(p, dt); });
     add("omni" + tag, [p = p](double dt) { return make<OmniDynamics>(p, dt); });
     add("ackermann" + tag, [p = p](double dt) { return make<AckermannDynamics>(p, dt); });

@@ -348,7 +348,8 @@ TEST(GroundDynamics, ActuatorLagIsAFirstOrderExponentialResponse) {
   }
   EXPECT_NEAR(x[3], 1.0 - std::exp(-3.0), 5e-6);  // three time constants
   // The lag acts within the acceleration limits: the bound wins when it is tighter.
-  auto b = make_ok<DiffDriveDynamics>({{"actuator_time_constant", 0.05}, {"acceleration_limits", true}, {"ax_max", 1.0}});
+  auto b = make_ok<DiffDriveDynamics>(
+      {{"actuator_time_constant", 0.05}, {"acceleration_limits", true}, {"ax_max", 1.0}});
   const auto y = roll_const(*b, {0.f, 0.f, 0.f, 0.f, 0.f}, 1, 0.1f, {0.5f, 0.f});
   EXPECT_NEAR(y[3], 0.1, 1e-6);
 }
