@@ -445,6 +445,9 @@ void ObstaclesCost::running_cost(const BatchView<const float>& x, const BatchVie
     int hit[kChunk];      // colliding step, T: none
     float total[kChunk];  // A
     int idx[kChunk];      // cell index, -1 off the map
+    int val[kChunk];      // cell value
+    int col[kChunk];
+    float term[kChunk], f[kChunk];
     for (int k = 0; k < n; ++k) {
       hit[k] = T;
       total[k] = 0.f;
@@ -459,23 +462,30 @@ void ObstaclesCost::running_cost(const BatchView<const float>& x, const BatchVie
       float* o = out + static_cast<std::ptrdiff_t>(t) * stride + l0;
       const float* px = x.at(t, P.ix) + l0;
       const float* py = x.at(t, P.iy) + l0;
-      // Cell indices (vectorised): the arithmetic of costmap2d::cost_at().
-      for (int k = 0; k < n; ++k) {
-        const float fx = (px[k] - m.origin_x) * m.inv_resolution;
-        const float fy = (py[k] - m.origin_y) * m.inv_resolution;
-        const bool on = fx >= 0.f && fy >= 0.f && fx < fnx && fy < fny;
-        int ix = on ? static_cast<int>(fx) : 0, iy = on ? static_cast<int>(fy) : 0;
-        ix = ix < m.nx ? ix : m.nx - 1;
-        iy = iy < m.ny ? iy : m.ny - 1;
-        idx[k] = on ? iy * m.nx + ix : -1;
-      }
       if (!fp) {
+        // Cell indices (vectorised, branch-free): the arithmetic of costmap2d::cost_at(); off the map
+        // the table index of NO_INFORMATION.
         for (int k = 0; k < n; ++k) {
-          const int c = idx[k] >= 0 ? m.cells[idx[k]] : NO_INFORMATION;
-          const bool live = t < hit[k];
-          const bool coll = live && tb.collide[0][c];
-          hit[k] = coll ? t : hit[k];
-          const float a = live && !coll ? tb.term[0][g[k]][c] : 0.f;
+          const float fx = (px[k] - m.origin_x) * m.inv_resolution;
+          const float fy = (py[k] - m.origin_y) * m.inv_resolution;
+          const bool on = (fx >= 0.f) & (fy >= 0.f) & (fx < fnx) & (fy < fny);
+          const float cx = std::min(std::max(fx, 0.f), fnx - 1.f), cy = std::min(std::max(fy, 0.f), fny - 1.f);
+          const int i = static_cast<int>(cy) * m.nx + static_cast<int>(cx);
+          idx[k] = on ? i : -1;
+        }
+        // The lookups (gathers).
+        for (int k = 0; k < n; ++k) val[k] = idx[k] >= 0 ? m.cells[idx[k]] : NO_INFORMATION;
+        for (int k = 0; k < n; ++k) {
+          const int c = val[k];
+          col[k] = tb.collide[0][c];
+          term[k] = tb.term[0][g[k]][c];
+        }
+        // The bookkeeping (vectorised): the walk ends at the first collision.
+        for (int k = 0; k < n; ++k) {
+          const int live = t < hit[k];
+          const int coll = live & col[k];
+          hit[k] += (t - hit[k]) * coll;
+          const float a = term[k] * static_cast<float>(live - coll);
           total[k] += a;
           o[k] = a;
         }
@@ -496,14 +506,22 @@ void ObstaclesCost::running_cost(const BatchView<const float>& x, const BatchVie
         }
       }
     }
-    // Raw terms to per-step costs.
-    float f[kChunk];
+    // Raw terms to per-step costs: A^(p-1) (p > 1); a colliding rollout's whole score at its step.
     float hit_score = P.collision_score;
     for (int i = 1; i < P.power; ++i) hit_score *= P.collision_score;
-    for (int k = 0; k < n; ++k) f[k] = obstacles::power_factor(P.power, total[k]);
+    if (P.power > 1)
+      for (int k = 0; k < n; ++k) f[k] = obstacles::power_factor(P.power, total[k]);
+    else
+      for (int k = 0; k < n; ++k) f[k] = 1.f;
+    bool any_hit = false;
+    for (int k = 0; k < n; ++k) any_hit |= hit[k] < T;
+    if (!any_hit && P.power == 1) continue;
     for (int t = 0; t < T; ++t) {
       float* o = out + static_cast<std::ptrdiff_t>(t) * stride + l0;
-      for (int k = 0; k < n; ++k) o[k] = hit[k] < T ? (hit[k] == t ? hit_score : 0.f) : o[k] * f[k];
+      for (int k = 0; k < n; ++k) {
+        const float hm = static_cast<float>(hit[k] < T);
+        o[k] = o[k] * f[k] * (1.f - hm) + hit_score * static_cast<float>(hit[k] == t);
+      }
     }
   }
 }
