@@ -5,6 +5,11 @@ mppi_add_plugin(mppi_cost_ground_critics SOURCES ground_critics.cpp EXPORT_SOURC
                 CUDA_SOURCES ground_critics_cuda.cu LIBRARIES fmt::fmt)
 # No FMA contraction on the device: the CPU path's float operations.
 target_compile_options(mppi_cost_ground_critics_objs PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
+# Vectorise the lane loops in every build type (as the quadrotor cost).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(mppi_cost_ground_critics_objs PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-ftree-vectorize
+                         -fvect-cost-model=dynamic -fno-trapping-math -fno-math-errno>)
+endif()
 
 if(MPPI_BUILD_TESTS)
   mppi_add_test(test_ground_critics SOURCES tests/test_ground_critics.cpp

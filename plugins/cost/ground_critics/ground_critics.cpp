@@ -31,6 +31,34 @@ std::string names_of(const VectorSpec& s) {
   return r;
 }
 
+alignas(32) const float kZeros[GroundCritic::kChunk] = {};
+
+// The raw terms c_t of critic K for lanes l0..l0+n of every step into out
+// (0 where the lane's gate is closed): step outer, lanes inner.
+template <int K>
+void terms(const CriticParams& P, const BatchView<const float>& x, const BatchView<const float>& u, float* out,
+           int stride, int l0, int n, const float* open) {
+  const float inv_T = 1.f / static_cast<float>(x.steps);
+  const auto vel = [&](int a, int t) -> const float* {
+    if (P.vsrc[a] == kFromState) return x.at(t, P.vidx[a]) + l0;
+    if (P.vsrc[a] == kFromControl) return u.at(t, P.vidx[a]) + l0;
+    return kZeros;
+  };
+  for (int t = 0; t < x.steps; ++t) {
+    float* __restrict o = out + static_cast<std::ptrdiff_t>(t) * stride + l0;
+    const float* __restrict px = x.at(t, P.ix) + l0;
+    const float* __restrict py = x.at(t, P.iy) + l0;
+    const float* __restrict ph = P.iyaw >= 0 ? x.at(t, P.iyaw) + l0 : kZeros;
+    const float* __restrict vx = vel(0, t);
+    const float* __restrict vy = vel(1, t);
+    const float* __restrict wz = vel(2, t);
+    for (int k = 0; k < n; ++k) {
+      const float c = term<K>(P, px[k], py[k], ph[k], vx[k], vy[k], wz[k], inv_T);
+      o[k] = open[k] != 0.f ? c : 0.f;
+    }
+  }
+}
+
 int find_element(const VectorSpec& s, const char* name) {
   for (int i = 0; i < s.size(); ++i)
     if (s.elements[static_cast<std::size_t>(i)].name == name) return i;
@@ -369,29 +397,22 @@ void GroundCritic::running_cost(const BatchView<const float>& x, const BatchView
   for (int t = 0; t < T; ++t) std::fill(out + static_cast<std::ptrdiff_t>(t) * stride,
                                         out + static_cast<std::ptrdiff_t>(t) * stride + x.lanes, 0.f);
   if (T == 0 || (P.gate == kGateHost && !P.active)) return;
-  const float inv_T = 1.f / static_cast<float>(T);
-  alignas(32) static const float kZeros[kChunk] = {};
-  const auto vel = [&](int a, int t, int l0) -> const float* {
-    if (P.vsrc[a] == kFromState) return x.at(t, P.vidx[a]) + l0;
-    if (P.vsrc[a] == kFromControl) return u.at(t, P.vidx[a]) + l0;
-    return kZeros;
-  };
   const float* path = path_.data();
   for (int l0 = 0; l0 < x.lanes; l0 += kChunk) {
     const int n = std::min(kChunk, x.lanes - l0);
-    bool open[kChunk];
-    for (int k = 0; k < n; ++k) open[k] = true;
+    float open[kChunk];  // 1: the lane's gate is open
+    for (int k = 0; k < n; ++k) open[k] = 1.f;
     if (P.gate == kGateLane) {
       const float* x0 = x.at(0, P.ix) + l0;
       const float* y0 = x.at(0, P.iy) + l0;
       const float* h0 = P.iyaw >= 0 ? x.at(0, P.iyaw) + l0 : kZeros;
-      for (int k = 0; k < n; ++k) open[k] = gate_open(P, x0[k], y0[k], h0[k]);
+      for (int k = 0; k < n; ++k) open[k] = gate_open(P, x0[k], y0[k], h0[k]) ? 1.f : 0.f;
     }
     if (P.kind == kPathFollow) {
       float* o = out + static_cast<std::ptrdiff_t>(T - 1) * stride + l0;
       const float* xs = x.at(T - 1, P.ix) + l0;
       const float* ys = x.at(T - 1, P.iy) + l0;
-      for (int k = 0; k < n; ++k) o[k] = open[k] ? follow_terminal(P, xs[k], ys[k]) : 0.f;
+      for (int k = 0; k < n; ++k) o[k] = open[k] != 0.f ? follow_terminal(P, xs[k], ys[k]) : 0.f;
       continue;
     }
     if (P.kind == kPathAlign) {
@@ -399,7 +420,7 @@ void GroundCritic::running_cost(const BatchView<const float>& x, const BatchView
       if (samples == 0) continue;
       const float inv_s = 1.f / static_cast<float>(samples);
       for (int k = 0; k < n; ++k) {
-        if (!open[k]) continue;
+        if (open[k] == 0.f) continue;
         const int l = l0 + k;
         AlignWalk w;
         align_begin(P, path, P.path_size, x(0, P.ix, l), x(0, P.iy, l), &w);
@@ -411,16 +432,15 @@ void GroundCritic::running_cost(const BatchView<const float>& x, const BatchView
         }
       }
     } else {
-      for (int t = 0; t < T; ++t) {
-        float* o = out + static_cast<std::ptrdiff_t>(t) * stride + l0;
-        const float* px = x.at(t, P.ix) + l0;
-        const float* py = x.at(t, P.iy) + l0;
-        const float* ph = P.iyaw >= 0 ? x.at(t, P.iyaw) + l0 : kZeros;
-        const float* vx = vel(0, t, l0);
-        const float* vy = vel(1, t, l0);
-        const float* wz = vel(2, t, l0);
-        for (int k = 0; k < n; ++k)
-          o[k] = open[k] ? step_term(P, px[k], py[k], ph[k], vx[k], vy[k], wz[k], inv_T) : 0.f;
+      switch (P.kind) {
+        case kConstraint: terms<kConstraint>(P, x, u, out, stride, l0, n, open); break;
+        case kGoal: terms<kGoal>(P, x, u, out, stride, l0, n, open); break;
+        case kGoalAngle: terms<kGoalAngle>(P, x, u, out, stride, l0, n, open); break;
+        case kPathAngle: terms<kPathAngle>(P, x, u, out, stride, l0, n, open); break;
+        case kPreferForward: terms<kPreferForward>(P, x, u, out, stride, l0, n, open); break;
+        case kTwirling: terms<kTwirling>(P, x, u, out, stride, l0, n, open); break;
+        case kVelocityDeadband: terms<kVelocityDeadband>(P, x, u, out, stride, l0, n, open); break;
+        default: break;
       }
     }
     // Raw terms to per-step costs: cost_weight^p * A^(p-1), A the rollout's sum.

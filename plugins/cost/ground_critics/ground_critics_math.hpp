@@ -96,10 +96,21 @@ struct CriticParams {
 constexpr float kPi = 3.14159265358979323846f;
 constexpr float kHalfPi = 1.57079632679489661923f;
 
-/// a wrapped to [-pi, pi).
+/// max and min as selects (GCC vectorises these, not fmaxf/fminf); NaN in
+/// `a` gives `b`, as max_of(a, b) does.
+MPPI_GC_HD float max_of(float a, float b) { return a > b ? a : b; }
+MPPI_GC_HD float min_of(float a, float b) { return a < b ? a : b; }
+
+/// a reduced to about [-pi, pi]: a - 2 pi round(a / (2 pi)), the rounding
+/// done by adding and removing 1.5 * 2^23 (no floor: the lane loops
+/// vectorise with SSE2). Float rounding may leave the result a few 1e-7
+/// beyond +-pi; the critics use its magnitude. Needs strict float semantics.
 MPPI_GC_HD float wrap_angle(float a) {
-  const float two_pi = 2.f * kPi;
-  return a - two_pi * floorf((a + kPi) / two_pi);
+  const float kInvTwoPi = 0.159154943091895336f, kTwoPi = 6.28318530717958648f, kRound = 12582912.f;
+  float r = a * kInvTwoPi;
+  r = r > 1.0e6f ? 1.0e6f : (r < -1.0e6f ? -1.0e6f : r);
+  const float n = (r + kRound) - kRound;
+  return a - n * kTwoPi;
 }
 
 /// cost_weight^p * A^(p-1): the factor from raw step terms to per-step costs.
@@ -118,7 +129,7 @@ MPPI_GC_HD float bearing_error(float x, float y, float yaw, float tx, float ty, 
   if (mode == kConsiderFeasiblePathOrientations && fabsf(wrap_angle(tyaw - bearing)) > kHalfPi)
     bearing = wrap_angle(bearing + kPi);
   float a = fabsf(wrap_angle(bearing - yaw));
-  if (mode == kNoDirectionalPreference) a = fminf(a, kPi - a);
+  if (mode == kNoDirectionalPreference) a = min_of(a, kPi - a);
   return a;
 }
 
@@ -133,41 +144,52 @@ MPPI_GC_HD bool gate_open(const CriticParams& P, float x, float y, float yaw) {
   return open;
 }
 
-/// Raw term c_t of a critic without memory along the rollout (all but
+/// Raw term c_t of critic K (one without memory along the rollout: all but
 /// path_align and path_follow) at the pose reached by step t and the
 /// velocities of step t; inv_T = 1 / horizon.
+template <int K>
+MPPI_GC_HD float term(const CriticParams& P, float x, float y, float yaw, float vx, float vy, float wz,
+                      float inv_T) {
+  if constexpr (K == kConstraint) {
+    float e = max_of(vx - P.vx_max, 0.f) + max_of(P.vx_min - vx, 0.f);
+    if (P.vsrc[1] != kAbsent) e = e + max_of(fabsf(vy) - P.vy_max, 0.f);
+    if (P.vsrc[2] != kAbsent) e = e + max_of(fabsf(wz) - P.wz_max, 0.f);
+    return e * P.dt;
+  } else if constexpr (K == kGoal) {
+    const float dx = x - P.gx, dy = y - P.gy;
+    return sqrtf(dx * dx + dy * dy) * inv_T;
+  } else if constexpr (K == kGoalAngle) {
+    float a = fabsf(wrap_angle(P.gyaw - yaw));
+    if (P.symmetric) a = min_of(a, fabsf(wrap_angle(P.gyaw + kPi - yaw)));
+    return a * inv_T;
+  } else if constexpr (K == kPathAngle) {
+    return bearing_error(x, y, yaw, P.tx, P.ty, P.tyaw, P.mode) * inv_T;
+  } else if constexpr (K == kPreferForward) {
+    return max_of(-vx, 0.f) * P.dt;
+  } else if constexpr (K == kTwirling) {
+    return fabsf(wz) * inv_T;
+  } else if constexpr (K == kVelocityDeadband) {
+    float e = max_of(fabsf(P.deadband[0]) - fabsf(vx), 0.f);
+    if (P.vsrc[1] != kAbsent) e = e + max_of(fabsf(P.deadband[1]) - fabsf(vy), 0.f);
+    e = e + max_of(fabsf(P.deadband[2]) - fabsf(wz), 0.f);
+    return e * P.dt;
+  } else {
+    return 0.f;
+  }
+}
+
+/// term<K> for the critic's kind P.kind.
 MPPI_GC_HD float step_term(const CriticParams& P, float x, float y, float yaw, float vx, float vy, float wz,
                            float inv_T) {
   switch (P.kind) {
-    case kConstraint: {
-      float e = fmaxf(vx - P.vx_max, 0.f) + fmaxf(P.vx_min - vx, 0.f);
-      if (P.vsrc[1] != kAbsent) e = e + fmaxf(fabsf(vy) - P.vy_max, 0.f);
-      if (P.vsrc[2] != kAbsent) e = e + fmaxf(fabsf(wz) - P.wz_max, 0.f);
-      return e * P.dt;
-    }
-    case kGoal: {
-      const float dx = x - P.gx, dy = y - P.gy;
-      return sqrtf(dx * dx + dy * dy) * inv_T;
-    }
-    case kGoalAngle: {
-      float a = fabsf(wrap_angle(P.gyaw - yaw));
-      if (P.symmetric) a = fminf(a, fabsf(wrap_angle(P.gyaw + kPi - yaw)));
-      return a * inv_T;
-    }
-    case kPathAngle:
-      return bearing_error(x, y, yaw, P.tx, P.ty, P.tyaw, P.mode) * inv_T;
-    case kPreferForward:
-      return fmaxf(-vx, 0.f) * P.dt;
-    case kTwirling:
-      return fabsf(wz) * inv_T;
-    case kVelocityDeadband: {
-      float e = fmaxf(fabsf(P.deadband[0]) - fabsf(vx), 0.f);
-      if (P.vsrc[1] != kAbsent) e = e + fmaxf(fabsf(P.deadband[1]) - fabsf(vy), 0.f);
-      e = e + fmaxf(fabsf(P.deadband[2]) - fabsf(wz), 0.f);
-      return e * P.dt;
-    }
-    default:
-      return 0.f;
+    case kConstraint: return term<kConstraint>(P, x, y, yaw, vx, vy, wz, inv_T);
+    case kGoal: return term<kGoal>(P, x, y, yaw, vx, vy, wz, inv_T);
+    case kGoalAngle: return term<kGoalAngle>(P, x, y, yaw, vx, vy, wz, inv_T);
+    case kPathAngle: return term<kPathAngle>(P, x, y, yaw, vx, vy, wz, inv_T);
+    case kPreferForward: return term<kPreferForward>(P, x, y, yaw, vx, vy, wz, inv_T);
+    case kTwirling: return term<kTwirling>(P, x, y, yaw, vx, vy, wz, inv_T);
+    case kVelocityDeadband: return term<kVelocityDeadband>(P, x, y, yaw, vx, vy, wz, inv_T);
+    default: return 0.f;
   }
 }
 
