@@ -14,6 +14,9 @@ endif()
 if(MPPI_BUILD_TESTS)
   mppi_add_test(test_ground_critics SOURCES tests/test_ground_critics.cpp
                 LIBRARIES mppi_cost_ground_critics_objs LABELS cost unit)
+  # The critics in the core's CPU optimizer, following a path (the Gaussian sampler's classes).
+  mppi_add_test(test_ground_critics_loop SOURCES tests/test_ground_critics_loop.cpp
+                LIBRARIES mppi_cost_ground_critics_objs mppi_sampler_gaussian_objs LABELS cost integration)
   if(MPPI_WITH_CUDA)
     # CPU/GPU parity of every critic; skips without a device.
     mppi_add_test(test_ground_critics_cuda SOURCES tests/test_ground_critics_cuda.cpp

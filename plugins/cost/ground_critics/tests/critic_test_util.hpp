@@ -36,14 +36,37 @@ class PlanarTestModel final : public mppi::Dynamics {
   }
   const mppi::VectorSpec& state_spec() const override { return state_; }
   const mppi::VectorSpec& control_spec() const override { return control_; }
-  void step(const mppi::BatchView<const float>& x, const mppi::BatchView<const float>&, float,
+  /// Kinematic step for the models with velocity controls (x += R(theta) v dt,
+  /// theta += wz dt); the others hold their state.
+  void step(const mppi::BatchView<const float>& x, const mppi::BatchView<const float>& u, float dt,
             const mppi::BatchView<float>& xn) const override {
+    const bool kinematic = state_.size() == 3 && control_.elements[0].name == "vx";
     for (int i = 0; i < x.dim; ++i)
       for (int l = 0; l < x.lanes; ++l) xn(0, i, l) = x(0, i, l);
+    if (!kinematic) return;
+    const bool omni = control_.size() == 3;
+    for (int l = 0; l < x.lanes; ++l) {
+      const float th = x(0, 2, l), vx = u(0, 0, l), vy = omni ? u(0, 1, l) : 0.f, wz = u(0, omni ? 2 : 1, l);
+      xn(0, 0, l) = x(0, 0, l) + (vx * std::cos(th) - vy * std::sin(th)) * dt;
+      xn(0, 1, l) = x(0, 1, l) + (vx * std::sin(th) + vy * std::cos(th)) * dt;
+      xn(0, 2, l) = th + wz * dt;
+    }
+  }
+  /// Box limits of the controls (default: none).
+  void set_bounds(std::vector<float> lo, std::vector<float> hi) {
+    lo_ = std::move(lo);
+    hi_ = std::move(hi);
+  }
+  void control_bounds(float* lo, float* hi) const override {
+    for (int j = 0; j < control_.size(); ++j) {
+      lo[j] = lo_.empty() ? -1e30f : lo_[static_cast<std::size_t>(j)];
+      hi[j] = hi_.empty() ? 1e30f : hi_[static_cast<std::size_t>(j)];
+    }
   }
 
  private:
   mppi::VectorSpec state_, control_;
+  std::vector<float> lo_, hi_;
 };
 
 /// Creates critic C, assigns every parameter's default, then `params`, and
