@@ -18,8 +18,9 @@ if(MPPI_BUILD_TESTS)
   mppi_add_test(test_ground_critics_loop SOURCES tests/test_ground_critics_loop.cpp
                 LIBRARIES mppi_cost_ground_critics_objs mppi_sampler_gaussian_objs LABELS cost integration)
   if(MPPI_WITH_CUDA)
-    # CPU/GPU parity of every critic; skips without a device.
+    # CPU/GPU parity of every critic, alone and through the core's optimizers; skips without a device.
     mppi_add_test(test_ground_critics_cuda SOURCES tests/test_ground_critics_cuda.cpp
-                  LIBRARIES mppi_cost_ground_critics_objs CUDA::cudart LABELS cost cuda gpu)
+                  LIBRARIES mppi_cost_ground_critics_objs mppi_dynamics_toys_objs mppi_sampler_gaussian_objs CUDA::cudart
+                  LABELS cost cuda gpu)
   endif()
 endif()

@@ -13,8 +13,11 @@
 #include <vector>
 
 #include "critic_test_util.hpp"
+#include "gaussian_sampler.hpp"
 #include "mppi/cuda.hpp"
 #include "mppi/cuda_refresh.hpp"
+#include "mppi/optimizer.hpp"
+#include "toy_dynamics.hpp"
 
 namespace {
 
@@ -226,6 +229,105 @@ TEST(GroundCriticsCuda, PathAlignWithoutADevicePathIsRefused) {
   db.nu = 2;
   EXPECT_FALSE(g->prepare(db, &err));
   EXPECT_NE(err.find("reference_path_capacity"), std::string::npos) << err;
+}
+
+// Through the core: the CPU and the CUDA optimizer, each with its own
+// unicycle (the toy model, with a device half), Gaussian sampler and the
+// pose-only critics (goal, goal_angle, path_follow, path_align, path_angle)
+// over an L-shaped path, give the same rollout costs, weights and controls
+// for five cycles (the path reaches the device through the core's upload,
+// the critics' values through the refresh block of the captured graph).
+TEST(GroundCriticsCuda, IterationParityThroughTheCore) {
+  REQUIRE_DEVICE();
+  const int K = 1000, T = 40;
+  const double dt = 0.05;
+  struct Set {
+    PipelinePlugins p;
+  };
+  std::string err;
+  auto make_set = [&](bool vehicle_ext) {
+    Set s;
+    auto dyn = std::make_shared<Unicycle>();
+    dyn->configure(0.5, 1.9, -0.35);
+    s.p.dynamics = dyn;
+    auto sampler = std::make_shared<GaussianSampler>();
+    sampler->configure_diagonal({0.2, 0.4});
+    s.p.sampler = sampler;
+    InitContext ctx;
+    ctx.dynamics = dyn.get();
+    ctx.horizon = T;
+    ctx.dt = dt;
+    ctx.rollouts = K;
+    if (vehicle_ext) ctx.reference_extensions = {"vehicle_x", "vehicle_y", "vehicle_yaw"};
+    auto add = [&](std::shared_ptr<Cost> c) {
+      EXPECT_NE(c, nullptr) << err;
+      if (c) s.p.costs.push_back({c, 1.0});
+    };
+    add(make_critic<GoalCritic>({{"threshold_to_consider", 3.0}}, ctx, &err));
+    add(make_critic<GoalAngleCritic>({{"threshold_to_consider", 3.0}}, ctx, &err));
+    add(make_critic<PathFollowCritic>({{"offset_from_furthest", std::int64_t(5)}}, ctx, &err));
+    add(make_critic<PathAlignCritic>({{"offset_from_furthest", std::int64_t(4)}, {"cost_power", std::int64_t(2)}}, ctx,
+                                     &err));
+    add(make_critic<PathAngleCritic>({{"max_angle_to_furthest", 0.3}, {"mode", std::int64_t(1)}}, ctx, &err));
+    return s;
+  };
+  const auto path = ground_test::polyline({{0, 0}, {1.5, 0}, {1.5, 2}}, 0.05);
+  for (bool vehicle_ext : {true, false}) {
+    Set a = make_set(vehicle_ext), b = make_set(vehicle_ext);
+    ControllerSettings s;
+    s.rollouts = K;
+    s.horizon = T;
+    s.dt = dt;
+    s.rate = 20;
+    s.lambda = 0.3;
+    s.control_cost_scale = 0.0;
+    s.threads = 2;
+    s.seed = 7;
+    s.backend = BackendChoice::kCpu;
+    auto cpu = Optimizer::create(s, a.p, &err);
+    ASSERT_NE(cpu, nullptr) << err;
+    s.backend = BackendChoice::kCuda;
+    auto gpu = Optimizer::create(s, b.p, &err);
+    ASSERT_NE(gpu, nullptr) << err;
+    ASSERT_EQ(gpu->backend(), Backend::kCuda);
+    cpu->reset();
+    gpu->reset();
+    Reference ref;
+    ref.path = path.data();
+    ref.path_size = static_cast<int>(path.size());
+    ref.path_version = 1;
+    ref.goal = path.back();
+    ref.goal_orientation = true;
+    ref.speed_limit = 0.5;
+    float x[3] = {0.2f, 0.1f, 0.6f};  // off the path, turned away: every critic has work
+    for (int cycle = 0; cycle < 5; ++cycle) {
+      ref.extension[0] = x[0];
+      ref.extension[1] = x[1];
+      ref.extension[2] = x[2];
+      cpu->set_reference(ref);
+      gpu->set_reference(ref);
+      const float* uc = cpu->iterate(x);
+      const float* ug = gpu->iterate(x);
+      const std::string at = std::string(vehicle_ext ? "vehicle values" : "per-rollout gates") + ", cycle " +
+                             std::to_string(cycle);
+      EXPECT_NEAR(uc[0], ug[0], 1e-4) << at;
+      EXPECT_NEAR(uc[1], ug[1], 1e-4) << at;
+      const std::vector<double> sc = cpu->costs(), sg = gpu->costs();
+      double worst = 0, largest = 0;
+      for (int k = 0; k < K; ++k) {
+        worst = std::max(worst, std::abs(sc[k] - sg[k]) / (1.0 + std::abs(sc[k])));
+        largest = std::max(largest, std::abs(sc[k]));
+      }
+      EXPECT_LT(worst, 1e-6) << at;
+      EXPECT_GT(largest, 0.1) << at << ": the critics score nothing";
+      const float v = uc[0], w = uc[1];
+      cpu->shift();
+      gpu->shift();
+      x[0] += v * std::cos(x[2]) * static_cast<float>(dt);
+      x[1] += v * std::sin(x[2]) * static_cast<float>(dt);
+      x[2] += w * static_cast<float>(dt);
+    }
+  }
 }
 
 }  // namespace
