@@ -338,11 +338,12 @@ void GroundCritic::rebuild() {
   const bool vehicle_yaw = vehicle && ext_vehicle_[2] >= 0;
   const float vx = vehicle ? ext(ext_vehicle_[0]) : 0.f, vy = vehicle ? ext(ext_vehicle_[1]) : 0.f;
   const float vyaw = vehicle_yaw ? ext(ext_vehicle_[2]) : 0.f;
-  // The first path pose ahead of the vehicle (Nav2's path starts there).
+  // The first path pose ahead of the vehicle (Nav2's path starts there): the provider's progress
+  // along the path, else the pose nearest to the vehicle.
   int start = 0;
   if (has_path) {
-    if (vehicle) start = nearest_path_pose(vx, vy);
-    else if (ext_path_index_ >= 0) start = static_cast<int>(std::lround(ext(ext_path_index_)));
+    if (ext_path_index_ >= 0) start = static_cast<int>(std::lround(ext(ext_path_index_)));
+    else if (vehicle) start = nearest_path_pose(vx, vy);
     start = std::clamp(start, 0, r.path_size - 1);
   }
 

@@ -22,14 +22,14 @@ using ground_test::make_critic;
 using ground_test::step_costs;
 
 constexpr float kPi = 3.14159265358979f;
-constexpr int kVehX = 0, kVehY = 1, kVehYaw = 2, kPathIndex = 3;
+constexpr int kVehX = 0, kVehY = 1, kVehYaw = 2;
 
 InitContext context(const Dynamics& d, int T, double dt, bool vehicle_ext = true) {
   InitContext c;
   c.dynamics = &d;
   c.horizon = T;
   c.dt = dt;
-  if (vehicle_ext) c.reference_extensions = {"vehicle_x", "vehicle_y", "vehicle_yaw", "path_index"};
+  if (vehicle_ext) c.reference_extensions = {"vehicle_x", "vehicle_y", "vehicle_yaw"};
   return c;
 }
 
@@ -397,6 +397,22 @@ TEST(GroundCritics, PathAngleScoresTheBearingToThePoseAheadWhenFarOff) {
   f->set_reference(back.ref);
   EXPECT_EQ(f->params().active, 1);
   EXPECT_NEAR(lane_sums(*f, b)[1], 0.0, 1e-5);
+}
+
+TEST(GroundCritics, TheProvidersPathIndexIsThePoseAheadBeforeTheNearestOne) {
+  PlanarTestModel diff;
+  InitContext ctx = context(diff, 5, 0.1);
+  ctx.reference_extensions.push_back("path_index");  // index 3
+  auto c = make<PathFollowCritic>({}, ctx);
+  PathRef l(ground_test::polyline({{0, 0}, {1, 0}, {1, 2}}, 0.1), 0.8, 0.0, 0.0);
+  c->set_reference(l.ref);
+  EXPECT_EQ(c->params().path_start, 0);  // the provider says pose 0
+  l.ref.extension[3] = 5.f;
+  c->set_reference(l.ref);
+  EXPECT_EQ(c->params().path_start, 5);
+  auto nearest = make<PathFollowCritic>({}, context(diff, 5, 0.1));
+  nearest->set_reference(l.ref);
+  EXPECT_EQ(nearest->params().path_start, 8);  // no path_index: the pose nearest to the vehicle
 }
 
 TEST(GroundCritics, PathCriticsAreOffWithoutAPath) {
