@@ -16,7 +16,6 @@
 
 #include "mppi/costmap2d/map_io.hpp"
 #include "mppi/dynamics.hpp"
-#include "mppi/ground/models.hpp"
 #include "mppi/voxel_grid.hpp"
 
 namespace mppi::plugins {
@@ -31,20 +30,35 @@ void ObstaclesCost::on_declare_parameters(ParameterDeclarer& p) {
       .describe("check the footprint (footprint or robot_radius) where the point cost reaches the circumscribed "
                 "cost; false: the cell under the robot's centre");
   p.add("cost_power", &cost_power_, 1).range(1, 8).dynamic().describe("Nav2 cost_power: the score is A^cost_power");
-  p.add("repulsion_weight", &repulsion_weight_, 1.5).at_least(0.0).dynamic()
-      .describe("weight of (inflation_radius - d) / T per step, away from the goal (Nav2 repulsion_weight)");
-  p.add("critical_weight", &critical_weight_, 20.0).at_least(0.0).dynamic()
-      .describe("weight of (collision_margin_distance - d) where d < margin, and of collision_cost "
-                "(Nav2 critical_weight)");
-  p.add("collision_cost", &collision_cost_, 100000.0).at_least(0.0).dynamic()
-      .describe("raw score of a rollout that collides, times critical_weight (Nav2 collision_cost)");
-  p.add("collision_margin_distance", &collision_margin_distance_, 0.10).at_least(0.0).unit("m").dynamic()
-      .describe("distance to an obstacle below which critical_weight applies (Nav2 collision_margin_distance)");
   p.add("near_goal_distance", &near_goal_distance_, 0.5).at_least(0.0).unit("m").dynamic()
-      .describe("within this distance of the goal the repulsion is off (Nav2 near_goal_distance)");
-  p.add("trajectory_weight", &trajectory_weight_, 0.0).at_least(0.0).dynamic()
-      .describe("weight of (inflation_radius - d) per step where d < inflation_radius, near the goal too "
-                "(the MPPI comparison task's obstacle term); 0: off");
+      .describe(cost_critic_ ? "within this distance of the goal the cell values are not scored (Nav2 near_goal_distance)"
+                             : "within this distance of the goal the repulsion is off (Nav2 near_goal_distance)");
+  if (cost_critic_) {
+    collision_cost_ = 1000000.0;
+    p.add("cost_weight", &cost_weight_, 3.81).at_least(0.0).dynamic()
+        .describe("Nav2 cost_weight: the sum of the scored values times cost_weight / 254 / poses scored");
+    p.add("critical_cost", &critical_cost_, 300.0).at_least(0.0).dynamic()
+        .describe("what a pose whose centre value is at least near_collision_cost scores (Nav2 critical_cost)");
+    p.add("near_collision_cost", &near_collision_cost_, 253.0).range(0.0, 255.0).dynamic()
+        .describe("centre value from which a pose scores critical_cost (Nav2 near_collision_cost)");
+    p.add("collision_cost", &collision_cost_, 1000000.0).at_least(0.0).dynamic()
+        .describe("raw score of a rollout that collides (Nav2 collision_cost)");
+    p.add("trajectory_point_step", &trajectory_point_step_, 2).range(1, 1 << 20).dynamic()
+        .describe("every n-th pose is scored (Nav2 trajectory_point_step)");
+  } else {
+    p.add("repulsion_weight", &repulsion_weight_, 1.5).at_least(0.0).dynamic()
+        .describe("weight of (inflation_radius - d) / T per step, away from the goal (Nav2 repulsion_weight)");
+    p.add("critical_weight", &critical_weight_, 20.0).at_least(0.0).dynamic()
+        .describe("weight of (collision_margin_distance - d) where d < margin, and of collision_cost "
+                  "(Nav2 critical_weight)");
+    p.add("collision_cost", &collision_cost_, 100000.0).at_least(0.0).dynamic()
+        .describe("raw score of a rollout that collides, times critical_weight (Nav2 collision_cost)");
+    p.add("collision_margin_distance", &collision_margin_distance_, 0.10).at_least(0.0).unit("m").dynamic()
+        .describe("distance to an obstacle below which critical_weight applies (Nav2 collision_margin_distance)");
+    p.add("trajectory_weight", &trajectory_weight_, 0.0).at_least(0.0).dynamic()
+        .describe("weight of (inflation_radius - d) per step where d < inflation_radius, near the goal too "
+                  "(the MPPI comparison task's obstacle term); 0: off");
+  }
   p.add("lethal_threshold", &lethal_threshold_, 254).range(1, 254).dynamic()
       .describe("cell values at or above this (255 aside) are collisions; 254 (LETHAL_OBSTACLE) is Nav2's rule");
   p.add("track_unknown_space", &track_unknown_space_, false)
@@ -84,28 +98,28 @@ bool ObstaclesCost::on_validate(std::string* error) const {
   ip.inscribed_radius = 0.0;
   std::string why;
   if (!ip.validate(&why)) {
-    *error = "obstacles: " + why;
+    *error = std::string(name()) + ": " + why;
     return false;
   }
   if (!footprint_text_.empty()) {
     Polygon fp;
     if (!parse_footprint(footprint_text_, &fp, &why)) {
-      *error = "obstacles: footprint: " + why;
+      *error = std::string(name()) + ": footprint: " + why;
       return false;
     }
     if (static_cast<int>(fp.size()) > obstacles::kMaxFootprint) {
-      *error = fmt::format("obstacles: footprint has {} vertices, at most {} are supported; simplify the polygon",
+      *error = fmt::format("{}: footprint has {} vertices, at most {} are supported; simplify the polygon", name(),
                            fp.size(), obstacles::kMaxFootprint);
       return false;
     }
   }
   if (consider_footprint_ && footprint_text_.empty() && !(robot_radius_ > 0.0)) {
-    *error = "obstacles: consider_footprint is true but neither footprint nor robot_radius is set; give one or set "
+    *error = std::string(name()) + ": consider_footprint is true but neither footprint nor robot_radius is set; give one or set "
              "consider_footprint false";
     return false;
   }
   if (map_values_ == "cost" && map_file_.empty()) {
-    *error = "obstacles: map_values is 'cost' but map_file is empty; give a raw-mode map_server YAML";
+    *error = std::string(name()) + ": map_values is 'cost' but map_file is empty; give a raw-mode map_server YAML";
     return false;
   }
   return true;
@@ -177,16 +191,16 @@ std::uint8_t ObstaclesCost::combine(std::size_t i) const {
 
 void ObstaclesCost::on_init(const InitContext& ctx) {
   const Dynamics* dyn = ctx.dynamics;
-  if (!dyn) throw PluginError("obstacles needs the pipeline's dynamics (none given at init)");
+  if (!dyn) throw PluginError(std::string(name()) + " needs the pipeline's dynamics (none given at init)");
   std::string why;
-  if (!dyn->bind_pose_layout(&why)) throw PluginError("obstacles: " + why);
+  if (!dyn->bind_pose_layout(&why)) throw PluginError(std::string(name()) + ": " + why);
   const PoseLayout& pl = dyn->pose_layout();
-  if (pl.x < 0 || pl.y < 0) throw PluginError("obstacles needs a planar position (x, y) in the dynamics' pose layout");
+  if (pl.x < 0 || pl.y < 0) throw PluginError(std::string(name()) + " needs a planar position (x, y) in the dynamics' pose layout");
   P_.ix = pl.x;
   P_.iy = pl.y;
   P_.iyaw = pl.yaw;
   if (consider_footprint_ && P_.iyaw < 0)
-    throw PluginError("obstacles: consider_footprint needs the heading, but the dynamics' pose layout has none; "
+    throw PluginError(std::string(name()) + ": consider_footprint needs the heading, but the dynamics' pose layout has none; "
                       "use a model with theta or set consider_footprint false");
   horizon_ = ctx.horizon;
   ext_vehicle_[0] = ctx.reference_extension("vehicle_x");
@@ -195,7 +209,7 @@ void ObstaclesCost::on_init(const InitContext& ctx) {
   // Footprint and radii.
   footprint_.clear();
   if (!footprint_text_.empty()) {
-    if (!parse_footprint(footprint_text_, &footprint_, &why)) throw PluginError("obstacles: footprint: " + why);
+    if (!parse_footprint(footprint_text_, &footprint_, &why)) throw PluginError(std::string(name()) + ": footprint: " + why);
   } else if (robot_radius_ > 0.0) {
     for (int i = 0; i < 16; ++i) {
       const double a = 2.0 * M_PI * i / 16.0;
@@ -208,8 +222,8 @@ void ObstaclesCost::on_init(const InitContext& ctx) {
   inscribed_ = inscribed_param_ >= 0.0 ? inscribed_param_ : fin;
   circumscribed_ = circumscribed_param_ >= 0.0 ? circumscribed_param_ : fcirc;
   if (inscribed_ > inflation_radius_ && inflation_radius_ > 0.0)
-    throw PluginError(fmt::format("obstacles: inscribed radius {} m exceeds inflation_radius {} m; raise "
-                                  "inflation_radius (Nav2 needs it at least the inscribed radius)",
+    throw PluginError(fmt::format("{}: inscribed radius {} m exceeds inflation_radius {} m; raise "
+                                  "inflation_radius (Nav2 needs it at least the inscribed radius)", name(),
                                   inscribed_, inflation_radius_));
 
   // Sources.
@@ -228,33 +242,32 @@ void ObstaclesCost::on_init(const InitContext& ctx) {
       so.track_unknown_space = track_unknown_space_;
       ok = load_costmap(path.string(), so, &static_, &why);
     }
-    if (!ok) throw PluginError("obstacles: map_file: " + why);
+    if (!ok) throw PluginError(std::string(name()) + ": map_file: " + why);
     has_static_ = true;
   }
   CostmapGeometry g;
   if (map_) {
     const GridGeometry& gg = map_->geometry();
     if (gg.size[2] != 1)
-      throw PluginError(fmt::format("obstacles: the pipeline's map has {} layers; a ground costmap needs one "
-                                    "(nz = 1), or set use_map false and give map_file",
+      throw PluginError(fmt::format("{}: the pipeline's map has {} layers; a ground costmap needs one "
+                                    "(nz = 1), or set use_map false and give map_file", name(),
                                     gg.size[2]));
     if (gg.resolution[0] != gg.resolution[1])
-      throw PluginError("obstacles: the pipeline's map has different x and y resolutions; a costmap needs square cells");
+      throw PluginError(std::string(name()) + ": the pipeline's map has different x and y resolutions; a costmap needs square cells");
     g.nx = gg.size[0];
     g.ny = gg.size[1];
     g.resolution = gg.resolution[0];
     g.origin_x = gg.origin[0];
     g.origin_y = gg.origin[1];
     if (has_static_ && !(static_.geometry() == g))
-      throw PluginError(fmt::format(
-          "obstacles: map_file is {} x {} cells of {} m at ({}, {}) but the pipeline's map is {} x {} of {} m at "
-          "({}, {}); use one geometry or set use_map false",
+      throw PluginError(fmt::format("{}: map_file is {} x {} cells of {} m at ({}, {}) but the pipeline's map is {} x {} of {} m at "
+          "({}, {}); use one geometry or set use_map false", name(),
           static_.nx(), static_.ny(), static_.resolution(), static_.origin_x(), static_.origin_y(), g.nx, g.ny,
           g.resolution, g.origin_x, g.origin_y));
   } else if (has_static_) {
     g = static_.geometry();
   } else {
-    throw PluginError("obstacles needs a costmap: the pipeline's map (a map source) or map_file; give map_file or "
+    throw PluginError(std::string(name()) + " needs a costmap: the pipeline's map (a map source) or map_file; give map_file or "
                       "add a map source");
   }
   base_.reset(g, FREE_SPACE);
@@ -331,11 +344,12 @@ bool ObstaclesCost::on_parameter_changed(const std::string& name, std::string* e
   if (!on_validate(error)) return false;
   if (name == "lethal_threshold" || name == "cost_power" || name == "repulsion_weight" || name == "critical_weight" ||
       name == "collision_cost" || name == "collision_margin_distance" || name == "near_goal_distance" ||
-      name == "trajectory_weight") {
+      name == "trajectory_weight" || name == "cost_weight" || name == "critical_cost" ||
+      name == "near_collision_cost" || name == "trajectory_point_step") {
     rebuild_params();
     return true;
   }
-  *error = "obstacles: " + name + " is fixed after init";
+  *error = std::string(this->name()) + ": " + name + " is fixed after init";
   return false;
 }
 
@@ -357,13 +371,19 @@ void ObstaclesCost::build_tables() {
   const double s = cost_scaling_factor_, r = inscribed_, margin = collision_margin_distance_;
   const double infl = inflation_radius_;
   const double inv_T = horizon_ > 0 ? 1.0 / horizon_ : 0.0;
+  // CostCritic: the sum over the poses scored, times cost_weight / 254 / their number.
+  const int step = std::max(trajectory_point_step_, 1);
+  const int scored = horizon_ > 0 ? (horizon_ - 1) / step + 1 : 1;
+  const double cc_scale = cost_weight_ / 254.0 / scored;
   for (int f = 0; f < 2; ++f)
     for (int c = 0; c < 256; ++c) {
       const bool coll = c > 0 && is_collision(c, consider_footprint_, track_unknown_space_, lethal_threshold_);
       tb.collide[f][c] = coll ? 1 : 0;
       for (int g = 0; g < 2; ++g) {
         double a = 0.0;
-        if (c > 0 && !coll && infl > 0.0 && s > 0.0) {
+        if (cost_critic_) {
+          if (c > 0 && !coll) a = (c >= near_collision_cost_ ? critical_cost_ : (g == 0 ? c : 0.0)) * cc_scale;
+        } else if (c > 0 && !coll && infl > 0.0 && s > 0.0) {
           double d = (s * r - std::log(static_cast<double>(c)) + std::log(253.0)) / s;
           if (f == 0) d -= r;
           if (d < margin) a += critical_weight_ * (margin - d);
@@ -393,7 +413,13 @@ void ObstaclesCost::rebuild_params() {
       inflation_radius_ > 0.0 && circumscribed_ <= inflation_radius_
           ? static_cast<float>(inflation_cost(circumscribed_ / base_.resolution(), base_.resolution(), ip))
           : 0.f;
-  P.collision_score = static_cast<float>(critical_weight_ * collision_cost_);
+  P.kind = cost_critic_ ? obstacles::kCostCritic : obstacles::kObstaclesCritic;
+  P.point_step = cost_critic_ ? std::max(trajectory_point_step_, 1) : 1;
+  {
+    const int scored = horizon_ > 0 ? (horizon_ - 1) / P.point_step + 1 : 1;
+    P.collision_score = static_cast<float>(cost_critic_ ? collision_cost_ * cost_weight_ / 254.0 / scored
+                                                        : critical_weight_ * collision_cost_);
+  }
   P.near_goal_distance = static_cast<float>(near_goal_distance_);
   build_tables();
   const Reference& r = reference_;
@@ -438,6 +464,8 @@ void ObstaclesCost::running_cost(const BatchView<const float>& x, const BatchVie
   const DeviceCostmapView m = inflated_.view();
   const obstacles::ObstacleTables& tb = P.tables;
   const bool fp = P.consider_footprint && P.footprint_size >= 3;
+  const float* term0 = &tb.term[0][0][0];
+  const float* term1 = &tb.term[1][0][0];
   const float fnx = static_cast<float>(m.nx), fny = static_cast<float>(m.ny);
   for (int l0 = 0; l0 < x.lanes; l0 += kChunk) {
     const int n = std::min(kChunk, x.lanes - l0);
@@ -462,7 +490,9 @@ void ObstaclesCost::running_cost(const BatchView<const float>& x, const BatchVie
       float* o = out + static_cast<std::ptrdiff_t>(t) * stride + l0;
       const float* px = x.at(t, P.ix) + l0;
       const float* py = x.at(t, P.iy) + l0;
-      if (!fp) {
+      if (t % P.point_step != 0) {
+        for (int k = 0; k < n; ++k) o[k] = 0.f;
+      } else if (!fp) {
         // Cell indices (vectorised, branch-free): the arithmetic of costmap2d::cost_at(); off the map
         // the table index of NO_INFORMATION.
         for (int k = 0; k < n; ++k) {
@@ -493,14 +523,7 @@ void ObstaclesCost::running_cost(const BatchView<const float>& x, const BatchVie
         const float* ph = x.at(t, P.iyaw) + l0;
         for (int k = 0; k < n; ++k) {
           float a = 0.f;
-          if (t < hit[k]) {
-            float s, c;
-            ground::sincos(ph[k], &s, &c);
-            int using_fp = 0;
-            const int v = obstacles::pose_cost(m, P, px[k], py[k], c, s, &using_fp);
-            if (tb.collide[using_fp][v]) hit[k] = t;
-            else a = tb.term[using_fp][g[k]][v];
-          }
+          if (t < hit[k] && obstacles::eval_pose(m, P, term0, term1, px[k], py[k], ph[k], g[k], &a)) hit[k] = t;
           total[k] += a;
           o[k] = a;
         }

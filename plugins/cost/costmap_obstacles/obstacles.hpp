@@ -61,8 +61,9 @@
 
 namespace mppi::plugins {
 
-class ObstaclesCost final : public Cost {
+class ObstaclesCost : public Cost {
  public:
+  ObstaclesCost() = default;
   void set_reference(const Reference& ref) override;
   void running_cost(const BatchView<const float>& x, const BatchView<const float>& u, float* out,
                     int stride) const override;
@@ -89,6 +90,10 @@ class ObstaclesCost final : public Cost {
 #endif
 
  protected:
+  /// The plugin's name in messages.
+  const char* name() const { return cost_critic_ ? "cost_critic" : "obstacles"; }
+  /// `cost_critic`: Nav2's CostCritic instead of the ObstaclesCritic (CostCriticCost).
+  explicit ObstaclesCost(bool cost_critic) : cost_critic_(cost_critic) {}
   void on_declare_parameters(ParameterDeclarer& p) override;
   bool on_validate(std::string* error) const override;
   void on_init(const InitContext& ctx) override;
@@ -100,7 +105,12 @@ class ObstaclesCost final : public Cost {
   bool occupancy_geometry_matches(const VoxelGrid& g) const;
   std::uint8_t combine(std::size_t i) const;
 
+  const bool cost_critic_ = false;
   // parameters (Nav2's names)
+  double cost_weight_ = 3.81;
+  double critical_cost_ = 300.0;
+  double near_collision_cost_ = 253.0;
+  int trajectory_point_step_ = 2;
   bool consider_footprint_ = false;
   int cost_power_ = 1;
   double repulsion_weight_ = 1.5;
@@ -143,6 +153,16 @@ class ObstaclesCost final : public Cost {
 
   friend class ObstaclesCostCuda;
   std::unique_ptr<CostCuda> cuda_;
+};
+
+/// `cost_critic`: Nav2's CostCritic on the same costmap (docs/ground_critics.md,
+/// "cost_critic"): every trajectory_point_step-th pose, a collision scores
+/// collision_cost, a centre value >= near_collision_cost critical_cost, any
+/// other value itself (away from the goal); the sum times cost_weight / 254
+/// over the number of poses scored, to the cost_power.
+class CostCriticCost final : public ObstaclesCost {
+ public:
+  CostCriticCost() : ObstaclesCost(true) {}
 };
 
 }  // namespace mppi::plugins

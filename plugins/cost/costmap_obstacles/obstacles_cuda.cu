@@ -28,22 +28,10 @@ struct PoseAt {
 
 __device__ bool step(const costmap2d::DeviceCostmapView& m, const ObstacleParams& P, const float* term0,
                      const float* term1, const PoseAt& L, int t, int g, float* a) {
-  const float px = L.X(t, P.ix), py = L.X(t, P.iy);
-  int using_fp = 0;
-  int v;
-  if (P.consider_footprint && P.footprint_size >= 3) {
-    float s, c;
-    ground::sincos(L.X(t, P.iyaw), &s, &c);
-    v = obstacles::pose_cost(m, P, px, py, c, s, &using_fp);
-  } else {
-    const float fx = (px - m.origin_x) * m.inv_resolution;
-    const float fy = (py - m.origin_y) * m.inv_resolution;
-    const bool on = fx >= 0.f && fy >= 0.f && fx < static_cast<float>(m.nx) && fy < static_cast<float>(m.ny);
-    v = on ? costmap2d::cost_at(m, px, py) : costmap2d::NO_INFORMATION;
-  }
-  if (P.tables.collide[using_fp][v]) return true;
-  *a = (using_fp ? term1 : term0)[g * 256 + v];
-  return false;
+  *a = 0.f;
+  if (t % P.point_step != 0) return false;
+  const float yaw = P.consider_footprint ? L.X(t, P.iyaw) : 0.f;
+  return obstacles::eval_pose(m, P, term0, term1, L.X(t, P.ix), L.X(t, P.iy), yaw, g, a);
 }
 
 __global__ void obstacles_kernel(DeviceBatch b, costmap2d::DeviceCostmapView m, const ObstacleParams* __restrict__ Pd,
@@ -105,14 +93,14 @@ class ObstaclesCostCuda final : public CostCuda {
 
   bool prepare(const DeviceBatch& b, std::string* error) override {
     if (!params_h_ || !params_d_) {
-      *error = "obstacles: no refresh slice bound for the cost's values (refresh_bytes() = " +
+      *error = std::string(c_->name()) + ": no refresh slice bound for the cost's values (refresh_bytes() = " +
                std::to_string(sizeof(ObstacleParams)) + "; the driver must bind_refresh() before prepare())";
       return false;
     }
     const ObstacleParams& P = c_->P_;
     const int need = (P.ix > P.iy ? P.ix : P.iy) + 1;
     if (b.nx < need || (P.consider_footprint && b.nx <= P.iyaw)) {
-      *error = "obstacles: the device batch has " + std::to_string(b.nx) + " states, fewer than the pose layout reads";
+      *error = std::string(c_->name()) + ": the device batch has " + std::to_string(b.nx) + " states, fewer than the pose layout reads";
       return false;
     }
     costmap2d::Costmap2D& map = c_->mutable_costmap();

@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "mppi/costmap2d/device_costmap.hpp"
+#include "mppi/ground/models.hpp"
 
 #if defined(__CUDACC__)
 #define MPPI_OBS_HD __host__ __device__ __forceinline__
@@ -34,7 +35,13 @@ struct ObstacleTables {
 
 /// The cost's per-cycle values (plain data: copied whole into the CUDA
 /// half's refresh slice before every replay).
+/// Which Nav2 critic the tables describe.
+constexpr std::int32_t kObstaclesCritic = 0;
+constexpr std::int32_t kCostCritic = 1;
+
 struct ObstacleParams {
+  std::int32_t kind = kObstaclesCritic;
+  std::int32_t point_step = 1;             ///< poses scored: t % point_step == 0 (CostCritic's trajectory_point_step)
   std::int32_t ix = 0, iy = 1, iyaw = -1;  ///< pose elements of the state
   std::int32_t power = 1;                  ///< cost_power
   std::int32_t consider_footprint = 0;
@@ -104,23 +111,32 @@ MPPI_OBS_HD std::uint8_t footprint_cost(const costmap2d::DeviceCostmapView& m, c
   return best;
 }
 
-/// The cell value scored for a pose and whether it came from the footprint
-/// (Nav2's costAtPose: off the map NO_INFORMATION; the footprint only where
-/// the point cost reaches the circumscribed cost).
-MPPI_OBS_HD int pose_cost(const costmap2d::DeviceCostmapView& m, const ObstacleParams& P, float x, float y, float c,
-                          float s, int* using_footprint) {
-  const std::uint8_t v = costmap2d::cost_at(m, x, y);
-  *using_footprint = 0;
+/// One pose (Nav2's costAtPose and inCollision): true for a collision, else
+/// its raw term in *a. The cell under the pose (NO_INFORMATION off the map);
+/// with consider_footprint, where that value reaches the circumscribed cost,
+/// the footprint's cost decides the collision; the term is read from the
+/// footprint's value (ObstaclesCritic) or the centre's (CostCritic). A free
+/// centre is skipped by CostCritic before any footprint check. `term0`,
+/// `term1`: tables.term[0] and [1] flattened ([g * 256 + value]).
+MPPI_OBS_HD bool eval_pose(const costmap2d::DeviceCostmapView& m, const ObstacleParams& P, const float* term0,
+                           const float* term1, float x, float y, float yaw, int g, float* a) {
   const float fx = (x - m.origin_x) * m.inv_resolution;
   const float fy = (y - m.origin_y) * m.inv_resolution;
-  const bool on_map = fx >= 0.f && fy >= 0.f && fx < static_cast<float>(m.nx) && fy < static_cast<float>(m.ny);
-  if (!on_map) return costmap2d::NO_INFORMATION;
-  if (P.consider_footprint && P.footprint_size >= 3 &&
-      (static_cast<float>(v) >= P.possible_collision_cost || P.possible_collision_cost < 1.f)) {
-    *using_footprint = 1;
-    return footprint_cost(m, P, x, y, c, s);
+  const bool on = fx >= 0.f && fy >= 0.f && fx < static_cast<float>(m.nx) && fy < static_cast<float>(m.ny);
+  const int c = on ? costmap2d::cost_at(m, x, y) : costmap2d::NO_INFORMATION;
+  *a = 0.f;
+  if (P.kind == kCostCritic && c == 0) return false;
+  int v = c, using_fp = 0;
+  if (P.consider_footprint && P.footprint_size >= 3 && on &&
+      (static_cast<float>(c) >= P.possible_collision_cost || P.possible_collision_cost < 1.f)) {
+    float s, co;
+    ground::sincos(yaw, &s, &co);
+    v = footprint_cost(m, P, x, y, co, s);
+    using_fp = 1;
   }
-  return v;
+  if (P.tables.collide[using_fp][v]) return true;
+  *a = P.kind == kCostCritic ? term0[g * 256 + c] : (using_fp ? term1 : term0)[g * 256 + v];
+  return false;
 }
 
 /// Whether the rollout's first pose is within near_goal_distance of the goal.

@@ -205,6 +205,57 @@ TEST(ObstaclesCost, FootprintCollidesWherethePointDoesNotAndScoresItsEdgesMaximu
   EXPECT_NEAR(p[1], p[0], 1e-6 * p[0]);
 }
 
+// Nav2's CostCritic (plugin cost_critic): every trajectory_point_step-th pose; its centre value, or
+// critical_cost from near_collision_cost on, or collision_cost on a collision; times cost_weight / 254
+// over the poses scored.
+TEST(CostCritic, ScoresCellValuesCriticalCostAndCollisionsOnTheStridedPoses) {
+  PointSetup s;
+  Params p = {{"inflation_radius", 0.5},     {"cost_scaling_factor", 5.0}, {"inscribed_radius", 0.1},
+              {"cost_weight", 3.81},         {"critical_cost", 300.0},     {"near_collision_cost", 150.0},
+              {"collision_cost", 1000000.0}, {"trajectory_point_step", 2}, {"near_goal_distance", 0.5}};
+  p["trajectory_point_step"] = std::int64_t{2};
+  auto c = std::make_unique<CostCriticCost>();
+  {
+    ParameterDeclarer d;
+    c->declare_parameters(d);
+    for (const auto& sp : d.specs())
+      if (!sp->required) sp->assign(sp->default_value);
+    for (const auto& [k, v] : p) {
+      const ParamSpec* sp = d.find(k);
+      ASSERT_NE(sp, nullptr) << k;
+      sp->assign(v);
+    }
+    EXPECT_EQ(d.find("repulsion_weight"), nullptr) << "an ObstaclesCritic parameter";
+    std::string err;
+    s.ctx.instance = "costs.cost";
+    ASSERT_TRUE(c->init(s.ctx, &err)) << err;
+  }
+  const int v23 = s.band(23), v22 = s.band(22);
+  ASSERT_LT(v23, 150);
+  ASSERT_GE(v22, 150);
+  const double scale = 3.81 / 254.0 / 3.0;  // T = 5: poses 0, 2, 4
+  Batch b(5, 5);
+  b.lane(0, 2.35f, 2.05f, 0.f);  // value v23 at every pose
+  b.lane(1, 2.25f, 2.05f, 0.f);  // value v22 >= near_collision_cost: critical_cost
+  b.lane(2, 2.35f, 2.05f, 0.f);
+  b.pose(2, 2, 2.05f, 2.05f, 0.f);  // pose 2 on the lethal cell: a collision
+  b.lane(3, 2.35f, 2.05f, 0.f);
+  b.pose(1, 3, 2.05f, 2.05f, 0.f);  // pose 1 is not scored (step 2)
+  b.lane(4, 0.5f, 0.5f, 0.f);
+  const std::vector<double> sum = lane_sums(*c, b);
+  EXPECT_NEAR(sum[0], 3 * v23 * scale, 1e-5);
+  EXPECT_NEAR(sum[1], 3 * 300.0 * scale, 1e-4);
+  EXPECT_NEAR(sum[2], 1000000.0 * scale, 1e-1);
+  EXPECT_NEAR(sum[3], 3 * v23 * scale, 1e-5);
+  EXPECT_EQ(sum[4], 0.0);
+  // Near the goal the values are not scored, critical_cost still is.
+  s.ref.goal = Pose::from_yaw({2.35, 2.25, 0.0}, 0.0);
+  c->set_reference(s.ref);
+  const std::vector<double> near = lane_sums(*c, b);
+  EXPECT_EQ(near[0], 0.0);
+  EXPECT_NEAR(near[1], 3 * 300.0 * scale, 1e-4);
+}
+
 TEST(ObstaclesCost, LethalThresholdMakesGradedCellsCollisions) {
   PlanarModel model;
   InitContext ctx;

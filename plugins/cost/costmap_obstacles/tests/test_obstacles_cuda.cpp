@@ -144,7 +144,7 @@ void expect_parity(const Cost& c, DeviceDriver& d, const Batch& b, const std::st
     const double want = weight * static_cast<double>(cpu[i]);
     ASSERT_NEAR(gpu[i], want, 1e-5 * std::max(1.0, std::abs(want))) << what << " at " << i;
     nonzero += cpu[i] != 0.f;
-    collisions += cpu[i] >= 1e6f;
+    collisions += cpu[i] >= 100.f;
   }
   EXPECT_GT(nonzero, 20) << what;
   EXPECT_GT(collisions, 0) << what;
@@ -187,6 +187,32 @@ TEST(ObstaclesCostCuda, DeviceScoresEqualTheCpusPointAndFootprintPowerOneAndTwo)
       expect_parity(*c, d, random_batch(30, K, 11 + fp * 2 + power, 5.0f),
                     "footprint " + std::to_string(fp) + " power " + std::to_string(power));
     }
+}
+
+TEST(ObstaclesCostCuda, CostCriticDeviceScoresEqualTheCpus) {
+  REQUIRE_DEVICE();
+  for (int fp = 0; fp < 2; ++fp) {
+    CudaSetup s;
+    auto c = std::make_unique<CostCriticCost>();
+    ParameterDeclarer d;
+    c->declare_parameters(d);
+    for (const auto& sp : d.specs())
+      if (!sp->required) sp->assign(sp->default_value);
+    Params p = {{"inflation_radius", 0.4}, {"cost_scaling_factor", 4.0}, {"near_collision_cost", 180.0},
+                {"trajectory_point_step", std::int64_t{3}}, {"cost_power", std::int64_t{2}}};
+    if (fp) {
+      p["consider_footprint"] = true;
+      p["footprint"] = std::string("[[0.2, 0.1], [0.2, -0.1], [-0.15, -0.1], [-0.15, 0.1]]");
+    }
+    for (const auto& [k, v] : p) d.find(k)->assign(v);
+    std::string err;
+    s.ctx.instance = "costs.cost";
+    ASSERT_TRUE(c->init(s.ctx, &err)) << err;
+    const int K = 300;
+    DeviceDriver dd(*c, K, 30, 3);
+    ASSERT_TRUE(dd.ok());
+    expect_parity(*c, dd, random_batch(30, K, 21 + fp, 5.0f), "cost_critic footprint " + std::to_string(fp));
+  }
 }
 
 TEST(ObstaclesCostCuda, MapChangesReachTheDeviceAsChangedRowsAndScoresFollow) {
