@@ -164,6 +164,12 @@ class CudaPart {
   virtual bool prepare(const DeviceBatch& b, std::string* error) { (void)b; (void)error; return true; }
   /// Host-side, before each replay (not captured, must not allocate, lock or
   /// synchronise): write the per-replay values into the host slice.
+  /// A part that owns a large device buffer which changes rarely (a costmap)
+  /// may also enqueue cudaMemcpyAsync of its changed parts on `stream`, from
+  /// pinned memory it allocated in prepare(): the core launches the replay on
+  /// the same stream right after before_replay(), so the copies precede its
+  /// kernels, and synchronises the stream before the next before_replay(), so
+  /// the pinned source may be rewritten then.
   virtual void before_replay(CudaStream stream) { (void)stream; }
   /// The size in bytes of this part's per-replay values (0: none); constant
   /// for the part's life, read before bind_refresh().
