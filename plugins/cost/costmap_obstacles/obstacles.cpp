@@ -292,13 +292,13 @@ void ObstaclesCost::rebuild_costmap() {
   std::uint8_t* d = base_.mutable_data();
   for (std::size_t i = 0; i < base_.cell_count(); ++i) d[i] = combine(i);
   base_.mark_all_dirty();
+  base_.set_outside(NO_INFORMATION);  // off the map (the lookups decide it themselves)
   InflationParams ip;
   ip.inflation_radius = inflation_radius_;
   ip.cost_scaling_factor = cost_scaling_factor_;
   ip.inscribed_radius = inscribed_;
   inflation_.set_params(ip);
   inflation_.inflate(base_, &inflated_);
-  inflated_.set_outside(NO_INFORMATION);
   base_.clear_changes();
 }
 
