@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "mppi/costmap2d/map_io.hpp"
+#include "mppi/costmap2d/params.hpp"
 #include "mppi/dynamics.hpp"
 #include "mppi/voxel_grid.hpp"
 
@@ -73,8 +74,8 @@ void ObstaclesCost::on_declare_parameters(ParameterDeclarer& p) {
   p.add("circumscribed_radius", &circumscribed_param_, -1.0).at_least(-1.0).unit("m")
       .describe("the robot's circumscribed radius (where the footprint check starts); -1: from footprint or "
                 "robot_radius (0 without either)");
-  p.add("footprint", &footprint_text_, std::string())
-      .describe("robot footprint polygon in the robot frame, Nav2's \"[[x, y], [x, y], ...]\" [m], at most 16 "
+  p.add("footprint", &footprint_param_, Matrix{}).unit("m")
+      .describe("robot footprint polygon in the robot frame, [[x, y], [x, y], ...] (Nav2's footprint), at most 16 "
                 "vertices; empty: robot_radius");
   p.add("robot_radius", &robot_radius_, 0.0).at_least(0.0).unit("m")
       .describe("circular robot (a 16-gon footprint) when footprint is empty");
@@ -101,9 +102,10 @@ bool ObstaclesCost::on_validate(std::string* error) const {
     *error = std::string(name()) + ": " + why;
     return false;
   }
-  if (!footprint_text_.empty()) {
+  if (!footprint_param_.empty()) {
     Polygon fp;
-    if (!parse_footprint(footprint_text_, &fp, &why)) {
+    double a = 0.0, b = 0.0;
+    if (!make_footprint(FootprintParams{footprint_param_, 0.1}, &fp, &a, &b, &why)) {
       *error = std::string(name()) + ": footprint: " + why;
       return false;
     }
@@ -113,7 +115,7 @@ bool ObstaclesCost::on_validate(std::string* error) const {
       return false;
     }
   }
-  if (consider_footprint_ && footprint_text_.empty() && !(robot_radius_ > 0.0)) {
+  if (consider_footprint_ && footprint_param_.empty() && !(robot_radius_ > 0.0)) {
     *error = std::string(name()) + ": consider_footprint is true but neither footprint nor robot_radius is set; give one or set "
              "consider_footprint false";
     return false;
@@ -208,17 +210,17 @@ void ObstaclesCost::on_init(const InitContext& ctx) {
 
   // Footprint and radii.
   footprint_.clear();
-  if (!footprint_text_.empty()) {
-    if (!parse_footprint(footprint_text_, &footprint_, &why)) throw PluginError(std::string(name()) + ": footprint: " + why);
+  double fin = 0.0, fcirc = 0.0;
+  if (!footprint_param_.empty()) {
+    if (!make_footprint(FootprintParams{footprint_param_, 0.1}, &footprint_, &fin, &fcirc, &why))
+      throw PluginError(std::string(name()) + ": footprint: " + why);
   } else if (robot_radius_ > 0.0) {
     for (int i = 0; i < 16; ++i) {
       const double a = 2.0 * M_PI * i / 16.0;
       footprint_.push_back({robot_radius_ * std::cos(a), robot_radius_ * std::sin(a)});
     }
+    fin = fcirc = robot_radius_;
   }
-  double fin = 0.0, fcirc = 0.0;
-  if (!footprint_text_.empty()) footprint_radii(footprint_, &fin, &fcirc);
-  else if (robot_radius_ > 0.0) fin = fcirc = robot_radius_;
   inscribed_ = inscribed_param_ >= 0.0 ? inscribed_param_ : fin;
   circumscribed_ = circumscribed_param_ >= 0.0 ? circumscribed_param_ : fcirc;
   if (inscribed_ > inflation_radius_ && inflation_radius_ > 0.0)

@@ -125,7 +125,7 @@ class ObstaclesCost : public Cost {
   double cost_scaling_factor_ = 10.0;
   double inscribed_param_ = -1.0;
   double circumscribed_param_ = -1.0;
-  std::string footprint_text_;
+  Matrix footprint_param_;
   double robot_radius_ = 0.0;
   std::string map_file_;
   std::string map_values_ = "occupancy";

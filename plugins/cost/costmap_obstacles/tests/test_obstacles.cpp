@@ -180,7 +180,7 @@ TEST(ObstaclesCost, FootprintCollidesWherethePointDoesNotAndScoresItsEdgesMaximu
   s.params.erase("inscribed_radius");
   s.params.erase("circumscribed_radius");
   s.params["consider_footprint"] = true;
-  s.params["footprint"] = std::string("[[0.3, 0.1], [0.3, -0.1], [-0.3, -0.1], [-0.3, 0.1]]");
+  s.params["footprint"] = Matrix{{0.3, 0.1}, {0.3, -0.1}, {-0.3, -0.1}, {-0.3, 0.1}};
   std::string err;
   auto fp = make_cost(s.params, s.ctx, &err);
   ASSERT_TRUE(fp) << err;
@@ -284,6 +284,29 @@ TEST(ObstaclesCost, LethalThresholdMakesGradedCellsCollisions) {
   auto c2 = make_cost(p, ctx, &err);
   ASSERT_TRUE(c2) << err;
   EXPECT_EQ(lane_sums(*c2, b)[0], 20.0 * 100000.0);
+}
+
+TEST(ObstaclesCost, BadConfigurationsFailWithOneLineNamingTheParameter) {
+  PointSetup s;
+  std::string err;
+  Params p = s.params;
+  p["footprint"] = Matrix{{0.3, 0.1}, {-0.3, -0.1}, {0.3, -0.1}, {-0.3, 0.1}};  // edges cross
+  EXPECT_FALSE(make_cost(p, s.ctx, &err));
+  EXPECT_NE(err.find("footprint"), std::string::npos) << err;
+  EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  p = s.params;
+  p["consider_footprint"] = true;
+  EXPECT_FALSE(make_cost(p, s.ctx, &err));
+  EXPECT_NE(err.find("consider_footprint"), std::string::npos) << err;
+  InitContext no_map = s.ctx;
+  no_map.map = nullptr;
+  EXPECT_FALSE(make_cost(s.params, no_map, &err));
+  EXPECT_NE(err.find("map_file"), std::string::npos) << err;
+  p = s.params;
+  p["map_file"] = std::string("no_such_map.yaml");
+  p["use_map"] = false;
+  EXPECT_FALSE(make_cost(p, s.ctx, &err));
+  EXPECT_NE(err.find("no_such_map.yaml"), std::string::npos) << err;
 }
 
 TEST(ObstaclesCost, IncrementalCostmapFollowsMapChangesAndEqualsARebuild) {

@@ -176,7 +176,7 @@ TEST(ObstaclesCostCuda, DeviceScoresEqualTheCpusPointAndFootprintPowerOneAndTwo)
                   {"trajectory_weight", 3.0}, {"cost_power", std::int64_t{power}}, {"near_goal_distance", 0.8}};
       if (fp) {
         p["consider_footprint"] = true;
-        p["footprint"] = std::string("[[0.2, 0.1], [0.2, -0.1], [-0.15, -0.1], [-0.15, 0.1]]");
+        p["footprint"] = Matrix{{0.2, 0.1}, {0.2, -0.1}, {-0.15, -0.1}, {-0.15, 0.1}};
       }
       std::string err;
       auto c = make_cost(p, s.ctx, &err);
@@ -202,7 +202,7 @@ TEST(ObstaclesCostCuda, CostCriticDeviceScoresEqualTheCpus) {
                 {"trajectory_point_step", std::int64_t{3}}, {"cost_power", std::int64_t{2}}};
     if (fp) {
       p["consider_footprint"] = true;
-      p["footprint"] = std::string("[[0.2, 0.1], [0.2, -0.1], [-0.15, -0.1], [-0.15, 0.1]]");
+      p["footprint"] = Matrix{{0.2, 0.1}, {0.2, -0.1}, {-0.15, -0.1}, {-0.15, 0.1}};
     }
     for (const auto& [k, v] : p) d.find(k)->assign(v);
     std::string err;
