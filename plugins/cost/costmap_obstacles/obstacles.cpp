@@ -7,12 +7,12 @@
 // rollout's whole score at its colliding step.
 #include "obstacles.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-
-#include <fmt/format.h>
 
 #include "mppi/costmap2d/map_io.hpp"
 #include "mppi/costmap2d/params.hpp"
@@ -28,65 +28,112 @@ using obstacles::ObstacleParams;
 
 void ObstaclesCost::on_declare_parameters(ParameterDeclarer& p) {
   p.add("consider_footprint", &consider_footprint_, false)
-      .describe("check the footprint (footprint or robot_radius) where the point cost reaches the circumscribed "
-                "cost; false: the cell under the robot's centre");
+      .describe(
+          "check the footprint (footprint or robot_radius) where the point cost reaches the circumscribed "
+          "cost; false: the cell under the robot's centre");
   p.add("cost_power", &cost_power_, 1).range(1, 8).dynamic().describe("Nav2 cost_power: the score is A^cost_power");
-  p.add("near_goal_distance", &near_goal_distance_, 0.5).at_least(0.0).unit("m").dynamic()
-      .describe(cost_critic_ ? "within this distance of the goal the cell values are not scored (Nav2 near_goal_distance)"
-                             : "within this distance of the goal the repulsion is off (Nav2 near_goal_distance)");
+  p.add("near_goal_distance", &near_goal_distance_, 0.5)
+      .at_least(0.0)
+      .unit("m")
+      .dynamic()
+      .describe(cost_critic_
+                    ? "within this distance of the goal the cell values are not scored (Nav2 near_goal_distance)"
+                    : "within this distance of the goal the repulsion is off (Nav2 near_goal_distance)");
   if (cost_critic_) {
     collision_cost_ = 1000000.0;
-    p.add("cost_weight", &cost_weight_, 3.81).at_least(0.0).dynamic()
+    p.add("cost_weight", &cost_weight_, 3.81)
+        .at_least(0.0)
+        .dynamic()
         .describe("Nav2 cost_weight: the sum of the scored values times cost_weight / 254 / poses scored");
-    p.add("critical_cost", &critical_cost_, 300.0).at_least(0.0).dynamic()
+    p.add("critical_cost", &critical_cost_, 300.0)
+        .at_least(0.0)
+        .dynamic()
         .describe("what a pose whose centre value is at least near_collision_cost scores (Nav2 critical_cost)");
-    p.add("near_collision_cost", &near_collision_cost_, 253.0).range(0.0, 255.0).dynamic()
+    p.add("near_collision_cost", &near_collision_cost_, 253.0)
+        .range(0.0, 255.0)
+        .dynamic()
         .describe("centre value from which a pose scores critical_cost (Nav2 near_collision_cost)");
-    p.add("collision_cost", &collision_cost_, 1000000.0).at_least(0.0).dynamic()
+    p.add("collision_cost", &collision_cost_, 1000000.0)
+        .at_least(0.0)
+        .dynamic()
         .describe("raw score of a rollout that collides (Nav2 collision_cost)");
-    p.add("trajectory_point_step", &trajectory_point_step_, 2).range(1, 1 << 20).dynamic()
+    p.add("trajectory_point_step", &trajectory_point_step_, 2)
+        .range(1, 1 << 20)
+        .dynamic()
         .describe("every n-th pose is scored (Nav2 trajectory_point_step)");
   } else {
-    p.add("repulsion_weight", &repulsion_weight_, 1.5).at_least(0.0).dynamic()
+    p.add("repulsion_weight", &repulsion_weight_, 1.5)
+        .at_least(0.0)
+        .dynamic()
         .describe("weight of (inflation_radius - d) / T per step, away from the goal (Nav2 repulsion_weight)");
-    p.add("critical_weight", &critical_weight_, 20.0).at_least(0.0).dynamic()
-        .describe("weight of (collision_margin_distance - d) where d < margin, and of collision_cost "
-                  "(Nav2 critical_weight)");
-    p.add("collision_cost", &collision_cost_, 100000.0).at_least(0.0).dynamic()
+    p.add("critical_weight", &critical_weight_, 20.0)
+        .at_least(0.0)
+        .dynamic()
+        .describe(
+            "weight of (collision_margin_distance - d) where d < margin, and of collision_cost "
+            "(Nav2 critical_weight)");
+    p.add("collision_cost", &collision_cost_, 100000.0)
+        .at_least(0.0)
+        .dynamic()
         .describe("raw score of a rollout that collides, times critical_weight (Nav2 collision_cost)");
-    p.add("collision_margin_distance", &collision_margin_distance_, 0.10).at_least(0.0).unit("m").dynamic()
+    p.add("collision_margin_distance", &collision_margin_distance_, 0.10)
+        .at_least(0.0)
+        .unit("m")
+        .dynamic()
         .describe("distance to an obstacle below which critical_weight applies (Nav2 collision_margin_distance)");
-    p.add("trajectory_weight", &trajectory_weight_, 0.0).at_least(0.0).dynamic()
-        .describe("weight of (inflation_radius - d) per step where d < inflation_radius, near the goal too "
-                  "(the MPPI comparison task's obstacle term); 0: off");
+    p.add("trajectory_weight", &trajectory_weight_, 0.0)
+        .at_least(0.0)
+        .dynamic()
+        .describe(
+            "weight of (inflation_radius - d) per step where d < inflation_radius, near the goal too "
+            "(the MPPI comparison task's obstacle term); 0: off");
   }
-  p.add("lethal_threshold", &lethal_threshold_, 254).range(1, 254).dynamic()
+  p.add("lethal_threshold", &lethal_threshold_, 254)
+      .range(1, 254)
+      .dynamic()
       .describe("cell values at or above this (255 aside) are collisions; 254 (LETHAL_OBSTACLE) is Nav2's rule");
   p.add("track_unknown_space", &track_unknown_space_, false)
-      .describe("unknown cells (and off the map) are NO_INFORMATION and not collisions; false: unknown map cells "
-                "are free and off the map is a collision (Nav2 track_unknown_space)");
-  p.add("inflation_radius", &inflation_radius_, 0.55).at_least(0.0).unit("m")
+      .describe(
+          "unknown cells (and off the map) are NO_INFORMATION and not collisions; false: unknown map cells "
+          "are free and off the map is a collision (Nav2 track_unknown_space)");
+  p.add("inflation_radius", &inflation_radius_, 0.55)
+      .at_least(0.0)
+      .unit("m")
       .describe("inflation radius of the costmap and of the repulsion (Nav2 inflation layer)");
-  p.add("cost_scaling_factor", &cost_scaling_factor_, 10.0).at_least(0.0).unit("1/m")
+  p.add("cost_scaling_factor", &cost_scaling_factor_, 10.0)
+      .at_least(0.0)
+      .unit("1/m")
       .describe("exponential decay of the inflation cost (Nav2 inflation layer)");
-  p.add("inscribed_radius", &inscribed_param_, -1.0).at_least(-1.0).unit("m")
+  p.add("inscribed_radius", &inscribed_param_, -1.0)
+      .at_least(-1.0)
+      .unit("m")
       .describe("the robot's inscribed radius; -1: from footprint or robot_radius (0 without either)");
-  p.add("circumscribed_radius", &circumscribed_param_, -1.0).at_least(-1.0).unit("m")
-      .describe("the robot's circumscribed radius (where the footprint check starts); -1: from footprint or "
-                "robot_radius (0 without either)");
-  p.add("footprint", &footprint_param_, Matrix{}).unit("m")
-      .describe("robot footprint polygon in the robot frame, [[x, y], [x, y], ...] (Nav2's footprint), at most 16 "
-                "vertices; empty: robot_radius");
-  p.add("robot_radius", &robot_radius_, 0.0).at_least(0.0).unit("m")
+  p.add("circumscribed_radius", &circumscribed_param_, -1.0)
+      .at_least(-1.0)
+      .unit("m")
+      .describe(
+          "the robot's circumscribed radius (where the footprint check starts); -1: from footprint or "
+          "robot_radius (0 without either)");
+  p.add("footprint", &footprint_param_, Matrix{})
+      .unit("m")
+      .describe(
+          "robot footprint polygon in the robot frame, [[x, y], [x, y], ...] (Nav2's footprint), at most 16 "
+          "vertices; empty: robot_radius");
+  p.add("robot_radius", &robot_radius_, 0.0)
+      .at_least(0.0)
+      .unit("m")
       .describe("circular robot (a 16-gon footprint) when footprint is empty");
   p.add("map_file", &map_file_, std::string())
       .describe("map_server YAML (relative to the config file) of a static costmap; empty: the pipeline's map only");
-  p.add("map_values", &map_values_, std::string("occupancy")).choices({"occupancy", "cost"})
-      .describe("occupancy: map_server's pixel rules, then Nav2's static layer; cost: a raw-mode image whose pixel "
-                "values are the costmap values (graded costs)");
+  p.add("map_values", &map_values_, std::string("occupancy"))
+      .choices({"occupancy", "cost"})
+      .describe(
+          "occupancy: map_server's pixel rules, then Nav2's static layer; cost: a raw-mode image whose pixel "
+          "values are the costmap values (graded costs)");
   p.add("use_map", &use_map_, true)
       .describe("combine the pipeline's map (InitContext map, one layer) when there is one");
-  p.add("lethal_cost_threshold", &static_lethal_threshold_, 100).range(0, 100)
+  p.add("lethal_cost_threshold", &static_lethal_threshold_, 100)
+      .range(0, 100)
       .describe("occupancy at or above which a map_file cell is lethal (Nav2 static layer lethal_cost_threshold)");
   p.add("trinary_costmap", &trinary_costmap_, true)
       .describe("map_file occupancy below the threshold is free; false: graded (Nav2 static layer)");
@@ -116,7 +163,8 @@ bool ObstaclesCost::on_validate(std::string* error) const {
     }
   }
   if (consider_footprint_ && footprint_param_.empty() && !(robot_radius_ > 0.0)) {
-    *error = std::string(name()) + ": consider_footprint is true but neither footprint nor robot_radius is set; give one or set "
+    *error = std::string(name()) +
+             ": consider_footprint is true but neither footprint nor robot_radius is set; give one or set "
              "consider_footprint false";
     return false;
   }
@@ -136,8 +184,9 @@ bool load_cost_image(const std::string& yaml, Costmap2D* out, std::string* error
   MapMetadata meta;
   if (!load_map_yaml(yaml, &meta, error)) return false;
   if (meta.mode != MapMode::kRaw) {
-    *error = yaml + ": map_values 'cost' needs 'mode: raw' (pixel values are costs); set mode: raw or use "
-                    "map_values: occupancy";
+    *error = yaml +
+             ": map_values 'cost' needs 'mode: raw' (pixel values are costs); set mode: raw or use "
+             "map_values: occupancy";
     return false;
   }
   if (meta.origin[2] != 0.0) {
@@ -197,12 +246,14 @@ void ObstaclesCost::on_init(const InitContext& ctx) {
   std::string why;
   if (!dyn->bind_pose_layout(&why)) throw PluginError(std::string(name()) + ": " + why);
   const PoseLayout& pl = dyn->pose_layout();
-  if (pl.x < 0 || pl.y < 0) throw PluginError(std::string(name()) + " needs a planar position (x, y) in the dynamics' pose layout");
+  if (pl.x < 0 || pl.y < 0)
+    throw PluginError(std::string(name()) + " needs a planar position (x, y) in the dynamics' pose layout");
   P_.ix = pl.x;
   P_.iy = pl.y;
   P_.iyaw = pl.yaw;
   if (consider_footprint_ && P_.iyaw < 0)
-    throw PluginError(std::string(name()) + ": consider_footprint needs the heading, but the dynamics' pose layout has none; "
+    throw PluginError(std::string(name()) +
+                      ": consider_footprint needs the heading, but the dynamics' pose layout has none; "
                       "use a model with theta or set consider_footprint false");
   horizon_ = ctx.horizon;
   ext_vehicle_[0] = ctx.reference_extension("vehicle_x");
@@ -224,9 +275,10 @@ void ObstaclesCost::on_init(const InitContext& ctx) {
   inscribed_ = inscribed_param_ >= 0.0 ? inscribed_param_ : fin;
   circumscribed_ = circumscribed_param_ >= 0.0 ? circumscribed_param_ : fcirc;
   if (inscribed_ > inflation_radius_ && inflation_radius_ > 0.0)
-    throw PluginError(fmt::format("{}: inscribed radius {} m exceeds inflation_radius {} m; raise "
-                                  "inflation_radius (Nav2 needs it at least the inscribed radius)", name(),
-                                  inscribed_, inflation_radius_));
+    throw PluginError(
+        fmt::format("{}: inscribed radius {} m exceeds inflation_radius {} m; raise "
+                    "inflation_radius (Nav2 needs it at least the inscribed radius)",
+                    name(), inscribed_, inflation_radius_));
 
   // Sources.
   map_ = use_map_ ? ctx.map : nullptr;
@@ -251,25 +303,29 @@ void ObstaclesCost::on_init(const InitContext& ctx) {
   if (map_) {
     const GridGeometry& gg = map_->geometry();
     if (gg.size[2] != 1)
-      throw PluginError(fmt::format("{}: the pipeline's map has {} layers; a ground costmap needs one "
-                                    "(nz = 1), or set use_map false and give map_file", name(),
-                                    gg.size[2]));
+      throw PluginError(
+          fmt::format("{}: the pipeline's map has {} layers; a ground costmap needs one "
+                      "(nz = 1), or set use_map false and give map_file",
+                      name(), gg.size[2]));
     if (gg.resolution[0] != gg.resolution[1])
-      throw PluginError(std::string(name()) + ": the pipeline's map has different x and y resolutions; a costmap needs square cells");
+      throw PluginError(std::string(name()) +
+                        ": the pipeline's map has different x and y resolutions; a costmap needs square cells");
     g.nx = gg.size[0];
     g.ny = gg.size[1];
     g.resolution = gg.resolution[0];
     g.origin_x = gg.origin[0];
     g.origin_y = gg.origin[1];
     if (has_static_ && !(static_.geometry() == g))
-      throw PluginError(fmt::format("{}: map_file is {} x {} cells of {} m at ({}, {}) but the pipeline's map is {} x {} of {} m at "
-          "({}, {}); use one geometry or set use_map false", name(),
-          static_.nx(), static_.ny(), static_.resolution(), static_.origin_x(), static_.origin_y(), g.nx, g.ny,
-          g.resolution, g.origin_x, g.origin_y));
+      throw PluginError(
+          fmt::format("{}: map_file is {} x {} cells of {} m at ({}, {}) but the pipeline's map is {} x {} of {} m at "
+                      "({}, {}); use one geometry or set use_map false",
+                      name(), static_.nx(), static_.ny(), static_.resolution(), static_.origin_x(), static_.origin_y(),
+                      g.nx, g.ny, g.resolution, g.origin_x, g.origin_y));
   } else if (has_static_) {
     g = static_.geometry();
   } else {
-    throw PluginError(std::string(name()) + " needs a costmap: the pipeline's map (a map source) or map_file; give map_file or "
+    throw PluginError(std::string(name()) +
+                      " needs a costmap: the pipeline's map (a map source) or map_file; give map_file or "
                       "add a map source");
   }
   base_.reset(g, FREE_SPACE);
@@ -319,8 +375,10 @@ void ObstaclesCost::refresh_map() {
     const std::size_t row = static_cast<std::size_t>(iy) * nx;
     if (std::memcmp(src + row, occ_.data() + row, static_cast<std::size_t>(nx)) == 0) {
       if (!run.empty()) {
-        if (changed_.size() == changed_.capacity()) changed_.back() = changed_.back().united(run);
-        else changed_.push_back(run);
+        if (changed_.size() == changed_.capacity())
+          changed_.back() = changed_.back().united(run);
+        else
+          changed_.push_back(run);
         run = Window{};
       }
       continue;
@@ -336,8 +394,10 @@ void ObstaclesCost::refresh_map() {
     run = run.empty() ? w : run.united(w);
   }
   if (!run.empty()) {
-    if (changed_.size() == changed_.capacity()) changed_.back() = changed_.back().united(run);
-    else changed_.push_back(run);
+    if (changed_.size() == changed_.capacity())
+      changed_.back() = changed_.back().united(run);
+    else
+      changed_.push_back(run);
   }
   if (!changed_.empty()) inflation_.update(base_, changed_, &inflated_);
 }

@@ -100,7 +100,8 @@ class ObstaclesCostCuda final : public CostCuda {
     const ObstacleParams& P = c_->P_;
     const int need = (P.ix > P.iy ? P.ix : P.iy) + 1;
     if (b.nx < need || (P.consider_footprint && b.nx <= P.iyaw)) {
-      *error = std::string(c_->name()) + ": the device batch has " + std::to_string(b.nx) + " states, fewer than the pose layout reads";
+      *error = std::string(c_->name()) + ": the device batch has " + std::to_string(b.nx) +
+               " states, fewer than the pose layout reads";
       return false;
     }
     costmap2d::Costmap2D& map = c_->mutable_costmap();
@@ -174,8 +175,8 @@ class ObstaclesCostCuda final : public CostCuda {
     map.clear_changes();
   }
 
-  void enqueue_cost(const DeviceBatch& b, const float* x, const float* v, double weight, double* out,
-                    double* terminal, CudaStream stream) override {
+  void enqueue_cost(const DeviceBatch& b, const float* x, const float* v, double weight, double* out, double* terminal,
+                    CudaStream stream) override {
     (void)v;
     (void)terminal;  // no terminal cost
     costmap2d::DeviceCostmapView m = c_->costmap().view();

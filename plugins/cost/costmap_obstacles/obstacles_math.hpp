@@ -45,19 +45,21 @@ struct ObstacleParams {
   std::int32_t ix = 0, iy = 1, iyaw = -1;  ///< pose elements of the state
   std::int32_t power = 1;                  ///< cost_power
   std::int32_t consider_footprint = 0;
-  std::int32_t footprint_size = 0;         ///< vertices in fp_x / fp_y
-  float fp_x[kMaxFootprint] = {};          ///< footprint, robot frame [m]
+  std::int32_t footprint_size = 0;  ///< vertices in fp_x / fp_y
+  float fp_x[kMaxFootprint] = {};   ///< footprint, robot frame [m]
   float fp_y[kMaxFootprint] = {};
   /// Point costs at or above this are checked with the footprint (Nav2's
   /// circumscribed cost; <= 0: always).
   float possible_collision_cost = 0.f;
-  float collision_score = 0.f;             ///< critical_weight * collision_cost
+  /// A colliding rollout's score before the power: critical_weight * collision_cost (CostCritic:
+  /// collision_cost * cost_weight / 254 / poses scored).
+  float collision_score = 0.f;
   // near-goal state: decided on the host (gate 1, `near` holds it) or per
   // rollout from its first predicted pose (gate 2)
   std::int32_t gate = 1;
   std::int32_t near = 0;
-  float gx = 0.f, gy = 0.f;                ///< the goal
-  float near_goal_distance = 0.f;          ///< [m]
+  float gx = 0.f, gy = 0.f;        ///< the goal
+  float near_goal_distance = 0.f;  ///< [m]
   ObstacleTables tables;
 };
 

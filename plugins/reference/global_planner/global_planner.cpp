@@ -1,11 +1,11 @@
 // `global_planner` reference provider (global_planner.hpp).
 #include "global_planner.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-
-#include <fmt/format.h>
 
 #include "mppi/costmap2d/occupancy.hpp"
 #include "mppi/voxel_grid.hpp"
@@ -21,37 +21,58 @@ double wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
 }  // namespace
 
 void GlobalPlanner::on_declare_parameters(ParameterDeclarer& p) {
-  p.add("algorithm", &algorithm_, std::string("astar")).choices({"astar", "theta_star"})
+  p.add("algorithm", &algorithm_, std::string("astar"))
+      .choices({"astar", "theta_star"})
       .describe("A* on the 8-connected grid, or Theta* (any-angle)");
-  p.add("cost_penalty", &cost_penalty_, 3.0).at_least(0.0)
+  p.add("cost_penalty", &cost_penalty_, 3.0)
+      .at_least(0.0)
       .describe("weight of the cells' costs in a move's cost (0: shortest path)");
-  p.add("lethal_cost", &lethal_cost_, 253).range(1, 254)
-      .describe("cells at or above this value are obstacles to the path (253: the robot's centre stays out of "
-                "the inscribed zone)");
-  p.add("unknown_space", &unknown_space_, std::string("forbidden")).choices({"free", "costly", "forbidden"})
+  p.add("lethal_cost", &lethal_cost_, 253)
+      .range(1, 254)
+      .describe(
+          "cells at or above this value are obstacles to the path (253: the robot's centre stays out of "
+          "the inscribed zone)");
+  p.add("unknown_space", &unknown_space_, std::string("forbidden"))
+      .choices({"free", "costly", "forbidden"})
       .describe("how the path treats unknown cells: as free, at unknown_cost, or not at all");
   p.add("unknown_cost", &unknown_cost_, 200).range(0, 252).describe("value of an unknown cell (unknown_space: costly)");
-  p.add("max_expansions", &max_expansions_, 200000).range(1, 1 << 30)
-      .describe("most nodes one plan expands (the time budget inside update()); a plan that runs out keeps the "
-                "previous path and is tried again at the next trigger");
-  p.add("inflation_radius", &inflation_radius_, 0.55).at_least(0.0).unit("m")
+  p.add("max_expansions", &max_expansions_, 200000)
+      .range(1, 1 << 30)
+      .describe(
+          "most nodes one plan expands (the time budget inside update()); a plan that runs out keeps the "
+          "previous path and is tried again at the next trigger");
+  p.add("inflation_radius", &inflation_radius_, 0.55)
+      .at_least(0.0)
+      .unit("m")
       .describe("inflation radius of the planning costmap (Nav2 inflation layer)");
-  p.add("cost_scaling_factor", &cost_scaling_factor_, 10.0).at_least(0.0).unit("1/m")
+  p.add("cost_scaling_factor", &cost_scaling_factor_, 10.0)
+      .at_least(0.0)
+      .unit("1/m")
       .describe("exponential decay of the inflation cost (Nav2 inflation layer)");
-  p.add("inscribed_radius", &inscribed_radius_, 0.0).at_least(0.0).unit("m")
+  p.add("inscribed_radius", &inscribed_radius_, 0.0)
+      .at_least(0.0)
+      .unit("m")
       .describe("the robot's inscribed radius: cells this close to an obstacle are INSCRIBED (253)");
-  p.add("stall_time", &stall_time_, 5.0).at_least(0.0).unit("s")
+  p.add("stall_time", &stall_time_, 5.0)
+      .at_least(0.0)
+      .unit("s")
       .describe("replan when the vehicle has not come stall_distance closer to the goal for this long (0: never)");
   p.add("stall_distance", &stall_distance_, 0.2).at_least(0.0).unit("m").describe("progress that counts (stall_time)");
   p.add("replan_period", &replan_period_, 0.0).at_least(0.0).unit("s").describe("replan this often (0: never)");
   p.add("replan_on_map_change", &replan_on_map_change_, true)
       .describe("replan whenever the pipeline's map changed (VoxelGrid::version())");
-  p.add("path_capacity", &path_capacity_, 1024).range(2, 1 << 20)
-      .describe("most poses of the published path (a longer plan is thinned evenly); at most "
-                "controller.reference_path_capacity for the CUDA backend");
-  p.add("start_search_radius", &start_search_radius_, 0.5).at_least(0.0).unit("m")
+  p.add("path_capacity", &path_capacity_, 1024)
+      .range(2, 1 << 20)
+      .describe(
+          "most poses of the published path (a longer plan is thinned evenly); at most "
+          "controller.reference_path_capacity for the CUDA backend");
+  p.add("start_search_radius", &start_search_radius_, 0.5)
+      .at_least(0.0)
+      .unit("m")
       .describe("a start inside an obstacle plans from the nearest free cell within this distance");
-  p.add("goal_tolerance", &goal_tolerance_, 0.0).at_least(0.0).unit("m")
+  p.add("goal_tolerance", &goal_tolerance_, 0.0)
+      .at_least(0.0)
+      .unit("m")
       .describe("distance that counts a goal as reached; 0: mission.goal_tolerance");
 }
 
@@ -74,9 +95,10 @@ void GlobalPlanner::on_init(const InitContext& ctx) {
     throw PluginError("global_planner needs the pipeline's map (a `map` or `world` source with one layer); add one");
   const GridGeometry& gg = map_->geometry();
   if (gg.size[2] != 1 || gg.resolution[0] != gg.resolution[1])
-    throw PluginError(fmt::format("global_planner plans on a one-layer map with square cells; the pipeline's map "
-                                  "has {} layers and resolution {} x {} m",
-                                  gg.size[2], gg.resolution[0], gg.resolution[1]));
+    throw PluginError(
+        fmt::format("global_planner plans on a one-layer map with square cells; the pipeline's map "
+                    "has {} layers and resolution {} x {} m",
+                    gg.size[2], gg.resolution[0], gg.resolution[1]));
   PlannerParams pp;
   parse_planner_algorithm(algorithm_, &pp.algorithm);
   parse_unknown_space(unknown_space_, &pp.unknown);
@@ -98,7 +120,8 @@ void GlobalPlanner::on_init(const InitContext& ctx) {
   occ_.assign(map_->data(), map_->data() + map_->cell_count());
   map_version_ = map_->version();
   std::uint8_t* d = base_.mutable_data();
-  for (std::size_t i = 0; i < occ_.size(); ++i) d[i] = occupancy_to_cost(static_cast<Cell>(occ_[i]), UnknownPolicy::kUnknown);
+  for (std::size_t i = 0; i < occ_.size(); ++i)
+    d[i] = occupancy_to_cost(static_cast<Cell>(occ_[i]), UnknownPolicy::kUnknown);
   InflationParams ip;
   ip.inflation_radius = inflation_radius_;
   ip.cost_scaling_factor = cost_scaling_factor_;
@@ -198,8 +221,10 @@ void GlobalPlanner::refresh_map() {
   Window run;
   const auto flush = [&]() {
     if (run.empty()) return;
-    if (changed_.size() == changed_.capacity()) changed_.back() = changed_.back().united(run);
-    else changed_.push_back(run);
+    if (changed_.size() == changed_.capacity())
+      changed_.back() = changed_.back().united(run);
+    else
+      changed_.push_back(run);
     run = Window{};
   };
   for (int iy = 0; iy < ny; ++iy) {
@@ -280,9 +305,9 @@ bool GlobalPlanner::plan_from(double x, double y, double yaw) {
     const std::size_t n = raw_.size();
     const std::size_t m = std::min(n, cap);
     for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t i = m == n ? k : (m > 1 ? static_cast<std::size_t>(std::llround(
-                                                      static_cast<double>(k) * (n - 1) / (m - 1)))
-                                                : n - 1);
+      const std::size_t i =
+          m == n ? k
+                 : (m > 1 ? static_cast<std::size_t>(std::llround(static_cast<double>(k) * (n - 1) / (m - 1))) : n - 1);
       path_.push_back(Pose::from_yaw({raw_[i].x, raw_[i].y, 0.0}, raw_[i].yaw));
     }
     if (g.has_yaw && !path_.empty()) path_.back() = g.pose;
@@ -303,9 +328,10 @@ bool GlobalPlanner::plan_from(double x, double y, double yaw) {
   }
   failed_ = true;
   complete_ = true;
-  status_ = fmt::format("global_planner: goal {} of {} at ({:.2f}, {:.2f}) cannot be reached from ({:.2f}, {:.2f}): "
-                        "{}; holding the current pose",
-                        goal_ + 1, goals_.size(), gx, gy, x, y, why_);
+  status_ = fmt::format(
+      "global_planner: goal {} of {} at ({:.2f}, {:.2f}) cannot be reached from ({:.2f}, {:.2f}): "
+      "{}; holding the current pose",
+      goal_ + 1, goals_.size(), gx, gy, x, y, why_);
   hold(x, y, yaw);
   if (logger()) logger()->error(status_);
   return false;

@@ -37,7 +37,7 @@ class PlanarModel final : public mppi::Dynamics {
 
 /// The cost with every default, then `params`, initialised against `ctx`. Null with *error on failure.
 inline std::unique_ptr<mppi::plugins::ObstaclesCost> make_cost(const Params& params, mppi::InitContext ctx,
-                                                                std::string* error) {
+                                                               std::string* error) {
   auto c = std::make_unique<mppi::plugins::ObstaclesCost>();
   mppi::ParameterDeclarer d;
   c->declare_parameters(d);
@@ -75,7 +75,9 @@ struct Batch {
   int T, lanes;
   std::vector<float> x, u;
   Batch(int T_, int lanes_)
-      : T(T_), lanes(lanes_), x(static_cast<std::size_t>(T_) * 3 * lanes_, 0.f),
+      : T(T_),
+        lanes(lanes_),
+        x(static_cast<std::size_t>(T_) * 3 * lanes_, 0.f),
         u(static_cast<std::size_t>(T_) * 2 * lanes_, 0.f) {}
   float& X(int t, int i, int l) { return x[(static_cast<std::size_t>(t) * 3 + i) * lanes + l]; }
   mppi::BatchView<const float> xv() const { return {x.data(), T, 3, lanes, lanes}; }

@@ -316,7 +316,9 @@ TEST(ObstaclesCost, IncrementalCostmapFollowsMapChangesAndEqualsARebuild) {
   ctx.dynamics = &model;
   ctx.map = &map;
   ctx.horizon = 10;
-  const Params p = {{"inflation_radius", 0.45}, {"cost_scaling_factor", 3.0}, {"inscribed_radius", 0.12},
+  const Params p = {{"inflation_radius", 0.45},
+                    {"cost_scaling_factor", 3.0},
+                    {"inscribed_radius", 0.12},
                     {"track_unknown_space", true}};
   std::string err;
   auto c = make_cost(p, ctx, &err);

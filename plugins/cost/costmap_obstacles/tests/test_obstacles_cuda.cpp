@@ -43,7 +43,9 @@ std::string device_problem() {
 template <class T>
 struct DeviceBuffer {
   T* p = nullptr;
-  explicit DeviceBuffer(std::size_t n) { EXPECT_EQ(cudaMalloc(&p, std::max<std::size_t>(n, 1) * sizeof(T)), cudaSuccess); }
+  explicit DeviceBuffer(std::size_t n) {
+    EXPECT_EQ(cudaMalloc(&p, std::max<std::size_t>(n, 1) * sizeof(T)), cudaSuccess);
+  }
   ~DeviceBuffer() { cudaFree(p); }
 };
 
@@ -87,7 +89,8 @@ class DeviceDriver {
     for (int t = 0; t < T_; ++t)
       for (int i = 0; i < nx_; ++i)
         for (int k = 0; k < K_; ++k)
-          hx[(static_cast<std::size_t>(t + 1) * nx_ + i) * stride_ + k] = b.x[(static_cast<std::size_t>(t) * nx_ + i) * K_ + k];
+          hx[(static_cast<std::size_t>(t + 1) * nx_ + i) * stride_ + k] =
+              b.x[(static_cast<std::size_t>(t) * nx_ + i) * K_ + k];
     DeviceBuffer<float> dx(hx.size()), dv(static_cast<std::size_t>(T_) * 2 * stride_);
     DeviceBuffer<double> dout(static_cast<std::size_t>(T_) * stride_), dterm(stride_);
     EXPECT_EQ(cudaMemcpy(dx.p, hx.data(), hx.size() * sizeof(float), cudaMemcpyHostToDevice), cudaSuccess);
@@ -100,7 +103,8 @@ class DeviceDriver {
     std::vector<double> all(static_cast<std::size_t>(T_) * stride_), r(static_cast<std::size_t>(T_) * K_);
     EXPECT_EQ(cudaMemcpy(all.data(), dout.p, all.size() * sizeof(double), cudaMemcpyDeviceToHost), cudaSuccess);
     for (int t = 0; t < T_; ++t)
-      for (int k = 0; k < K_; ++k) r[static_cast<std::size_t>(t) * K_ + k] = all[static_cast<std::size_t>(t) * stride_ + k];
+      for (int k = 0; k < K_; ++k)
+        r[static_cast<std::size_t>(t) * K_ + k] = all[static_cast<std::size_t>(t) * stride_ + k];
     return r;
   }
 
@@ -172,7 +176,7 @@ TEST(ObstaclesCostCuda, DeviceScoresEqualTheCpusPointAndFootprintPowerOneAndTwo)
   for (int fp = 0; fp < 2; ++fp)
     for (int power = 1; power <= 2; ++power) {
       CudaSetup s;
-      Params p = {{"inflation_radius", 0.4}, {"cost_scaling_factor", 4.0}, {"repulsion_weight", 1.5},
+      Params p = {{"inflation_radius", 0.4},  {"cost_scaling_factor", 4.0},        {"repulsion_weight", 1.5},
                   {"trajectory_weight", 3.0}, {"cost_power", std::int64_t{power}}, {"near_goal_distance", 0.8}};
       if (fp) {
         p["consider_footprint"] = true;
@@ -198,8 +202,11 @@ TEST(ObstaclesCostCuda, CostCriticDeviceScoresEqualTheCpus) {
     c->declare_parameters(d);
     for (const auto& sp : d.specs())
       if (!sp->required) sp->assign(sp->default_value);
-    Params p = {{"inflation_radius", 0.4}, {"cost_scaling_factor", 4.0}, {"near_collision_cost", 180.0},
-                {"trajectory_point_step", std::int64_t{3}}, {"cost_power", std::int64_t{2}}};
+    Params p = {{"inflation_radius", 0.4},
+                {"cost_scaling_factor", 4.0},
+                {"near_collision_cost", 180.0},
+                {"trajectory_point_step", std::int64_t{3}},
+                {"cost_power", std::int64_t{2}}};
     if (fp) {
       p["consider_footprint"] = true;
       p["footprint"] = Matrix{{0.2, 0.1}, {0.2, -0.1}, {-0.15, -0.1}, {-0.15, 0.1}};
@@ -219,7 +226,8 @@ TEST(ObstaclesCostCuda, MapChangesReachTheDeviceAsChangedRowsAndScoresFollow) {
   REQUIRE_DEVICE();
   CudaSetup s;
   std::string err;
-  auto c = make_cost({{"inflation_radius", 0.3}, {"cost_scaling_factor", 5.0}, {"trajectory_weight", 2.0}}, s.ctx, &err);
+  auto c =
+      make_cost({{"inflation_radius", 0.3}, {"cost_scaling_factor", 5.0}, {"trajectory_weight", 2.0}}, s.ctx, &err);
   ASSERT_TRUE(c) << err;
   const int K = 200;
   DeviceDriver d(*c, K, 30, 3);

@@ -82,7 +82,8 @@ void expect_clear_path(const GlobalPlanner& p, const Reference& r) {
   double top = -1.0;
   for (int i = 0; i < r.path_size; ++i) {
     const double x = r.path[i].position[0], y = r.path[i].position[1];
-    EXPECT_LT(p.costmap().at_world(x, y), costmap2d::INSCRIBED_INFLATED_OBSTACLE) << "pose " << i << " (" << x << ", " << y << ")";
+    EXPECT_LT(p.costmap().at_world(x, y), costmap2d::INSCRIBED_INFLATED_OBSTACLE)
+        << "pose " << i << " (" << x << ", " << y << ")";
     top = std::max(top, y);
   }
   EXPECT_GT(top, 2.4);
@@ -108,7 +109,8 @@ TEST(GlobalPlanner, PlansAroundTheWallFromThePoseToTheGoal) {
     EXPECT_EQ(p->plans(), 1);
     double len = 0.0;
     for (int i = 1; i < r.path_size; ++i)
-      len += std::hypot(r.path[i].position[0] - r.path[i - 1].position[0], r.path[i].position[1] - r.path[i - 1].position[1]);
+      len += std::hypot(r.path[i].position[0] - r.path[i - 1].position[0],
+                        r.path[i].position[1] - r.path[i - 1].position[1]);
     EXPECT_GT(len, 2.0 * std::hypot(1.5, 1.9));  // over the top of the wall and back down
     EXPECT_TRUE(s.log.errors.empty());
   }
