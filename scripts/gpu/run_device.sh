@@ -54,6 +54,17 @@ for phase in $phases; do
     } >"$OUT/mppi_bench.txt" 2>&1
     tail -40 "$OUT/mppi_bench.txt"
     ;;
+  ground_bench)
+    # The MPPI comparison task (config/bench_diff_drive_task.yaml): full iteration per K, CUDA backend.
+    echo "== ground comparison task, mppi_bench --backend ${GROUND_BACKEND:-cuda}"
+    mkdir -p "$OUT/mission"
+    for k in $(echo ${GROUND_K:-128,256,512,1024,2048,4096,6144,8192,16384} | tr , ' '); do
+      timeout 60 "$B/bin/mppi_bench" "$ROOT/config/bench_diff_drive_task.yaml" --backend ${GROUND_BACKEND:-cuda} \
+        --rollouts $k --iterations ${GROUND_ITERS:-500} --warmup 50 --json "$OUT/mission/ground_bench_$k.json" \
+        >"$OUT/mission/ground_bench_$k.txt" 2>&1; echo "rc=$? K=$k"
+      grep -E "^  (iteration|total) " "$OUT/mission/ground_bench_$k.txt"
+    done | tee "$OUT/ground_bench.txt"
+    ;;
   fusion)
     # The same sizes with controller.cuda_fusion on and off (auto switches at K = 16384).
     echo "== cuda_bench, fused kernels on / off"
@@ -179,7 +190,7 @@ if [ -d "$OUT/mission" ]; then
   tar czf "$OUT/mission.tgz" -C "$OUT" mission && rm -rf "$OUT/mission"
 fi
 # At most 8 files come back: the summaries as they are, everything else in one archive.
-(cd "$OUT" && keep="tests.log ab.txt cpu_ab.txt table2.txt cuda_bench.txt mppi_bench.txt mission.log" &&
+(cd "$OUT" && keep="tests.log ground_bench.txt ab.txt cpu_ab.txt table2.txt cuda_bench.txt mppi_bench.txt mission.log" &&
   rest=$(ls | grep -v -x -F -f <(tr ' ' '\n' <<<"$keep")) &&
   if [ -n "$rest" ]; then tar czf rest.tgz $rest && rm -rf $rest; fi)
 ls -la "$OUT"
