@@ -6,6 +6,7 @@
 #   fuzz_config   YAML pipeline loader and parameter validation  (corpus/config)
 #   fuzz_manifest the registry's ELF manifest reader              (corpus/manifest)
 #   fuzz_grid     the MPPIGRID map file reader                    (corpus/grid)
+#   fuzz_octomap  the OctoMap .bt reader (stream check, liboctomap) (corpus/octomap)
 #   fuzz_dds      DDS sample payloads -> deserialize -> validation (corpus/dds; with Fast DDS)
 # FUZZ_SECONDS (default 60) per target. A crash, leak, sanitizer report or
 # timeout fails the stage; the reproducer is kept in $B/fuzz-artifacts/ (fix

@@ -3,7 +3,7 @@ set(_libs fmt::fmt mppi_world)
 if(octomap_FOUND)
   list(APPEND _libs ${OCTOMAP_LIBRARIES})
 endif()
-mppi_add_plugin(mppi_map_source_basic SOURCES ground_truth.cpp fov_observer.cpp grid_file.cpp
+mppi_add_plugin(mppi_map_source_basic SOURCES ground_truth.cpp fov_observer.cpp grid_file.cpp octomap_stream.cpp
                 EXPORT_SOURCES plugin.cpp LIBRARIES ${_libs})
 if(octomap_FOUND)
   target_compile_definitions(mppi_map_source_basic_objs PUBLIC MPPI_MAPS_WITH_OCTOMAP=1)

@@ -7,8 +7,13 @@
 
 #include "basic.hpp"
 
+#include "mppi/file_read.hpp"
+#include "octomap_stream.hpp"
+
 #ifdef MPPI_MAPS_WITH_OCTOMAP
 #include <octomap/OcTree.h>
+
+#include <sstream>
 #endif
 
 namespace mppi {
@@ -112,15 +117,22 @@ bool GridFileSource::load_octomap(const std::string& path, const std::vector<dou
   if (error) *error = fmt::format("{}: OctoMap support was not built (install liboctomap-dev and reconfigure)", path);
   return false;
 #else
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    if (error) *error = fmt::format("{}: no such file; check the path (relative paths are resolved against the YAML file's directory)", path);
-    return false;
-  }
+  // The file is data from anywhere: read it whole within a limit, check the
+  // node stream iteratively (depth, size, truncation), and give liboctomap
+  // only the checked canonical stream.
+  std::string bytes;
+  if (!read_regular_file(path, kMaxOctomapFileBytes, "OctoMap file", &bytes, error)) return false;
+  OctomapStream checked;
+  if (!check_octomap_binary(bytes, path, &checked, error)) return false;
+  bytes.clear();
+  bytes.shrink_to_fit();
   octomap::OcTree tree(0.1);
-  if (!tree.readBinary(path)) {
-    if (error) *error = fmt::format("{}: not a readable OctoMap binary tree (.bt); write it with OcTree::writeBinary()", path);
-    return false;
+  {
+    std::istringstream in(checked.canonical);
+    if (!tree.readBinary(in)) {
+      if (error) *error = fmt::format("{}: not a readable OctoMap binary tree (.bt); write it with OcTree::writeBinary()", path);
+      return false;
+    }
   }
   if (tree.size() == 0) {
     if (error) *error = fmt::format("{}: the OctoMap tree is empty", path);
@@ -133,7 +145,14 @@ bool GridFileSource::load_octomap(const std::string& path, const std::vector<dou
   for (int i = 0; i < 3; ++i) {
     g.resolution[i] = resolution.empty() ? tree.getResolution() : resolution[i];
     g.origin[i] = mn[i];
-    g.size[i] = static_cast<int>(std::max(1.0, std::ceil((mx[i] - mn[i]) / g.resolution[i] - 1e-9)));
+    const double cells = std::max(1.0, std::ceil((mx[i] - mn[i]) / g.resolution[i] - 1e-9));
+    if (!(cells <= static_cast<double>(GridGeometry::kMaxCells))) {
+      if (error) *error = fmt::format("{}: the tree spans {:g} m along axis {}, {:g} cells at {:g} m: more than the "
+                                      "limit of {} cells; use a coarser resolution", path, mx[i] - mn[i], i, cells,
+                                      g.resolution[i], GridGeometry::kMaxCells);
+      return false;
+    }
+    g.size[i] = static_cast<int>(cells);
   }
   std::string why;
   if (!g.IsValid(&why)) {

@@ -9,7 +9,10 @@
 #include <cstring>
 #include <string>
 
+#include <sys/stat.h>
+
 #include "basic.hpp"
+#include "octomap_stream.hpp"
 #include "forest.hpp"
 #include "common/maps_test_util.hpp"
 #include "mppi/mission.hpp"
@@ -447,5 +450,83 @@ TEST(GridFile, LoadsOctomap) {
   EXPECT_NE(err.find(bad), std::string::npos) << err;
   std::remove(bad.c_str());
   std::remove(fresh.c_str());
+}
+
+// A crafted tree (a valid header, then 0xFF bytes: every child an inner node)
+// made liboctomap's recursive reader overflow the stack. The stream is checked
+// iteratively first: a one-line error naming the file and the byte offset.
+TEST(GridFile, OctomapDeeperThan16LevelsIsRefused) {
+  const std::string header = "# Octomap OcTree binary file\nid OcTree\nsize 4000000\nres 0.1\ndata\n";
+  const std::string bad = maps_test::temp_path("deep.bt");
+  maps_test::write_file(bad, header + std::string(1 << 20, '\xFF'));
+  Configured<mppi::maps::GridFileSource> gf;
+  ASSERT_TRUE(set_param(gf.decl, "path", bad));
+  std::string err;
+  EXPECT_FALSE(gf.init(nullptr, &err));
+  EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  EXPECT_NE(err.find(bad + ": byte offset 95: a node at depth 16 has children"), std::string::npos) << err;
+  EXPECT_NE(err.find("at most 16 levels deep"), std::string::npos) << err;
+  // A header's size smaller than the stream: refused as soon as it is exceeded.
+  const std::string small_header = "# Octomap OcTree binary file\nid OcTree\nsize 50\nres 0.1\ndata\n";
+  std::string e2;
+  EXPECT_FALSE(mppi::maps::check_octomap_binary(small_header + std::string(4096, '\xFF'), "x.bt", nullptr, &e2));
+  EXPECT_NE(e2.find("more nodes than the header's size 50"), std::string::npos) << e2;
+  // One inner child per level: 15 levels of inner nodes are fine, 16 are not.
+  auto chain = [](int levels) {
+    std::string s;
+    for (int i = 0; i < levels; ++i) s += std::string("\x03\x00", 2);  // child 0 is an inner node
+    s += std::string("\x01\x00", 2);                                    // its child 0: an occupied leaf
+    return s;
+  };
+  auto with_header = [](const std::string& nodes, std::size_t n) {
+    return "# Octomap OcTree binary file\nid OcTree\nsize " + std::to_string(n) + "\nres 0.1\ndata\n" + nodes;
+  };
+  mppi::maps::OctomapStream ok;
+  std::string e3;
+  ASSERT_TRUE(mppi::maps::check_octomap_binary(with_header(chain(15), 17), "x.bt", &ok, &e3)) << e3;
+  EXPECT_EQ(ok.nodes, 17u);
+  EXPECT_FALSE(mppi::maps::check_octomap_binary(with_header(chain(16), 18), "x.bt", nullptr, &e3));
+  const std::size_t at = with_header("", 18).size() + 2 * 15;
+  EXPECT_NE(e3.find("x.bt: byte offset " + std::to_string(at) + ": a node at depth 16 has children"),
+            std::string::npos) << e3;
+  // Truncated, trailing bytes, a wrong node count: refused with the offset.
+  EXPECT_FALSE(mppi::maps::check_octomap_binary(with_header(chain(3).substr(0, 5), 5), "x.bt", nullptr, &e3));
+  EXPECT_NE(e3.find("truncated"), std::string::npos) << e3;
+  EXPECT_FALSE(mppi::maps::check_octomap_binary(with_header(chain(3) + "zz", 5), "x.bt", nullptr, &e3));
+  EXPECT_NE(e3.find("2 bytes after the end of the tree"), std::string::npos) << e3;
+  EXPECT_FALSE(mppi::maps::check_octomap_binary(with_header(chain(3), 6), "x.bt", nullptr, &e3));
+  EXPECT_NE(e3.find("the tree has 5 nodes, the header says 6"), std::string::npos) << e3;
+  std::remove(bad.c_str());
+}
+
+// The committed tree passes the check unchanged: the canonical stream holds
+// the file's node bytes.
+TEST(GridFile, OctomapCheckKeepsAValidTree) {
+  const std::string committed = std::string(MPPI_TEST_SOURCE_DIR) + "/tests/data/maps/tiny.bt";
+  const std::string bytes = maps_test::read_file(committed);
+  mppi::maps::OctomapStream s;
+  std::string err;
+  ASSERT_TRUE(mppi::maps::check_octomap_binary(bytes, committed, &s, &err)) << err;
+  EXPECT_EQ(s.resolution, 0.25);
+  EXPECT_EQ(s.canonical.substr(s.canonical.find("data\n") + 5), bytes.substr(s.data_offset));
+}
+
+// Devices and FIFOs are not map files: refused at once (no read of
+// /dev/zero until memory runs out, no wait for a FIFO's writer).
+TEST(GridFile, OctomapNonRegularFileIsRefused) {
+  Configured<mppi::maps::GridFileSource> gf;
+  ASSERT_TRUE(set_param(gf.decl, "path", std::string("/dev/zero")));
+  ASSERT_TRUE(set_param(gf.decl, "format", std::string("octomap")));
+  std::string err;
+  EXPECT_FALSE(gf.init(nullptr, &err));
+  EXPECT_NE(err.find("/dev/zero: is a character device, not a regular file"), std::string::npos) << err;
+  const std::string fifo = maps_test::temp_path("fifo.bt");
+  std::remove(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  Configured<mppi::maps::GridFileSource> gf2;
+  ASSERT_TRUE(set_param(gf2.decl, "path", fifo));
+  EXPECT_FALSE(gf2.init(nullptr, &err));
+  EXPECT_NE(err.find(fifo + ": is a FIFO"), std::string::npos) << err;
+  std::remove(fifo.c_str());
 }
 #endif
