@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "mppi/file_read.hpp"
 #include "yaml_tree.hpp"
 
 namespace mppi {
@@ -635,12 +636,13 @@ PipelineConfig load_pipeline(const std::string& path, const std::vector<std::str
   const SourceMark m{path, 0, 0};
   if (fs::is_directory(path, ec)) fail(m, "", "is a folder, not a pipeline YAML file; give the .yaml file");
   if (!fs::exists(path, ec)) fail(m, "", "file not found; check the path (relative paths start at the current folder)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(m, "", "cannot open the file for reading; check its permissions");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) fail(m, "", "error while reading the file");
-  return parse_pipeline(ss.str(), path, overrides);
+  std::string text, why;
+  if (!read_regular_file(path, kMaxConfigFileBytes, "pipeline file", &text, &why)) {
+    // why starts with "<path>: "; the mark names the file already.
+    const std::string prefix = path + ": ";
+    fail(m, "", why.compare(0, prefix.size(), prefix) == 0 ? why.substr(prefix.size()) : why);
+  }
+  return parse_pipeline(text, path, overrides);
 }
 
 InstanceConfig make_instance(const std::string& role, const std::string& key_path, const std::string& plugin,

@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "mppi/interruptible_sleep.hpp"
 #include "mppi/optimizer.hpp"
 #include "mppi/pipeline.hpp"
 #include "mppi/voxel_grid.hpp"
@@ -379,7 +380,7 @@ RunResult Executive::Impl::loop() {
         tr.advance_to(now + period);
       } else {
         next_tick += std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(period));
-        if (next_tick > clock::now()) std::this_thread::sleep_until(next_tick);
+        if (next_tick > clock::now()) sleep_until_or_stop(next_tick, stop);  // a signal ends the wait
         else next_tick = clock::now();  // overrun: do not try to catch up
       }
     }

@@ -1,6 +1,11 @@
 // Optimizer::create(): validation shared by every backend, and backend dispatch.
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <thread>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -46,6 +51,13 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
   if (!(s.dt > 0) || !std::isfinite(s.dt))
     return fail(error, fmt::format("controller.dt: {} s is not a positive time step; set e.g. dt: 0.02",
                                    s.dt));
+  if (s.dt < ControllerSettings::kMinDt || s.dt > ControllerSettings::kMaxDt)
+    return fail(error, fmt::format("controller.dt: {} s is out of range [{:g}, {:g}] s; set e.g. dt: 0.02", s.dt,
+                                   ControllerSettings::kMinDt, ControllerSettings::kMaxDt));
+  if (s.horizon * s.dt > ControllerSettings::kMaxHorizonSeconds)
+    return fail(error, fmt::format("controller.horizon: {} x dt {} s = {:g} s of prediction, more than {:g} s; "
+                                   "lower horizon or dt", s.horizon, s.dt, s.horizon * s.dt,
+                                   ControllerSettings::kMaxHorizonSeconds));
   if (!(s.lambda > 0) || !std::isfinite(s.lambda))
     return fail(error, fmt::format("controller.lambda: {} must be positive (inverse temperature, "
                                    "the paper uses 0.02)", s.lambda));
@@ -213,6 +225,41 @@ int compute_weights(const double* S, int n, double lambda, double* w, double* s_
   return finite;
 }
 
+std::uint64_t estimate_optimizer_bytes(const ControllerSettings& s, int nx, int nu) {
+  // In long double so that no product of the declared ranges overflows.
+  const long double K = std::max(1, s.rollouts), T = std::max(1, s.horizon);
+  const long double X = std::max(1, nx), U = std::max(1, nu);
+  long double bytes = K * T * U * sizeof(float)            // noise / perturbed controls
+                      + K * (T + 1) * X * sizeof(float)    // rollout states (GPU; CPU blocks stay smaller)
+                      + K * 4 * sizeof(double);            // costs, weights and their copies
+  if (s.weighting == Weighting::kCostToGo) bytes += 2 * K * T * sizeof(double);
+  bytes += static_cast<long double>(std::max(0, s.visualize_rollouts)) * (T + 1) * X * sizeof(float);
+  const long double cap = static_cast<long double>(std::numeric_limits<std::uint64_t>::max());
+  return bytes >= cap ? std::numeric_limits<std::uint64_t>::max() : static_cast<std::uint64_t>(bytes);
+}
+
+std::uint64_t optimizer_memory_limit() {
+  if (const char* env = std::getenv("MPPI_MAX_BUFFER_BYTES"); env && *env) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(env, &end, 10);
+    if (end && *end == '\0' && v > 0) return v;
+  }
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return std::uint64_t{8} << 30;
+  return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page) / 2;
+}
+
+bool check_optimizer_memory(const ControllerSettings& s, int nx, int nu, std::string* error) {
+  const std::uint64_t need = estimate_optimizer_bytes(s, nx, nu), limit = optimizer_memory_limit();
+  if (need <= limit) return true;
+  if (error)
+    *error = fmt::format("controller: rollouts {} x horizon {} with {} states and {} controls need about {} bytes "
+                         "({:.1f} GiB) of rollout buffers, more than the limit of {} bytes ({:.1f} GiB, half the "
+                         "physical memory or MPPI_MAX_BUFFER_BYTES); lower rollouts or horizon",
+                         s.rollouts, s.horizon, nx, nu, need, need / 1073741824.0, limit, limit / 1073741824.0);
+  return false;
+}
+
 std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
                                              const PipelinePlugins& plugins, std::string* error,
                                              Logger* logger) {
@@ -221,6 +268,14 @@ std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
   if (!prepare_problem(settings, plugins, &setup, &why)) {
     if (error) *error = why;
     return nullptr;
+  }
+  if (!check_optimizer_memory(settings, setup.nx, setup.nu, error)) return nullptr;
+  if (logger && settings.threads > 0) {
+    const unsigned cores = std::thread::hardware_concurrency();
+    if (cores > 0 && static_cast<unsigned>(settings.threads) > cores)
+      logger->warn(fmt::format("controller.threads: {} worker threads on a machine with {} cores: they share the "
+                               "cores and each iteration waits for the slowest; use threads: 0 (all cores) or at "
+                               "most {}", settings.threads, cores, cores));
   }
   const BackendChoice b = settings.backend;
   if (!setting_name(b)) {

@@ -1,6 +1,7 @@
 #include "mppi/parameters.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
@@ -196,7 +197,12 @@ ParamBuilder ParameterDeclarer::add(const std::string& name, double* target, dou
 }
 ParamBuilder ParameterDeclarer::add(const std::string& name, float* target, float def) {
   *target = def;
-  return ParamBuilder(push(name, ParamType::kDouble, static_cast<double>(def), [target](const ParamValue& v) {
+  // The default is kept as the double of the float's shortest decimal form
+  // (0.2f is kept as 0.2, not 0.20000000298023224): it prints as declared
+  // and converts back to the same float.
+  const double shortest = std::strtod(fmt::format("{}", def).c_str(), nullptr);
+  const double kept = static_cast<float>(shortest) == def ? shortest : static_cast<double>(def);
+  return ParamBuilder(push(name, ParamType::kDouble, kept, [target](const ParamValue& v) {
     *target = static_cast<float>(std::get<double>(v));
   }));
 }

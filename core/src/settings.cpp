@@ -40,8 +40,11 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
       .describe("where the optimizer runs; auto = CUDA when a device is present, else CPU");
   p.add("rollouts", &rollouts, rollouts).range(1, 1 << 24).describe("number of sampled rollouts K");
   p.add("horizon", &horizon, horizon).range(1, 100000).describe("number of prediction steps T");
-  p.add("dt", &dt, dt).positive().unit("s").describe("prediction time step");
-  p.add("rate", &rate, rate).positive().unit("Hz").describe("control rate");
+  p.add("dt", &dt, dt).range(kMinDt, kMaxDt).unit("s")
+      .describe(fmt::format("prediction time step; horizon * dt at most {:g} s, the control period 1 / rate "
+                            "between {:g} and {:g} steps dt", kMaxHorizonSeconds, kMinStepsPerCycle,
+                            kMaxStepsPerCycle));
+  p.add("rate", &rate, rate).range(kMinRate, kMaxRate).unit("Hz").describe("control rate");
   p.add("lambda", &lambda, lambda).positive().describe("inverse temperature of the weights");
   p.add("nu", &nu, nu).positive().describe("exploration variance factor");
   p.add_enum("noise_convention", &noise_convention, noise_convention, setting_choices<NoiseConvention>())
@@ -93,6 +96,27 @@ bool ControllerSettings::IsValid(std::string* error) const {
   }
   if (!(dt > 0) || !(lambda > 0) || !(nu > 0) || !(rate > 0)) {
     if (error) *error = "dt, lambda, nu and rate must be positive";
+    return false;
+  }
+  if (!(dt >= kMinDt && dt <= kMaxDt)) {
+    if (error) *error = fmt::format("dt {} s is out of range [{:g}, {:g}] s", dt, kMinDt, kMaxDt);
+    return false;
+  }
+  if (!(rate >= kMinRate && rate <= kMaxRate)) {
+    if (error) *error = fmt::format("rate {} Hz is out of range [{:g}, {:g}] Hz", rate, kMinRate, kMaxRate);
+    return false;
+  }
+  if (const double seconds = horizon * dt; seconds > kMaxHorizonSeconds) {
+    if (error)
+      *error = fmt::format("horizon {} x dt {} s = {:g} s of prediction, more than {:g} s; lower horizon or dt",
+                           horizon, dt, seconds, kMaxHorizonSeconds);
+    return false;
+  }
+  if (const double steps = 1.0 / (rate * dt); !(steps >= kMinStepsPerCycle && steps <= kMaxStepsPerCycle)) {
+    if (error)
+      *error = fmt::format("the control period 1 / rate = {:g} s is {:g} prediction steps of dt {} s, outside "
+                           "[{:g}, {:g}]; use a rate near 1 / dt = {:g} Hz",
+                           1.0 / rate, steps, dt, kMinStepsPerCycle, kMaxStepsPerCycle, 1.0 / dt);
     return false;
   }
   if (visualize_rollouts < 0 || visualize_rollouts > rollouts) {

@@ -2,6 +2,10 @@
 // good files give the documented values, defaults and overrides.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -64,7 +68,7 @@ const ErrorCase kCases[] = {
     {"duplicate_key.yaml", 8, 3, "controller.rollouts",
      "duplicate key 'rollouts' (first defined at line 6); remove one of them"},
     {"wrong_type.yaml", 6, 7, "controller.dt", "expected double, got string 'abc'"},
-    {"out_of_range.yaml", 6, 7, "controller.dt", "value 0 is out of range (0, inf)"},
+    {"out_of_range.yaml", 6, 7, "controller.dt", "value 0 is out of range [1e-05, 10]"},
     {"int_expected.yaml", 6, 13, "controller.rollouts", "expected int, got double 2.5"},
     {"bad_choice.yaml", 6, 12, "controller.backend", "'gpu' is not one of {cpu, cuda, auto}"},
     {"missing_dynamics.yaml", 1, 1, "dynamics",
@@ -565,3 +569,83 @@ TEST(Config, ControllerEnumsAndCudaSwitchesParse) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string temp_dir() {
+  const std::string d = std::string(MPPI_TEST_BINARY_DIR) + "/config_input_" + std::to_string(::getpid());
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+// A FIFO or a device given as the pipeline file is refused at once (no wait
+// for a FIFO's writer, no read of /dev/zero until memory runs out), and so is
+// a file over kMaxConfigFileBytes.
+TEST(Config, NonRegularAndOversizedFilesAreRefused) {
+  mppi::ConfigError e = load_error("/dev/zero");
+  EXPECT_EQ(std::string(e.what()), "/dev/zero: is a character device, not a regular file; give a pipeline file on disk");
+  const std::string dir = temp_dir();
+  const std::string fifo = dir + "/fifo.yaml";
+  std::remove(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  e = load_error(fifo);
+  EXPECT_EQ(std::string(e.what()), fifo + ": is a FIFO, not a regular file; give a pipeline file on disk");
+  std::remove(fifo.c_str());
+  const std::string big = dir + "/big.yaml";
+  {
+    std::ofstream f(big, std::ios::binary);
+    f << "# " << std::string(mppi::kMaxConfigFileBytes, 'x') << "\n";
+  }
+  e = load_error(big);
+  EXPECT_NE(std::string(e.what()).find(big + ": the pipeline file has " +
+                                       std::to_string(mppi::kMaxConfigFileBytes + 3) +
+                                       " bytes, more than the limit of " + std::to_string(mppi::kMaxConfigFileBytes)),
+            std::string::npos) << e.what();
+  std::remove(big.c_str());
+}
+
+// dt and rate have ranges the loops can keep (1e-300 spun at 100 % CPU, a
+// huge rate never advanced time), and their combinations are checked.
+TEST(Config, TimingSettingsHaveSaneRangesAndCombinations) {
+  const std::string base = "dynamics: {plugin: double_integrator}\ncosts: [{name: nav, plugin: quadratic_goal}]\n";
+  auto error_of = [&](const std::string& controller) {
+    return std::string(parse_error(base + "controller: {" + controller + "}\n").what());
+  };
+  std::string e = error_of("dt: 1.0e-300");
+  EXPECT_NE(e.find("controller.dt: value 1e-300 is out of range [1e-05, 10]"), std::string::npos) << e;
+  e = error_of("rate: 1.0e-300");
+  EXPECT_NE(e.find("controller.rate: value 1e-300 is out of range [0.01, 10000]"), std::string::npos) << e;
+  e = error_of("rate: 1.0e300");
+  EXPECT_NE(e.find("controller.rate: value 1e+300 is out of range [0.01, 10000]"), std::string::npos) << e;
+  e = error_of("horizon: 100000, dt: 0.1, rate: 10");
+  EXPECT_NE(e.find("controller: horizon 100000 x dt 0.1 s = 10000 s of prediction, more than 3600 s"),
+            std::string::npos) << e;
+  e = error_of("dt: 0.00001, rate: 0.01");
+  EXPECT_NE(e.find("controller: the control period 1 / rate = 100 s is 1e+07 prediction steps of dt 1e-05 s"),
+            std::string::npos) << e;
+  e = error_of("dt: 10, rate: 10000");
+  EXPECT_NE(e.find("prediction steps of dt 10 s, outside [0.001, 1000]"), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos);
+  // The limits themselves are accepted.
+  mppi::PipelineConfig c = mppi::parse_pipeline(base + "controller: {dt: 0.001, rate: 1000, horizon: 1000}\n",
+                                                "inline.yaml");
+  EXPECT_EQ(c.controller.rate, 1000.0);
+}
+
+// A float parameter's default keeps the float's shortest decimal form.
+TEST(Config, FloatDefaultsKeepTheirShortestForm) {
+  mppi::ParameterDeclarer p;
+  float f = 0;
+  p.add("gain", &f, 0.2f);
+  const mppi::ParamSpec* s = p.find("gain");
+  ASSERT_NE(s, nullptr);
+  EXPECT_EQ(std::get<double>(s->default_value), 0.2);
+  EXPECT_EQ(f, 0.2f);
+  s->assign(s->default_value);
+  EXPECT_EQ(f, 0.2f);
+  float g = 0;
+  p.add("tiny", &g, 1e-30f);
+  EXPECT_EQ(static_cast<float>(std::get<double>(p.find("tiny")->default_value)), 1e-30f);
+}

@@ -1,8 +1,12 @@
 // The CPU optimizer: weights, control terms, determinism, closed loop, bad input.
+#include <cstdlib>
+
 #include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
+#include <thread>
 #include <memory>
 #include <vector>
 
@@ -874,4 +878,59 @@ TEST(RecordedRollouts, MoreThanKIsRejectedWithOneLine) {
   EXPECT_NE(why.find("visualize_rollouts"), std::string::npos) << why;
   s.visualize_rollouts = -1;
   EXPECT_NE(create_error(s, di_pipeline(2)).find("visualize_rollouts"), std::string::npos);
+}
+
+// ---- resources --------------------------------------------------------------------------------
+
+namespace {
+struct CaptureLogger : mppi::Logger {
+  std::vector<std::string> warnings;
+  void log(Level level, const std::string& m) override {
+    if (level == Level::kWarn) warnings.push_back(m);
+  }
+};
+}  // namespace
+
+// A problem whose buffers cannot fit is refused with the estimate and the
+// limit before anything is allocated (rollouts 2^24 x horizon 100000 asks
+// for terabytes).
+TEST(Optimizer, BuffersLargerThanTheLimitAreRefusedBeforeAllocating) {
+  const auto p = di_pipeline(2);
+  auto s = small_settings(1 << 24, 60000);
+  const std::uint64_t need = estimate_optimizer_bytes(s, 4, 2);
+  EXPECT_GT(need, std::uint64_t{1} << 40);
+  const std::string err = create_error(s, p);
+  EXPECT_NE(err.find("controller: rollouts 16777216 x horizon 60000 with 4 states and 2 controls need about " +
+                     std::to_string(need) + " bytes"),
+            std::string::npos) << err;
+  EXPECT_NE(err.find("more than the limit of " + std::to_string(optimizer_memory_limit()) + " bytes"),
+            std::string::npos) << err;
+  // The limit can be lowered through the environment.
+  ::setenv("MPPI_MAX_BUFFER_BYTES", "1000", 1);
+  EXPECT_EQ(optimizer_memory_limit(), 1000u);
+  std::string why;
+  EXPECT_FALSE(check_optimizer_memory(small_settings(), 4, 2, &why));
+  EXPECT_NE(why.find("more than the limit of 1000 bytes"), std::string::npos) << why;
+  ::unsetenv("MPPI_MAX_BUFFER_BYTES");
+  EXPECT_TRUE(check_optimizer_memory(small_settings(), 4, 2, &why)) << why;
+}
+
+// More worker threads than cores: accepted with one warning at create().
+TEST(Optimizer, MoreThreadsThanCoresWarnsOnce) {
+  const auto p = di_pipeline(2);
+  auto s = small_settings();
+  const unsigned cores = std::thread::hardware_concurrency();
+  if (cores == 0) GTEST_SKIP() << "hardware_concurrency() unknown on this machine";
+  s.threads = static_cast<int>(cores) + 1;
+  CaptureLogger log;
+  std::string err;
+  auto opt = Optimizer::create(s, p, &err, &log);
+  ASSERT_TRUE(opt) << err;
+  ASSERT_EQ(log.warnings.size(), 1u);
+  EXPECT_NE(log.warnings[0].find("controller.threads: " + std::to_string(cores + 1) + " worker threads on a machine "
+                                 "with " + std::to_string(cores) + " cores"), std::string::npos) << log.warnings[0];
+  s.threads = static_cast<int>(cores);
+  CaptureLogger quiet;
+  ASSERT_TRUE(Optimizer::create(s, p, &err, &quiet)) << err;
+  EXPECT_TRUE(quiet.warnings.empty());
 }

@@ -10,6 +10,7 @@
 // (line and column 1-based; for a missing key, the parent's position).
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -96,6 +97,10 @@ struct PipelineConfig {
   std::string effective_yaml;
   std::string effective_json;
 };
+
+/// Largest pipeline file load_pipeline() reads (bytes); a larger file, or one
+/// that is not a regular file (a FIFO, /dev/zero), is a ConfigError.
+constexpr std::size_t kMaxConfigFileBytes = std::size_t{16} << 20;
 
 /// Parses and validates. Throws ConfigError. `overrides` are "a.b.c=value"
 /// strings (value parsed as YAML scalar/flow: `--set costs.navigation.weight=2`,

@@ -29,7 +29,7 @@ inline bool read_regular_file(const std::string& path, std::size_t max_bytes, co
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
   if (fd < 0)
     return fail(std::string("cannot open ") + what + ": " + std::strerror(errno) +
-                "; check the path (relative paths are resolved against the YAML file's directory)");
+                "; check the path and its permissions");
   struct stat st {};
   if (::fstat(fd, &st) != 0) {
     const int e = errno;

@@ -61,6 +61,19 @@ struct OptimizerDiagnostics {
   std::uint64_t path_truncated = 0;
 };
 
+/// Bytes the optimizer's rollout buffers need for these settings and state /
+/// control sizes (noise K x T x nu, states K x (T+1) x nx, per-rollout costs
+/// and weights, per-step weights with cost_to_go, recorded rollouts), an
+/// estimate made before anything is allocated. Overflow-safe (saturates).
+std::uint64_t estimate_optimizer_bytes(const ControllerSettings& settings, int nx, int nu);
+/// The most estimate_optimizer_bytes() may be: half the machine's physical
+/// memory (sysconf), or the environment variable MPPI_MAX_BUFFER_BYTES when
+/// set to a positive number of bytes.
+std::uint64_t optimizer_memory_limit();
+/// Checks the estimate against the limit; on failure one line with both
+/// numbers and the likely fix in *error.
+bool check_optimizer_memory(const ControllerSettings& settings, int nx, int nu, std::string* error);
+
 class Optimizer {
  public:
   /// Checks sizes (dynamics nu vs sampler covariance, cost expectations),

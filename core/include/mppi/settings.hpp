@@ -99,6 +99,15 @@ struct ControllerSettings {
   /// in OptimizerDiagnostics::path_truncated. CPU costs read Reference::path.
   int reference_path_capacity = 1024;
 
+  /// Ranges of the timing fields and of their combinations (IsValid): a
+  /// prediction step and a control period the loops can keep up with, a
+  /// horizon of bounded length in seconds.
+  static constexpr double kMinDt = 1e-5, kMaxDt = 10.0;          ///< dt [s]
+  static constexpr double kMinRate = 0.01, kMaxRate = 10000.0;   ///< rate [Hz]
+  static constexpr double kMaxHorizonSeconds = 3600.0;           ///< horizon * dt [s]
+  static constexpr double kMaxStepsPerCycle = 1000.0;            ///< (1 / rate) / dt
+  static constexpr double kMinStepsPerCycle = 1e-3;
+
   /// Declares every field with its default, range, unit and description
   /// (the same machinery plugins use; `mppi_plugins describe controller`).
   void declare(ParameterDeclarer& p);

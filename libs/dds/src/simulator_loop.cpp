@@ -1,5 +1,6 @@
 // simulator_loop.cpp - see mppi/dds/simulator_loop.hpp.
 #include "mppi/dds/simulator_loop.hpp"
+#include "mppi/interruptible_sleep.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -164,7 +165,7 @@ SimulatorLoopResult run_simulator_loop(Transport& sim, const Dynamics& dyn, Refe
       sim.advance_to(t);
       if (options.free_run) {
         next_tick += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(period));
-        std::this_thread::sleep_until(next_tick);
+        sleep_until_or_stop(next_tick, stop);  // a signal ends the wait
       }
     }
     if (stop.load() && r.stop_reason.empty()) r.stop_reason = "signal";

@@ -103,10 +103,14 @@ void ModelSim::on_declare_parameters(ParameterDeclarer& p) {
                 "output folder");
   p.add("step", &step_param_, 0.0)
       .at_least(0.0).unit("s")
-      .describe("integration step of the simulator; 0: the controller's dt");
+      .describe("integration step of the simulator, 0 or in [1e-05, 10] s; 0: the controller's dt");
 }
 
 bool ModelSim::on_validate(std::string* error) const {
+  if (step_param_ != 0.0 && !(step_param_ >= 1e-5 && step_param_ <= 10.0)) {
+    *error = fmt::format("step {} s must be 0 (the controller's dt) or in [1e-05, 10] s", step_param_);
+    return false;
+  }
   if (delay_ < 0.0 && delay_ != -1.0) {
     *error = fmt::format("delay {} s is negative; use -1 (measured computation time) or >= 0",
                          delay_);
