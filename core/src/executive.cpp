@@ -173,6 +173,7 @@ std::unique_ptr<Executive> Executive::create(const PipelineConfig& config, const
   }
   RegistryOptions ro;
   ro.plugin_paths = I.config.plugin_paths;
+  ro.logger = I.log;  // writable plugin folders and libraries are warned about
   I.registry = std::make_unique<Registry>(ro);
   BuildOptions bo;
   bo.with_transport = true;

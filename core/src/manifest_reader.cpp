@@ -255,7 +255,9 @@ bool read_manifests(const std::string& path, std::vector<Manifest>* out, std::st
     return false;
   };
   if (out) out->clear();
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO does not wait for a writer (it is then refused
+  // as not a regular file); reads of a regular file are not affected.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
   if (fd < 0) return fail(fmt::format("cannot open: {}", std::strerror(errno)));
   struct stat st {};
   if (::fstat(fd, &st) != 0) {
@@ -265,7 +267,7 @@ bool read_manifests(const std::string& path, std::vector<Manifest>* out, std::st
   }
   if (!S_ISREG(st.st_mode)) {
     ::close(fd);
-    return fail("not a regular file");
+    return fail(S_ISFIFO(st.st_mode) ? "a FIFO, not a regular file" : "not a regular file");
   }
   if (st.st_size == 0) {
     ::close(fd);

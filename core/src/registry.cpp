@@ -6,6 +6,7 @@
 #include "mppi/config.hpp"  // nearest_match()
 
 #include <dlfcn.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -98,7 +99,27 @@ std::string core_library_plugin_dir() {
   return (lib.parent_path() / "mppi" / "plugins").string();
 }
 
+/// "" when neither `path` nor its folder may be written by others than the
+/// owner; else the one-line reason.
+std::string writable_by_others(const std::string& path) {
+  struct stat st {};
+  auto mode_text = [](mode_t m) { return fmt::format("{:04o}", static_cast<unsigned>(m & 07777)); };
+  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & (S_IWGRP | S_IWOTH)))
+    return fmt::format("the plugin library is {}-writable (mode {}): others could replace its code; "
+                       "chmod go-w {}", (st.st_mode & S_IWOTH) ? "world" : "group", mode_text(st.st_mode), path);
+  const std::string dir = fs::path(path).parent_path().string();
+  if (!dir.empty() && ::stat(dir.c_str(), &st) == 0 && (st.st_mode & (S_IWGRP | S_IWOTH)))
+    return fmt::format("its folder {} is {}-writable (mode {}): others could put or replace libraries there; "
+                       "chmod go-w {}", dir, (st.st_mode & S_IWOTH) ? "world" : "group", mode_text(st.st_mode), dir);
+  return "";
+}
+
 }  // namespace
+
+bool RegistryOptions::default_refuse_writable() {
+  const char* v = std::getenv("MPPI_PLUGIN_REFUSE_WRITABLE");
+  return v && std::strcmp(v, "1") == 0;
+}
 
 struct Registry::Impl {
   RegistryOptions options;
@@ -129,6 +150,15 @@ void Registry::Impl::scan_file(const std::string& file, int level,
   if (!read_manifests(file, &records, &why)) {
     problems.push_back(fmt::format("{}: skipped: {}", file, why));
     return;
+  }
+  if (const std::string w = writable_by_others(canonical); !w.empty()) {
+    if (options.refuse_writable) {
+      problems.push_back(fmt::format("{}: skipped: {} (MPPI_PLUGIN_REFUSE_WRITABLE=1)", file, w));
+      if (options.logger) options.logger->warn(problems.back());
+      return;
+    }
+    problems.push_back(fmt::format("{}: warning: {}; MPPI_PLUGIN_REFUSE_WRITABLE=1 refuses such libraries", file, w));
+    if (options.logger) options.logger->warn(problems.back());
   }
   for (const Manifest& m : records) {
     PluginInfo info;
@@ -340,13 +370,30 @@ std::shared_ptr<Plugin> Registry::create(const std::string& name, PluginKind exp
       slot = lib;
     }
   }
-  if (!lib->has(info->factory))
+  // dlsym on the library's handle also searches its dependencies (a manifest
+  // naming "abort" would get libc's): the symbol must be defined in the
+  // library that carries the manifest.
+  ::dlerror();
+  void* sym = ::dlsym(lib->native(), info->factory.c_str());
+  if (!sym)
     return fail(fmt::format("plugin '{}' (library {}): factory symbol '{}' not found; export the "
                             "plugin with MPPI_EXPORT_PLUGIN",
                             name, info->library, info->factory));
+  {
+    Dl_info where{};
+    std::error_code ec;
+    const bool inside = ::dladdr(sym, &where) != 0 && where.dli_fname &&
+                        fs::equivalent(fs::path(where.dli_fname), fs::path(info->library), ec);
+    if (!inside)
+      return fail(fmt::format("plugin '{}' (library {}): factory symbol '{}' is not defined in that library "
+                              "(it resolves to {}); the manifest must name the library's own "
+                              "MPPI_EXPORT_PLUGIN factory",
+                              name, info->library, info->factory,
+                              where.dli_fname ? where.dli_fname : "an unknown object"));
+  }
   Plugin* raw = nullptr;
   try {
-    auto& factory = lib->get<Plugin*()>(info->factory);
+    auto factory = reinterpret_cast<Plugin* (*)()>(sym);
     raw = factory();
   } catch (const std::exception& e) {
     return fail(fmt::format("plugin '{}' (library {}): constructor threw: {}", name,

@@ -17,6 +17,7 @@
 
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "mppi/interruptible_sleep.hpp"
 #include "common/run_metrics.hpp"
 #include "loop_records.hpp"
 #include "map_watch.hpp"
@@ -421,4 +422,21 @@ TEST(Executive, UnknownFailsafeModeAndNonDecoratorAreOneLineErrors) {
   EXPECT_FALSE(mppi::Executive::create(cfg, test_options(dir), &error));
   EXPECT_NE(error.find("plugin 'model_sim' is a transport but not a decorator"), std::string::npos) << error;
   EXPECT_EQ(error.find('\n'), std::string::npos);
+}
+
+// The loops wait for their next tick in slices: a stop (a signal) ends the
+// wait of a long control period (rate 0.01 Hz: 100 s) at once.
+TEST(InterruptibleSleep, AStopEndsTheWait) {
+  std::atomic<bool> stop{true};
+  const auto far = std::chrono::steady_clock::now() + std::chrono::hours(1);
+  EXPECT_FALSE(mppi::sleep_until_or_stop(far, stop));
+  stop.store(false);
+  std::thread stopper([&stop] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    stop.store(true);
+  });
+  EXPECT_FALSE(mppi::sleep_until_or_stop(far, stop));
+  stopper.join();
+  stop.store(false);
+  EXPECT_TRUE(mppi::sleep_until_or_stop(std::chrono::steady_clock::now(), stop));
 }

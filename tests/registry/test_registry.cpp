@@ -2,8 +2,11 @@
 // libraries built by this test's CMakeLists (see libs/).
 #include <dlfcn.h>
 #include <link.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -292,6 +295,91 @@ TEST(Registry, MissingFactorySymbol) {
   EXPECT_EQ(r.create("reg_nofactory", mppi::PluginKind::kCost, &err), nullptr);
   EXPECT_TRUE(one_line(err)) << err;
   EXPECT_TRUE(contains(err, "factory symbol 'mppi_factory_reg_nofactory_absent' not found")) << err;
+}
+
+TEST(Registry, FactoryOutsideTheLibraryIsRefused) {
+  mppi::Registry r(only_paths({dir("factories")}));
+  std::string err;
+  EXPECT_EQ(r.create("reg_foreign", mppi::PluginKind::kCost, &err), nullptr);  // calling it would abort
+  EXPECT_TRUE(one_line(err)) << err;
+  EXPECT_TRUE(contains(err, "factory symbol 'abort' is not defined in that library (it resolves to ")) << err;
+  EXPECT_TRUE(contains(err, "libc")) << err;
+}
+
+// A FIFO on the search path (named, or inside a folder under a library's
+// name) is skipped at once: opening it never waits for a writer.
+TEST(Registry, FifoOnTheSearchPathIsSkipped) {
+  const std::string d = std::string(MPPI_TEST_BINARY_DIR) + "/tests/registry_fifo_" + std::to_string(::getpid());
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  const std::string fifo = d + "/libfifo.so";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  mppi::Registry named(only_paths({fifo}));
+  ASSERT_EQ(named.problems().size(), 1u);
+  EXPECT_TRUE(contains(named.problems()[0], fifo + ": skipped: a FIFO, not a regular file")) << named.problems()[0];
+  mppi::Registry folder(only_paths({d}));
+  EXPECT_TRUE(folder.plugins().empty());
+  std::filesystem::remove_all(d);
+}
+
+namespace {
+struct WarnLogger : mppi::Logger {
+  std::vector<std::string> lines;
+  void log(Level level, const std::string& m) override {
+    if (level == Level::kWarn) lines.push_back(m);
+  }
+};
+}  // namespace
+
+// A plugin in a world-writable folder loads with a warning (problems() and
+// the logger); refuse_writable (MPPI_PLUGIN_REFUSE_WRITABLE=1) skips it.
+TEST(Registry, WritablePluginFolderWarnsOrIsRefused) {
+  namespace fs = std::filesystem;
+  const std::string d = std::string(MPPI_TEST_BINARY_DIR) + "/tests/registry_writable_" + std::to_string(::getpid());
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string lib = d + "/libtest_reg_good.so";
+  fs::copy_file(dir("good") + "/libtest_reg_good.so", lib);
+  fs::permissions(lib, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                           fs::perms::others_read | fs::perms::others_exec);
+  fs::permissions(d, fs::perms::all);  // 0777
+  {
+    auto o = only_paths({d});
+    o.refuse_writable = false;
+    WarnLogger log;
+    o.logger = &log;
+    mppi::Registry r(o);
+    EXPECT_FALSE(r.plugins().empty());
+    ASSERT_EQ(log.lines.size(), 1u);
+    EXPECT_TRUE(contains(log.lines[0], lib + ": warning: its folder " + d + " is world-writable (mode 0777)"))
+        << log.lines[0];
+    ASSERT_EQ(r.problems().size(), 1u);
+    EXPECT_EQ(r.problems()[0], log.lines[0]);
+  }
+  {
+    auto o = only_paths({d});
+    o.refuse_writable = true;
+    mppi::Registry r(o);
+    EXPECT_TRUE(r.plugins().empty());
+    ASSERT_EQ(r.problems().size(), 1u);
+    EXPECT_TRUE(contains(r.problems()[0], lib + ": skipped: its folder " + d + " is world-writable")) << r.problems()[0];
+  }
+  // The library itself group-writable, its folder not.
+  fs::permissions(d, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                         fs::perms::others_read | fs::perms::others_exec);
+  fs::permissions(lib, fs::perms::group_write, fs::perm_options::add);
+  {
+    auto o = only_paths({d});
+    o.refuse_writable = false;
+    mppi::Registry r(o);
+    ASSERT_EQ(r.problems().size(), 1u);
+    EXPECT_TRUE(contains(r.problems()[0], "the plugin library is group-writable")) << r.problems()[0];
+  }
+  ::setenv("MPPI_PLUGIN_REFUSE_WRITABLE", "1", 1);
+  EXPECT_TRUE(mppi::RegistryOptions::default_refuse_writable());
+  ::unsetenv("MPPI_PLUGIN_REFUSE_WRITABLE");
+  EXPECT_FALSE(mppi::RegistryOptions::default_refuse_writable());
+  fs::remove_all(d);
 }
 
 TEST(Registry, ObjectWhoseKindContradictsItsManifest) {

@@ -54,6 +54,15 @@ struct RegistryOptions {
   bool use_environment = true;            ///< read MPPI_PLUGIN_PATH
   bool use_build_tree = true;
   bool use_install_prefix = true;
+  /// A plugin library, or the folder holding it, that users other than its
+  /// owner may write to (group- or world-writable) is reported in problems()
+  /// and through `logger`; with refuse_writable it is skipped. Default: the
+  /// environment variable MPPI_PLUGIN_REFUSE_WRITABLE set to 1.
+  bool refuse_writable = default_refuse_writable();
+  /// Receives the warnings above while the registry scans (may be null).
+  Logger* logger = nullptr;
+
+  static bool default_refuse_writable();
 };
 
 /// Reads every mppi::Manifest record from the ".mppi_manifest" section of an

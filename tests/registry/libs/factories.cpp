@@ -25,3 +25,8 @@ extern "C" __attribute__((visibility("default"))) mppi::Plugin* mppi_factory_reg
 }
 MPPI_TEST_MANIFEST(mppi_manifest_reg_liar, ::mppi::kAbiVersion, kCost, EIGEN_MAX_ALIGN_BYTES,
                    "reg_liar", "mppi_factory_reg_liar");
+
+// A manifest whose factory names a symbol of another library (libc's abort):
+// the registry must not resolve it through the library's dependencies.
+MPPI_TEST_MANIFEST(mppi_manifest_reg_foreign, ::mppi::kAbiVersion, kCost, EIGEN_MAX_ALIGN_BYTES,
+                   "reg_foreign", "abort");
