@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -77,6 +78,12 @@ class CaptureLogger : public mppi::Logger {
   void log(Level, const std::string& m) override {
     std::lock_guard<std::mutex> lk(mu_);
     lines_.push_back(m);
+  }
+  std::size_t longest() {
+    std::lock_guard<std::mutex> lk(mu_);
+    std::size_t n = 0;
+    for (const auto& l : lines_) n = std::max(n, l.size());
+    return n;
   }
   bool contains(const std::string& s) {
     std::lock_guard<std::mutex> lk(mu_);

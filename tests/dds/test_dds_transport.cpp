@@ -1,6 +1,7 @@
 // The dds transport against a peer DDS node in the same process, over
 // loopback only (127.0.0.1 unicast, no multicast, no shared memory). Each test
 // has its own domain id so that ctest -j runs them side by side.
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -136,6 +137,125 @@ TEST(DdsTransport, MalformedSamplesAreCountedAndIgnored) {
   ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_accepted") == 2; }));
   s = f.tr->latest_state();
   EXPECT_FLOAT_EQ(s.x[0], 5.0f);
+  f.tr->stop();
+}
+
+namespace {
+
+double wall_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// An odometry type that writes a sample whose CDR encapsulation is not a
+// known kind: the receiver cannot decode it.
+class UndecodableOdometry : public msgs::Odometry_PubSubType {
+ public:
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    if (!msgs::Odometry_PubSubType::serialize(data, payload)) return false;
+    payload->data[0] = 0x7f;
+    payload->data[1] = 0x7f;
+    return true;
+  }
+};
+
+}  // namespace
+
+// One sample stamped far ahead of this receiver's clock is refused (it would
+// have made every later sample "older than the last accepted one").
+TEST(DdsTransport, FutureStampIsRefusedAndDoesNotLockOutLaterSamples) {
+  Fixture f(151);
+  ASSERT_TRUE(f.tr);
+  ASSERT_TRUE(f.matched());
+  f.send(odom(10.0, 1.0));
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_accepted") == 1; }));
+  f.send(odom(wall_now() + 1.0e6, 9.0));  // eleven days ahead
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_dropped_future") == 1; }));
+  f.send(odom(11.0, 2.0));
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_accepted") == 2; }));
+  EXPECT_FLOAT_EQ(f.tr->latest_state().x[0], 2.0f);
+  EXPECT_TRUE(f.log.contains("ahead of this receiver's clock"));
+  f.tr->stop();
+}
+
+// A sender whose clock restarts (a simulator reset): after clock_reset_after
+// seconds of increasing older stamps (at least 3), its new time line is
+// followed and counted; a single older sample is still out of order.
+TEST(DdsTransport, ABackwardsClockJumpIsFollowedAfterABoundedTime) {
+  Fixture f(152, {{"clock_reset_after", 0.0}});
+  ASSERT_TRUE(f.tr);
+  ASSERT_TRUE(f.matched());
+  f.send(odom(100.0, 1.0));
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_accepted") == 1; }));
+  f.send(odom(50.0, 9.0));  // one reordered sample
+  f.send(odom(101.0, 2.0));
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_accepted") == 2; }));
+  EXPECT_EQ(metric(*f.tr, "dds_dropped_out_of_order"), 1.0);
+  // The restart: 1.0, 1.1 refused, 1.2 starts the new time line.
+  f.send(odom(1.0, 3.0));
+  f.send(odom(1.1, 3.0));
+  f.send(odom(1.2, 4.0));
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_accepted") == 3; }));
+  EXPECT_EQ(metric(*f.tr, "dds_clock_resets"), 1.0);
+  EXPECT_EQ(metric(*f.tr, "dds_dropped_out_of_order"), 3.0);
+  f.send(odom(1.3, 5.0));
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_accepted") == 4; }));
+  EXPECT_FLOAT_EQ(f.tr->latest_state().x[0], 5.0f);
+  EXPECT_TRUE(f.log.contains("odometry clock went back from 101.000000 s to 1.200000 s"));
+  f.tr->stop();
+}
+
+// nanosec >= 1e9, NaN covariances, positions far away: not valid states.
+TEST(DdsTransport, BadStampsCovariancesAndPositionsAreRefused) {
+  Fixture f(153, {{"max_position", 1000.0}});
+  ASSERT_TRUE(f.tr);
+  ASSERT_TRUE(f.matched());
+  auto ns = odom(10.0, 1.0);
+  ns.header().stamp().nanosec(1500000000u);
+  f.send(ns);
+  auto cov = odom(10.1, 1.0);
+  cov.pose().covariance()[7] = std::numeric_limits<double>::quiet_NaN();
+  f.send(cov);
+  auto tcov = odom(10.2, 1.0);
+  tcov.twist().covariance()[35] = std::numeric_limits<double>::infinity();
+  f.send(tcov);
+  f.send(odom(10.3, 5000.0));
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_odom_received") >= 4; }));
+  EXPECT_EQ(metric(*f.tr, "dds_dropped_stamp"), 1.0);
+  EXPECT_EQ(metric(*f.tr, "dds_dropped_nan"), 2.0);
+  EXPECT_EQ(metric(*f.tr, "dds_dropped_position"), 1.0);
+  EXPECT_EQ(metric(*f.tr, "dds_odom_accepted"), 0.0);
+  EXPECT_EQ(f.tr->latest_state().x, nullptr);
+  f.tr->stop();
+}
+
+// Samples that cannot be decoded are counted per topic (metrics, hence
+// summary.json); a hostile frame id is logged bounded and escaped.
+TEST(DdsTransport, UndecodableSamplesAreCountedAndHostileStringsBounded) {
+  Fixture f(154);
+  ASSERT_TRUE(f.tr);
+  ASSERT_TRUE(f.matched());
+  auto bogus = make_peer(154, "bogus");
+  ASSERT_TRUE(bogus);
+  std::string err;
+  auto* w = bogus->make_writer_raw("rt/odom", new UndecodableOdometry(), QosSpec{}, &err);
+  ASSERT_TRUE(w) << err;
+  ASSERT_TRUE(wait_until([&] { return matched_count(w) > 0; }));
+  for (int i = 0; i < 3; ++i) {
+    auto m = odom(20.0 + i, 1.0);
+    w->write(&m);
+  }
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_undecodable_odom") == 3; }));
+  EXPECT_EQ(metric(*f.tr, "dds_odom_received"), 0.0);
+  EXPECT_EQ(metric(*f.tr, "dds_undecodable_goal"), 0.0);
+  // A 32 kB frame id full of escape sequences and line breaks.
+  std::string hostile;
+  while (hostile.size() < 32768) hostile += "\x1b[2J\nroot# ";
+  f.send(odom(30.0, 1.0, hostile.c_str()));
+  ASSERT_TRUE(wait_until([&] { return metric(*f.tr, "dds_dropped_frame") == 1; }));
+  EXPECT_TRUE(f.log.contains("odometry dropped: frames '\\x1B[2J\\x0Aroot# "));
+  EXPECT_TRUE(f.log.contains("... (" + std::to_string(hostile.size()) + " bytes)"));
+  EXPECT_LT(f.log.longest(), 400u);
+  bogus->remove(w);
   f.tr->stop();
 }
 

@@ -7,6 +7,7 @@
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/wire.hpp"
+#include "mppi/log_text.hpp"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 
 namespace mppi {
@@ -27,7 +28,13 @@ struct ControllerLockstep::Listeners {
   struct Clock : fdds::DataReaderListener {
     ControllerLockstep* self = nullptr;
     void on_data_available(fdds::DataReader* r) override {
-      take_all<rosgraph_msgs::msg::dds_::Clock_>(r, [&](const auto& m) { self->on_clock(from_wire(m.clock()).seconds()); });
+      take_all<rosgraph_msgs::msg::dds_::Clock_>(r, [&](const auto& m) {
+        if (m.clock().nanosec() >= 1000000000u) {  // not a time: refused, counted
+          self->bad_clock_.fetch_add(1, std::memory_order_relaxed);
+          return;
+        }
+        self->on_clock(from_wire(m.clock()).seconds());
+      });
     }
   };
   struct Status : fdds::DataReaderListener {
@@ -36,7 +43,7 @@ struct ControllerLockstep::Listeners {
       take_all<diagnostic_msgs::msg::dds_::DiagnosticArray_>(r, [&](const auto& m) {
         for (const auto& st : m.status())
           for (const auto& kv : st.values())
-            if (kv.key() == "finished" && kv.value() == "true") self->on_finished(st.message());
+            if (kv.key() == "finished" && kv.value() == "true") self->on_finished(log_text(st.message(), 200));
       });
     }
   };
@@ -84,6 +91,13 @@ void ControllerLockstep::detach() {
   clock_reader_ = status_reader_ = nullptr;
   step_writer_ = nullptr;
   node_ = nullptr;
+}
+
+std::uint64_t ControllerLockstep::undecodable_clock() {
+  return SafePubSubType<rosgraph_msgs::msg::dds_::Clock_PubSubType>::refused();
+}
+std::uint64_t ControllerLockstep::undecodable_status() {
+  return SafePubSubType<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>::refused();
 }
 
 void ControllerLockstep::on_clock(double t) {

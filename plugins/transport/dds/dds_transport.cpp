@@ -25,6 +25,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -39,6 +40,7 @@
 #include "mppi/dds/participant.hpp"
 #include "mppi/dds/wire.hpp"
 #include "mppi/dynamics.hpp"
+#include "mppi/log_text.hpp"
 #include "mppi/transport.hpp"
 #include "mppi/voxel_grid.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
@@ -200,6 +202,16 @@ class DdsTransport : public Transport {
         {"dds_dropped_out_of_order", static_cast<double>(dropped_order_.load())},
         {"dds_dropped_duplicate", static_cast<double>(dropped_duplicate_.load())},
         {"dds_dropped_conversion", static_cast<double>(dropped_convert_.load())},
+        {"dds_dropped_stamp", static_cast<double>(dropped_stamp_.load())},
+        {"dds_dropped_future", static_cast<double>(dropped_future_.load())},
+        {"dds_dropped_position", static_cast<double>(dropped_position_.load())},
+        {"dds_clock_resets", static_cast<double>(clock_resets_.load())},
+        {"dds_undecodable_odom", static_cast<double>(undecodable(kOdomType))},
+        {"dds_undecodable_goal", static_cast<double>(undecodable(kGoalType))},
+        {"dds_undecodable_map", static_cast<double>(undecodable(kMapType))},
+        {"dds_undecodable_clock", static_cast<double>(undecodable(kClockType))},
+        {"dds_undecodable_sim_status", static_cast<double>(undecodable(kStatusType))},
+        {"dds_bad_clock", static_cast<double>(sync_ ? sync_->bad_clock_count() : 0)},
         {"dds_goals_received", static_cast<double>(goals_received_.load())},
         {"dds_goals_refused", static_cast<double>(goals_refused_.load())},
         {"dds_maps_received", static_cast<double>(maps_received_.load())},
@@ -238,6 +250,15 @@ class DdsTransport : public Transport {
     p.add("lockstep_state_grace", &lockstep_state_grace_, 0.5).at_least(0).unit("s").describe("wait this long (wall) for the state of a new step before going on without it");
     p.add("lockstep_resend", &lockstep_resend_, 0.5).positive().unit("s").describe("lock-step: send the last command again after this long (wall) without the next step");
     p.add("wait_for_state", &wait_for_state_, 5.0).at_least(0).unit("s").describe("start(): wait this long (wall) for the first state");
+    p.add("max_future", &max_future_, 1.0).at_least(0).unit("s")
+        .describe("odometry stamped more than this ahead of this receiver's clock is refused (0: no check)");
+    p.add("clock_reset_after", &clock_reset_after_, 1.0).range(0, 3600).unit("s")
+        .describe("odometry older than the last accepted sample, increasing, for this long (receiver time, at least "
+                  "3 samples): the sender's clock restarted, its new time line is followed (counted)");
+    p.add("max_position", &max_position_, 1.0e5).positive().unit("m")
+        .describe("odometry with a position coordinate beyond +-this is refused");
+    p.add("map_margin", &map_margin_, 100.0).unit("m")
+        .describe("with a controller map: odometry farther than this outside the map's box is refused; < 0: no check");
     p.add("frame_id", &frame_id_, std::string("world")).describe("expected odometry header.frame_id (ENU world); empty: any");
     p.add("child_frame_id", &child_frame_id_, std::string("base_link")).describe("expected odometry child_frame_id (FLU body); empty: any");
     p.add("map_frame_id", &map_frame_id_, std::string("world")).describe("expected map cloud frame; empty: any");
@@ -335,6 +356,7 @@ class DdsTransport : public Transport {
     timing.state_grace = lockstep_state_grace_;
     timing.resend = lockstep_resend_;
     sync_ = std::make_unique<ControllerLockstep>(timing, nullptr, [this] { ring(); });
+    for (int k = 0; k < kTypeCount; ++k) undecodable_at_init_[k] = undecodable_total(k);
     odom_listener_.self = this;
     goal_listener_.self = this;
     map_listener_.self = this;
@@ -376,6 +398,21 @@ class DdsTransport : public Transport {
     p.add(key + "_depth", &t->depth, 10).range(1, 10000).describe("QoS keep-last depth of " + key);
   }
 
+  // Undecodable samples per subscribed type (SafePubSubType counts them
+  // process-wide; reported since this transport's init).
+  enum { kOdomType, kGoalType, kMapType, kClockType, kStatusType, kTypeCount };
+  static std::uint64_t undecodable_total(int k) {
+    switch (k) {
+      case kOdomType: return SafePubSubType<nav_msgs::msg::dds_::Odometry_PubSubType>::refused();
+      case kGoalType: return SafePubSubType<geometry_msgs::msg::dds_::PoseStamped_PubSubType>::refused();
+      case kMapType: return SafePubSubType<sensor_msgs::msg::dds_::PointCloud2_PubSubType>::refused();
+      case kClockType: return ControllerLockstep::undecodable_clock();
+      case kStatusType: return ControllerLockstep::undecodable_status();
+    }
+    return 0;
+  }
+  std::uint64_t undecodable(int k) const { return undecodable_total(k) - undecodable_at_init_[k]; }
+
   void log_warn(const std::string& m) const { if (logger_) logger_->warn(instance_name() + ": " + m); }
   void log_info(const std::string& m) const { if (logger_) logger_->info(instance_name() + ": " + m); }
 
@@ -416,31 +453,70 @@ class DdsTransport : public Transport {
   void on_odometry(const nav_msgs::msg::dds_::Odometry_& m) {
     std::lock_guard<std::mutex> lk(listener_mutex_);  // listener side only
     odom_received_.fetch_add(1);
-    from_wire(m, &odom_scratch_);
     std::string why;
-    if (!odometry_finite(odom_scratch_, &why)) {
+    if (m.header().stamp().nanosec() >= 1000000000u) {
+      count_drop(&dropped_stamp_, "odometry dropped: header.stamp.nanosec " +
+                                      std::to_string(m.header().stamp().nanosec()) + " is not below 1e9");
+      return;
+    }
+    from_wire(m, &odom_scratch_);
+    if (!odometry_finite(odom_scratch_, &why) || !covariances_finite(m, &why)) {
       count_drop(&dropped_nan_, "odometry dropped: " + why);
+      return;
+    }
+    if (!position_plausible(odom_scratch_.position, &why)) {
+      count_drop(&dropped_position_, "odometry dropped: " + why);
       return;
     }
     if ((!frame_id_.empty() && odom_scratch_.frame_id != frame_id_) ||
         (!child_frame_id_.empty() && odom_scratch_.child_frame_id != child_frame_id_)) {
-      count_drop(&dropped_frame_, "odometry dropped: frames '" + odom_scratch_.frame_id + "'/'" +
-                                      odom_scratch_.child_frame_id + "', expected '" + frame_id_ + "'/'" +
+      count_drop(&dropped_frame_, "odometry dropped: frames '" + log_text(odom_scratch_.frame_id) + "'/'" +
+                                      log_text(odom_scratch_.child_frame_id) + "', expected '" + frame_id_ + "'/'" +
                                       child_frame_id_ + "' (set frame_id/child_frame_id)");
       return;
     }
     const double stamp = odom_scratch_.stamp.seconds();
+    // A stamp far ahead of this receiver's clock would make every later
+    // (correct) sample look out of order: refused.
+    const bool have_clock = !(lockstep_ || use_sim_time_) || sync_->clock_count() > 0;
+    if (max_future_ > 0 && have_clock && stamp > now() + max_future_) {
+      count_drop(&dropped_future_, "odometry dropped: stamp " + std::to_string(stamp) + " s is " +
+                                       std::to_string(stamp - now()) + " s ahead of this receiver's clock (more "
+                                       "than max_future " + std::to_string(max_future_) + " s)");
+      return;
+    }
     if (have_stamp_ && stamp == last_accepted_stamp_) {
       dropped_duplicate_.fetch_add(1);  // a re-sent sample (lock-step peers repeat until answered)
       return;
     }
+    const auto wall = std::chrono::steady_clock::now();
     if (have_stamp_ && stamp < last_accepted_stamp_) {
-      count_drop(&dropped_order_, "odometry dropped: stamp " + std::to_string(stamp) +
-                                      " s is older than the last accepted one");
-      return;
+      // Older than the last accepted one: out of order, or the sender's clock
+      // restarted. A new time line (older samples that keep increasing for
+      // clock_reset_after seconds of this receiver's time, at least
+      // kResetSamples of them) is accepted, counted and reported.
+      if (older_run_ > 0 && stamp > older_last_) {
+        ++older_run_;
+      } else {
+        older_run_ = 1;
+        older_since_ = wall;
+      }
+      older_last_ = stamp;
+      const double waited = std::chrono::duration<double>(wall - older_since_).count();
+      if (older_run_ < kResetSamples || waited < clock_reset_after_) {
+        count_drop(&dropped_order_, "odometry dropped: stamp " + std::to_string(stamp) +
+                                        " s is older than the last accepted one (" +
+                                        std::to_string(last_accepted_stamp_) + " s)");
+        return;
+      }
+      clock_resets_.fetch_add(1);
+      log_limited(&clock_resets_, "odometry clock went back from " + std::to_string(last_accepted_stamp_) +
+                                      " s to " + std::to_string(stamp) + " s: following the new time line after " +
+                                      std::to_string(older_run_) + " samples in " + std::to_string(waited) + " s");
     }
+    older_run_ = 0;
     if (!dyn_->state_from_odometry(odom_scratch_, scratch_x_.data(), &why)) {
-      count_drop(&dropped_convert_, "odometry dropped: " + why);
+      count_drop(&dropped_convert_, "odometry dropped: " + log_text(why, 200));
       return;
     }
     have_stamp_ = true;
@@ -454,17 +530,47 @@ class DdsTransport : public Transport {
     sync_->on_state(stamp);
   }
 
+  static bool covariances_finite(const nav_msgs::msg::dds_::Odometry_& m, std::string* why) {
+    for (double v : m.pose().covariance())
+      if (!finite_bits(v)) { *why = "NaN or infinite pose covariance"; return false; }
+    for (double v : m.twist().covariance())
+      if (!finite_bits(v)) { *why = "NaN or infinite twist covariance"; return false; }
+    return true;
+  }
+
+  // Positions beyond max_position, or farther than map_margin outside the
+  // controller's map, are not states of this vehicle.
+  bool position_plausible(const std::array<double, 3>& p, std::string* why) const {
+    for (int i = 0; i < 3; ++i)
+      if (std::fabs(p[i]) > max_position_) {
+        *why = "position (" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + ", " + std::to_string(p[2]) +
+               ") m is beyond max_position " + std::to_string(max_position_) + " m";
+        return false;
+      }
+    if (map_grid_ && map_margin_ >= 0) {
+      const GridGeometry& g = map_grid_->geometry();
+      for (int i = 0; i < 3; ++i) {
+        const double lo = g.origin[i] - map_margin_, hi = g.origin[i] + g.size[i] * g.resolution[i] + map_margin_;
+        if (p[i] < lo || p[i] > hi) {
+          *why = "position (" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + ", " + std::to_string(p[2]) +
+                 ") m is more than map_margin " + std::to_string(map_margin_) + " m outside the map";
+          return false;
+        }
+      }
+    }
+    return true;
+  }
+
   void on_goal(const geometry_msgs::msg::dds_::PoseStamped_& m) {
     goals_received_.fetch_add(1);
     const auto& p = m.pose().position();
     if (!finite_bits(p.x()) || !finite_bits(p.y()) || !finite_bits(p.z())) {
-      goals_refused_.fetch_add(1);
-      log_warn("goal refused: NaN or infinite position");
+      count_drop(&goals_refused_, "goal refused: NaN or infinite position");
       return;
     }
     if (!frame_id_.empty() && m.header().frame_id() != frame_id_) {
-      goals_refused_.fetch_add(1);
-      log_warn("goal refused: frame '" + m.header().frame_id() + "', expected '" + frame_id_ + "'");
+      count_drop(&goals_refused_, "goal refused: frame '" + log_text(m.header().frame_id()) + "', expected '" +
+                                      frame_id_ + "'");
       return;
     }
     std::lock_guard<std::mutex> lk(goal_mutex_);  // listener side only
@@ -498,7 +604,8 @@ class DdsTransport : public Transport {
       return;
     }
     if (!map_frame_id_.empty() && m.header().frame_id() != map_frame_id_) {
-      count_drop(&maps_dropped_, "map cloud dropped: frame '" + m.header().frame_id() + "', expected '" + map_frame_id_ + "'");
+      count_drop(&maps_dropped_, "map cloud dropped: frame '" + log_text(m.header().frame_id()) + "', expected '" +
+                                     map_frame_id_ + "'");
       return;
     }
     std::lock_guard<std::mutex> lk(map_mutex_);
@@ -526,9 +633,23 @@ class DdsTransport : public Transport {
   }
 
   void count_drop(std::atomic<std::uint64_t>* counter, const std::string& why) {
-    const auto n = counter->fetch_add(1) + 1;
-    // Log the first few and then every 100th (listener thread, not the control loop).
-    if (n <= 3 || n % 100 == 0) log_warn(why + " [" + std::to_string(n) + " so far]");
+    counter->fetch_add(1);
+    log_limited(counter, why);
+  }
+
+  // A warning about the event counted by `counter` (listener threads, not the
+  // control loop): the first kLogFirst, then at most one a second per counter,
+  // each with the count so far.
+  void log_limited(const std::atomic<std::uint64_t>* counter, const std::string& why) {
+    const std::uint64_t n = counter->load();
+    const auto t = std::chrono::steady_clock::now();
+    {
+      std::lock_guard<std::mutex> lk(log_mutex_);
+      auto it = last_log_.find(counter);
+      if (n > kLogFirst && it != last_log_.end() && t - it->second < std::chrono::seconds(1)) return;
+      last_log_[counter] = t;
+    }
+    log_warn(why + " [" + std::to_string(n) + " so far]");
   }
 
   // ---- the I/O thread ----
@@ -663,7 +784,14 @@ class DdsTransport : public Transport {
     kv("mean_cost", std::to_string(r.mean_cost));
     kv("failsafe", r.failsafe ? "true" : "false");
     kv("odom_dropped", std::to_string(dropped_nan_.load() + dropped_frame_.load() + dropped_size_.load() +
-                                      dropped_order_.load() + dropped_convert_.load()));
+                                      dropped_order_.load() + dropped_convert_.load() + dropped_stamp_.load() +
+                                      dropped_future_.load() + dropped_position_.load()));
+    kv("odom_dropped_stamp", std::to_string(dropped_stamp_.load() + dropped_future_.load()));
+    kv("odom_clock_resets", std::to_string(clock_resets_.load()));
+    kv("undecodable_odom", std::to_string(undecodable(kOdomType)));
+    kv("undecodable_goal", std::to_string(undecodable(kGoalType)));
+    kv("undecodable_map", std::to_string(undecodable(kMapType)));
+    kv("undecodable_clock", std::to_string(undecodable(kClockType)));
     arr.status().push_back(st);
     diagnostics_writer_->write(&arr);
   }
@@ -686,6 +814,7 @@ class DdsTransport : public Transport {
   int max_rollouts_ = 20;
   bool use_sim_time_ = false, lockstep_ = false;
   double lockstep_timeout_ = 30, lockstep_state_grace_ = 0.5, lockstep_resend_ = 0.5, wait_for_state_ = 5;
+  double max_future_ = 1.0, clock_reset_after_ = 1.0, max_position_ = 1.0e5, map_margin_ = 100.0;
   std::string frame_id_, child_frame_id_, map_frame_id_;
   bool loopback_only_ = true, shared_memory_ = false, multicast_ = true;
   std::vector<std::string> interfaces_, peers_;
@@ -722,6 +851,16 @@ class DdsTransport : public Transport {
   std::vector<float> scratch_x_;
   bool have_stamp_ = false;
   double last_accepted_stamp_ = 0.0;
+  static constexpr int kResetSamples = 3;
+  int older_run_ = 0;            // consecutive increasing samples older than the last accepted one
+  double older_last_ = 0.0;
+  std::chrono::steady_clock::time_point older_since_{};
+  std::uint64_t undecodable_at_init_[kTypeCount] = {};
+
+  // rate-limited warnings (listener threads)
+  static constexpr std::uint64_t kLogFirst = 3;
+  std::mutex log_mutex_;
+  std::map<const void*, std::chrono::steady_clock::time_point> last_log_;
 
   // I/O thread
   std::thread io_thread_;
@@ -733,7 +872,8 @@ class DdsTransport : public Transport {
   // counters
   std::atomic<std::uint64_t> odom_received_{0}, state_count_{0}, dropped_nan_{0}, dropped_frame_{0},
       dropped_size_{0}, dropped_order_{0}, dropped_duplicate_{0}, dropped_convert_{0}, goals_received_{0}, goals_refused_{0},
-      maps_received_{0}, maps_dropped_{0}, commands_published_{0}, command_errors_{0};
+      maps_received_{0}, maps_dropped_{0}, commands_published_{0}, command_errors_{0}, dropped_stamp_{0},
+      dropped_future_{0}, dropped_position_{0}, clock_resets_{0};
 };
 
 }  // namespace dds

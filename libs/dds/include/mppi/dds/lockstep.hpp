@@ -105,6 +105,12 @@ class ControllerLockstep {
   /// The newest clock received [s] (0 before the first).
   double now() const { return clock_.load(std::memory_order_acquire); }
   std::uint64_t clock_count() const { return clock_count_.load(); }
+  /// Clock samples refused: nanosec >= 1e9.
+  std::uint64_t bad_clock_count() const { return bad_clock_.load(); }
+  /// Clock / simulator-status samples that could not be decoded, process-wide
+  /// (SafePubSubType::refused()).
+  static std::uint64_t undecodable_clock();
+  static std::uint64_t undecodable_status();
   /// Start of a lock-step run: waits (timing.timeout at most) until
   /// have_state() and a clock came, then until `command_writer` (may be null)
   /// has matched the simulator's reader, so that the first command is not
@@ -156,7 +162,7 @@ class ControllerLockstep {
 
   std::atomic<double> clock_{0.0};
   std::atomic<double> last_stamp_{-1e300};
-  std::atomic<std::uint64_t> clock_count_{0};
+  std::atomic<std::uint64_t> clock_count_{0}, bad_clock_{0};
   std::atomic<bool> finished_{false}, failed_{false};
   mutable std::mutex reason_mutex_;
   std::string reason_;

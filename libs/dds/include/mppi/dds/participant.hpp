@@ -27,6 +27,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <exception>
 #include <map>
@@ -103,17 +104,30 @@ std::string ros_topic(const std::string& node_namespace, const std::string& name
 /// from Fast DDS's reception thread and terminate the process (found by
 /// tests/fuzz/fuzz_dds.cpp). Such a sample is refused instead. Used by
 /// make_reader and make_writer (a type registered once under its name serves both).
+/// Every refused sample is counted (refused(), process-wide per type: Fast
+/// DDS drops a sample whose deserialize fails without telling the reader).
 template <class PubSubT>
 class SafePubSubType final : public PubSubT {
  public:
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
     try {
-      return PubSubT::deserialize(payload, data);
+      ok = PubSubT::deserialize(payload, data);
     } catch (const eprosima::fastcdr::exception::Exception&) {
-      return false;
+      ok = false;
     } catch (const std::exception&) {
-      return false;
+      ok = false;
     }
+    if (!ok) refused_counter().fetch_add(1, std::memory_order_relaxed);
+    return ok;
+  }
+  /// Samples of this type refused so far in this process.
+  static std::uint64_t refused() { return refused_counter().load(std::memory_order_relaxed); }
+
+ private:
+  static std::atomic<std::uint64_t>& refused_counter() {
+    static std::atomic<std::uint64_t> n{0};
+    return n;
   }
 };
 
