@@ -55,6 +55,7 @@ Logger::Level StderrLogger::parse(const std::string& n) {
 namespace {
 std::atomic<Executive*> g_active{nullptr};
 extern "C" void mppi_on_signal(int) {
+  set_stop_requested(true);  // ends the plugins' blocking waits too (lock-step)
   if (Executive* e = g_active.load()) e->request_stop();
 }
 
@@ -197,6 +198,7 @@ RunResult Executive::run() {
   using SigHandler = void (*)(int);
   SigHandler old_int = nullptr, old_term = nullptr;
   if (impl_->options.handle_signals) {
+    set_stop_requested(false);
     g_active.store(this);
     old_int = std::signal(SIGINT, mppi_on_signal);
     old_term = std::signal(SIGTERM, mppi_on_signal);

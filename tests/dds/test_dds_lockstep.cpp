@@ -14,6 +14,7 @@
 #include "dds_test_util.hpp"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/simulator_loop.hpp"
+#include "mppi/interruptible_sleep.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "rmw_dds_common/msg/ParticipantEntitiesInfoPubSubTypes.h"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
@@ -152,6 +153,20 @@ TEST(Lockstep, ControllerFailsWhenTheClockStops) {
   ASSERT_TRUE(c.sync.finished(&why));
   EXPECT_EQ(why, "error: lock-step: the simulator's clock stopped (timeout 30.000000 s)");
   EXPECT_LT(c.clock.waits, 1000u) << "waits sleep until the next deadline, they do not spin";
+}
+
+// A signal (the executive's handler sets mppi::stop_requested()) ends the
+// wait for a stopped clock within a poll, without failing the run.
+TEST(Lockstep, ControllerStopsWaitingOnASignal) {
+  FakeController c;
+  c.sync.on_clock(1.0);
+  c.sync.command_sent();
+  c.clock.at(2.0, [] { mppi::set_stop_requested(true); });
+  c.sync.advance_to(1.02);
+  mppi::set_stop_requested(false);
+  EXPECT_GE(c.clock.now(), 2.0);
+  EXPECT_LT(c.clock.now(), 2.1);
+  EXPECT_FALSE(c.sync.failed());
 }
 
 TEST(Lockstep, ControllerGoesOnWithoutTheStepsStateAfterTheGrace) {

@@ -24,3 +24,14 @@ bool sleep_until_or_stop(const std::chrono::time_point<Clock, Duration>& until, 
 }
 
 }  // namespace mppi
+
+namespace mppi {
+
+/// Process-wide stop request: set by the executive's SIGINT/SIGTERM handler
+/// (async-signal-safe), cleared when a run that handles signals starts.
+/// Blocking waits outside the executive's loop (the DDS lock-step waits, a
+/// transport's start-up wait) poll it, so that a signal always ends them.
+bool stop_requested();
+void set_stop_requested(bool on);
+
+}  // namespace mppi

@@ -7,6 +7,7 @@
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/wire.hpp"
+#include "mppi/interruptible_sleep.hpp"
 #include "mppi/log_text.hpp"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 
@@ -14,6 +15,7 @@ namespace mppi {
 namespace dds {
 
 namespace {
+constexpr double kStopPoll = 0.05;  // [s] longest wait between two looks at stop_requested()
 template <class Msg, class Fn>
 void take_all(fdds::DataReader* reader, Fn&& fn) {
   Msg msg;
@@ -123,14 +125,14 @@ void ControllerLockstep::on_finished(const std::string& reason) {
 bool ControllerLockstep::await_simulator(const std::function<bool()>& have_state, fdds::DataWriter* command_writer) {
   const double deadline = wc_->now() + timing_.timeout;
   const double poll = 0.002;
-  while (wc_->now() < deadline) {
+  while (wc_->now() < deadline && !stop_requested()) {
     const std::uint64_t seen = wc_->events();
     if (have_state() && clock_count_.load() > 0) break;
     wc_->wait(seen, poll);
   }
   // The simulator waits for our first command: our command writer must know
   // its reader before that command goes out.
-  while (command_writer && wc_->now() < deadline) {
+  while (command_writer && wc_->now() < deadline && !stop_requested()) {
     fdds::PublicationMatchedStatus st;
     command_writer->get_publication_matched_status(st);
     if (st.current_count > 0) break;
@@ -162,6 +164,7 @@ void ControllerLockstep::advance_to(double t) {
     const std::uint64_t seen = wc_->events();
     if (clock_.load(std::memory_order_acquire) >= t - kStepEpsilon) break;
     const double now_w = wc_->now();
+    if (stop_requested()) return;  // a signal: the executive ends the run
     if (finished_.load() || now_w > deadline) {
       if (!finished_.load()) failed_.store(true);
       return;
@@ -171,7 +174,7 @@ void ControllerLockstep::advance_to(double t) {
       ring();
       next_resend = now_w + timing_.resend;
     }
-    wc_->wait(seen, std::max(1e-4, std::min(next_resend, deadline) - now_w));
+    wc_->wait(seen, std::max(1e-4, std::min({next_resend, deadline, now_w + kStopPoll}) - now_w));
   }
   // 2) the odometry for that time (bounded grace: a dropped state is the failsafe's business)
   const double grace = wc_->now() + timing_.state_grace;
@@ -179,8 +182,8 @@ void ControllerLockstep::advance_to(double t) {
     const std::uint64_t seen = wc_->events();
     if (last_stamp_.load(std::memory_order_acquire) >= clock_.load() - kStepEpsilon) return;
     const double now_w = wc_->now();
-    if (now_w > grace || finished_.load()) return;
-    wc_->wait(seen, std::max(1e-4, grace - now_w));
+    if (now_w > grace || finished_.load() || stop_requested()) return;
+    wc_->wait(seen, std::max(1e-4, std::min(grace, now_w + kStopPoll) - now_w));
   }
 }
 

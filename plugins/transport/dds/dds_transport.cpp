@@ -40,6 +40,7 @@
 #include "mppi/dds/participant.hpp"
 #include "mppi/dds/wire.hpp"
 #include "mppi/dynamics.hpp"
+#include "mppi/interruptible_sleep.hpp"
 #include "mppi/log_text.hpp"
 #include "mppi/transport.hpp"
 #include "mppi/voxel_grid.hpp"
@@ -118,7 +119,7 @@ class DdsTransport : public Transport {
       return;
     }
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_for_state_);
-    while (std::chrono::steady_clock::now() < deadline) {
+    while (std::chrono::steady_clock::now() < deadline && !stop_requested()) {
       const bool have_state = state_count_.load() > 0;
       const bool have_clock = !use_sim_time_ || sync_->clock_count() > 0;
       if (have_state && have_clock) break;
