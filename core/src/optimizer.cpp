@@ -269,14 +269,6 @@ std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
     if (error) *error = why;
     return nullptr;
   }
-  if (!check_optimizer_memory(settings, setup.nx, setup.nu, error)) return nullptr;
-  if (logger && settings.threads > 0) {
-    const unsigned cores = std::thread::hardware_concurrency();
-    if (cores > 0 && static_cast<unsigned>(settings.threads) > cores)
-      logger->warn(fmt::format("controller.threads: {} worker threads on a machine with {} cores: they share the "
-                               "cores and each iteration waits for the slowest; use threads: 0 (all cores) or at "
-                               "most {}", settings.threads, cores, cores));
-  }
   const BackendChoice b = settings.backend;
   if (!setting_name(b)) {
     if (error)
@@ -314,6 +306,16 @@ std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
     }
     if (logger) logger->info("backend auto: this build has no CUDA support, using cpu");
 #endif
+  }
+  // The CPU backend's buffers are host memory: estimated and refused before
+  // any is allocated (the CUDA backend names the device allocation that fails).
+  if (!check_optimizer_memory(settings, setup.nx, setup.nu, error)) return nullptr;
+  if (logger && settings.threads > 0) {
+    const unsigned cores = std::thread::hardware_concurrency();
+    if (cores > 0 && static_cast<unsigned>(settings.threads) > cores)
+      logger->warn(fmt::format("controller.threads: {} worker threads on a machine with {} cores: they share the "
+                               "cores and each iteration waits for the slowest; use threads: 0 (all cores) or at "
+                               "most {}", settings.threads, cores, cores));
   }
   return create_cpu_optimizer(settings, plugins, setup, error, logger);
 }

@@ -183,9 +183,9 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
     };
 
     if (!init(*P.dynamics, config.dynamics, base)) return nullptr;
-    // Refuse a problem whose rollout buffers cannot fit before any other
-    // plugin (or the optimizer) allocates for K rollouts.
-    if (!check_optimizer_memory(cs, P.dynamics->nx(), P.dynamics->nu(), &err)) {
+    // CPU backend: refuse a problem whose rollout buffers cannot fit before
+    // any other plugin (or the optimizer) allocates for K rollouts.
+    if (base.backend == Backend::kCpu && !check_optimizer_memory(cs, P.dynamics->nx(), P.dynamics->nu(), &err)) {
       err = fmt::format("{}: {}", config.file, err);
       return nullptr;
     }

@@ -424,6 +424,18 @@ TEST(Executive, UnknownFailsafeModeAndNonDecoratorAreOneLineErrors) {
   EXPECT_EQ(error.find('\n'), std::string::npos);
 }
 
+// model_sim's integration step has a range too (1e-300 spun forever per cycle).
+TEST(Executive, ModelSimStepOutOfRangeIsAOneLineError) {
+  const fs::path dir = fresh_dir("bad_step");
+  const std::string yaml = write_yaml(dir, toy_yaml(3.0, 0.5));
+  std::string error;
+  auto cfg = mppi::load_pipeline(yaml, {"transport.params.step=1.0e-300"});
+  EXPECT_FALSE(mppi::Executive::create(cfg, test_options(dir), &error));
+  EXPECT_NE(error.find("step 1e-300 s must be 0 (the controller's dt) or in [1e-05, 10] s"), std::string::npos)
+      << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos);
+}
+
 // The loops wait for their next tick in slices: a stop (a signal) ends the
 // wait of a long control period (rate 0.01 Hz: 100 s) at once.
 TEST(InterruptibleSleep, AStopEndsTheWait) {

@@ -71,7 +71,9 @@ std::uint64_t estimate_optimizer_bytes(const ControllerSettings& settings, int n
 /// set to a positive number of bytes.
 std::uint64_t optimizer_memory_limit();
 /// Checks the estimate against the limit; on failure one line with both
-/// numbers and the likely fix in *error.
+/// numbers and the likely fix in *error. Optimizer::create() checks it for
+/// the CPU backend (host memory) before allocating; the CUDA backend reports
+/// the device allocation that fails.
 bool check_optimizer_memory(const ControllerSettings& settings, int nx, int nu, std::string* error);
 
 class Optimizer {
