@@ -21,6 +21,8 @@
 
 #include <fmt/format.h>
 
+#include "mppi/file_read.hpp"
+
 namespace mppi {
 
 namespace {
@@ -381,18 +383,16 @@ bool VoxelGrid::parse(const std::string& text, const std::string& name, VoxelGri
 }
 
 bool VoxelGrid::load(const std::string& path, VoxelGrid* out, std::string* error) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) {
-    if (error) *error = fmt::format("{}: cannot open grid file: {}; check the path (relative paths are resolved against the YAML file's directory)", path, std::strerror(errno));
+  // A regular file only (a FIFO or /dev/zero is refused at once), and no
+  // larger than the largest grid's text: at most two bytes a cell (a cell and
+  // a line break) plus the header and layer lines.
+  const std::size_t limit = 3 * GridGeometry::kMaxCells;
+  std::string text, why;
+  if (!read_regular_file(path, limit, "grid file", &text, &why)) {
+    if (error) *error = why;
     return false;
   }
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) {
-    if (error) *error = fmt::format("{}: read error", path);
-    return false;
-  }
-  return parse(ss.str(), path, out, error);
+  return parse(text, path, out, error);
 }
 
 }  // namespace mppi

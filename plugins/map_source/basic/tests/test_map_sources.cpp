@@ -520,6 +520,11 @@ TEST(GridFile, OctomapNonRegularFileIsRefused) {
   std::string err;
   EXPECT_FALSE(gf.init(nullptr, &err));
   EXPECT_NE(err.find("/dev/zero: is a character device, not a regular file"), std::string::npos) << err;
+  Configured<mppi::maps::GridFileSource> grid;  // the MPPIGRID reader too
+  ASSERT_TRUE(set_param(grid.decl, "path", std::string("/dev/zero")));
+  EXPECT_FALSE(grid.init(nullptr, &err));
+  EXPECT_NE(err.find("/dev/zero: is a character device, not a regular file; give a grid file on disk"),
+            std::string::npos) << err;
   const std::string fifo = maps_test::temp_path("fifo.bt");
   std::remove(fifo.c_str());
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
