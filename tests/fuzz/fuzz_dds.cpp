@@ -13,7 +13,10 @@
 //    decode to the same bytes again (round trip is stable);
 //  * odometry_finite() accepts exactly the messages whose numbers are all
 //    finite and whose quaternion norm is within 1 +- 0.1; finite_bits() agrees
-//    with std::isfinite for every number received.
+//    with std::isfinite for every number received;
+//  * odometry_wire_valid() accepts exactly a stamp with nanosec < 1e9 and
+//    finite covariances; log_text() of a received frame id is bounded and
+//    printable ASCII only.
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -28,6 +31,7 @@
 #include "mppi/dds/wire.hpp"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
+#include "mppi/log_text.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
@@ -96,6 +100,18 @@ void odometry(const std::uint8_t* data, std::size_t size) {
   check(ok == expected);
   check(ok || !why.empty());
   (void)o.stamp.seconds();
+  // The transport's further checks: the stamp's nanosec and the covariances.
+  bool cov_finite = true;
+  for (double v : m.pose().covariance()) cov_finite = cov_finite && std::isfinite(v);
+  for (double v : m.twist().covariance()) cov_finite = cov_finite && std::isfinite(v);
+  const bool wire_ok = mppi::dds::odometry_wire_valid(m, &why);
+  check(wire_ok == (m.header().stamp().nanosec() < 1000000000u && cov_finite));
+  check(wire_ok || !why.empty());
+  // A frame id from the network reaches a log line bounded and without
+  // control characters.
+  const std::string shown = mppi::log_text(m.header().frame_id());
+  check(shown.size() <= 4 * mppi::kLogTextMaxBytes + 32);
+  for (char c : shown) check(static_cast<unsigned char>(c) >= 0x20 && static_cast<unsigned char>(c) < 0x7f);
 }
 
 void goal(const std::uint8_t* data, std::size_t size) {

@@ -31,7 +31,7 @@ struct ControllerLockstep::Listeners {
     ControllerLockstep* self = nullptr;
     void on_data_available(fdds::DataReader* r) override {
       take_all<rosgraph_msgs::msg::dds_::Clock_>(r, [&](const auto& m) {
-        if (m.clock().nanosec() >= 1000000000u) {  // not a time: refused, counted
+        if (!stamp_valid(m.clock())) {  // not a time: refused, counted
           self->bad_clock_.fetch_add(1, std::memory_order_relaxed);
           return;
         }

@@ -93,6 +93,26 @@ bool finite_bits(double v) {
   return ((b >> 52) & 0x7ff) != 0x7ff;
 }
 
+bool stamp_valid(const builtin_interfaces::msg::dds_::Time_& t) { return t.nanosec() < 1000000000u; }
+
+bool odometry_wire_valid(const nav_msgs::msg::dds_::Odometry_& m, std::string* why) {
+  if (!stamp_valid(m.header().stamp())) {
+    if (why) *why = "header.stamp.nanosec " + std::to_string(m.header().stamp().nanosec()) + " is not below 1e9";
+    return false;
+  }
+  for (double v : m.pose().covariance())
+    if (!finite_bits(v)) {
+      if (why) *why = "NaN or infinite pose covariance";
+      return false;
+    }
+  for (double v : m.twist().covariance())
+    if (!finite_bits(v)) {
+      if (why) *why = "NaN or infinite twist covariance";
+      return false;
+    }
+  return true;
+}
+
 bool odometry_finite(const OdometryData& o, std::string* why) {
   auto all = [](const auto& a) {
     for (double v : a) if (!finite_bits(v)) return false;

@@ -455,13 +455,13 @@ class DdsTransport : public Transport {
     std::lock_guard<std::mutex> lk(listener_mutex_);  // listener side only
     odom_received_.fetch_add(1);
     std::string why;
-    if (m.header().stamp().nanosec() >= 1000000000u) {
+    if (!stamp_valid(m.header().stamp())) {
       count_drop(&dropped_stamp_, "odometry dropped: header.stamp.nanosec " +
                                       std::to_string(m.header().stamp().nanosec()) + " is not below 1e9");
       return;
     }
     from_wire(m, &odom_scratch_);
-    if (!odometry_finite(odom_scratch_, &why) || !covariances_finite(m, &why)) {
+    if (!odometry_finite(odom_scratch_, &why) || !odometry_wire_valid(m, &why)) {
       count_drop(&dropped_nan_, "odometry dropped: " + why);
       return;
     }
@@ -529,14 +529,6 @@ class DdsTransport : public Transport {
     state_slot_.publish();
     state_count_.fetch_add(1);
     sync_->on_state(stamp);
-  }
-
-  static bool covariances_finite(const nav_msgs::msg::dds_::Odometry_& m, std::string* why) {
-    for (double v : m.pose().covariance())
-      if (!finite_bits(v)) { *why = "NaN or infinite pose covariance"; return false; }
-    for (double v : m.twist().covariance())
-      if (!finite_bits(v)) { *why = "NaN or infinite twist covariance"; return false; }
-    return true;
   }
 
   // Positions beyond max_position, or farther than map_margin outside the

@@ -30,6 +30,11 @@ Stamp from_wire(const builtin_interfaces::msg::dds_::Time_& in);
 bool odometry_finite(const OdometryData& o, std::string* why);
 /// False for NaN and +-inf, judged from the bit pattern.
 bool finite_bits(double v);
+/// A time whose nanosec is a fraction of a second (< 1e9).
+bool stamp_valid(const builtin_interfaces::msg::dds_::Time_& t);
+/// The wire-level checks of an Odometry sample beyond odometry_finite():
+/// header.stamp valid (stamp_valid) and both covariances finite.
+bool odometry_wire_valid(const nav_msgs::msg::dds_::Odometry_& m, std::string* why);
 
 }  // namespace dds
 }  // namespace mppi
