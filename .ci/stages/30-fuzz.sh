@@ -6,6 +6,7 @@
 #   fuzz_config   YAML pipeline loader and parameter validation  (corpus/config)
 #   fuzz_manifest the registry's ELF manifest reader              (corpus/manifest)
 #   fuzz_grid     the MPPIGRID map file reader                    (corpus/grid)
+#   fuzz_octomap  the OctoMap .bt reader (stream check, liboctomap) (corpus/octomap)
 #   fuzz_dds      DDS sample payloads -> deserialize -> validation (corpus/dds; with Fast DDS)
 #   fuzz_run_manifest mppi_run's run.yaml reader + the loader on its config (corpus/run_manifest)
 # FUZZ_SECONDS (default 60) per target. A crash, leak, sanitizer report or

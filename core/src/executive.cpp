@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mppi/crash_report.hpp"
+#include "mppi/interruptible_sleep.hpp"
 #include "mppi/optimizer.hpp"
 #include "mppi/pipeline.hpp"
 #include "mppi/registry.hpp"
@@ -56,6 +57,7 @@ Logger::Level StderrLogger::parse(const std::string& n) {
 namespace {
 std::atomic<Executive*> g_active{nullptr};
 extern "C" void mppi_on_signal(int) {
+  set_stop_requested(true);  // ends the plugins' blocking waits too (lock-step)
   if (Executive* e = g_active.load()) e->request_stop();
 }
 
@@ -209,6 +211,7 @@ std::unique_ptr<Executive> Executive::create(const PipelineConfig& config, const
   RegistryOptions ro;
   ro.plugin_paths = I.config.plugin_paths;
   ro.use_build_tree = options.use_build_tree;
+  ro.logger = I.log;  // writable plugin folders and libraries are warned about
   I.registry = std::make_unique<Registry>(ro);
   BuildOptions bo;
   bo.with_transport = true;
@@ -232,6 +235,7 @@ RunResult Executive::run() {
   using SigHandler = void (*)(int);
   SigHandler old_int = nullptr, old_term = nullptr;
   if (impl_->options.handle_signals) {
+    set_stop_requested(false);
     g_active.store(this);
     old_int = std::signal(SIGINT, mppi_on_signal);
     old_term = std::signal(SIGTERM, mppi_on_signal);
@@ -460,7 +464,7 @@ RunResult Executive::Impl::loop() {
         tr.advance_to(now + period);
       } else {
         next_tick += std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(period));
-        if (next_tick > clock::now()) std::this_thread::sleep_until(next_tick);
+        if (next_tick > clock::now()) sleep_until_or_stop(next_tick, stop);  // a signal ends the wait
         else next_tick = clock::now();  // overrun: do not try to catch up
       }
     }

@@ -17,6 +17,7 @@
 
 #include "mppi/config.hpp"
 #include "mppi/executive.hpp"
+#include "mppi/interruptible_sleep.hpp"
 #include "common/run_metrics.hpp"
 #include "loop_records.hpp"
 #include "map_watch.hpp"
@@ -421,4 +422,33 @@ TEST(Executive, UnknownFailsafeModeAndNonDecoratorAreOneLineErrors) {
   EXPECT_FALSE(mppi::Executive::create(cfg, test_options(dir), &error));
   EXPECT_NE(error.find("plugin 'model_sim' is a transport but not a decorator"), std::string::npos) << error;
   EXPECT_EQ(error.find('\n'), std::string::npos);
+}
+
+// model_sim's integration step has a range too (1e-300 spun forever per cycle).
+TEST(Executive, ModelSimStepOutOfRangeIsAOneLineError) {
+  const fs::path dir = fresh_dir("bad_step");
+  const std::string yaml = write_yaml(dir, toy_yaml(3.0, 0.5));
+  std::string error;
+  auto cfg = mppi::load_pipeline(yaml, {"transport.params.step=1.0e-300"});
+  EXPECT_FALSE(mppi::Executive::create(cfg, test_options(dir), &error));
+  EXPECT_NE(error.find("step 1e-300 s must be 0 (the controller's dt) or in [1e-05, 10] s"), std::string::npos)
+      << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos);
+}
+
+// The loops wait for their next tick in slices: a stop (a signal) ends the
+// wait of a long control period (rate 0.01 Hz: 100 s) at once.
+TEST(InterruptibleSleep, AStopEndsTheWait) {
+  std::atomic<bool> stop{true};
+  const auto far = std::chrono::steady_clock::now() + std::chrono::hours(1);
+  EXPECT_FALSE(mppi::sleep_until_or_stop(far, stop));
+  stop.store(false);
+  std::thread stopper([&stop] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    stop.store(true);
+  });
+  EXPECT_FALSE(mppi::sleep_until_or_stop(far, stop));
+  stopper.join();
+  stop.store(false);
+  EXPECT_TRUE(mppi::sleep_until_or_stop(std::chrono::steady_clock::now(), stop));
 }
