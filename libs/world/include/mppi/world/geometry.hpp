@@ -12,6 +12,8 @@
 
 namespace mppi {
 
+class PlanarGeometry;  // mppi/world/planar.hpp
+
 /// Exact ground-truth geometry (for a simulator's collision checks and plots).
 class WorldGeometry {
  public:
@@ -25,6 +27,9 @@ class WorldGeometry {
   /// A short description of every primitive, for plots: one line each,
   /// "cylinder x0 y0 z0 x1 y1 z1 r" (axis end points and radius).
   virtual std::vector<std::string> primitives() const { return {}; }
+  /// The planar queries (ray casts, footprint clearance) of a 2D world, or
+  /// null when the world has none (mppi/world/planar.hpp).
+  virtual const PlanarGeometry* planar() const { return nullptr; }
 };
 
 /// Writes primitives() one per line to `path` (world_primitives.txt beside a
