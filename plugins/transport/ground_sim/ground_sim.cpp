@@ -363,18 +363,25 @@ void GroundSim::estimator_step(double dt) {
   }
 }
 
-void GroundSim::physics_step() {
-  const double dt = physics_dt_;
+void GroundSim::apply_due() {
   while (q_size_ > 0 && queue_[static_cast<std::size_t>(q_head_)].time <= t_ + 1e-9) {
     u_applied_ = queue_[static_cast<std::size_t>(q_head_)].u;
     q_head_ = (q_head_ + 1) % kQueue;
     --q_size_;
   }
-  plant_.step(dt, u_applied_.data());
+}
+
+void GroundSim::physics_step() {
+  const double dt = physics_dt_;
+  apply_due();
   ++steps_;
+  if (done_) {  // the run is over: the robot stays where it ended, the metrics are frozen
+    t_ = static_cast<double>(steps_) * dt;
+    return;
+  }
+  plant_.step(dt, u_applied_.data());
   t_ = static_cast<double>(steps_) * dt;
   estimator_step(dt);
-  if (done_) return;  // metrics are frozen at the end of the run
   const PlantState& s = plant_.state();
   if (!std::isfinite(s.x) || !std::isfinite(s.y) || !std::isfinite(s.theta)) {
     done_ = true;
@@ -414,6 +421,7 @@ void GroundSim::physics_step() {
 
 void GroundSim::advance_to(double t) {
   while (static_cast<double>(steps_ + 1) * physics_dt_ <= t + 0.5 * physics_dt_) physics_step();
+  apply_due();
   // Jerk at the control rate from the true world-frame velocity.
   const PlantState& s = plant_.state();
   const double h = t_ - prev_report_t_;

@@ -85,6 +85,7 @@ class GroundSim final : public Transport {
 
  private:
   void build_plant_params(ground::ModelParams* P) const;
+  void apply_due();
   void physics_step();
   void estimator_step(double dt);
   void update_outputs();

@@ -1,0 +1,352 @@
+// The `ground_sim` transport: the plant against the model, delay and lag,
+// footprint collisions against a box, goals with a heading, the timeout,
+// metrics of a scripted run, determinism, bad parameters.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "common/maps_test_util.hpp"
+#include "ground_dynamics.hpp"
+#include "ground_maps.hpp"
+#include "ground_sim.hpp"
+#include "mppi/mission.hpp"
+#include "plant.hpp"
+
+using mppi::CommandOut;
+using mppi::InitContext;
+using mppi::MissionSpec;
+using mppi::ParameterDeclarer;
+using mppi::ParamValue;
+using mppi::VoxelGrid;
+using mppi::gsim::GroundSim;
+using mppi::gsim::Plant;
+using Params = std::map<std::string, ParamValue>;
+using S = std::string;
+using V = std::vector<double>;
+namespace ground = mppi::ground;
+
+namespace {
+
+template <class P>
+bool configure(P* p, const Params& params, std::string* err) {
+  ParameterDeclarer decl;
+  p->declare_parameters(decl);
+  for (const auto& s : decl.specs()) s->assign(s->default_value);
+  for (const auto& [k, v] : params) {
+    const mppi::ParamSpec* s = decl.find(k);
+    if (!s) {
+      *err = "no parameter " + k;
+      return false;
+    }
+    if (!s->IsValid(v, err)) return false;
+    s->assign(v);
+  }
+  return true;
+}
+
+MissionSpec mission(double gx, double gy, double timeout = 60.0) {
+  MissionSpec m;
+  m.goals.resize(1);
+  m.goals[0].position = {gx, gy, 0.0};
+  m.goal_tolerance = 0.2;
+  m.timeout = timeout;
+  return m;
+}
+
+// A box [3.5, 4.5] x [-1, 1] in a free world.
+const char* kBox = "boxes:\n  - {center: [4, 0], size: [1, 2]}\n";
+
+struct Rig {
+  mppi::plugins::DiffDriveDynamics dyn;
+  mppi::maps::GroundWorldSource world;
+  VoxelGrid grid;
+  MissionSpec m = mission(8.0, 0.0);
+  GroundSim sim;
+  std::uint64_t seed = 1;
+  bool with_world = true;
+  bool init(const Params& params, std::string* err) {
+    if (!configure(&dyn, {}, err)) return false;
+    InitContext dctx;
+    dctx.instance = "dynamics";
+    dctx.dt = 0.05;
+    if (!dyn.init(dctx, err)) return false;
+    InitContext ctx;
+    ctx.instance = "transport";
+    ctx.dynamics = &dyn;
+    ctx.mission = &m;
+    ctx.seed = seed;
+    ctx.dt = 0.05;
+    if (with_world) {
+      const std::string path = maps_test::temp_path("sim_box.yaml");
+      maps_test::write_file(path, kBox);
+      if (!configure(&world, {{"source", S("file")}, {"file", path}}, err)) return false;
+      InitContext wctx = ctx;
+      wctx.instance = "world";
+      if (!world.init(wctx, err)) return false;
+      world.initialize(grid);
+      ctx.world = &grid;
+      ctx.geometry = world.geometry();
+    }
+    if (!configure(&sim, params, err)) return false;
+    return sim.init(ctx, err);
+  }
+  /// The command (vx, wz) computed at time t, applied after the sim's delay.
+  void command(double vx, double wz, double t, double computation = 0.0) {
+    const float u[2] = {static_cast<float>(vx), static_cast<float>(wz)};
+    CommandOut c;
+    c.time = t;
+    c.computation_time = computation;
+    c.u = u;
+    sim.send_command(c);
+  }
+  /// Lock-step: at every control step of dt send (vx, wz) and advance.
+  void drive(double vx, double wz, double until, double dt = 0.05) {
+    for (double t = sim.now(); t < until - 1e-9 && !sim.finished(nullptr); t += dt) {
+      command(vx, wz, sim.now());
+      sim.advance_to(sim.now() + dt);
+    }
+  }
+  double metric(const std::string& key) const {
+    for (const auto& mt : sim.metrics())
+      if (mt.key == key) return mt.value;
+    ADD_FAILURE() << "no metric " << key;
+    return NAN;
+  }
+};
+
+}  // namespace
+
+TEST(GroundSimPlant, MatchesTheModelWithoutNoise) {
+  ground::ModelParams P;
+  P.model = ground::kDiffDrive;
+  P.channels = 2;
+  P.velocity_states = 1;
+  P.lo[0] = -1.f; P.hi[0] = 1.f; P.lo[1] = -2.f; P.hi[1] = 2.f;
+  for (int j = 0; j < 2; ++j) { P.acc_up[j] = 2.f; P.acc_down[j] = 3.f; }
+  Plant plant;
+  plant.configure(P, 0.1, {}, 7);
+  plant.reset(0.0, 0.0, 0.0);
+  const float dt = 0.01f;
+  const ground::StepConstants C = ground::make_step_constants(P, dt, 0.1);
+  float s[5] = {0, 0, 0, 0, 0};
+  for (int k = 0; k < 300; ++k) {
+    const float u[2] = {k < 150 ? 0.8f : -0.3f, k < 100 ? 1.0f : -0.5f};
+    plant.step(dt, u);
+    float uu[2] = {u[0], u[1]};
+    ground::project(P, uu);
+    ground::step_lane(P, C, s, uu);
+  }
+  const auto& st = plant.state();
+  EXPECT_NEAR(st.x, s[0], 1e-5);
+  EXPECT_NEAR(st.y, s[1], 1e-5);
+  EXPECT_NEAR(st.theta, std::remainder(static_cast<double>(s[2]), 2 * M_PI), 1e-5);
+  EXPECT_FLOAT_EQ(st.v[0], s[3]);
+  EXPECT_FLOAT_EQ(st.v[1], s[4]);
+  EXPECT_NEAR(st.vx, s[3], 1e-6);  // no slip: the body speed is the wheels'
+}
+
+TEST(GroundSimPlant, SlipSlowsAndSkids) {
+  ground::ModelParams P;
+  P.channels = 2;
+  P.lo[0] = -1.f; P.hi[0] = 1.f; P.lo[1] = -2.f; P.hi[1] = 2.f;
+  for (int j = 0; j < 2; ++j) P.acc_up[j] = P.acc_down[j] = INFINITY;
+  mppi::gsim::SlipParams slip;
+  slip.longitudinal = 0.2;
+  slip.lateral = 0.1;
+  Plant plant;
+  plant.configure(P, 0.0, slip, 1);
+  plant.reset(0.0, 0.0, 0.0);
+  const float u[2] = {1.0f, 0.5f};
+  plant.step(0.01, u);
+  EXPECT_NEAR(plant.state().vx, 0.8, 1e-6);
+  EXPECT_NEAR(plant.state().wz, 0.4, 1e-6);
+  EXPECT_NEAR(plant.state().vy, 0.1 * 0.8 * 0.4, 1e-6);
+}
+
+TEST(GroundSim, DelayAndLagAreVisible) {
+  Rig r;
+  r.with_world = false;
+  std::string err;
+  ASSERT_TRUE(r.init({{"delay_mode", S("fixed")}, {"delay", 0.1}, {"actuator_time_constant", 0.2},
+                      {"acceleration_limits", false}},
+                     &err))
+      << err;
+  r.command(0.5, 0.0, 0.0);
+  r.sim.advance_to(0.05);
+  EXPECT_EQ(r.sim.applied_command()[0], 0.f);  // still in flight
+  EXPECT_EQ(r.sim.plant().state().x, 0.0);
+  r.sim.advance_to(0.1);
+  EXPECT_EQ(r.sim.applied_command()[0], 0.5f);
+  r.sim.advance_to(0.3);
+  // First-order lag from the moment it acts: v(0.2 s) = 0.5 (1 - e^-1).
+  EXPECT_NEAR(r.sim.plant().state().v[0], 0.5 * (1.0 - std::exp(-1.0)), 1e-4);
+  // A measured computation time delays it the same way.
+  Rig m;
+  m.with_world = false;
+  ASSERT_TRUE(m.init({{"acceleration_limits", false}}, &err)) << err;
+  m.command(0.5, 0.0, 0.0, 0.04);
+  m.sim.advance_to(0.035);
+  EXPECT_EQ(m.sim.applied_command()[0], 0.f);
+  m.sim.advance_to(0.05);
+  EXPECT_EQ(m.sim.applied_command()[0], 0.5f);
+}
+
+TEST(GroundSim, CircleFootprintCollidesWithTheBox) {
+  Rig r;
+  std::string err;
+  ASSERT_TRUE(r.init({{"radius", 0.3}, {"acceleration_limits", false}}, &err)) << err;
+  EXPECT_NEAR(r.sim.clearance(3.0, 0.0, 0.0), 0.2, 1e-12);
+  EXPECT_NEAR(r.sim.clearance(3.3, 1.2, 0.0), std::hypot(0.2, 0.2) - 0.3, 1e-12);
+  r.drive(0.5, 0.0, 20.0);
+  ASSERT_TRUE(r.sim.finished(nullptr));
+  std::string why;
+  r.sim.finished(&why);
+  EXPECT_NE(why.find("collision"), std::string::npos) << why;
+  EXPECT_EQ(r.sim.collisions(), 1);
+  EXPECT_NEAR(r.sim.plant().state().x, 3.2, 0.01);  // stopped where the disc touched the face
+  EXPECT_LE(r.sim.min_clearance(), 0.0);
+  EXPECT_EQ(r.metric("success"), 0.0);
+}
+
+TEST(GroundSim, PolygonFootprintCollidesWhereTheDiscWouldNot) {
+  Rig r;
+  std::string err;
+  // 1.2 m long, 0.4 m wide, its front 0.9 m ahead of the origin.
+  ASSERT_TRUE(r.init({{"footprint", V{0.9, -0.2, 0.9, 0.2, -0.3, 0.2, -0.3, -0.2}}, {"acceleration_limits", false}},
+                     &err))
+      << err;
+  EXPECT_NEAR(r.sim.clearance(2.5, 0.0, 0.0), 0.1, 1e-12);
+  EXPECT_LE(r.sim.clearance(2.7, 0.0, 0.0), 0.0);
+  EXPECT_NEAR(r.sim.clearance(2.7, 0.0, M_PI / 2), 3.5 - 2.9, 1e-12);  // turned: its side faces the box
+  r.drive(0.5, 0.0, 20.0);
+  EXPECT_EQ(r.sim.collisions(), 1);
+  EXPECT_NEAR(r.sim.plant().state().x, 2.6, 0.01);
+}
+
+TEST(GroundSim, GoalWithHeadingNeedsTheYaw) {
+  std::string err;
+  {
+    Rig r;
+    r.with_world = false;
+    r.m = mission(1.0, 0.0);
+    r.m.goals[0].has_yaw = true;
+    r.m.goals[0].yaw = 0.0;
+    ASSERT_TRUE(r.init({{"acceleration_limits", false}}, &err)) << err;
+    r.drive(0.5, 0.0, 10.0);
+    EXPECT_TRUE(r.sim.success());
+    EXPECT_NEAR(r.sim.now(), 1.6, 0.06);  // 0.8 m at 0.5 m/s: within 0.2 m of the goal
+  }
+  {
+    Rig r;
+    r.with_world = false;
+    r.m = mission(1.0, 0.0);
+    r.m.goals[0].has_yaw = true;
+    r.m.goals[0].yaw = M_PI / 2;
+    r.m.yaw_tolerance = 0.1;
+    ASSERT_TRUE(r.init({{"acceleration_limits", false}}, &err)) << err;
+    r.drive(0.5, 0.0, 2.2);
+    EXPECT_FALSE(r.sim.finished(nullptr));  // on the goal, the heading wrong
+    r.drive(0.0, 1.0, 4.0);                 // turn on the spot
+    EXPECT_TRUE(r.sim.success());
+    EXPECT_NEAR(r.sim.plant().state().theta, M_PI / 2, 0.1 + 0.05);
+  }
+}
+
+TEST(GroundSim, TimeoutEndsTheRun) {
+  Rig r;
+  r.with_world = false;
+  r.m = mission(10.0, 0.0, 1.5);
+  std::string err;
+  ASSERT_TRUE(r.init({}, &err)) << err;
+  r.drive(0.0, 0.0, 5.0);
+  std::string why;
+  ASSERT_TRUE(r.sim.finished(&why));
+  EXPECT_NE(why.find("timeout"), std::string::npos) << why;
+  EXPECT_NEAR(r.metric("time_s"), 1.5, 1e-9);
+  EXPECT_EQ(r.metric("success"), 0.0);
+}
+
+TEST(GroundSim, MetricsOfAScriptedRun) {
+  Rig r;
+  r.with_world = false;
+  r.m = mission(100.0, 0.0, 2.0);
+  std::string err;
+  ASSERT_TRUE(r.init({{"acceleration_limits", true}, {"ax_max", 1.0}, {"ax_min", -1.0}}, &err)) << err;
+  r.drive(0.5, 0.0, 3.0);
+  // 0.5 s ramp at 1 m/s^2 then 1.5 s at 0.5 m/s: 0.125 + 0.75 m.
+  EXPECT_NEAR(r.metric("path_length_m"), 0.875, 0.005);
+  EXPECT_NEAR(r.metric("max_speed_mps"), 0.5, 1e-6);
+  EXPECT_NEAR(r.metric("mean_speed_mps"), 0.875 / 2.0, 0.005);
+  EXPECT_NEAR(r.metric("time_s"), 2.0, 1e-9);
+  EXPECT_EQ(r.metric("n_collisions"), 0.0);
+  EXPECT_TRUE(std::isinf(r.metric("min_clearance_m")));  // an empty world
+  // The acceleration steps from 1 to 0 m/s^2 once: a jerk of 1 / 0.05 s over one
+  // step of the 2 s: RMS sqrt((20^2 * 0.05) / 2) ~ 3.2 m/s^3 (two steps
+  // of the ramp's start are not counted).
+  EXPECT_GT(r.metric("jerk_rms_mps3"), 1.0);
+  EXPECT_LT(r.metric("jerk_rms_mps3"), 6.0);
+  // A constant speed has no jerk.
+  Rig c;
+  c.with_world = false;
+  c.m = mission(100.0, 0.0, 2.0);
+  ASSERT_TRUE(c.init({{"acceleration_limits", false}}, &err)) << err;
+  c.drive(0.5, 0.0, 3.0);
+  EXPECT_LT(c.metric("jerk_rms_mps3"), 1e-6);
+}
+
+TEST(GroundSim, DeterministicPerSeed) {
+  const Params p{{"slip_longitudinal", 0.05}, {"slip_noise", 0.05}, {"slip_lateral_noise", 0.02},
+                 {"estimator", S("odometry")}, {"odometry_noise", V{0.05, 0.05}},
+                 {"localization_noise", V{0.05, 0.02}}};
+  std::string err;
+  Rig a, b, c;
+  c.seed = 2;
+  for (Rig* r : {&a, &b, &c}) {
+    r->with_world = false;
+    r->m = mission(100.0, 0.0);
+    ASSERT_TRUE(r->init(p, &err)) << err;
+    r->drive(0.5, 0.3, 3.0);
+  }
+  EXPECT_EQ(a.sim.plant().state().x, b.sim.plant().state().x);
+  EXPECT_EQ(a.sim.plant().state().y, b.sim.plant().state().y);
+  EXPECT_EQ(a.sim.estimate().x, b.sim.estimate().x);
+  EXPECT_NE(a.sim.plant().state().x, c.sim.plant().state().x);
+  // The odometry estimate is off the truth, but not far (the fixes correct it).
+  const double e = std::hypot(a.sim.estimate().x - a.sim.plant().state().x,
+                              a.sim.estimate().y - a.sim.plant().state().y);
+  EXPECT_GT(e, 0.0);
+  EXPECT_LT(e, 0.2);
+  EXPECT_GT(a.metric("estimate_error_rms_m"), 0.0);
+}
+
+TEST(GroundSim, BadParametersAreOneLine) {
+  std::string err;
+  {
+    Rig r;
+    EXPECT_FALSE(r.init({{"footprint", V{0, 0, 1, 0, 1}}}, &err));
+    EXPECT_NE(err.find("footprint"), std::string::npos) << err;
+  }
+  {
+    Rig r;
+    EXPECT_FALSE(r.init({{"footprint", V{0, 0, 1, 1, 1, 0, 0, 1}}}, &err));  // edges cross
+    EXPECT_NE(err.find("footprint"), std::string::npos) << err;
+    EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  }
+  {
+    Rig r;
+    EXPECT_FALSE(r.init({{"vx_min", 1.0}, {"vx_max", 0.5}}, &err));
+    EXPECT_NE(err.find("vx_min"), std::string::npos) << err;
+  }
+  {
+    Rig r;
+    EXPECT_FALSE(r.init({{"model", S("ackermann")}}, &err));  // the controller's wz is no Ackermann command
+    EXPECT_NE(err.find("'wz'"), std::string::npos) << err;
+  }
+  {
+    Rig r;  // an omni plant takes a diff_drive controller's commands (vy = 0)
+    EXPECT_TRUE(r.init({{"model", S("omni")}}, &err)) << err;
+  }
+}
