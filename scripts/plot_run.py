@@ -17,6 +17,10 @@ skipped with a message):
   maps/map_final.grid   the controller's map at the end
 A folder of trials (mppi_run --trials: DIR/trial_NNN/) gets the figures of every trial.
 Writes DIR/trajectory_3d.png, DIR/top_view.png, DIR/map_layer.png, DIR/states.png.
+A ground run (ground_sim's trajectory.csv: columns x, y, theta, speed, clearance;
+world_primitives.txt with circle/box/polygon lines; rollouts.csv) gets instead
+DIR/top_view.png (world, path, estimate, footprint trail, a snapshot of the
+rollouts) and DIR/states.png (speed, commands, clearance).
 Exit status: 0, or 1 with --strict when a figure was skipped or failed, 2 on bad usage.
 """
 import argparse
@@ -112,6 +116,8 @@ def load_primitives(path):
                     cyl.append((np.array([cx, y0, cz]), np.array([cx, y1, cz]), r))
                 elif t[0] == "ground" and len(v) == 1:
                     ground = v[0]
+                elif t[0] in ("circle", "box", "polygon", "bounds"):
+                    pass  # a ground world's shapes (load_ground_primitives)
                 else:
                     note(f"{path}:{n}: unknown primitive '{line.strip()}' ignored")
             except ValueError:
@@ -456,6 +462,148 @@ def bounds_of(d):
     return [lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]]
 
 
+# ---- ground robots (the ground_sim transport) ------------------------------------
+
+
+def is_ground_run(traj):
+    """ground_sim's trajectory.csv: planar pose columns x, y, theta and no true_z."""
+    return traj is not None and "theta" in traj and "x" in traj and "true_z" not in traj
+
+
+def load_ground_primitives(path):
+    """World2D primitives: circles, boxes, polygons (and the bounds line, ignored)."""
+    shapes = []
+    if not os.path.exists(path):
+        return shapes
+    with open(path) as f:
+        for line in f:
+            w = line.split()
+            try:
+                if w and w[0] == "circle" and len(w) >= 4:
+                    shapes.append(("circle", [float(v) for v in w[1:4]]))
+                elif w and w[0] == "box" and len(w) >= 6:
+                    cx, cy, sx, sy, yaw = (float(v) for v in w[1:6])
+                    c, sn = math.cos(yaw), math.sin(yaw)
+                    pts = [(cx + c * a - sn * b, cy + sn * a + c * b)
+                           for a, b in ((-sx / 2, -sy / 2), (sx / 2, -sy / 2), (sx / 2, sy / 2), (-sx / 2, sy / 2))]
+                    shapes.append(("polygon", pts))
+                elif w and w[0] == "polygon" and len(w) >= 2:
+                    n = int(w[1])
+                    v = [float(x) for x in w[2:2 + 2 * n]]
+                    shapes.append(("polygon", list(zip(v[0::2], v[1::2]))))
+            except ValueError:
+                continue
+    return shapes
+
+
+def ground_footprint(summary):
+    """(radius, polygon or None) from the ground_sim parameters in summary.json."""
+    cfg = summary.get("config", {}) if isinstance(summary.get("config"), dict) else {}
+    params = (cfg.get("transport") or {}).get("params") or {}
+    fp = params.get("footprint") or []
+    poly = list(zip(fp[0::2], fp[1::2])) if isinstance(fp, list) and len(fp) >= 6 else None
+    r = params.get("radius", 0.3)
+    return (float(r) if isinstance(r, (int, float)) else 0.3), poly
+
+
+def load_rollouts(path):
+    """{t: [(xs, ys), ...]} from rollouts.csv."""
+    if not os.path.exists(path):
+        return {}
+    snaps = {}
+    with open(path) as f:
+        f.readline()
+        for line in f:
+            p = line.strip().split(",")
+            if len(p) != 5:
+                continue
+            try:
+                t, k, x, y = float(p[0]), int(p[1]), float(p[3]), float(p[4])
+            except ValueError:
+                continue
+            rs = snaps.setdefault(t, {})
+            rs.setdefault(k, ([], []))
+            rs[k][0].append(x)
+            rs[k][1].append(y)
+    return {t: list(v.values()) for t, v in snaps.items()}
+
+
+def fig_ground_top_view(d, out):
+    traj, world = d["traj"], d["world"]
+    fig, ax = plt.subplots(figsize=(11, 7))
+    if world is not None:
+        ax.imshow(world.top_rgb(), origin="lower", extent=world.extent_xy(), interpolation="nearest", alpha=0.5)
+    for kind, v in d["shapes"]:
+        if kind == "circle":
+            ax.add_patch(plt.Circle((v[0], v[1]), v[2], color="#5b4636"))
+        else:
+            ax.add_patch(plt.Polygon(v, closed=True, color="#5b4636"))
+    x, y, th = traj["x"], traj["y"], traj["theta"]
+    # the footprint every ~0.5 m of path
+    r, poly = ground_footprint(d["summary"])
+    last = None
+    for i in range(len(x)):
+        if last is not None and math.hypot(x[i] - x[last], y[i] - y[last]) < 0.5 and i != len(x) - 1:
+            continue
+        last = i
+        if poly:
+            c, sn = math.cos(th[i]), math.sin(th[i])
+            pts = [(x[i] + c * a - sn * b, y[i] + sn * a + c * b) for a, b in poly]
+            ax.add_patch(plt.Polygon(pts, closed=True, fill=False, ec="tab:orange", lw=0.6))
+        else:
+            ax.add_patch(plt.Circle((x[i], y[i]), r, fill=False, ec="tab:orange", lw=0.6))
+    rollouts = d["rollouts"]
+    if rollouts:
+        times = sorted(rollouts)
+        t0 = times[len(times) // 3]
+        for k, (rx, ry) in enumerate(rollouts[t0]):
+            ax.plot(rx, ry, color="tab:green", lw=0.5, alpha=0.6, label=f"rollouts at t = {t0:.1f} s" if k == 0 else None)
+    ax.plot(x, y, color="tab:blue", lw=1.5, label="true path")
+    if "est_x" in traj:
+        ax.plot(traj["est_x"], traj["est_y"], color="tab:purple", lw=0.8, ls="--", label="estimate")
+    ax.plot([], [], color="tab:orange", lw=0.6, label="footprint")
+    draw_goals(ax, d["start"], d["goals"])
+    b = d["bounds"]
+    ax.set_xlim(b[0], b[1])
+    ax.set_ylim(b[2], b[3])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="lower right", fontsize=8)
+    s = d["summary"]
+    extra = ""
+    if isinstance(s.get("min_clearance_m"), (int, float)):
+        extra = f", min clearance {s['min_clearance_m']:.2f} m, jerk RMS {s.get('jerk_rms_mps3', 0):.2f} m/s^3"
+    ax.set_title(metrics_text(s) + extra, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def fig_ground_states(d, out):
+    traj = d["traj"]
+    t = traj["t"]
+    cmds = [k for k in traj if k.startswith("cmd_")]
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    axes[0].plot(t, traj["speed"], label="speed (true)")
+    axes[0].plot(t, traj["vx"], lw=0.8, label="vx (true)")
+    axes[0].set_ylabel("[m/s]")
+    axes[0].legend(fontsize=8)
+    for k in cmds:
+        axes[1].plot(t, traj[k], lw=0.8, label=k)
+    axes[1].plot(t, traj["wz"], lw=0.8, ls="--", label="wz (true)")
+    axes[1].set_ylabel("command")
+    axes[1].legend(fontsize=8)
+    clr = np.where(traj["clearance"] < 0, np.nan, traj["clearance"])
+    axes[2].plot(t, clr, color="tab:red", label="footprint clearance")
+    axes[2].set_ylabel("[m]")
+    axes[2].set_xlabel("t [s]")
+    axes[2].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description="Figures of one mppi_run trial.")
     ap.add_argument("dir", help="the run's output folder")
@@ -492,14 +640,21 @@ def main(argv):
     if isinstance(run, dict) and isinstance(run.get("map_snapshot_period"), (int, float)):
         period = float(run["map_snapshot_period"])
     d["snapshot_period"] = period
+    ground = is_ground_run(d["traj"])
     if d["start"] is None and d["traj"] is not None:
-        d["start"] = [d["traj"]["true_x"][0], d["traj"]["true_y"][0], d["traj"]["true_z"][0]]
+        z0 = 0.0 if ground else d["traj"]["true_z"][0]
+        d["start"] = [d["traj"]["true_x"][0], d["traj"]["true_y"][0], z0]
     d["bounds"] = bounds_of(d)
 
     figures = [("trajectory_3d.png", lambda o: fig_trajectory_3d(d, o)),
                ("top_view.png", lambda o: fig_top_view(d, o)),
                ("map_layer.png", lambda o: fig_map_layer(d, o, a.layer_z, max(a.snapshots, 2))),
                ("states.png", lambda o: fig_states(d, o))]
+    if ground:
+        d["shapes"] = load_ground_primitives(os.path.join(D, "world_primitives.txt"))
+        d["rollouts"] = load_rollouts(os.path.join(D, "rollouts.csv"))
+        figures = [("top_view.png", lambda o: fig_ground_top_view(d, o)),
+                   ("states.png", lambda o: fig_ground_states(d, o))]
     bad = 0
     for name, fn in figures:
         out = os.path.join(D, name)

@@ -273,6 +273,9 @@ void GroundSim::on_init(const InitContext& ctx) {
   fresh_ = true;
 
   if (write_trajectory_ && !ctx.output_dir.empty()) {
+    std::string why;
+    if (geometry_ && !write_primitives(*geometry_, ctx.output_dir + "/world_primitives.txt", &why))
+      throw PluginError(why + "; check the output folder");
     const std::string path = ctx.output_dir + "/trajectory.csv";
     file_ = std::fopen(path.c_str(), "w");
     if (!file_) throw PluginError(fmt::format("cannot write {}: {}; check the output folder", path, std::strerror(errno)));
