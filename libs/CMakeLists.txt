@@ -21,7 +21,6 @@ install(TARGETS mppi_quadrotor_model mppi_world EXPORT mppiTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY quadrotor_model/include/mppi world/include/mppi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
-add_subdirectory(costmap2d)
 add_subdirectory(ground_model)  # mppi_ground_model: header-only ground-robot motion models
 add_subdirectory(ground_world)  # mppi_ground_world: exact 2D worlds, forests, 2D LiDAR (docs/ground_world.md)
 add_subdirectory(costmap2d)
