@@ -5,10 +5,10 @@
 controller:
   backend: cpu
   rollouts: 1000
-  horizon: 56               # 2.8 s at dt 0.05 (Nav2's time_steps and model_dt)
+  horizon: 80               # 4 s at dt 0.05 (Nav2: 56 steps of 0.05 s, with a planned path)
   dt: 0.05
   rate: 20
-  lambda: 3.33              # 1 / temperature 0.3 (Nav2)
+  lambda: 1.0
   noise_convention: paper
   control_cost_scale: 0
   tail_init: zero
