@@ -528,12 +528,14 @@ def load_rollouts(path):
     return {t: list(v.values()) for t, v in snaps.items()}
 
 
-def fig_ground_top_view(d, out):
-    traj, world = d["traj"], d["world"]
-    fig, ax = plt.subplots(figsize=(11, 7))
-    if world is not None:
-        ax.imshow(world.top_rgb(), origin="lower", extent=world.extent_xy(), interpolation="nearest", alpha=0.5)
-    for kind, v in d["shapes"]:
+def draw_ground_run(ax, d, background, rollouts=True, shapes=True):
+    """A ground run on one axis: the grid `background`, the exact obstacles,
+    the footprint trail, a rollout snapshot, the true and estimated paths."""
+    traj = d["traj"]
+    if background is not None:
+        ax.imshow(background.top_rgb(), origin="lower", extent=background.extent_xy(), interpolation="nearest",
+                  alpha=0.5 if shapes else 1.0)
+    for kind, v in (d["shapes"] if shapes else []):
         if kind == "circle":
             ax.add_patch(plt.Circle((v[0], v[1]), v[2], color="#5b4636"))
         else:
@@ -552,11 +554,11 @@ def fig_ground_top_view(d, out):
             ax.add_patch(plt.Polygon(pts, closed=True, fill=False, ec="tab:orange", lw=0.6))
         else:
             ax.add_patch(plt.Circle((x[i], y[i]), r, fill=False, ec="tab:orange", lw=0.6))
-    rollouts = d["rollouts"]
-    if rollouts:
-        times = sorted(rollouts)
+    snaps = d["rollouts"]
+    if rollouts and snaps:
+        times = sorted(snaps)
         t0 = times[len(times) // 3]
-        for k, (rx, ry) in enumerate(rollouts[t0]):
+        for k, (rx, ry) in enumerate(snaps[t0]):
             ax.plot(rx, ry, color="tab:green", lw=0.5, alpha=0.6, label=f"rollouts at t = {t0:.1f} s" if k == 0 else None)
     ax.plot(x, y, color="tab:blue", lw=1.5, label="true path")
     if "est_x" in traj:
@@ -569,12 +571,26 @@ def fig_ground_top_view(d, out):
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(loc="lower right", fontsize=8)
+
+
+def fig_ground_top_view(d, out):
+    world, final = d["world"], d["final"]
+    # The discovered map gets its own panel when it is not the world (a lidar map).
+    partial = final is not None and (world is None or final.cells.shape != world.cells.shape or
+                                     bool((final.cells != world.cells).any()))
+    n = 2 if partial else 1
+    fig, axes = plt.subplots(1, n, figsize=(11 * n, 7), squeeze=False)
+    draw_ground_run(axes[0][0], d, world)
+    axes[0][0].legend(loc="lower right", fontsize=8)
+    if partial:
+        axes[0][0].set_title("ground truth", fontsize=10)
+        draw_ground_run(axes[0][1], d, final, rollouts=False, shapes=False)
+        axes[0][1].set_title("discovered map at the end (blue: unknown)", fontsize=10)
     s = d["summary"]
     extra = ""
     if isinstance(s.get("min_clearance_m"), (int, float)):
         extra = f", min clearance {s['min_clearance_m']:.2f} m, jerk RMS {s.get('jerk_rms_mps3', 0):.2f} m/s^3"
-    ax.set_title(metrics_text(s) + extra, fontsize=9)
+    fig.suptitle(metrics_text(s) + extra, fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
