@@ -8,4 +8,14 @@ if(MPPI_BUILD_TESTS)
   mppi_add_test(test_ground_sim SOURCES tests/test_ground_sim.cpp
                 LIBRARIES mppi_transport_ground_sim_objs mppi_map_source_ground_objs mppi_dynamics_ground_objs
                 LABELS simulator unit)
+  # scripts/plot_run.py on the ground run folder written by test_ground_sim
+  # (Debian's python3-matplotlib; skipped when /usr/bin/python3 lacks it).
+  execute_process(COMMAND /usr/bin/python3 -c "import matplotlib, numpy" RESULT_VARIABLE _mpl_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(_mpl_rc EQUAL 0)
+    set(_fx ${CMAKE_BINARY_DIR}/tests/ground_plot_fixture)
+    add_test(NAME plot_run_ground_figures
+      COMMAND sh -c "\"$<TARGET_FILE:test_ground_sim>\" --gtest_filter=GroundSimOutput.WritesPlotFixture >/dev/null && /usr/bin/python3 \"${CMAKE_SOURCE_DIR}/scripts/plot_run.py\" --strict \"${_fx}\" && for f in top_view states; do test -s \"${_fx}/$f.png\" || exit 1; done")
+    set_tests_properties(plot_run_ground_figures PROPERTIES LABELS "simulator;plots")
+  endif()
 endif()

@@ -331,10 +331,9 @@ void GroundSim::estimator_step(double dt) {
   // Wheel odometry: the velocities the wheels give (no slip), plus noise.
   double v = 0.0, vy = 0.0, w = 0.0;
   {
-    float dx, dy, dth, sn, cs;
-    ground::pose_rates(plant_.params(), 0.f, s.v.data(), &dx, &dy, &dth);
-    (void)sn; (void)cs;
-    v = dx;   // heading 0: the rates are the body twist
+    float dx, dy, dth;
+    pose_rates(plant_.params(), 0.f, s.v.data(), &dx, &dy, &dth);
+    v = dx;  // heading 0: the rates are the body twist
     vy = dy;
     w = dth;
   }
@@ -457,7 +456,7 @@ void GroundSim::update_outputs() {
   };
   // The truth in the dynamics' layout: the wheels' reached velocities as its velocities.
   float dx, dy, dth;
-  ground::pose_rates(plant_.params(), 0.f, s.v.data(), &dx, &dy, &dth);
+  pose_rates(plant_.params(), 0.f, s.v.data(), &dx, &dy, &dth);
   if (!fill(s.x, s.y, s.theta, dx, dy, dth, x_true_.data())) ++rejected_states_;
   if (!fill(est_.x, est_.y, est_.theta, est_.vx, est_.vy, est_.wz, x_est_.data())) ++rejected_states_;
 }

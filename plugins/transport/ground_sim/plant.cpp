@@ -25,6 +25,16 @@ void normals2(std::uint64_t seed, std::uint64_t index, std::uint32_t tag, double
   *z1 = b;
 }
 
+void pose_rates(const ground::ModelParams& P, float th, const float* w, float* dx, float* dy, float* dth) {
+  const float w2 = P.channels > 2 ? w[2] : 0.f;
+  switch (P.model) {
+    case ground::kOmni: ground::pose_rates<ground::kOmni>(P, th, w[0], w[1], w2, dx, dy, dth); break;
+    case ground::kAckermann: ground::pose_rates<ground::kAckermann>(P, th, w[0], w[1], w2, dx, dy, dth); break;
+    case ground::kWheels: ground::pose_rates<ground::kWheels>(P, th, w[0], w[1], w2, dx, dy, dth); break;
+    default: ground::pose_rates<ground::kDiffDrive>(P, th, w[0], w[1], w2, dx, dy, dth); break;
+  }
+}
+
 void Plant::configure(const ground::ModelParams& params, double tau, const SlipParams& slip, std::uint64_t seed) {
   P_ = params;
   P_.velocity_states = 1;
@@ -55,7 +65,7 @@ void Plant::step(double dt, const float* u_in) {
   float w[ground::kMaxChannels] = {0.f, 0.f, 0.f};
   for (int j = 0; j < P_.channels; ++j) w[j] = ground::reach(s_.v[j], u[j], C_.lag, C_.alpha, C_.up[j], C_.down[j]);
   float dx, dy, dth;
-  ground::pose_rates(P_, static_cast<float>(s_.theta), w, &dx, &dy, &dth);
+  pose_rates(P_, static_cast<float>(s_.theta), w, &dx, &dy, &dth);
   float sn, cs;
   ground::sincos(static_cast<float>(s_.theta), &sn, &cs);
   double ddx = dx, ddy = dy, ddth = dth;

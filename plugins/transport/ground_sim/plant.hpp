@@ -59,6 +59,10 @@ class Plant {
   std::uint64_t steps_ = 0;
 };
 
+/// Pose rates of the model of P at heading th under velocities w (P.channels
+/// values): ground::pose_rates for P.model.
+void pose_rates(const ground::ModelParams& P, float th, const float* w, float* dx, float* dy, float* dth);
+
 /// Two standard normals for step `index` of stream `tag` (Philox4x32-10, key = seed).
 void normals2(std::uint64_t seed, std::uint64_t index, std::uint32_t tag, double* z0, double* z1);
 

@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <map>
 #include <memory>
 #include <string>
@@ -67,6 +70,7 @@ struct Rig {
   GroundSim sim;
   std::uint64_t seed = 1;
   bool with_world = true;
+  std::string out_dir;
   bool init(const Params& params, std::string* err) {
     if (!configure(&dyn, {}, err)) return false;
     InitContext dctx;
@@ -79,6 +83,7 @@ struct Rig {
     ctx.mission = &m;
     ctx.seed = seed;
     ctx.dt = 0.05;
+    ctx.output_dir = out_dir;
     if (with_world) {
       const std::string path = maps_test::temp_path("sim_box.yaml");
       maps_test::write_file(path, kBox);
@@ -349,4 +354,70 @@ TEST(GroundSim, BadParametersAreOneLine) {
     Rig r;  // an omni plant takes a diff_drive controller's commands (vy = 0)
     EXPECT_TRUE(r.init({{"model", S("omni")}}, &err)) << err;
   }
+}
+
+// ---- a complete run folder for scripts/plot_run.py ----------------------------
+
+TEST(GroundSimOutput, WritesPlotFixture) {
+  const std::string dir = std::string(MPPI_TEST_BINARY_DIR) + "/tests/ground_plot_fixture";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir + "/maps");
+  Rig r;
+  r.out_dir = dir;
+  r.m = mission(6.0, 3.0);
+  r.m.goal_tolerance = 0.3;
+  std::string err;
+  ASSERT_TRUE(r.init({{"footprint", V{0.4, -0.25, 0.4, 0.25, -0.3, 0.25, -0.3, -0.25}}}, &err)) << err;
+  ASSERT_TRUE(r.grid.save(dir + "/maps/world.grid", &err)) << err;
+  // Lock-step with a scripted controller that steers around the box; a fake
+  // report carries three straight "rollouts" from the current pose.
+  std::vector<float> rollouts(3 * 11 * 3);
+  int rows = 0;
+  for (double t = 0.0; t < 30.0 && !r.sim.finished(nullptr); t += 0.05) {
+    const auto& s = r.sim.plant().state();
+    const double bearing = std::atan2(3.0 - s.y, 6.0 - s.x);
+    const double wz = std::clamp(2.0 * std::remainder(bearing - s.theta, 2 * M_PI), -1.5, 1.5);
+    r.command(0.5, wz, r.sim.now());
+    r.sim.advance_to(r.sim.now() + 0.05);
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i <= 10; ++i) {
+        const double a = s.theta + 0.3 * (k - 1);
+        float* x = rollouts.data() + (k * 11 + i) * 3;
+        x[0] = static_cast<float>(s.x + 0.1 * i * std::cos(a));
+        x[1] = static_cast<float>(s.y + 0.1 * i * std::sin(a));
+        x[2] = static_cast<float>(a);
+      }
+    mppi::IterationReport rep;
+    rep.rollout_states = rollouts.data();
+    rep.rollout_count = 3;
+    rep.horizon = 10;
+    rep.nx = 3;
+    r.sim.report(rep);
+    ++rows;
+  }
+  ASSERT_TRUE(r.sim.success());
+  r.sim.stop();
+  {
+    std::ofstream f(dir + "/summary.json");
+    f << "{\"success\": 1, \"n_collisions\": 0, \"min_clearance_m\": " << r.metric("min_clearance_m")
+      << ", \"jerk_rms_mps3\": " << r.metric("jerk_rms_mps3") << ", \"config\": {\"mission\": {\"start\": [0, 0, 0], "
+      << "\"goals\": [[6, 3]]}, \"transport\": {\"plugin\": \"ground_sim\", \"params\": {\"footprint\": "
+      << "[0.4, -0.25, 0.4, 0.25, -0.3, 0.25, -0.3, -0.25]}}}}\n";
+  }
+  std::ifstream traj(dir + "/trajectory.csv");
+  std::string header, line;
+  std::getline(traj, header);
+  EXPECT_EQ(header,
+            "t,true_x,true_y,true_theta,est_x,est_y,est_theta,cmd_vx,cmd_wz,x,y,theta,vx,vy,wz,speed,clearance,cost,"
+            "iteration_ms,goal_index,failsafe");
+  int n = 0;
+  while (std::getline(traj, line)) ++n;
+  EXPECT_EQ(n, rows);
+  std::ifstream prim(dir + "/world_primitives.txt");
+  std::getline(prim, line);
+  EXPECT_EQ(line.rfind("box 4 0 1 2", 0), 0u) << line;
+  std::ifstream ro(dir + "/rollouts.csv");
+  std::getline(ro, line);
+  EXPECT_EQ(line, "t,rollout,step,x,y");
+  EXPECT_GE(r.metric("rollout_snapshots"), 5.0);  // one per rollout_period (1 s)
 }
