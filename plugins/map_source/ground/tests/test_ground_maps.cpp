@@ -331,3 +331,35 @@ TEST(LidarSource, BadInputIsOneLine) {
   }
   EXPECT_EQ(err.find('\n'), std::string::npos) << err;
 }
+
+namespace {
+/// A world with distance() only: a disc of 0.5 m at (3, 0) (sphere tracing).
+class DiscOnly final : public mppi::WorldGeometry {
+ public:
+  double distance(const double* p) const override { return std::hypot(p[0] - 3.0, p[1]) - 0.5; }
+  std::array<double, 6> bounds() const override { return {2.5, -0.5, 0, 3.5, 0.5, 0}; }
+};
+}  // namespace
+
+TEST(LidarSource, SphereTracesAWorldWithoutPlanarQueries) {
+  Lidar l;
+  std::string err;
+  ASSERT_TRUE(l.init({{"beams", std::int64_t{720}}, {"max_range", 6.0}}, &err)) << err;
+  DiscOnly disc;
+  LidarSource src;
+  ASSERT_TRUE(configure(&src, {{"beams", std::int64_t{720}}, {"max_range", 6.0}}, &err)) << err;
+  InitContext ctx;
+  ctx.instance = "map";
+  ctx.world = &l.world.grid;
+  ctx.geometry = &disc;
+  ASSERT_TRUE(src.init(ctx, &err)) << err;
+  VoxelGrid map;
+  src.initialize(map);
+  mppi::MapUpdateInput in;
+  in.position = {0.0, 0.0, 0.0};
+  src.update(in, map);
+  EXPECT_NEAR(src.ranges()[360], 2.5f, 1e-3f);
+  EXPECT_TRUE(std::isinf(src.ranges()[0]));  // backwards: nothing within 6 m
+  EXPECT_EQ(map.at_point(2.55f, 0.05f, 0.f), Cell::kOccupied);
+  EXPECT_EQ(map.at_point(1.0f, 0.05f, 0.f), Cell::kFree);
+}

@@ -421,3 +421,65 @@ TEST(GroundSimOutput, WritesPlotFixture) {
   EXPECT_EQ(line, "t,rollout,step,x,y");
   EXPECT_GE(r.metric("rollout_snapshots"), 5.0);  // one per rollout_period (1 s)
 }
+
+TEST(GroundSim, AckermannPlantWithItsOwnWheelbase) {
+  std::string err;
+  mppi::plugins::AckermannDynamics dyn;
+  ASSERT_TRUE(configure(&dyn, {}, &err)) << err;  // wheelbase 0.5, steering angle
+  InitContext dctx;
+  dctx.instance = "dynamics";
+  dctx.dt = 0.05;
+  ASSERT_TRUE(dyn.init(dctx, &err)) << err;
+  MissionSpec m = mission(100.0, 0.0);
+  for (double wheelbase : {0.5, 1.0}) {
+    GroundSim sim;
+    ASSERT_TRUE(configure(&sim, {{"acceleration_limits", false}, {"wheelbase", wheelbase}}, &err)) << err;
+    InitContext ctx;
+    ctx.instance = "transport";
+    ctx.dynamics = &dyn;
+    ctx.mission = &m;
+    ASSERT_TRUE(sim.init(ctx, &err)) << err;
+    const float u[2] = {0.5f, 0.2f};  // vx, steer
+    for (int k = 0; k < 20; ++k) {
+      CommandOut c;
+      c.time = sim.now();
+      c.u = u;
+      sim.send_command(c);
+      sim.advance_to(sim.now() + 0.05);
+    }
+    // theta' = vx tan(steer) / wheelbase of the plant, not of the controller's model.
+    EXPECT_NEAR(sim.plant().state().theta, 0.5 * std::tan(0.2) / wheelbase * 1.0, 2e-3) << wheelbase;
+  }
+}
+
+namespace {
+/// A world with distance() only (no planar queries): a disc of 0.5 m at (3, 0).
+class DiscOnly final : public mppi::WorldGeometry {
+ public:
+  double distance(const double* p) const override { return std::hypot(p[0] - 3.0, p[1]) - 0.5; }
+  std::array<double, 6> bounds() const override { return {2.5, -0.5, 0, 3.5, 0.5, 0}; }
+};
+}  // namespace
+
+TEST(GroundSim, WorldWithoutPlanarQueriesChecksADisc) {
+  Rig r;
+  r.with_world = false;
+  r.m = mission(8.0, 3.0);
+  std::string err;
+  ASSERT_TRUE(configure(&r.dyn, {}, &err)) << err;
+  InitContext dctx;
+  dctx.dt = 0.05;
+  ASSERT_TRUE(r.dyn.init(dctx, &err)) << err;
+  DiscOnly disc;
+  ASSERT_TRUE(configure(&r.sim, {{"radius", 0.3}, {"acceleration_limits", false}}, &err)) << err;
+  InitContext ctx;
+  ctx.instance = "transport";
+  ctx.dynamics = &r.dyn;
+  ctx.mission = &r.m;
+  ctx.geometry = &disc;
+  ASSERT_TRUE(r.sim.init(ctx, &err)) << err;
+  EXPECT_NEAR(r.sim.clearance(1.0, 0.0, 0.0), 1.2, 1e-12);
+  r.drive(0.5, 0.0, 20.0);
+  EXPECT_EQ(r.sim.collisions(), 1);
+  EXPECT_NEAR(r.sim.plant().state().x, 2.2, 0.01);
+}
