@@ -165,6 +165,7 @@ void GroundWorldSource::load_map(const InitContext& ctx, gw::World2D* w) const {
     b.yaw = yaw;
     if (w->add_box(b, &why) == gw::World2D::kNone) throw PluginError(fmt::format("{}: {}", path, why));
   }
+  w->build_index();  // a map holds many boxes: the queries visit only nearby ones
   if (bounds_.empty() && std::fabs(yaw) < 1e-12) {
     if (!w->set_bounds(gw::Rect{ox, oy, ox + map.width * r, oy + map.height * r},
                        walls_ == "wall" ? gw::Outside::kWall : gw::Outside::kFree, &why))

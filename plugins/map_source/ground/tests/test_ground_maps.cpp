@@ -172,6 +172,7 @@ TEST(GroundWorldSource, MapServerMapBecomesBoxes) {
   std::string err;
   ASSERT_TRUE(w.init({{"source", S("map")}, {"file", yaml}}, &err)) << err;
   EXPECT_EQ(w.src.world().size(), 2u);  // the block is one box
+  EXPECT_TRUE(w.src.world().has_index());
   EXPECT_EQ(w.grid.nx(), 6);
   EXPECT_EQ(w.grid.ny(), 4);
   EXPECT_DOUBLE_EQ(w.grid.geometry().origin[0], 1.0);
