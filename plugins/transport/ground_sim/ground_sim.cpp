@@ -422,23 +422,29 @@ void GroundSim::physics_step() {
 }
 
 void GroundSim::advance_to(double t) {
+  const bool was_done = done_;
   while (static_cast<double>(steps_ + 1) * physics_dt_ <= t + 0.5 * physics_dt_) physics_step();
   apply_due();
-  // Jerk at the control rate from the true world-frame velocity.
+  // Jerk at the control rate from the true world-frame velocity (the last
+  // interval counts up to the end of the run).
   const PlantState& s = plant_.state();
-  const double h = t_ - prev_report_t_;
-  if (h > 1e-9 && !done_) {
+  const double end = done_ ? end_time_ : t_;
+  const double h = end - prev_report_t_;
+  if (h > 1e-9 && !was_done) {
     const double c = std::cos(s.theta), sn = std::sin(s.theta);
     const double v[2] = {c * s.vx - sn * s.vy, sn * s.vx + c * s.vy};
     const double a[2] = {(v[0] - prev_v_[0]) / h, (v[1] - prev_v_[1]) / h};
     if (jerk_samples_ >= 1) {
       const double jx = (a[0] - prev_a_[0]) / h, jy = (a[1] - prev_a_[1]) / h;
-      if (jerk_samples_ >= 2) jerk_sq_ += (jx * jx + jy * jy) * h;
+      if (jerk_samples_ >= 2) {
+        jerk_sq_ += (jx * jx + jy * jy) * h;
+        jerk_time_ += h;
+      }
     }
     prev_v_[0] = v[0]; prev_v_[1] = v[1];
     prev_a_[0] = a[0]; prev_a_[1] = a[1];
     ++jerk_samples_;
-    prev_report_t_ = t_;
+    prev_report_t_ = end;
   }
   update_outputs();
   fresh_ = true;
@@ -537,7 +543,6 @@ void GroundSim::stop() {
 
 std::vector<Metric> GroundSim::metrics() const {
   const double T = done_ ? end_time_ : t_;
-  const double jerk_time = prev_report_t_ > 0.0 ? prev_report_t_ : 0.0;
   return {{"success", success_ ? 1.0 : 0.0},
           {"n_collisions", static_cast<double>(n_collisions_)},
           {"time_s", T},
@@ -545,7 +550,7 @@ std::vector<Metric> GroundSim::metrics() const {
           {"mean_speed_mps", T > 0.0 ? speed_time_ / T : 0.0},
           {"max_speed_mps", max_speed_},
           {"min_clearance_m", min_clearance_},
-          {"jerk_rms_mps3", jerk_time > 0.0 ? std::sqrt(jerk_sq_ / jerk_time) : 0.0},
+          {"jerk_rms_mps3", jerk_time_ > 0.0 ? std::sqrt(jerk_sq_ / jerk_time_) : 0.0},
           {"goals_reached", static_cast<double>(progress_.goals_reached())},
           {"completion_percent", progress_.percent()},
           {"estimate_error_rms_m", est_err_n_ > 0 ? std::sqrt(est_err_sq_ / static_cast<double>(est_err_n_)) : 0.0},

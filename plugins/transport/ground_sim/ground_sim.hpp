@@ -161,7 +161,7 @@ class GroundSim final : public Transport {
   // jerk: finite differences of the body acceleration at the control rate
   double prev_v_[2] = {0, 0}, prev_a_[2] = {0, 0}, prev_report_t_ = 0.0;
   int jerk_samples_ = 0;
-  double jerk_sq_ = 0.0, est_err_sq_ = 0.0;
+  double jerk_sq_ = 0.0, jerk_time_ = 0.0, est_err_sq_ = 0.0;
   std::int64_t est_err_n_ = 0;
 
   // ---- outputs ----

@@ -288,11 +288,10 @@ TEST(GroundSim, MetricsOfAScriptedRun) {
   EXPECT_NEAR(r.metric("time_s"), 2.0, 1e-9);
   EXPECT_EQ(r.metric("n_collisions"), 0.0);
   EXPECT_TRUE(std::isinf(r.metric("min_clearance_m")));  // an empty world
-  // The acceleration steps from 1 to 0 m/s^2 once: a jerk of 1 / 0.05 s over one
-  // step of the 2 s: RMS sqrt((20^2 * 0.05) / 2) ~ 3.2 m/s^3 (two steps
-  // of the ramp's start are not counted).
-  EXPECT_GT(r.metric("jerk_rms_mps3"), 1.0);
-  EXPECT_LT(r.metric("jerk_rms_mps3"), 6.0);
+  // The acceleration steps from 1 to 0 m/s^2 once (at 0.5 s, a control step):
+  // a jerk of 1 / 0.05 s during one step; the RMS is over the 1.9 s after the
+  // first two control steps (which start the differences): sqrt(20^2 0.05 / 1.9).
+  EXPECT_NEAR(r.metric("jerk_rms_mps3"), std::sqrt(20.0 * 20.0 * 0.05 / 1.9), 1e-4);
   // A constant speed has no jerk.
   Rig c;
   c.with_world = false;
