@@ -8,6 +8,9 @@ if(MPPI_BUILD_TESTS)
   mppi_add_test(test_ground_sim SOURCES tests/test_ground_sim.cpp
                 LIBRARIES mppi_transport_ground_sim_objs mppi_map_source_ground_objs mppi_dynamics_ground_objs
                 LABELS simulator unit)
+  mppi_add_test(test_ground_sim_alloc SOURCES tests/test_ground_sim_alloc.cpp
+                LIBRARIES mppi_transport_ground_sim_objs mppi_map_source_ground_objs mppi_dynamics_ground_objs
+                LABELS simulator unit)
   # scripts/plot_run.py on the ground run folder written by test_ground_sim
   # (Debian's python3-matplotlib; skipped when /usr/bin/python3 lacks it).
   execute_process(COMMAND /usr/bin/python3 -c "import matplotlib, numpy" RESULT_VARIABLE _mpl_rc
