@@ -151,12 +151,12 @@ bool GroundSim::on_validate(std::string* error) const {
 void GroundSim::build_plant_params(ground::ModelParams* out) const {
   const float inf = kInf;
   ground::ModelParams P;
-  P.model = model_ == "omni" ? ground::kOmni
-          : model_ == "ackermann" ? ground::kAckermann
-          : model_ == "diff_drive_wheels" ? ground::kWheels : ground::kDiffDrive;
+  P.model = plant_model_ == "omni" ? ground::kOmni
+          : plant_model_ == "ackermann" ? ground::kAckermann
+          : plant_model_ == "diff_drive_wheels" ? ground::kWheels : ground::kDiffDrive;
   P.channels = P.model == ground::kOmni ? 3 : 2;
   P.velocity_states = 1;
-  P.steer_angle = steering_ == "angle" ? 1 : 0;
+  P.steer_angle = plant_steering_ == "angle" ? 1 : 0;
   P.inv_wheelbase = static_cast<float>(1.0 / wheelbase_);
   P.half_radius = static_cast<float>(0.5 * wheel_radius_);
   P.radius_over_track = static_cast<float>(wheel_radius_ / track_width_);
@@ -200,18 +200,22 @@ void GroundSim::on_init(const InitContext& ctx) {
   world_ = ctx.world;
   mission_ = ctx.mission ? *ctx.mission : MissionSpec{};
   seed_ = ctx.seed;
+  use_truth_ = estimator_mode_ == "truth";
+  fixed_delay_ = delay_mode_ == "fixed";
 
   // The plant's model and the controller's controls, matched by name.
   std::vector<std::string> controls;
   for (const auto& e : dyn_->control_spec().elements) controls.push_back(e.name);
   auto has = [&](const char* n) { return std::find(controls.begin(), controls.end(), n) != controls.end(); };
+  plant_model_ = model_;
+  plant_steering_ = steering_;
   if (model_ == "auto") {
-    if (has("wl") && has("wr")) model_ = "diff_drive_wheels";
+    if (has("wl") && has("wr")) plant_model_ = "diff_drive_wheels";
     else if (has("vx") && (has("steer") || has("kappa"))) {
-      model_ = "ackermann";
-      steering_ = has("steer") ? "angle" : "curvature";
-    } else if (has("vx") && has("vy") && has("wz")) model_ = "omni";
-    else if (has("vx") && has("wz")) model_ = "diff_drive";
+      plant_model_ = "ackermann";
+      plant_steering_ = has("steer") ? "angle" : "curvature";
+    } else if (has("vx") && has("vy") && has("wz")) plant_model_ = "omni";
+    else if (has("vx") && has("wz")) plant_model_ = "diff_drive";
     else
       throw PluginError(fmt::format("model auto: the dynamics '{}' has controls [{}], none of a ground model "
                                     "(vx, wz | vx, vy, wz | vx, steer | vx, kappa | wl, wr); set `model`",
@@ -324,7 +328,7 @@ double GroundSim::clearance(double x, double y, double yaw) const {
 
 void GroundSim::estimator_step(double dt) {
   const PlantState& s = plant_.state();
-  if (estimator_mode_ == "truth") {
+  if (use_truth_) {
     est_ = EstimateState{s.x, s.y, s.theta, s.vx, s.vy, s.wz};
     return;
   }
@@ -478,7 +482,7 @@ StateSample GroundSim::latest_state() {
 
 void GroundSim::send_command(const CommandOut& cmd) {
   if (!cmd.u) return;
-  const double d = delay_mode_ == "fixed" ? delay_ : std::max(0.0, cmd.computation_time);
+  const double d = fixed_delay_ ? delay_ : std::max(0.0, cmd.computation_time);
   Pending p;
   p.time = std::max(t_, cmd.time + d);
   p.u = {0.f, 0.f, 0.f};

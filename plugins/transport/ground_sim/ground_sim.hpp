@@ -125,6 +125,8 @@ class GroundSim final : public Transport {
   MissionSpec mission_;
   std::uint64_t seed_ = 0;
   int nx_ = 0, nu_ = 0;
+  std::string plant_model_, plant_steering_;  ///< `model` and `steering` resolved (auto)
+  bool use_truth_ = true, fixed_delay_ = false;
   /// For each plant channel, the index of the controller's control of that name (-1: none).
   std::array<int, ground::kMaxChannels> channel_of_{-1, -1, -1};
   std::vector<std::string> channel_names_;
