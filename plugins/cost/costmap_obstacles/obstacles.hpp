@@ -61,8 +61,9 @@
 
 namespace mppi::plugins {
 
-class ObstaclesCost final : public Cost {
+class ObstaclesCost : public Cost {
  public:
+  ObstaclesCost() = default;
   void set_reference(const Reference& ref) override;
   void running_cost(const BatchView<const float>& x, const BatchView<const float>& u, float* out,
                     int stride) const override;
@@ -89,6 +90,10 @@ class ObstaclesCost final : public Cost {
 #endif
 
  protected:
+  /// The plugin's name in messages.
+  const char* name() const { return cost_critic_ ? "cost_critic" : "obstacles"; }
+  /// `cost_critic`: Nav2's CostCritic instead of the ObstaclesCritic (CostCriticCost).
+  explicit ObstaclesCost(bool cost_critic) : cost_critic_(cost_critic) {}
   void on_declare_parameters(ParameterDeclarer& p) override;
   bool on_validate(std::string* error) const override;
   void on_init(const InitContext& ctx) override;
@@ -100,7 +105,12 @@ class ObstaclesCost final : public Cost {
   bool occupancy_geometry_matches(const VoxelGrid& g) const;
   std::uint8_t combine(std::size_t i) const;
 
+  const bool cost_critic_ = false;
   // parameters (Nav2's names)
+  double cost_weight_ = 3.81;
+  double critical_cost_ = 300.0;
+  double near_collision_cost_ = 253.0;
+  int trajectory_point_step_ = 2;
   bool consider_footprint_ = false;
   int cost_power_ = 1;
   double repulsion_weight_ = 1.5;
@@ -115,7 +125,7 @@ class ObstaclesCost final : public Cost {
   double cost_scaling_factor_ = 10.0;
   double inscribed_param_ = -1.0;
   double circumscribed_param_ = -1.0;
-  std::string footprint_text_;
+  Matrix footprint_param_;
   double robot_radius_ = 0.0;
   std::string map_file_;
   std::string map_values_ = "occupancy";
@@ -133,16 +143,26 @@ class ObstaclesCost final : public Cost {
   // costmaps
   const VoxelGrid* map_ = nullptr;
   std::uint64_t map_version_ = 0;
-  std::vector<std::int8_t> occ_;          ///< this cost's copy of the occupancy layer
-  costmap2d::Costmap2D static_;          ///< the map file's costs (empty without one)
+  std::vector<std::int8_t> occ_;  ///< this cost's copy of the occupancy layer
+  costmap2d::Costmap2D static_;   ///< the map file's costs (empty without one)
   bool has_static_ = false;
-  costmap2d::Costmap2D base_;            ///< static and occupancy combined
+  costmap2d::Costmap2D base_;  ///< static and occupancy combined
   costmap2d::Costmap2D inflated_;
   costmap2d::InflationLayer inflation_;
   std::vector<costmap2d::Window> changed_;  ///< scratch, capacity reserved at init
 
   friend class ObstaclesCostCuda;
   std::unique_ptr<CostCuda> cuda_;
+};
+
+/// `cost_critic`: Nav2's CostCritic on the same costmap (docs/ground_critics.md,
+/// "cost_critic"): every trajectory_point_step-th pose, a collision scores
+/// collision_cost, a centre value >= near_collision_cost critical_cost, any
+/// other value itself (away from the goal); the sum times cost_weight / 254
+/// over the number of poses scored, to the cost_power.
+class CostCriticCost final : public ObstaclesCost {
+ public:
+  CostCriticCost() : ObstaclesCost(true) {}
 };
 
 }  // namespace mppi::plugins

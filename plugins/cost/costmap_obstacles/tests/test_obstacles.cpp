@@ -180,7 +180,7 @@ TEST(ObstaclesCost, FootprintCollidesWherethePointDoesNotAndScoresItsEdgesMaximu
   s.params.erase("inscribed_radius");
   s.params.erase("circumscribed_radius");
   s.params["consider_footprint"] = true;
-  s.params["footprint"] = std::string("[[0.3, 0.1], [0.3, -0.1], [-0.3, -0.1], [-0.3, 0.1]]");
+  s.params["footprint"] = Matrix{{0.3, 0.1}, {0.3, -0.1}, {-0.3, -0.1}, {-0.3, 0.1}};
   std::string err;
   auto fp = make_cost(s.params, s.ctx, &err);
   ASSERT_TRUE(fp) << err;
@@ -203,6 +203,57 @@ TEST(ObstaclesCost, FootprintCollidesWherethePointDoesNotAndScoresItsEdgesMaximu
   EXPECT_NEAR(p[0], 5 * t.term(v23, false, false), 1e-4 * p[0]);
   EXPECT_NEAR(f[1], 5 * t.term(v22, true, false), 1e-4 * f[1]);
   EXPECT_NEAR(p[1], p[0], 1e-6 * p[0]);
+}
+
+// Nav2's CostCritic (plugin cost_critic): every trajectory_point_step-th pose; its centre value, or
+// critical_cost from near_collision_cost on, or collision_cost on a collision; times cost_weight / 254
+// over the poses scored.
+TEST(CostCritic, ScoresCellValuesCriticalCostAndCollisionsOnTheStridedPoses) {
+  PointSetup s;
+  Params p = {{"inflation_radius", 0.5},     {"cost_scaling_factor", 5.0}, {"inscribed_radius", 0.1},
+              {"cost_weight", 3.81},         {"critical_cost", 300.0},     {"near_collision_cost", 150.0},
+              {"collision_cost", 1000000.0}, {"trajectory_point_step", 2}, {"near_goal_distance", 0.5}};
+  p["trajectory_point_step"] = std::int64_t{2};
+  auto c = std::make_unique<CostCriticCost>();
+  {
+    ParameterDeclarer d;
+    c->declare_parameters(d);
+    for (const auto& sp : d.specs())
+      if (!sp->required) sp->assign(sp->default_value);
+    for (const auto& [k, v] : p) {
+      const ParamSpec* sp = d.find(k);
+      ASSERT_NE(sp, nullptr) << k;
+      sp->assign(v);
+    }
+    EXPECT_EQ(d.find("repulsion_weight"), nullptr) << "an ObstaclesCritic parameter";
+    std::string err;
+    s.ctx.instance = "costs.cost";
+    ASSERT_TRUE(c->init(s.ctx, &err)) << err;
+  }
+  const int v23 = s.band(23), v22 = s.band(22);
+  ASSERT_LT(v23, 150);
+  ASSERT_GE(v22, 150);
+  const double scale = 3.81 / 254.0 / 3.0;  // T = 5: poses 0, 2, 4
+  Batch b(5, 5);
+  b.lane(0, 2.35f, 2.05f, 0.f);  // value v23 at every pose
+  b.lane(1, 2.25f, 2.05f, 0.f);  // value v22 >= near_collision_cost: critical_cost
+  b.lane(2, 2.35f, 2.05f, 0.f);
+  b.pose(2, 2, 2.05f, 2.05f, 0.f);  // pose 2 on the lethal cell: a collision
+  b.lane(3, 2.35f, 2.05f, 0.f);
+  b.pose(1, 3, 2.05f, 2.05f, 0.f);  // pose 1 is not scored (step 2)
+  b.lane(4, 0.5f, 0.5f, 0.f);
+  const std::vector<double> sum = lane_sums(*c, b);
+  EXPECT_NEAR(sum[0], 3 * v23 * scale, 1e-5);
+  EXPECT_NEAR(sum[1], 3 * 300.0 * scale, 1e-4);
+  EXPECT_NEAR(sum[2], 1000000.0 * scale, 1e-1);
+  EXPECT_NEAR(sum[3], 3 * v23 * scale, 1e-5);
+  EXPECT_EQ(sum[4], 0.0);
+  // Near the goal the values are not scored, critical_cost still is.
+  s.ref.goal = Pose::from_yaw({2.35, 2.25, 0.0}, 0.0);
+  c->set_reference(s.ref);
+  const std::vector<double> near = lane_sums(*c, b);
+  EXPECT_EQ(near[0], 0.0);
+  EXPECT_NEAR(near[1], 3 * 300.0 * scale, 1e-4);
 }
 
 TEST(ObstaclesCost, LethalThresholdMakesGradedCellsCollisions) {
@@ -235,6 +286,29 @@ TEST(ObstaclesCost, LethalThresholdMakesGradedCellsCollisions) {
   EXPECT_EQ(lane_sums(*c2, b)[0], 20.0 * 100000.0);
 }
 
+TEST(ObstaclesCost, BadConfigurationsFailWithOneLineNamingTheParameter) {
+  PointSetup s;
+  std::string err;
+  Params p = s.params;
+  p["footprint"] = Matrix{{0.3, 0.1}, {-0.3, -0.1}, {0.3, -0.1}, {-0.3, 0.1}};  // edges cross
+  EXPECT_FALSE(make_cost(p, s.ctx, &err));
+  EXPECT_NE(err.find("footprint"), std::string::npos) << err;
+  EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  p = s.params;
+  p["consider_footprint"] = true;
+  EXPECT_FALSE(make_cost(p, s.ctx, &err));
+  EXPECT_NE(err.find("consider_footprint"), std::string::npos) << err;
+  InitContext no_map = s.ctx;
+  no_map.map = nullptr;
+  EXPECT_FALSE(make_cost(s.params, no_map, &err));
+  EXPECT_NE(err.find("map_file"), std::string::npos) << err;
+  p = s.params;
+  p["map_file"] = std::string("no_such_map.yaml");
+  p["use_map"] = false;
+  EXPECT_FALSE(make_cost(p, s.ctx, &err));
+  EXPECT_NE(err.find("no_such_map.yaml"), std::string::npos) << err;
+}
+
 TEST(ObstaclesCost, IncrementalCostmapFollowsMapChangesAndEqualsARebuild) {
   PlanarModel model;
   VoxelGrid map = flat_map(60, 45, 0.1);
@@ -242,7 +316,9 @@ TEST(ObstaclesCost, IncrementalCostmapFollowsMapChangesAndEqualsARebuild) {
   ctx.dynamics = &model;
   ctx.map = &map;
   ctx.horizon = 10;
-  const Params p = {{"inflation_radius", 0.45}, {"cost_scaling_factor", 3.0}, {"inscribed_radius", 0.12},
+  const Params p = {{"inflation_radius", 0.45},
+                    {"cost_scaling_factor", 3.0},
+                    {"inscribed_radius", 0.12},
                     {"track_unknown_space", true}};
   std::string err;
   auto c = make_cost(p, ctx, &err);
