@@ -256,7 +256,17 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
       if (!initialize(*P.map, map_inst, *P.map_grid)) return nullptr;
     }
     VoxelGrid* cmap = P.controller_map();
-
+    if (P.reference) {
+      InitContext ctx = base;
+      ctx.map = cmap;
+      ctx.world = P.world_grid.get();
+      try {
+        P.reference->on_maps_ready(ctx);
+      } catch (const std::exception& e) {
+        err = fmt::format("{}: {}", where(config.reference), e.what());
+        return nullptr;
+      }
+    }
 
     if (!init(*P.sampler, config.sampler, base)) return nullptr;
     if (P.smoother && !init(*P.smoother, config.smoother, base)) return nullptr;

@@ -65,6 +65,12 @@ class ReferenceProvider : public Plugin {
     if (why) *why = "this reference provider takes no paths";
     return false;
   }
+  /// Once, after every map source has built its grid and before the first
+  /// cycle: InitContext::map and ::world point at the same grids as during
+  /// init(), now filled (during init() they are allocated but still empty,
+  /// because map sources read the initial reference). A provider that plans
+  /// on the map sizes its buffers here. Throw PluginError on failure.
+  virtual void on_maps_ready(const InitContext& ctx) { (void)ctx; }
   /// True once the provider considers its task done (every goal reached).
   virtual bool complete() const { return false; }
   /// Back to the initial reference (a new run on the same objects).

@@ -93,6 +93,19 @@ void GlobalPlanner::on_init(const InitContext& ctx) {
   map_ = ctx.map;
   if (!map_)
     throw PluginError("global_planner needs the pipeline's map (a `map` or `world` source with one layer); add one");
+  mission_ = ctx.mission ? *ctx.mission : MissionSpec{};
+  if (!ctx.mission) mission_.goals.clear();
+  // In a pipeline the map sources fill the grid after this init (on_maps_ready());
+  // a provider driven without one may hand a filled grid here.
+  if (map_->cell_count() > 0) setup_from_map();
+}
+
+void GlobalPlanner::on_maps_ready(const InitContext& ctx) {
+  if (ctx.map) map_ = ctx.map;
+  setup_from_map();
+}
+
+void GlobalPlanner::setup_from_map() {
   const GridGeometry& gg = map_->geometry();
   if (gg.size[2] != 1 || gg.resolution[0] != gg.resolution[1])
     throw PluginError(
@@ -130,8 +143,6 @@ void GlobalPlanner::on_init(const InitContext& ctx) {
   inflation_.inflate(base_, &inflated_);
   changed_.reserve(Costmap2D::kMaxDirtyWindows);
 
-  mission_ = ctx.mission ? *ctx.mission : MissionSpec{};
-  if (!ctx.mission) mission_.goals.clear();
   tolerance_ = goal_tolerance_ > 0.0 ? goal_tolerance_ : mission_.goal_tolerance;
   yaw_tolerance_ = mission_.yaw_tolerance;
   goals_.reserve(std::max<std::size_t>(mission_.goals.size(), 1));

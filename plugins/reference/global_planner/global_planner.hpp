@@ -56,6 +56,7 @@ class GlobalPlanner final : public ReferenceProvider {
   bool set_goal(const Pose& goal, std::string* why) override;
   bool complete() const override { return complete_; }
   void reset() override;
+  void on_maps_ready(const InitContext& ctx) override;
 
   /// True once a goal was found unreachable (complete() is then true too).
   bool failed() const { return failed_; }
@@ -78,6 +79,7 @@ class GlobalPlanner final : public ReferenceProvider {
   };
   void refresh_map();
   bool plan_from(double x, double y, double yaw);
+  void setup_from_map();  ///< sizes the costmaps and the planner on the filled map
   void hold(double x, double y, double yaw);
   void publish_goal();
   bool find_start(int* ix, int* iy) const;
