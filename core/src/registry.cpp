@@ -99,6 +99,17 @@ std::string core_library_plugin_dir() {
   return (lib.parent_path() / "mppi" / "plugins").string();
 }
 
+/// True when the loaded core is a libmppi_core shared library outside the
+/// build tree it was built in (an installed or relocated copy).
+bool core_is_outside_build_tree() {
+  Dl_info info{};
+  if (::dladdr(reinterpret_cast<void*>(&core_library_plugin_dir), &info) == 0 || !info.dli_fname) return false;
+  if (fs::path(info.dli_fname).filename().string().rfind("libmppi_core", 0) != 0) return false;
+  const std::string here = core_library_plugin_dir();
+  std::error_code ec;
+  return !here.empty() && here != MPPI_BUILD_PLUGIN_DIR && !fs::equivalent(here, MPPI_BUILD_PLUGIN_DIR, ec);
+}
+
 /// "" when neither `path` nor its folder may be written by others than the
 /// owner; else the one-line reason.
 std::string writable_by_others(const std::string& path) {
@@ -262,8 +273,11 @@ Registry::Registry(RegistryOptions options) : impl_(std::make_unique<Impl>()) {
     for (const auto& p : split_path_list(std::getenv("MPPI_PLUGIN_PATH")))
       env.paths.push_back(absolute_path(p));
   SearchLevel build{"build tree", {}};
-  if (d.options.use_build_tree && std::strlen(MPPI_BUILD_PLUGIN_DIR) > 0)
-    build.paths.push_back(MPPI_BUILD_PLUGIN_DIR);
+  if (d.options.use_build_tree && std::strlen(MPPI_BUILD_PLUGIN_DIR) > 0) {
+    // Only a core loaded from its build tree searches it: an installed (or
+    // relocated) libmppi_core never picks up the plugins of the tree it was built in.
+    if (!core_is_outside_build_tree()) build.paths.push_back(MPPI_BUILD_PLUGIN_DIR);
+  }
   SearchLevel install{"install prefix", {}};
   if (d.options.use_install_prefix) {
     if (std::strlen(MPPI_INSTALL_PLUGIN_DIR) > 0) install.paths.push_back(MPPI_INSTALL_PLUGIN_DIR);
