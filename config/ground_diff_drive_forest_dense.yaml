@@ -2,7 +2,8 @@
 # observable (the controller's map is the ground-truth grid), in the ground simulator
 # with its own plant (acceleration limits, actuator lag, slip, odometry). The forest
 # takes the run seed (`seed: -1`): every trial seed is another forest. The global
-# planner plans a Theta* path on the inflated map; the Nav2 path critics follow it.
+# planner plans an A* path on the inflated map (a pose every cell, as the Nav2 path
+# critics expect); the path critics follow it.
 # Run:  build/bin/mppi_run config/ground_diff_drive_forest_dense.yaml --output out/ground_diff_drive_forest_dense
 # Trials:  build/bin/mppi_run config/ground_diff_drive_forest_dense.yaml --trials 20 --jobs 2 --seed 1 --no-plots
 controller:
@@ -70,7 +71,7 @@ mission:
 
 reference:
   plugin: global_planner
-  params: {algorithm: theta_star, inflation_radius: 0.8, cost_scaling_factor: 5.0, inscribed_radius: 0.3,
+  params: {algorithm: astar, inflation_radius: 0.8, cost_scaling_factor: 5.0, inscribed_radius: 0.3,
            unknown_space: costly, max_expansions: 200000, stall_time: 5.0, path_capacity: 1024}
 
 run:
