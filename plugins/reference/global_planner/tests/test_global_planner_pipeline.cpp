@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -76,6 +77,7 @@ struct Fixture {
     maps_test::write_file(world_file, kRoom);
     cfg = mppi::parse_pipeline(pipeline_yaml(world_file), "gp_pipeline.yaml");
   }
+  ~Fixture() { std::remove(world_file.c_str()); }
 };
 
 // Column `name` of a CSV file with a header row.
