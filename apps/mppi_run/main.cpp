@@ -119,11 +119,16 @@ int main(int argc, char** argv) {
   if (!seed.empty()) sets.push_back("controller.seed=" + seed);
   if (!duration.empty()) sets.push_back("run.duration=" + duration);
   mppi::PipelineConfig cfg;
-  mppi_run::Manifest earlier;
+  mppi::apps::Manifest earlier;
   std::string error;
   if (!replay.empty()) {
-    if (!mppi_run::read_manifest(replay, &earlier, &error)) {
+    if (!mppi::apps::read_manifest(replay, &earlier, &error)) {
       std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
+      return ec::kConfig;
+    }
+    if (earlier.program != "mppi_run") {
+      std::fprintf(stderr, "mppi_run: %s/run.yaml: written by %s, not mppi_run; run its command_line again\n",
+                   replay.c_str(), earlier.program.c_str());
       return ec::kConfig;
     }
     if (earlier.trial_seeds.size() > 1) {
@@ -155,7 +160,7 @@ int main(int argc, char** argv) {
   }
 
   const std::string self = self_path(argv[0]);
-  mppi_run::Manifest man;
+  mppi::apps::Manifest man;
   man.command_line.assign(argv, argv + argc);
   {
     std::error_code e;
@@ -178,7 +183,7 @@ int main(int argc, char** argv) {
     o.seed = cfg.controller.seed;
     o.jobs = jobs > 0 ? jobs : std::max(1u, std::thread::hardware_concurrency());
     o.quiet = quiet;
-    if (!mppi_run::prepare_output(o.output, force, &error)) {
+    if (!mppi::apps::prepare_output(o.output, force, &error)) {
       std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
       return ec::kConfig;
     }
@@ -189,14 +194,14 @@ int main(int argc, char** argv) {
       std::error_code e;
       fs::create_directories(o.output, e);
     }
-    if (!mppi_run::write_manifest(o.output, man, &error)) std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
+    if (!mppi::apps::write_manifest(o.output, man, &error)) std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
     const int rc = mppi_run::run_trials(o);
     if (!no_plots && cfg.run.plots) mppi::apps::make_figures((fs::path(o.output) / "trial_000").string(), true, "mppi_run");
     return rc;
   }
 
   const std::string out = !output.empty() ? output : cfg.run.output;  // relative to the working directory
-  if (!check && !out.empty() && !mppi_run::prepare_output(out, force, &error)) {
+  if (!check && !out.empty() && !mppi::apps::prepare_output(out, force, &error)) {
     std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
     return ec::kConfig;
   }
@@ -226,7 +231,7 @@ int main(int argc, char** argv) {
     man.seed = exec->config().controller.seed;
     man.config_yaml = cfg.effective_yaml;
     man.plugins = exec->plugins();
-    if (!mppi_run::write_manifest(out, man, &error)) std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
+    if (!mppi::apps::write_manifest(out, man, &error)) std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
   }
   const mppi::RunResult r = exec->run();
   exec.reset();  // plugins (and their libraries) go before the plots run

@@ -1,7 +1,7 @@
 // mppi_sim: the built-in simulator (plant, wind, sensors, estimator, world,
 // mission, metrics) as its own process, talking ROS 2 over DDS.
 //
-//   mppi_sim CONFIG [--set a.b=v]... [--output DIR] [--seed S] [--domain N] [--namespace NS]
+//   mppi_sim CONFIG [--set a.b=v]... [--output DIR] [--force] [--seed S] [--domain N] [--namespace NS]
 //            [--free-run] [--rate HZ] [--duration S] [--command-type actuators|wrench] ...
 //
 // CONFIG is a pipeline YAML whose transport is the `simulator` plugin (the
@@ -15,21 +15,28 @@
 // steps on the wall clock and applies the latest command. At the end
 // `sim/status` (finished=true, reason); this program then writes
 // summary.json, trajectory.csv (through the simulator plugin) and the figures.
+// The output folder follows mppi_run's policy (run_folder.hpp: an earlier
+// run's folder is refused, exit 2, unless --force) and gets run.yaml
+// (manifest.hpp: program mppi_sim, seed, plugins) once the pipeline is built.
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include "figures.hpp"
+#include "manifest.hpp"
 #include "mppi/config.hpp"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/participant.hpp"
 #include "mppi/dds/simulator_loop.hpp"
 #include "mppi/executive.hpp"
 #include "mppi/pipeline.hpp"
+#include "run_folder.hpp"
 
 namespace fs = std::filesystem;
 using namespace mppi;
@@ -47,11 +54,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets, interfaces, peers;
   std::string seed, duration;
   int domain = 0;
-  bool free_run = false, quiet = false, no_plots = false, network = false, shm = false;
+  bool free_run = false, quiet = false, no_plots = false, network = false, shm = false, force = false;
   double rate = 0.0, lockstep_timeout = 30.0;
   app.add_option("config", config, "pipeline YAML with transport: simulator")->required()->check(CLI::ExistingFile);
   app.add_option("--set", sets, "override a key, e.g. --set transport.params.wind=false (repeatable)");
   app.add_option("--output,-o", output, "output folder (overrides run.output)");
+  app.add_flag("--force", force, "replace an earlier run in the output folder (only its files are removed)");
   app.add_option("--seed", seed, "trial seed (wind, noise, model error); default controller.seed");
   app.add_option("--domain", domain, "DDS domain id (ROS_DOMAIN_ID)")->check(CLI::Range(0, 232));
   app.add_option("--namespace", ns, "ROS 2 namespace of the topics, e.g. /uav1");
@@ -82,11 +90,16 @@ int main(int argc, char** argv) {
     cfg = load_pipeline(config, sets);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "mppi_sim: %s\n", e.what());
-    return 2;
+    return exit_code::kConfig;
   }
   if (!output.empty()) cfg.run.output = output;
   const std::string out = cfg.run.output;
   if (rate <= 0) rate = cfg.controller.rate;
+  std::string error;
+  if (!out.empty() && !apps::prepare_output(out, force, &error)) {
+    std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());
+    return exit_code::kConfig;
+  }
   if (!out.empty()) {
     std::error_code ec;
     fs::create_directories(out, ec);
@@ -102,7 +115,6 @@ int main(int argc, char** argv) {
   BuildOptions bo;
   bo.with_optimizer = false;
   bo.output_dir = out;
-  std::string error;
   auto lp = build_pipeline(cfg, registry, bo, &logger, &error);
   if (!lp) {
     std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());
@@ -113,6 +125,19 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "mppi_sim: %s: transport '%s' is not a simulator (use transport: {plugin: simulator})\n",
                  cfg.file.c_str(), cfg.transport.plugin.c_str());
     return 2;
+  }
+  if (!out.empty()) {
+    apps::Manifest man;
+    man.program = "mppi_sim";
+    man.command_line.assign(argv, argv + argc);
+    std::error_code ec;
+    man.working_directory = fs::current_path(ec).string();
+    man.config_file = cfg.file;
+    man.config_yaml = cfg.effective_yaml;
+    man.seed = lp->config.controller.seed;
+    man.backend = "cpu";  // the simulator runs no optimizer: no GPU to record
+    man.plugins = Executive::plugin_records(lp->config, registry);
+    if (!apps::write_manifest(out, man, &error)) std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());
   }
   mppi::dds::NodeOptions no;
   no.shared_participant = true;

@@ -111,7 +111,10 @@ const RuntimeParameters& Executive::parameters() const { return impl_->p->parame
 const PipelineConfig& Executive::config() const { return impl_->config; }
 
 std::vector<Executive::PluginRecord> Executive::plugins() const {
-  const Impl& I = *impl_;
+  return plugin_records(impl_->config, *impl_->registry);
+}
+
+std::vector<Executive::PluginRecord> Executive::plugin_records(const PipelineConfig& c, const Registry& registry) {
   std::vector<PluginRecord> out;
   auto add = [&](const InstanceConfig& ic, const std::string& key) {
     if (!ic.present || ic.plugin.empty()) return;
@@ -119,7 +122,7 @@ std::vector<Executive::PluginRecord> Executive::plugins() const {
     r.instance = key.empty() ? ic.key_path : key;
     r.role = ic.role;
     r.plugin = ic.plugin;
-    if (const PluginInfo* info = I.registry->find(ic.plugin)) {
+    if (const PluginInfo* info = registry.find(ic.plugin)) {
       r.library = info->library;
       r.version = info->version;
     }
@@ -130,7 +133,6 @@ std::vector<Executive::PluginRecord> Executive::plugins() const {
     for (std::size_t i = 0; i < ic.decorators.size(); ++i)
       add(ic.decorators[i], fmt::format("{}.decorators[{}]", ic.role, i));
   };
-  const PipelineConfig& c = I.config;
   add(c.dynamics, "dynamics");
   add(c.sampler, "sampler");
   add(c.smoother, "smoother");

@@ -64,4 +64,7 @@ if(TARGET mppi_sim)
   mppi_add_test(test_mppi_sim SOURCES test_mppi_sim.cpp LIBRARIES mppi_dds nlohmann_json::nlohmann_json
                 LABELS dds no_sanitizer)
   add_dependencies(test_mppi_sim mppi_sim)
+  if(TARGET mppi_run)
+    add_dependencies(test_mppi_sim mppi_run)  # mppi_run --replay refuses mppi_sim's run.yaml
+  endif()
 endif()

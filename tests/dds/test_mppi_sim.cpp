@@ -1,9 +1,12 @@
 // mppi_sim as a program: its command line and outputs, with this test as the
 // controller (mppi_dds's controller half, a command writer and an odometry
-// reader) or with no controller at all. Loopback only; lock-step, so no
-// assertion depends on the wall-clock rate (`timeout` guards a hung child).
+// reader) or with no controller at all; run.yaml and the output folder policy.
+// Loopback only; lock-step, so no assertion depends on the wall-clock rate
+// (`timeout` guards a hung child).
 #include <filesystem>
 #include <fstream>
+#include <regex>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -27,6 +30,13 @@ nlohmann::json read_json(const fs::path& p) {
   } catch (...) {
     return {};
   }
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
 }
 
 std::string mppi_sim(int domain, const fs::path& out, const std::string& extra) {
@@ -138,4 +148,83 @@ TEST(MppiSim, StepsWithTheLibrarysControllerHalfAndEndsOnDuration) {
   EXPECT_LT(s["metrics"]["sim_command_inversion_residual_max"].get<double>(), 1e-5);
   EXPECT_TRUE(fs::exists(out / "trajectory.csv"));
   ctl.detach();
+}
+
+// ---------------------------------------------------------------- provenance and output folders
+TEST(MppiSim, WritesRunYamlWithTheSeedAndEveryPluginInstance) {
+  const fs::path out = fs::path(MPPI_TEST_BINARY_DIR) / "tests" / "mppi_sim_manifest";
+  fs::remove_all(out);
+  Child sim(mppi_sim(97, out, " --lockstep-timeout 1 --seed 7"));
+  ASSERT_TRUE(sim.started());
+  EXPECT_EQ(sim.wait(), 6) << sim.output();  // no controller: partner_lost, run.yaml is written before the loop
+  const std::string m = slurp(out / "run.yaml");
+  ASSERT_FALSE(m.empty()) << sim.output();
+  EXPECT_NE(m.find("\nprogram: mppi_sim\n"), std::string::npos) << m;
+  EXPECT_NE(m.find("\nseed: 7\n"), std::string::npos) << m;
+  EXPECT_NE(m.find("command_line: ["), std::string::npos) << m;
+  EXPECT_NE(m.find("--seed, 7"), std::string::npos) << m;
+  EXPECT_NE(m.find("abi: "), std::string::npos) << m;
+  EXPECT_NE(m.find("\nconfig: |"), std::string::npos) << m;
+  // Every instance of config/dds_sim.yaml with its library, version and a SHA-256 of it.
+  for (const char* inst : {"dynamics", "sampler", "smoother", "costs.navigation", "world", "map", "reference",
+                           "transport"})
+    EXPECT_NE(m.find(std::string("instance: ") + inst + "\n"), std::string::npos) << inst << "\n" << m;
+  const std::regex lib(
+      "plugin: simulator\n    library: (/[^\n]+libmppi_transport_simulator\\.so)\n    version: [0-9.]+\n"
+      "    sha256: [0-9a-f]{64}\n");
+  std::smatch mt;
+  ASSERT_TRUE(std::regex_search(m, mt, lib)) << m;
+  EXPECT_TRUE(fs::exists(mt[1].str()));
+  // summary.json's configuration holds the same seed.
+  const auto s = read_json(out / "summary.json");
+  ASSERT_FALSE(s.is_null()) << sim.output();
+  EXPECT_EQ(s["config"]["controller"]["seed"].get<long long>(), 7);
+  // mppi_run --replay takes only its own manifests.
+  Child replay("timeout -k 10 60 " + std::string(MPPI_TEST_BINARY_DIR) + "/bin/mppi_run --replay " + out.string());
+  ASSERT_TRUE(replay.started());
+  EXPECT_EQ(replay.wait(), 2) << replay.output();
+  EXPECT_EQ(replay.output(), "mppi_run: " + out.string() +
+                                 "/run.yaml: written by mppi_sim, not mppi_run; run its command_line again\n");
+  EXPECT_FALSE(fs::exists(out / "replay"));
+}
+
+TEST(MppiSim, RefusesAnEarlierRunsFolderUnlessForceWhichRemovesOnlyThatRunsFiles) {
+  const fs::path out = fs::path(MPPI_TEST_BINARY_DIR) / "tests" / "mppi_sim_folder";
+  fs::remove_all(out);
+  {
+    Child first(mppi_sim(96, out, " --lockstep-timeout 1 --seed 3"));
+    ASSERT_TRUE(first.started());
+    ASSERT_EQ(first.wait(), 6) << first.output();
+  }
+  ASSERT_TRUE(fs::exists(out / "run.yaml"));
+  ASSERT_TRUE(fs::exists(out / "summary.json"));
+  // Files of the earlier run that the next one does not write (figures, a map), and one of the user's.
+  fs::create_directories(out / "maps");
+  std::ofstream(out / "top_view.png") << "png";
+  std::ofstream(out / "maps" / "world.grid") << "grid";
+  std::ofstream(out / "notes.txt") << "mine";
+  const std::string earlier_manifest = slurp(out / "run.yaml");
+  const std::string earlier_summary = slurp(out / "summary.json");
+
+  Child refused(mppi_sim(96, out, " --lockstep-timeout 1 --seed 4"));
+  ASSERT_TRUE(refused.started());
+  EXPECT_EQ(refused.wait(), 2) << refused.output();
+  EXPECT_EQ(refused.output(), "mppi_sim: output folder '" + out.string() +
+                                  "' holds an earlier run (maps, run.yaml, summary.json, top_view.png, ... (5 in all)); "
+                                  "pass --force to replace it (only the files of the earlier run are removed), or "
+                                  "choose another --output\n");
+  EXPECT_EQ(slurp(out / "run.yaml"), earlier_manifest) << "a refused run writes nothing";
+  EXPECT_EQ(slurp(out / "summary.json"), earlier_summary);
+  EXPECT_TRUE(fs::exists(out / "top_view.png"));
+
+  Child forced(mppi_sim(96, out, " --lockstep-timeout 1 --seed 4 --force"));
+  ASSERT_TRUE(forced.started());
+  EXPECT_EQ(forced.wait(), 6) << forced.output();
+  EXPECT_FALSE(fs::exists(out / "top_view.png")) << "the earlier run's figure is gone";
+  EXPECT_FALSE(fs::exists(out / "maps")) << "the earlier run's map folder is gone";
+  EXPECT_EQ(slurp(out / "notes.txt"), "mine") << "any other file stays";
+  const std::string m = slurp(out / "run.yaml");
+  EXPECT_NE(m.find("\nseed: 4\n"), std::string::npos) << m;
+  EXPECT_NE(m.find("--force"), std::string::npos) << m;
+  EXPECT_EQ(read_json(out / "summary.json")["config"]["controller"]["seed"].get<long long>(), 4);
 }

@@ -1,4 +1,4 @@
-// libFuzzer target: mppi_run's run manifest reader (run.yaml, --replay) on
+// libFuzzer target: the run manifest reader (run.yaml, mppi_run --replay) on
 // arbitrary text, then the pipeline loader on the configuration it holds, as
 // --replay does. Every outcome but false + one line, a ConfigError or success
 // is a bug.
@@ -11,9 +11,9 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  mppi_run::Manifest m;
+  mppi::apps::Manifest m;
   std::string error;
-  if (!mppi_run::parse_manifest(text, "run.yaml", &m, &error)) {
+  if (!mppi::apps::parse_manifest(text, "run.yaml", &m, &error)) {
     if (error.empty() || error.find('\n') != std::string::npos) __builtin_trap();
     return 0;
   }

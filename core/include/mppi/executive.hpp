@@ -144,6 +144,9 @@ class Executive {
   /// Every instance: dynamics, sampler, smoother, costs, world, map (and its
   /// decorators), reference, transport (and its decorators).
   std::vector<PluginRecord> plugins() const;
+  /// The same for a pipeline built elsewhere (build_pipeline: mppi_sim) from
+  /// `config` with plugins from `registry`.
+  static std::vector<PluginRecord> plugin_records(const PipelineConfig& config, const Registry& registry);
   /// The configuration the run uses (with the trial seed and --faults applied).
   const PipelineConfig& config() const;
 

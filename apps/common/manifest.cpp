@@ -26,7 +26,7 @@
 
 namespace fs = std::filesystem;
 
-namespace mppi_run {
+namespace mppi::apps {
 namespace {
 
 std::string first_line_after(const std::string& file, const std::string& key) {
@@ -98,6 +98,7 @@ bool write_manifest(const std::string& dir, const Manifest& m, std::string* erro
   YAML::Emitter e;
   e << YAML::BeginMap;
   e << YAML::Key << "manifest_version" << YAML::Value << 1;
+  e << YAML::Key << "program" << YAML::Value << m.program;
   e << YAML::Key << "command_line" << YAML::Value << YAML::Flow << m.command_line;
   e << YAML::Key << "working_directory" << YAML::Value << m.working_directory;
   e << YAML::Key << "config_file" << YAML::Value << m.config_file;
@@ -148,7 +149,11 @@ bool write_manifest(const std::string& dir, const Manifest& m, std::string* erro
   const fs::path tmp = fs::path(dir) / "run.yaml.tmp";
   {
     std::ofstream f(tmp, std::ios::trunc);
-    f << "# mppi run manifest: `mppi_run --replay " << dir << "` runs this again\n" << e.c_str() << "\n";
+    if (m.program == "mppi_run")
+      f << "# mppi run manifest: `mppi_run --replay " << dir << "` runs this again\n";
+    else
+      f << "# mppi run manifest of " << m.program << ": its command_line runs this again\n";
+    f << e.c_str() << "\n";
     if (!f.good()) {
       if (error) *error = fmt::format("cannot write '{}'", tmp.string());
       return false;
@@ -189,6 +194,8 @@ bool parse_manifest(const std::string& text, const std::string& path, Manifest* 
     }
     m->config_yaml = n["config"].as<std::string>();
     m->config_file = n["config_file"].as<std::string>();
+    // A manifest without `program` was written by mppi_run.
+    if (n["program"]) m->program = n["program"].as<std::string>();
     if (n["faults"]) m->faults = n["faults"].as<std::string>();
     if (n["seed"]) m->seed = n["seed"].as<long long>();
     if (n["trials"]) {
@@ -211,4 +218,4 @@ bool parse_manifest(const std::string& text, const std::string& path, Manifest* 
   return true;
 }
 
-}  // namespace mppi_run
+}  // namespace mppi::apps

@@ -8,10 +8,10 @@
 
 namespace fs = std::filesystem;
 
-namespace mppi_run {
+namespace mppi::apps {
 namespace {
 
-// What mppi_run, its plugins and the figure script write into a run folder.
+// What mppi_run, mppi_sim, their plugins and the figure script write into a run folder.
 const char* const kFiles[] = {"summary.json",      "summary.json.tmp", "timing.csv",    "trajectory.csv",
                               "log.txt",           "run.yaml",         "run.yaml.tmp",  "trials.json",
                               "trials.md",         "world_primitives.txt", "trajectory_3d.png", "top_view.png",
@@ -88,4 +88,4 @@ bool prepare_output(const std::string& dir, bool force, std::string* error) {
   return remove_run(dir, error);
 }
 
-}  // namespace mppi_run
+}  // namespace mppi::apps

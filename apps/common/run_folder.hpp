@@ -1,4 +1,4 @@
-// The output folder policy of mppi_run (docs/robustness.md, "Output folders"):
+// The output folder policy of mppi_run and mppi_sim (docs/robustness.md, "Output folders"):
 // a folder that holds files of an earlier run (names this project writes) is
 // refused; with --force those files are removed first (only those: any other
 // file in the folder stays), so nothing of the earlier run is left beside the
@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace mppi_run {
+namespace mppi::apps {
 
 /// The project's files and folders found in `dir` (top level; empty when
 /// `dir` does not exist or holds none).
@@ -18,4 +18,4 @@ std::vector<std::string> earlier_run_files(const std::string& dir);
 /// files are removed (false + reason when one cannot be).
 bool prepare_output(const std::string& dir, bool force, std::string* error);
 
-}  // namespace mppi_run
+}  // namespace mppi::apps
