@@ -5,7 +5,8 @@
 # (it runs at each exit); any other build is run under valgrind --leak-check=full
 # (definite and indirect leaks and invalid accesses are errors). Exit status 1
 # on the first finding, with the tool's report on stderr. Outputs in
-# ${LEAKCHECK_OUT:-out/leakcheck}.
+# ${LEAKCHECK_OUT:-out/leakcheck}, emptied first (each check writes a fresh run
+# folder there, and mppi_run refuses a folder holding an earlier run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -13,6 +14,7 @@ BUILD=${1:-build-asan}
 OUT=${LEAKCHECK_OUT:-$ROOT/out/leakcheck}
 BIN=$BUILD/bin
 [[ -x $BIN/mppi_run ]] || { echo "leakcheck: $BIN/mppi_run not found: build the apps first (cmake --build $BUILD)" >&2; exit 2; }
+rm -rf "$OUT"
 mkdir -p "$OUT"
 
 RUNNER=()
