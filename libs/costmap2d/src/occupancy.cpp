@@ -24,6 +24,19 @@ const char* to_string(UnknownPolicy p) {
   return "?";
 }
 
+void OccupancyMirror::reset(const VoxelGrid& grid, std::size_t max_windows) {
+  cells_.assign(grid.data(), grid.data() + grid.cell_count());
+  version_ = grid.version();
+  windows_.clear();
+  windows_.reserve(std::max<std::size_t>(max_windows, 1));
+}
+
+void OccupancyMirror::clear() {
+  cells_.clear();
+  windows_.clear();
+  version_ = 0;
+}
+
 std::uint8_t occupancy_to_cost(Cell c, UnknownPolicy unknown) {
   switch (c) {
     case Cell::kOccupied: return LETHAL_OBSTACLE;

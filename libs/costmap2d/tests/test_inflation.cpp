@@ -2,6 +2,7 @@
 // checks; the occupancy-grid conversion feeding it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -332,4 +333,56 @@ TEST(Occupancy, IncrementalRefreshThenInflationEqualsFull) {
     expect_same(infl, full_infl, "inflation");
     if (HasFailure()) return;
   }
+}
+
+// The mirror finds changes by comparison whoever cleared the grid's change
+// list: per changed row it reports the span from the first to the last
+// changed cell, windows covering them, and nothing when only the version
+// moved back to equal cells.
+TEST(OccupancyMirror, ReportsEveryChangedRowSpanWhateverClearedTheChangeList) {
+  mppi::GridGeometry g;
+  g.size = {40, 30, 1};
+  g.resolution = {0.1, 0.1, 1.0};
+  mppi::VoxelGrid grid(g, mppi::Cell::kUnknown);
+  std::mt19937 rng(7);
+  OccupancyMirror mirror;
+  mirror.reset(grid, 4);
+  std::vector<std::int8_t> before(grid.data(), grid.data() + grid.cell_count());
+  for (int step = 0; step < 30; ++step) {
+    const int n = 1 + static_cast<int>(rng() % 12);
+    for (int i = 0; i < n; ++i) {
+      const mppi::Cell cs[] = {mppi::Cell::kFree, mppi::Cell::kOccupied, mppi::Cell::kUnknown};
+      grid.set(static_cast<int>(rng() % 40), static_cast<int>(rng() % 30), 0, cs[rng() % 3]);
+    }
+    grid.clear_changes();  // as the core's device upload does
+    std::vector<std::size_t> seen;
+    const std::vector<Window>& w = mirror.sync(grid, [&](std::size_t i) { seen.push_back(i); });
+    std::vector<std::size_t> changed, expected;  // changed cells; the spans of their rows
+    for (std::size_t i = 0; i < grid.cell_count(); ++i)
+      if (grid.data()[i] != before[i]) changed.push_back(i);
+    for (std::size_t k = 0; k < changed.size();) {
+      std::size_t last = k;
+      while (last + 1 < changed.size() && changed[last + 1] / 40 == changed[k] / 40) ++last;
+      for (std::size_t i = changed[k]; i <= changed[last]; ++i) expected.push_back(i);
+      k = last + 1;
+    }
+    EXPECT_EQ(seen, expected) << "step " << step;
+    EXPECT_LE(w.size(), 4u);
+    EXPECT_EQ(w.empty(), changed.empty());
+    for (std::size_t i : changed) {
+      const int ix = static_cast<int>(i % 40), iy = static_cast<int>(i / 40);
+      EXPECT_TRUE(std::any_of(w.begin(), w.end(), [&](const Window& r) {
+        return ix >= r.x0 && ix < r.x1 && iy >= r.y0 && iy < r.y1;
+      })) << "cell " << ix << "," << iy << " outside every window at step " << step;
+    }
+    EXPECT_TRUE(std::equal(mirror.cells().begin(), mirror.cells().end(), grid.data()));
+    before.assign(grid.data(), grid.data() + grid.cell_count());
+  }
+  // A write back to the same value moves the version but changes nothing.
+  const mppi::Cell c = static_cast<mppi::Cell>(grid.data()[0]);
+  grid.set(0, 0, 0, c == mppi::Cell::kFree ? mppi::Cell::kOccupied : mppi::Cell::kFree);
+  grid.set(0, 0, 0, c);
+  int calls = 0;
+  EXPECT_TRUE(mirror.sync(grid, [&](std::size_t) { ++calls; }).empty());
+  EXPECT_EQ(calls, 0);
 }

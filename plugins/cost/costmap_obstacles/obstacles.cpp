@@ -232,7 +232,7 @@ bool ObstaclesCost::occupancy_geometry_matches(const VoxelGrid& g) const {
 
 std::uint8_t ObstaclesCost::combine(std::size_t i) const {
   const UnknownPolicy pol = track_unknown_space_ ? UnknownPolicy::kUnknown : UnknownPolicy::kFree;
-  const std::uint8_t o = map_ ? occupancy_to_cost(static_cast<Cell>(occ_[i]), pol) : FREE_SPACE;
+  const std::uint8_t o = map_ ? occupancy_to_cost(static_cast<Cell>(mirror_.cells()[i]), pol) : FREE_SPACE;
   if (!has_static_) return o;
   const std::uint8_t s = static_.data()[i];
   if (!map_ || o == NO_INFORMATION) return s;
@@ -329,24 +329,16 @@ void ObstaclesCost::on_init(const InitContext& ctx) {
                       "add a map source");
   }
   base_.reset(g, FREE_SPACE);
-  if (map_) {
-    occ_.assign(map_->data(), map_->data() + map_->cell_count());
-    map_version_ = map_->version();
-  } else {
-    occ_.clear();
-  }
-  changed_.clear();
-  changed_.reserve(Costmap2D::kMaxDirtyWindows);
+  if (map_)
+    mirror_.reset(*map_);
+  else
+    mirror_.clear();
   rebuild_costmap();
   rebuild_params();
   if (ctx.reference) set_reference(*ctx.reference);
 }
 
 void ObstaclesCost::rebuild_costmap() {
-  if (map_ && occupancy_geometry_matches(*map_)) {
-    std::memcpy(occ_.data(), map_->data(), occ_.size());
-    map_version_ = map_->version();
-  }
   std::uint8_t* d = base_.mutable_data();
   for (std::size_t i = 0; i < base_.cell_count(); ++i) d[i] = combine(i);
   base_.mark_all_dirty();
@@ -361,45 +353,10 @@ void ObstaclesCost::rebuild_costmap() {
 }
 
 void ObstaclesCost::refresh_map() {
-  if (!map_) return;
-  const std::uint64_t v = map_->version();
-  if (v == map_version_) return;
-  map_version_ = v;
-  if (!occupancy_geometry_matches(*map_) || map_->cell_count() != occ_.size()) return;  // kept: geometry is fixed
-  const int nx = base_.nx(), ny = base_.ny();
-  const std::int8_t* src = map_->data();
+  if (!map_ || !occupancy_geometry_matches(*map_)) return;  // the geometry is fixed at init
   std::uint8_t* d = base_.mutable_data();
-  changed_.clear();
-  Window run;  // contiguous changed rows, x range united
-  for (int iy = 0; iy < ny; ++iy) {
-    const std::size_t row = static_cast<std::size_t>(iy) * nx;
-    if (std::memcmp(src + row, occ_.data() + row, static_cast<std::size_t>(nx)) == 0) {
-      if (!run.empty()) {
-        if (changed_.size() == changed_.capacity())
-          changed_.back() = changed_.back().united(run);
-        else
-          changed_.push_back(run);
-        run = Window{};
-      }
-      continue;
-    }
-    int x0 = 0, x1 = nx - 1;
-    while (src[row + x0] == occ_[row + x0]) ++x0;
-    while (src[row + x1] == occ_[row + x1]) --x1;
-    for (int ix = x0; ix <= x1; ++ix) {
-      occ_[row + ix] = src[row + ix];
-      d[row + ix] = combine(row + ix);
-    }
-    const Window w{x0, iy, x1 + 1, iy + 1};
-    run = run.empty() ? w : run.united(w);
-  }
-  if (!run.empty()) {
-    if (changed_.size() == changed_.capacity())
-      changed_.back() = changed_.back().united(run);
-    else
-      changed_.push_back(run);
-  }
-  if (!changed_.empty()) inflation_.update(base_, changed_, &inflated_);
+  const std::vector<Window>& changed = mirror_.sync(*map_, [&](std::size_t i) { d[i] = combine(i); });
+  if (!changed.empty()) inflation_.update(base_, changed, &inflated_);
 }
 
 bool ObstaclesCost::on_parameter_changed(const std::string& name, std::string* error) {

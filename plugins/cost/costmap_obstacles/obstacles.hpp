@@ -142,14 +142,12 @@ class ObstaclesCost : public Cost {
 
   // costmaps
   const VoxelGrid* map_ = nullptr;
-  std::uint64_t map_version_ = 0;
-  std::vector<std::int8_t> occ_;  ///< this cost's copy of the occupancy layer
+  costmap2d::OccupancyMirror mirror_;  ///< this cost's copy of the occupancy layer
   costmap2d::Costmap2D static_;   ///< the map file's costs (empty without one)
   bool has_static_ = false;
   costmap2d::Costmap2D base_;  ///< static and occupancy combined
   costmap2d::Costmap2D inflated_;
   costmap2d::InflationLayer inflation_;
-  std::vector<costmap2d::Window> changed_;  ///< scratch, capacity reserved at init
 
   friend class ObstaclesCostCuda;
   std::unique_ptr<CostCuda> cuda_;

@@ -130,18 +130,17 @@ void GlobalPlanner::setup_from_map() {
   g.origin_x = gg.origin[0];
   g.origin_y = gg.origin[1];
   base_.reset(g, FREE_SPACE);
-  occ_.assign(map_->data(), map_->data() + map_->cell_count());
-  map_version_ = map_->version();
+  mirror_.reset(*map_);
   std::uint8_t* d = base_.mutable_data();
-  for (std::size_t i = 0; i < occ_.size(); ++i)
-    d[i] = occupancy_to_cost(static_cast<Cell>(occ_[i]), UnknownPolicy::kUnknown);
+  const std::vector<std::int8_t>& occ = mirror_.cells();
+  for (std::size_t i = 0; i < occ.size(); ++i)
+    d[i] = occupancy_to_cost(static_cast<Cell>(occ[i]), UnknownPolicy::kUnknown);
   InflationParams ip;
   ip.inflation_radius = inflation_radius_;
   ip.cost_scaling_factor = cost_scaling_factor_;
   ip.inscribed_radius = inscribed_radius_;
   inflation_.set_params(ip);
   inflation_.inflate(base_, &inflated_);
-  changed_.reserve(Costmap2D::kMaxDirtyWindows);
 
   tolerance_ = goal_tolerance_ > 0.0 ? goal_tolerance_ : mission_.goal_tolerance;
   yaw_tolerance_ = mission_.yaw_tolerance;
@@ -221,42 +220,12 @@ void GlobalPlanner::hold(double x, double y, double yaw) {
 }
 
 void GlobalPlanner::refresh_map() {
-  const std::uint64_t v = map_->version();
-  if (v == map_version_) return;
-  map_version_ = v;
-  if (map_->cell_count() != occ_.size()) return;  // the geometry is fixed at init
-  const int nx = base_.nx(), ny = base_.ny();
-  const std::int8_t* src = map_->data();
   std::uint8_t* d = base_.mutable_data();
-  changed_.clear();
-  Window run;
-  const auto flush = [&]() {
-    if (run.empty()) return;
-    if (changed_.size() == changed_.capacity())
-      changed_.back() = changed_.back().united(run);
-    else
-      changed_.push_back(run);
-    run = Window{};
-  };
-  for (int iy = 0; iy < ny; ++iy) {
-    const std::size_t row = static_cast<std::size_t>(iy) * nx;
-    if (std::memcmp(src + row, occ_.data() + row, static_cast<std::size_t>(nx)) == 0) {
-      flush();
-      continue;
-    }
-    int x0 = 0, x1 = nx - 1;
-    while (src[row + x0] == occ_[row + x0]) ++x0;
-    while (src[row + x1] == occ_[row + x1]) --x1;
-    for (int ix = x0; ix <= x1; ++ix) {
-      occ_[row + ix] = src[row + ix];
-      d[row + ix] = occupancy_to_cost(static_cast<Cell>(src[row + ix]), UnknownPolicy::kUnknown);
-    }
-    const Window w{x0, iy, x1 + 1, iy + 1};
-    run = run.empty() ? w : run.united(w);
-  }
-  flush();
-  if (changed_.empty()) return;
-  inflation_.update(base_, changed_, &inflated_);
+  const std::vector<std::int8_t>& occ = mirror_.cells();
+  const std::vector<Window>& changed = mirror_.sync(
+      *map_, [&](std::size_t i) { d[i] = occupancy_to_cost(static_cast<Cell>(occ[i]), UnknownPolicy::kUnknown); });
+  if (changed.empty()) return;
+  inflation_.update(base_, changed, &inflated_);
   if (replan_on_map_change_ && !complete_) need_plan_ = true;
 }
 

@@ -39,6 +39,7 @@
 
 #include "mppi/costmap2d/costmap2d.hpp"
 #include "mppi/costmap2d/inflation.hpp"
+#include "mppi/costmap2d/occupancy.hpp"
 #include "mppi/costmap2d/planner.hpp"
 #include "mppi/mission.hpp"
 #include "mppi/reference.hpp"
@@ -109,11 +110,9 @@ class GlobalPlanner final : public ReferenceProvider {
   int goal_ = 0;
   double tolerance_ = 0.5, yaw_tolerance_ = 0.25;
   const VoxelGrid* map_ = nullptr;
-  std::uint64_t map_version_ = 0;
-  std::vector<std::int8_t> occ_;
+  costmap2d::OccupancyMirror mirror_;  ///< this provider's copy of the occupancy layer
   costmap2d::Costmap2D base_, inflated_;
   costmap2d::InflationLayer inflation_;
-  std::vector<costmap2d::Window> changed_;
   costmap2d::GridPlanner planner_;
   std::vector<costmap2d::Pose2> raw_;  ///< the planner's path (capacity: every cell)
   std::vector<Pose> path_;             ///< what the Reference points to (capacity path_capacity)

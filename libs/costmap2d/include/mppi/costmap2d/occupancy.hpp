@@ -6,7 +6,10 @@
 // The grid's outside value maps the same way to the costmap's outside value.
 #pragma once
 
+#include <cstdint>
+#include <cstring>
 #include <string>
+#include <vector>
 
 #include "mppi/costmap2d/costmap2d.hpp"
 #include "mppi/voxel_grid.hpp"
@@ -49,6 +52,72 @@ class OccupancyConverter {
   OccupancyOptions opt_;
   bool synced_ = false;
   const Costmap2D* synced_map_ = nullptr;
+};
+
+/// A plugin's own copy of a one-layer occupancy grid that finds what changed
+/// by comparison (row by row, only when VoxelGrid::version() moved), so it
+/// does not depend on who clears the grid's change list (the core's device
+/// upload does, once per cycle). Allocates only in reset().
+class OccupancyMirror {
+ public:
+  /// Copies `grid`'s cells and version; reserves room for `max_windows`
+  /// changed windows per sync().
+  void reset(const VoxelGrid& grid, std::size_t max_windows = Costmap2D::kMaxDirtyWindows);
+  /// Forgets the grid (cells() empty; sync() then does nothing).
+  void clear();
+  /// The copy, index (iy * nx + ix) as in the grid.
+  const std::vector<std::int8_t>& cells() const { return cells_; }
+
+  /// Brings the copy up to date with `grid` (the grid given to reset(): same
+  /// cell count, else nothing happens). In each changed row the span from its
+  /// first to its last changed cell is copied and `on_cell(i)` is called for
+  /// every cell of it, with its linear index (cells()[i] already holds the new
+  /// value; cells inside the span may be unchanged). Returns the changed area as windows of whole runs of changed
+  /// rows (each the union of its rows' changed x ranges; past the reserved
+  /// count the last window absorbs the rest); empty when nothing changed.
+  /// Never allocates.
+  template <class OnCell>
+  const std::vector<Window>& sync(const VoxelGrid& grid, OnCell&& on_cell) {
+    windows_.clear();
+    if (grid.version() == version_) return windows_;
+    version_ = grid.version();
+    if (grid.cell_count() != cells_.size() || cells_.empty()) return windows_;
+    const int nx = grid.nx(), ny = grid.ny();
+    const std::int8_t* src = grid.data();
+    Window run;  // consecutive changed rows
+    for (int iy = 0; iy < ny; ++iy) {
+      const std::size_t row = static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx);
+      if (std::memcmp(src + row, cells_.data() + row, static_cast<std::size_t>(nx)) == 0) {
+        add(&run);
+        continue;
+      }
+      int x0 = 0, x1 = nx - 1;
+      while (src[row + x0] == cells_[row + x0]) ++x0;
+      while (src[row + x1] == cells_[row + x1]) --x1;
+      for (int ix = x0; ix <= x1; ++ix) {
+        cells_[row + ix] = src[row + ix];
+        on_cell(row + static_cast<std::size_t>(ix));
+      }
+      const Window w{x0, iy, x1 + 1, iy + 1};
+      run = run.empty() ? w : run.united(w);
+    }
+    add(&run);
+    return windows_;
+  }
+
+ private:
+  /// Appends a finished run (the last window absorbs it when the list is full).
+  void add(Window* run) {
+    if (run->empty()) return;
+    if (windows_.size() == windows_.capacity())
+      windows_.back() = windows_.back().united(*run);
+    else
+      windows_.push_back(*run);
+    *run = Window{};
+  }
+  std::vector<std::int8_t> cells_;
+  std::uint64_t version_ = 0;
+  std::vector<Window> windows_;
 };
 
 }  // namespace costmap2d
