@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cuda_device.hpp"
 #include "mppi/cost.hpp"
 #include "mppi/cuda.hpp"
 #include "mppi/dynamics.hpp"
@@ -39,20 +40,6 @@ Registry& registry() {
   static Registry reg(mppi_test::only_paths({mppi_cuda_test::exe_dir() + "/../lib/mppi/plugins"}));
   return reg;
 }
-
-std::string device_problem() {
-  int n = 0;
-  const cudaError_t e = cudaGetDeviceCount(&n);
-  if (e != cudaSuccess) return cudaGetErrorString(e);
-  if (n == 0) return "no device found";
-  return "";
-}
-
-#define REQUIRE_DEVICE()                                                        \
-  do {                                                                          \
-    const std::string why_ = device_problem();                                  \
-    if (!why_.empty()) GTEST_SKIP() << "no CUDA device: " << why_;              \
-  } while (0)
 
 template <class T>
 std::shared_ptr<T> make(const std::string& name, PluginKind kind, const Params& params, InitContext ctx,
@@ -145,7 +132,7 @@ double max_scaled_diff(const float* a, const float* b, int T, int nu, const std:
 
 TEST(CudaBackend, WithoutDeviceCudaIsRefusedAndAutoFallsBack) {
   Pipeline p = double_integrator(64, 20, false);
-  const bool have = device_problem().empty();
+  const bool have = mppi_test::device_problem().empty();
   std::string err;
   auto cuda = Optimizer::create(settings(BackendChoice::kCuda, 64, 20, 1.0), p.plugins(), &err);
   CaptureLogger log;

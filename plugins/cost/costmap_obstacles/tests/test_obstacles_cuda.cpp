@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cuda_device.hpp"
 #include "mppi/cuda.hpp"
 #include "mppi/cuda_refresh.hpp"
 #include "obstacles_test_util.hpp"
@@ -25,20 +26,6 @@ using obstacles_test::flat_map;
 using obstacles_test::make_cost;
 using obstacles_test::Params;
 using obstacles_test::PlanarModel;
-
-std::string device_problem() {
-  int n = 0;
-  const cudaError_t e = cudaGetDeviceCount(&n);
-  if (e != cudaSuccess) return cudaGetErrorString(e);
-  if (n == 0) return "no device found";
-  return "";
-}
-
-#define REQUIRE_DEVICE()                                           \
-  do {                                                             \
-    const std::string why_ = device_problem();                     \
-    if (!why_.empty()) GTEST_SKIP() << "no CUDA device: " << why_; \
-  } while (0)
 
 template <class T>
 struct DeviceBuffer {

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cuda_device.hpp"
 #include "critic_test_util.hpp"
 #include "gaussian_sampler.hpp"
 #include "mppi/cuda.hpp"
@@ -27,20 +28,6 @@ using ground_test::Batch;
 using ground_test::Params;
 using ground_test::PlanarTestModel;
 using ground_test::make_critic;
-
-std::string device_problem() {
-  int n = 0;
-  const cudaError_t e = cudaGetDeviceCount(&n);
-  if (e != cudaSuccess) return cudaGetErrorString(e);
-  if (n == 0) return "no device found";
-  return "";
-}
-
-#define REQUIRE_DEVICE()                                                   \
-  do {                                                                     \
-    const std::string why_ = device_problem();                             \
-    if (!why_.empty()) GTEST_SKIP() << "no CUDA device: " << why_;         \
-  } while (0)
 
 template <class T>
 struct DeviceBuffer {

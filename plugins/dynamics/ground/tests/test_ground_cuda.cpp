@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cuda_device.hpp"
 #include "cuda/cuda_test_util.hpp"
 #include "ground_dynamics.hpp"
 
@@ -28,20 +29,6 @@ using mppi::plugins::OmniDynamics;
 using Params = std::map<std::string, ParamValue>;
 
 namespace {
-
-std::string device_problem() {
-  int n = 0;
-  const cudaError_t e = cudaGetDeviceCount(&n);
-  if (e != cudaSuccess) return cudaGetErrorString(e);
-  if (n == 0) return "no device found";
-  return "";
-}
-
-#define REQUIRE_DEVICE()                                           \
-  do {                                                             \
-    const std::string why_ = device_problem();                     \
-    if (!why_.empty()) GTEST_SKIP() << "no CUDA device: " << why_; \
-  } while (0)
 
 template <class D>
 std::unique_ptr<GroundDynamics> make(const Params& params, double dt) {
