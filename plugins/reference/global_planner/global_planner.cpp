@@ -230,9 +230,10 @@ void GlobalPlanner::refresh_map() {
 }
 
 bool GlobalPlanner::find_start(int* ix, int* iy) const {
+  const bool unknown_blocks = unknown_space_ == "forbidden";
   const auto blocked = [&](int x, int y) {
     const int v = inflated_.at(x, y);
-    if (v == NO_INFORMATION) return unknown_space_ == "forbidden";
+    if (v == NO_INFORMATION) return unknown_blocks;
     return v >= lethal_cost_;
   };
   if (!blocked(*ix, *iy)) return true;
