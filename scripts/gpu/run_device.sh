@@ -3,7 +3,7 @@
 # scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu; for
 # `ab` also .gpu/base, made by scripts/gpu/base_build.sh from an earlier commit).
 #   run (device tool): carry build-gpu and .gpu, command:
-#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [fusion] [profile] [stall] [mission]
+#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_profile] [fusion] [profile] [stall] [mission]
 #     (default: tests bench mission)
 #   e.g. the CUDA tests and the A/B at the paper's size and at K = 131072:
 #     AB_K=2700,131072 AB_T=150 bash scripts/gpu/run_device.sh tests ab
@@ -65,6 +65,22 @@ for phase in $phases; do
       grep -E "^  (iteration|total) " "$OUT/mission/ground_bench_$k.txt"
     done | tee "$OUT/ground_bench.txt"
     ;;
+  ground_profile)
+    # The comparison task on the CUDA backend: stage times, then per-kernel device times (Nsight
+    # Compute, clocks left alone) of a few iterations at K = GROUND_PROFILE_K (default 2048).
+    k=${GROUND_PROFILE_K:-2048}
+    echo "== ground comparison task, stage times and ncu per-kernel times, K=$k"
+    timeout 60 "$B/bin/mppi_bench" "$ROOT/config/bench_diff_drive_task.yaml" --backend cuda --cuda-stage-times \
+      --rollouts $k --iterations 300 --warmup 30 >"$OUT/ground_stages.txt" 2>&1; echo "rc=$?"
+    cat "$OUT/ground_stages.txt"
+    NCU=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
+    timeout ${PROFILE_TIMEOUT:-240} "$NCU" --clock-control none --graph-profiling node --launch-count ${PROFILE_COUNT:-80} \
+      --metrics gpu__time_duration.sum,launch__registers_per_thread,smsp__inst_executed.sum --csv \
+      "$B/bin/mppi_bench" "$ROOT/config/bench_diff_drive_task.yaml" --backend cuda --rollouts $k --iterations 4 \
+      --warmup 2 >"$OUT/ncu_ground.csv" 2>"$OUT/ncu_ground.err"
+    echo "rc=$?"; tail -3 "$OUT/ncu_ground.err"
+    python3 "$ROOT/scripts/gpu/ncu_summary.py" "$OUT/ncu_ground.csv" | tee "$OUT/ncu_ground_summary.txt"
+    ;;
   fusion)
     # The same sizes with controller.cuda_fusion on and off (auto switches at K = 16384).
     echo "== cuda_bench, fused kernels on / off"
@@ -109,25 +125,7 @@ for phase in $phases; do
       --csv "$B/tests/cuda/cuda_bench" --rollouts ${PROFILE_K:-2700,131072} --horizons 150 --reps 3 --warmup 2 \
       >"$OUT/ncu.csv" 2>"$OUT/ncu.err"
     echo "rc=$?"; tail -3 "$OUT/ncu.err"
-    python3 - "$OUT/ncu.csv" <<'PY' | tee "$OUT/ncu_summary.txt"
-import csv, sys, collections, statistics
-rows = [r for r in csv.reader(open(sys.argv[1])) if len(r) > 10]
-if not rows: sys.exit("no ncu rows")
-h = rows[0]; ki = h.index("Kernel Name"); vi = h.index("Metric Value"); gi = h.index("Grid Size") if "Grid Size" in h else None
-ui = h.index("Metric Unit") if "Metric Unit" in h else None
-scale = {"nsecond": 1e-3, "ns": 1e-3, "usecond": 1.0, "us": 1.0, "msecond": 1e3, "ms": 1e3}
-mi = h.index("Metric Name")
-d = collections.defaultdict(lambda: collections.defaultdict(list))
-for r in rows[1:]:
-    try: val = float(r[vi].replace(",", ""))
-    except ValueError: continue
-    if r[mi] == "gpu__time_duration.sum": val *= scale.get(r[ui] if ui is not None else "ns", 1e-3)
-    d[(r[gi] if gi is not None else "", r[ki][:48])][r[mi]].append(val)
-names = sorted({m for v in d.values() for m in v})
-print("grid               kernel                                           " + "  ".join(n.split("__")[-1][:22] for n in names))
-for (g, k), v in sorted(d.items()):
-    print(f"{g:18s} {k:48s} " + "  ".join(f"{statistics.median(v[n]):22.4g}" if n in v else " " * 22 for n in names))
-PY
+    python3 "$ROOT/scripts/gpu/ncu_summary.py" "$OUT/ncu.csv" | tee "$OUT/ncu_summary.txt"
     ;;
   stall)
     # Where one kernel's warps wait (Nsight Compute sections), default the K = 2700 rollout.

@@ -61,17 +61,27 @@ std::vector<Case> cases() {
   Params delay = lag;
   delay["command_delay"] = 0.06;
   Params curvature = delay;
+  curvature.erase("az_max");
   curvature["steering"] = std::string("curvature");
   Params wheels = {{"acceleration_limits", true}, {"actuator_time_constant", 0.1}, {"wheel_radius", 0.2},
                    {"track_width", 0.5}, {"command_delay", 0.04}};
   std::vector<Case> c;
   auto add = [&c](const std::string& n, auto factory) { c.push_back({n, factory}); };
   const std::vector<std::pair<std::string, Params>> variants = {{"", plain}, {"+lag", lag}, {"+delay", delay}};
+  // Limits a model does not have: Ackermann has no yaw-acceleration limit, the wheel model
+  // limits wheel accelerations instead of body ones.
+  auto without = [](Params p, std::initializer_list<const char*> keys, const Params& own) {
+    if (!p.count("acceleration_limits")) return p;
+    for (const char* k : keys) p.erase(k);
+    for (const auto& [k, v] : own) p[k] = v;
+    return p;
+  };
   for (const auto& [tag, p] : variants) {
     add("diff_drive" + tag, [p = p](double dt) { return make<DiffDriveDynamics>(p, dt); });
     add("omni" + tag, [p = p](double dt) { return make<OmniDynamics>(p, dt); });
-    add("ackermann" + tag, [p = p](double dt) { return make<AckermannDynamics>(p, dt); });
-    add("diff_drive_wheels" + tag, [p = p](double dt) { return make<DiffDriveWheelsDynamics>(p, dt); });
+    add("ackermann" + tag, [p = without(p, {"az_max"}, {{"steering_rate_max", 0.8}})](double dt) { return make<AckermannDynamics>(p, dt); });
+    add("diff_drive_wheels" + tag,
+        [p = without(p, {"ax_max", "az_max"}, {{"wheel_accel_max", 2.0}})](double dt) { return make<DiffDriveWheelsDynamics>(p, dt); });
   }
   add("ackermann+curvature", [curvature](double dt) { return make<AckermannDynamics>(curvature, dt); });
   add("diff_drive_wheels+task", [wheels](double dt) { return make<DiffDriveWheelsDynamics>(wheels, dt); });
