@@ -1,6 +1,6 @@
 // GPU half of the `obstacles` cost (obstacles.hpp says how the costmap reaches
-// the device): one thread per rollout walks its T steps twice, first for the
-// total A and the colliding step, then writing the per-step costs, with the
+// the device): each rollout's T steps are scored by kSlots threads, twice:
+// first for the total A and the colliding step, then writing the per-step costs, with the
 // arithmetic of obstacles_math.hpp and the tables of the cycle from this part's
 // refresh slice (staged in shared memory per block). --fmad=false: the CPU
 // path's float operations.
@@ -34,41 +34,61 @@ __device__ bool step(const costmap2d::DeviceCostmapView& m, const ObstacleParams
   return obstacles::eval_pose(m, P, term0, term1, L.X(t, P.ix), L.X(t, P.iy), yaw, g, a);
 }
 
-__global__ void obstacles_kernel(DeviceBatch b, costmap2d::DeviceCostmapView m, const ObstacleParams* __restrict__ Pd,
-                                 const float* __restrict__ x, double weight, double* __restrict__ out) {
+// Block: kLanes rollouts (threadIdx.x) x kSlots time slots (threadIdx.y).
+// The steps of a rollout are scored kSlots at a time in parallel; the
+// running total is summed by slot 0 in step order (the CPU's order, so the
+// same float), and the first colliding step is the smallest colliding t.
+constexpr int kLanes = 16, kSlots = 16;
+
+__global__ void __launch_bounds__(kLanes* kSlots)
+    obstacles_kernel(DeviceBatch b, costmap2d::DeviceCostmapView m, const ObstacleParams* __restrict__ Pd,
+                     const float* __restrict__ x, double weight, double* __restrict__ out) {
   __shared__ float term[2][2 * 256];
-  for (int i = threadIdx.x; i < 2 * 256; i += blockDim.x) {
+  __shared__ float part[kSlots][kLanes];
+  __shared__ int first_hit[kLanes];
+  const int tid = threadIdx.y * kLanes + threadIdx.x;
+  for (int i = tid; i < 2 * 256; i += kLanes * kSlots) {
     term[0][i] = (&Pd->tables.term[0][0][0])[i];
     term[1][i] = (&Pd->tables.term[1][0][0])[i];
   }
-  __syncthreads();
-  const int k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k >= b.rollouts) return;
-  const ObstacleParams& P = *Pd;
   const int T = b.horizon;
-  if (T <= 0) return;
+  if (threadIdx.y == 0) first_hit[threadIdx.x] = T;
+  __syncthreads();
+  const int k = blockIdx.x * kLanes + threadIdx.x;
+  const bool live = k < b.rollouts && T > 0;
+  const ObstacleParams& P = *Pd;
   const long long s = b.stride;
-  const PoseAt L{x + k, s, b.nx};
-  const int g = P.gate == obstacles::kGateHost ? P.near : (obstacles::near_goal(P, L.X(0, P.ix), L.X(0, P.iy)) ? 1 : 0);
-  float total = 0.f;
-  int hit = T;
-  for (int t = 0; t < T; ++t) {
+  const PoseAt L{x + (live ? k : 0), s, b.nx};
+  const int g = !live ? 0
+                : P.gate == obstacles::kGateHost ? P.near
+                                                 : (obstacles::near_goal(P, L.X(0, P.ix), L.X(0, P.iy)) ? 1 : 0);
+  float total = 0.f;  // slot 0's running sum
+  for (int base = 0; base < T; base += kSlots) {
+    const int t = base + static_cast<int>(threadIdx.y);
     float a = 0.f;
-    if (step(m, P, term[0], term[1], L, t, g, &a)) {
-      hit = t;
-      break;
-    }
-    total += a;
+    if (live && t < T && step(m, P, term[0], term[1], L, t, g, &a)) atomicMin(&first_hit[threadIdx.x], t);
+    part[threadIdx.y][threadIdx.x] = a;
+    __syncthreads();
+    if (threadIdx.y == 0)
+      for (int j = 0; j < kSlots && base + j < T; ++j) total += part[j][threadIdx.x];
+    __syncthreads();
   }
+  // Every thread reaches this barrier (no return above it).
+  if (threadIdx.y == 0) part[0][threadIdx.x] = obstacles::power_factor(P.power, total);
+  __syncthreads();
+  if (!live) return;
+  const int hit = first_hit[threadIdx.x];
   double* o = out + k;
   if (hit < T) {
-    float score = P.collision_score;
-    for (int i = 1; i < P.power; ++i) score *= P.collision_score;
-    o[static_cast<long long>(hit) * s] += weight * static_cast<double>(score);
+    if (threadIdx.y == 0) {
+      float score = P.collision_score;
+      for (int i = 1; i < P.power; ++i) score *= P.collision_score;
+      o[static_cast<long long>(hit) * s] += weight * static_cast<double>(score);
+    }
     return;
   }
-  const float f = obstacles::power_factor(P.power, total);
-  for (int t = 0; t < T; ++t) {
+  const float f = part[0][threadIdx.x];
+  for (int t = static_cast<int>(threadIdx.y); t < T; t += kSlots) {
     float a = 0.f;
     step(m, P, term[0], term[1], L, t, g, &a);
     o[static_cast<long long>(t) * s] += weight * static_cast<double>(a * f);
@@ -181,9 +201,9 @@ class ObstaclesCostCuda final : public CostCuda {
     (void)terminal;  // no terminal cost
     costmap2d::DeviceCostmapView m = c_->costmap().view();
     m.cells = cells_d_;
-    const int threads = 128;
-    const int blocks = (b.rollouts + threads - 1) / threads;
-    obstacles_kernel<<<blocks, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, m, params_d_, x, weight, out);
+    const int blocks = (b.rollouts + kLanes - 1) / kLanes;
+    obstacles_kernel<<<blocks, dim3(kLanes, kSlots), 0, static_cast<cudaStream_t>(stream)>>>(b, m, params_d_, x,
+                                                                                           weight, out);
   }
 
  private:

@@ -1,5 +1,5 @@
-// GPU half of the ground critics: one thread per rollout walks its T steps
-// (the critics' scores are sums or means over the horizon, raised to
+// GPU half of the ground critics: kSlots threads per rollout score its T
+// steps (the critics' scores are sums or means over the horizon, raised to
 // cost_power), with the formulas of ground_critics_math.hpp and the
 // CriticParams of the cycle in this part's refresh slice (written in
 // before_replay(), copied with the whole refresh block every replay).
@@ -31,31 +31,34 @@ struct Lane {
   __device__ float yaw(const CriticParams& P, int t) const { return P.iyaw >= 0 ? X(t, P.iyaw) : 0.f; }
 };
 
-__device__ float lane_total(const CriticParams& P, const Lane& L, int T, float inv_T) {
-  float a = 0.f;
-  for (int t = 0; t < T; ++t)
-    a += step_term(P, L.X(t, P.ix), L.X(t, P.iy), L.yaw(P, t), L.vel(P, 0, t), L.vel(P, 1, t), L.vel(P, 2, t),
-                   inv_T);
-  return a;
-}
+// Block: kLanes rollouts (threadIdx.x) x kSlots time slots (threadIdx.y). The
+// per-step critics score kSlots steps of a rollout in parallel; a total that
+// cost_power > 1 needs is summed by slot 0 in step order (the CPU's order, so
+// the same float). path_follow (one terminal term) and path_align (a walk
+// along the path) run in slot 0 alone.
+constexpr int kLanes = 16, kSlots = 16;
 
-__global__ void ground_critic_kernel(DeviceBatch b, const CriticParams* __restrict__ Pd, const float* __restrict__ x,
-                                     const float* __restrict__ v, double weight, double* __restrict__ out) {
-  const int k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k >= b.rollouts) return;
+__global__ void __launch_bounds__(kLanes* kSlots)
+    ground_critic_kernel(DeviceBatch b, const CriticParams* __restrict__ Pd, const float* __restrict__ x,
+                         const float* __restrict__ v, double weight, double* __restrict__ out) {
+  __shared__ float part[kSlots][kLanes];
+  const int k = blockIdx.x * kLanes + threadIdx.x;
   const CriticParams P = *Pd;
   const int T = b.horizon;
-  if (T <= 0 || (P.gate == kGateHost && !P.active)) return;
+  if (T <= 0 || (P.gate == kGateHost && !P.active)) return;  // the same for the whole block
+  const bool live = k < b.rollouts;
   const long long s = b.stride;
-  const Lane L{x + k, v + k, s, b.nx, b.nu};
-  if (P.gate == kGateLane && !gate_open(P, L.X(0, P.ix), L.X(0, P.iy), L.yaw(P, 0))) return;
+  const Lane L{x + (live ? k : 0), v + (live ? k : 0), s, b.nx, b.nu};
+  const bool open = live && (P.gate != kGateLane || gate_open(P, L.X(0, P.ix), L.X(0, P.iy), L.yaw(P, 0)));
   double* o = out + k;
   if (P.kind == kPathFollow) {
-    o[static_cast<long long>(T - 1) * s] += weight * static_cast<double>(follow_terminal(P, L.X(T - 1, P.ix),
-                                                                                         L.X(T - 1, P.iy)));
+    if (open && threadIdx.y == 0)
+      o[static_cast<long long>(T - 1) * s] += weight * static_cast<double>(follow_terminal(P, L.X(T - 1, P.ix),
+                                                                                           L.X(T - 1, P.iy)));
     return;
   }
   if (P.kind == kPathAlign) {
+    if (!open || threadIdx.y != 0) return;
     const int n = P.path_size < b.iter->reference.path_size ? P.path_size : b.iter->reference.path_size;
     const int samples = align_samples(P, T);
     if (!b.path || n < 1 || P.path_start >= n || samples == 0) return;
@@ -76,12 +79,28 @@ __global__ void ground_critic_kernel(DeviceBatch b, const CriticParams* __restri
     return;
   }
   const float inv_T = 1.f / static_cast<float>(T);
-  const float f = P.power > 1 ? power_factor(P.weight, P.power, lane_total(P, L, T, inv_T)) : P.weight;
-  for (int t = 0; t < T; ++t) {
-    const float c = step_term(P, L.X(t, P.ix), L.X(t, P.iy), L.yaw(P, t), L.vel(P, 0, t), L.vel(P, 1, t),
-                              L.vel(P, 2, t), inv_T);
-    o[static_cast<long long>(t) * s] += weight * static_cast<double>(c * f);
+  auto term = [&](int t) {
+    return step_term(P, L.X(t, P.ix), L.X(t, P.iy), L.yaw(P, t), L.vel(P, 0, t), L.vel(P, 1, t), L.vel(P, 2, t),
+                     inv_T);
+  };
+  float f = P.weight;
+  if (P.power > 1) {  // every thread of the block takes this branch (P is the block's)
+    float total = 0.f;
+    for (int base = 0; base < T; base += kSlots) {
+      const int t = base + static_cast<int>(threadIdx.y);
+      part[threadIdx.y][threadIdx.x] = open && t < T ? term(t) : 0.f;
+      __syncthreads();
+      if (threadIdx.y == 0)
+        for (int j = 0; j < kSlots && base + j < T; ++j) total += part[j][threadIdx.x];
+      __syncthreads();
+    }
+    if (threadIdx.y == 0) part[0][threadIdx.x] = power_factor(P.weight, P.power, total);
+    __syncthreads();
+    f = part[0][threadIdx.x];
   }
+  if (!open) return;
+  for (int t = static_cast<int>(threadIdx.y); t < T; t += kSlots)
+    o[static_cast<long long>(t) * s] += weight * static_cast<double>(term(t) * f);
 }
 
 }  // namespace
@@ -118,9 +137,9 @@ class GroundCriticCuda final : public CostCuda {
   void enqueue_cost(const DeviceBatch& b, const float* x, const float* v, double weight, double* out,
                     double* terminal, CudaStream stream) override {
     (void)terminal;  // no critic has a terminal cost
-    const int threads = 128;
-    const int blocks = (b.rollouts + threads - 1) / threads;
-    ground_critic_kernel<<<blocks, threads, 0, static_cast<cudaStream_t>(stream)>>>(b, params_d_, x, v, weight, out);
+    const int blocks = (b.rollouts + kLanes - 1) / kLanes;
+    ground_critic_kernel<<<blocks, dim3(kLanes, kSlots), 0, static_cast<cudaStream_t>(stream)>>>(b, params_d_, x, v,
+                                                                                               weight, out);
   }
 
  private:
