@@ -20,6 +20,11 @@ struct NoiseKey {
   std::uint64_t seed = 0;
   std::uint64_t iteration = 0;
   int first_rollout = 0;  ///< global index of lane 0 of the block
+  /// The nominal sequence u the noise is added to (T x nu, one row per step),
+  /// for samplers that draw some rollouts around another sequence (the
+  /// `mixture` sampler's absolute components); null when the caller does not
+  /// give it (such a sampler then draws those rollouts around the nominal).
+  const float* nominal = nullptr;
 };
 
 class Sampler : public Plugin {
