@@ -117,21 +117,45 @@ std::vector<double> ColoredSampler::covariance() const {
 namespace {
 
 // In place, from the last step back: eps(t) = c_t sum_{s<=t} h_s z(t - s)
-// for the nl lanes of a block (z(t') for t' <= t is still unchanged).
+// for the nl lanes of a block (z(t') for t' <= t is still unchanged). Full
+// blocks compute two output steps per pass (twice the independent sums, each
+// summed in the order s = 0..t like the single-step loop and the GPU).
 template <int N>
 inline __attribute__((always_inline)) void filter_lanes(const BatchView<float>& eps, int j, int l0, int nl,
                                                         int steps, const float* h, const float* c) {
-  for (int t = steps - 1; t >= 0; --t) {
+  int t = steps - 1;
+  if (nl == N) {
+    for (; t >= 1; t -= 2) {
+      float a[N], b[N];
+      for (int l = 0; l < N; ++l) { a[l] = 0.f; b[l] = 0.f; }
+      for (int s = 0; s < t; ++s) {
+        const float hs = h[s];
+        const float* za = eps.at(t - s, j) + l0;
+        const float* zb = eps.at(t - 1 - s, j) + l0;
+        for (int l = 0; l < N; ++l) {
+          a[l] += hs * za[l];
+          b[l] += hs * zb[l];
+        }
+      }
+      const float ht = h[t];
+      const float* z0 = eps.at(0, j) + l0;
+      for (int l = 0; l < N; ++l) a[l] += ht * z0[l];
+      float* oa = eps.at(t, j) + l0;
+      float* ob = eps.at(t - 1, j) + l0;
+      const float ca = c[t], cb = c[t - 1];
+      for (int l = 0; l < N; ++l) {
+        oa[l] = ca * a[l];
+        ob[l] = cb * b[l];
+      }
+    }
+  }
+  for (; t >= 0; --t) {
     float acc[N];
     for (int l = 0; l < N; ++l) acc[l] = 0.f;
     for (int s = 0; s <= t; ++s) {
       const float hs = h[s];
       const float* z = eps.at(t - s, j) + l0;
-      if (nl == N) {
-        for (int l = 0; l < N; ++l) acc[l] += hs * z[l];
-      } else {
-        for (int l = 0; l < nl; ++l) acc[l] += hs * z[l];
-      }
+      for (int l = 0; l < nl; ++l) acc[l] += hs * z[l];
     }
     float* out = eps.at(t, j) + l0;
     const float ct = c[t];

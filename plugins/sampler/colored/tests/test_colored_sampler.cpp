@@ -135,6 +135,21 @@ TEST(ColoredSampler, DeterministicAndIndependentOfTheBlockSplit) {
   EXPECT_GT(diff_seed, T * nu * K * 9 / 10);
 }
 
+TEST(ColoredSampler, PartialBlocksGiveTheFullBlocksNumbers) {
+  // A full block of 32 lanes takes the two-steps-per-pass filter, a partial
+  // one the single-step loop: the same sums in the same order.
+  const int T = 23, nu = 2;
+  ColoredSampler s;
+  s.configure({1.0, 0.5}, {1.0, 2.0}, T);
+  std::vector<float> full(static_cast<std::size_t>(T) * nu * 32, 0.f), part(full.size(), 0.f);
+  s.sample(mppi::NoiseKey{3, 1, 64}, mppi::BatchView<float>{full.data(), T, nu, 32, 32});
+  s.sample(mppi::NoiseKey{3, 1, 64}, mppi::BatchView<float>{part.data(), T, nu, 31, 32});
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < nu; ++j)
+      for (int l = 0; l < 31; ++l)
+        ASSERT_EQ(full[(std::size_t(t) * nu + j) * 32 + l], part[(std::size_t(t) * nu + j) * 32 + l]) << t;
+}
+
 TEST(ColoredSampler, BadParametersAreOneLineErrorsAtTheirYamlPosition) {
   auto error = [](const std::string& params) {
     ColoredSampler s;
