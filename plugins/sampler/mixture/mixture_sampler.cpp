@@ -194,7 +194,8 @@ void mixture_fill(const NoiseKey& key, const BatchView<float>& eps, const FillAr
   const int nu = eps.dim;
   const int chunks = (nu + 3) / 4;
   alignas(64) float z[kMaxControlDim + 4][N];
-  alignas(64) int comp[N];
+  alignas(64) float msd[kMaxControlDim][N];  // per lane: its component's scaled sd and mean
+  alignas(64) float mmu[kMaxControlDim][N];
   alignas(64) float ab[N];
   for (int l0 = 0; l0 < eps.lanes; l0 += N) {
     const int nl = eps.lanes - l0 < N ? eps.lanes - l0 : N;
@@ -206,9 +207,12 @@ void mixture_fill(const NoiseKey& key, const BatchView<float>& eps, const FillAr
         if (k >= a.lo[i] && k < a.hi[i]) c = i;
       const bool abs_c = a.absolute[c] != 0.f;
       // Without the nominal an absolute component has no offset and no subtraction.
-      comp[l] = c;
+      const bool offset = !abs_c || key.nominal;
       ab[l] = abs_c && key.nominal ? 1.f : 0.f;
-      if (abs_c && !key.nominal) comp[l] = -1 - c;  // noise only
+      for (int j = 0; j < nu; ++j) {
+        msd[j][l] = a.sd[c * kMaxControlDim + j];
+        mmu[j][l] = offset ? a.mu[c * kMaxControlDim + j] : 0.f;
+      }
     }
     for (int t = 0; t < eps.steps; ++t) {
       for (int c = 0; c < chunks; ++c)
@@ -219,12 +223,7 @@ void mixture_fill(const NoiseKey& key, const BatchView<float>& eps, const FillAr
         float* out = eps.at(t, j) + l0;
         const float uj = ut ? ut[j] : 0.f;
         float y[N];
-        for (int l = 0; l < N; ++l) {
-          const int c = comp[l] >= 0 ? comp[l] : -1 - comp[l];
-          const float m = comp[l] >= 0 ? a.mu[c * kMaxControlDim + j] : 0.f;
-          const float e = m + a.sd[c * kMaxControlDim + j] * z[j][l];
-          y[l] = e - ab[l] * uj;
-        }
+        for (int l = 0; l < N; ++l) y[l] = (mmu[j][l] + msd[j][l] * z[j][l]) - ab[l] * uj;
         for (int l = 0; l < nl; ++l) out[l] = y[l];
       }
     }

@@ -6,6 +6,11 @@ if(MPPI_WITH_CUDA)
   target_compile_options(mppi_sampler_nln_objs PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
 endif()
 
+# Vectorise the lane loops (their selects need -fno-trapping-math; no reassociation, same results).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(mppi_sampler_nln_objs PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-trapping-math>)
+endif()
+
 if(MPPI_BUILD_TESTS)
   set(_libs mppi_sampler_nln_objs mppi_sampler_gaussian_objs)
   if(MPPI_WITH_CUDA)
