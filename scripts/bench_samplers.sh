@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # mppi_bench with every sampler plugin on the paper's problem (quadrotor,
-# config/forest_3d_poc.yaml, K = 2700, T = 150, CPU backend).
+# config/forest_3d_poc.yaml, K = 2700, T = 150), on the CPU backend, or on
+# the one named by BACKEND (cpu, cuda, auto).
 #   scripts/bench_samplers.sh [BUILD_DIR] [THREADS] [ITERATIONS] [SAMPLERS...]
 # BUILD_DIR defaults to build, THREADS to 1, ITERATIONS to 100 (10 % of them
 # more as warm-up); SAMPLERS to: gaussian colored nln mixture. Prints
@@ -39,6 +40,6 @@ for s in "${SAMPLERS[@]}"; do
   extra=$(args_for "$s")
   echo "== sampler $s"
   # shellcheck disable=SC2086
-  "$BIN" config/forest_3d_poc.yaml --backend cpu --rollouts 2700 --horizon 150 --threads "$THREADS" \
+  "$BIN" config/forest_3d_poc.yaml --backend "${BACKEND:-cpu}" --rollouts 2700 --horizon 150 --threads "$THREADS" \
     --iterations "$ITER" --warmup $(( ITER / 10 + 1 )) --json "$OUT/$s.json" $extra
 done
