@@ -65,6 +65,7 @@ bool ColoredSampler::on_validate(std::string* error) const {
 void ColoredSampler::configure(std::vector<double> sigma, std::vector<double> exponents, int horizon) {
   sigma_ = std::move(sigma);
   beta_ = std::move(exponents);
+  if (horizon <= 0) throw PluginError("the horizon T must be positive");
   T_ = horizon;
   std::string why;
   if (!on_validate(&why)) throw PluginError(why);

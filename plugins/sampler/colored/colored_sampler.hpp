@@ -19,6 +19,9 @@
 //
 // Cost: O(T^2 / 2) multiply-adds per colored channel and rollout (the filter
 // is applied in place, from the last step backwards).
+//
+// sample() colours the first T steps, T the horizon given at init (the
+// optimizer's); the device half builds its tables for DeviceBatch::horizon.
 #pragma once
 
 #include <memory>

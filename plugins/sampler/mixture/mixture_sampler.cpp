@@ -25,6 +25,7 @@ void MixtureSampler::on_declare_parameters(ParameterDeclarer& p) {
       .describe("per component: `nominal` v = u + mean + noise, `absolute` v = mean + noise (a fixed sequence "
                 "such as braking or hover); default all `nominal`");
   p.add("means", &means_, Matrix{})
+      .unit("control units")
       .describe("per component one row of nu controls held over the horizon (the offset, or the absolute "
                 "sequence); default zeros");
   p.add("sigma_scales", &sigma_scales_, std::vector<double>{})
