@@ -30,3 +30,6 @@ add_subdirectory(ground_model)  # mppi_ground_model: header-only ground-robot mo
 if(MPPI_WITH_DDS)
   add_subdirectory(dds)
 endif()
+
+# mppi_px4  PX4 frames, limits and normalised setpoints, Offboard logic of both sides (docs/px4.md)
+add_subdirectory(px4)
