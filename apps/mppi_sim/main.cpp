@@ -36,6 +36,7 @@
 #include "mppi/dds/simulator_loop.hpp"
 #include "mppi/executive.hpp"
 #include "mppi/pipeline.hpp"
+#include "mppi/px4/sim_link.hpp"
 #include "run_folder.hpp"
 
 namespace fs = std::filesystem;
@@ -56,6 +57,9 @@ int main(int argc, char** argv) {
   int domain = 0;
   bool free_run = false, quiet = false, no_plots = false, network = false, shm = false, force = false;
   double rate = 0.0, lockstep_timeout = 30.0;
+  bool px4 = false;
+  std::string px4_ns;
+  double px4_loss_timeout = 1.0;
   app.add_option("config", config, "pipeline YAML with transport: simulator")->required()->check(CLI::ExistingFile);
   app.add_option("--set", sets, "override a key, e.g. --set transport.params.wind=false (repeatable)");
   app.add_option("--output,-o", output, "output folder (overrides run.output)");
@@ -77,6 +81,11 @@ int main(int argc, char** argv) {
   app.add_option("--profile", profile, "Fast DDS XML profiles file")->check(CLI::ExistingFile);
   app.add_option("--security-dir", security_dir, "DDS-Security files made by scripts/make_test_certs.sh");
   app.add_option("--identity", identity, "identity name in --security-dir (default: sim)");
+  app.add_flag("--px4", px4, "be a PX4 vehicle: uXRCE-DDS topics (fmu/out/vehicle_odometry NED, vehicle_status_v1, "
+               "fmu/in/offboard_control_mode and setpoints), Offboard and arming sequence; for the px4 transport");
+  app.add_option("--px4-namespace", px4_ns, "with --px4: PX4's client namespace (topics rt/NS/fmu/...)");
+  app.add_option("--px4-offboard-loss-timeout", px4_loss_timeout, "with --px4: COM_OF_LOSS_T [simulated s]")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--no-plots", no_plots, "do not make the PNG figures");
   app.add_flag("--quiet,-q", quiet, "less output");
   CLI11_PARSE(app, argc, argv);
@@ -180,8 +189,28 @@ int main(int argc, char** argv) {
   lo.free_run = free_run;
   lo.quiet = quiet;
   // The simulator scores the mission with the reference the controller would track (its landing leg).
-  const mppi::dds::SimulatorLoopResult res =
-      mppi::dds::run_simulator_loop(sim, *lp->dynamics, lp->reference.get(), sim_side, lo, logger, g_stop);
+  mppi::dds::SimulatorLoopResult res;
+  std::vector<Metric> px4_metrics;
+  if (px4) {  // docs/px4.md
+    mppi::px4::VehicleLimits limits;
+    if (free_run || !mppi::px4::probe_limits(*lp->dynamics, &limits, &error)) {
+      std::fprintf(stderr, "mppi_sim: --px4 %s\n", free_run ? "runs in lock-step only (drop --free-run)" : error.c_str());
+      return 2;
+    }
+    mppi::px4::SimLinkOptions po;
+    po.px4_namespace = px4_ns;
+    po.vehicle.offboard_loss_timeout = px4_loss_timeout;
+    po.match_timeout = lockstep_timeout;
+    mppi::px4::SimLink px4_side(po, limits, logger);
+    if (!px4_side.attach(*node, &error) || !node->announce(&error)) {
+      std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());
+      return 2;
+    }
+    res = mppi::px4::run_px4_simulator_loop(sim, *lp->dynamics, lp->reference.get(), sim_side, px4_side, lo, logger,
+                                            g_stop, &px4_metrics);
+  } else {
+    res = mppi::dds::run_simulator_loop(sim, *lp->dynamics, lp->reference.get(), sim_side, lo, logger, g_stop);
+  }
   sim.stop();
   RunResult rr;
   rr.stop_reason = res.stop_reason;
@@ -191,6 +220,7 @@ int main(int argc, char** argv) {
   rr.iterations = res.steps;
   rr.metrics = sim.metrics();
   for (const Metric& m : res.metrics()) rr.metrics.push_back(m);
+  for (const Metric& m : px4_metrics) rr.metrics.push_back(m);
   if (!out.empty()) {
     if (!write_summary((fs::path(out) / "summary.json").string(), rr, cfg.effective_json, &error))
       std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());

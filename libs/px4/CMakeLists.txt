@@ -16,3 +16,11 @@ if(MPPI_BUILD_TESTS)
   target_include_directories(test_px4_frames PRIVATE ${CMAKE_SOURCE_DIR}/plugins/dynamics/quadrotor)
   mppi_add_test(test_px4_offboard SOURCES tests/test_px4_offboard.cpp LIBRARIES mppi_px4 LABELS px4 unit)
 endif()
+
+# mppi_px4_dds: px4_msgs on the wire (generated from idl/px4_msgs) <-> mppi_px4's structs, and
+# the PX4 side of mppi_sim --px4 (the vehicle on DDS, in lock-step). Used by the px4 transport and mppi_sim.
+if(MPPI_WITH_DDS)
+  add_library(mppi_px4_dds STATIC src/wire.cpp src/sim_link.cpp)
+  target_link_libraries(mppi_px4_dds PUBLIC mppi_px4 mppi_dds PRIVATE fmt::fmt)
+  set_target_properties(mppi_px4_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
