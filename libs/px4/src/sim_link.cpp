@@ -75,7 +75,35 @@ struct SimLink::Listeners {
 SimLink::SimLink(const SimLinkOptions& options, const VehicleLimits& limits, Logger& log)
     : opt_(options), lim_(limits), log_(log), vehicle_(options.vehicle) {}
 
-SimLink::~SimLink() { detach(); }
+SimLink::~SimLink() {
+  stop_repeater();
+  detach();
+}
+
+// While a step waits for its answer, its odometry and status go out again
+// every `repeat` seconds: a reader that matched PX4's writer late has missed
+// them (the controller drops the duplicates by their timestamp).
+void SimLink::start_repeater() {
+  repeater_ = std::thread([this] {
+    std::unique_lock<std::mutex> lk(repeat_mu_);
+    while (!repeater_stop_) {
+      repeat_cv_.wait_for(lk, std::chrono::duration<double>(opt_.repeat));
+      if (repeater_stop_ || !waiting_) continue;
+      if (have_odom_wire_) odom_writer_->write(odom_wire_.get());
+      status_writer_->write(status_wire_.get());
+      ++repeats_;
+    }
+  });
+}
+
+void SimLink::stop_repeater() {
+  {
+    std::lock_guard<std::mutex> lk(repeat_mu_);
+    repeater_stop_ = true;
+  }
+  repeat_cv_.notify_all();
+  if (repeater_.joinable()) repeater_.join();
+}
 
 bool SimLink::attach(dds::Node& node, std::string* error) {
   node_ = &node;
@@ -115,10 +143,16 @@ bool SimLink::attach(dds::Node& node, std::string* error) {
   command_reader_ = node.make_reader_raw(topic(ns, "fmu/in/vehicle_command"),
                                          new dds::SafePubSubType<msg::VehicleCommand_PubSubType>(), in,
                                          &listeners_->cmd, error);
-  return hb_reader_ && thrust_reader_ && torque_reader_ && rates_reader_ && motors_reader_ && command_reader_;
+  if (!(hb_reader_ && thrust_reader_ && torque_reader_ && rates_reader_ && motors_reader_ && command_reader_))
+    return false;
+  odom_wire_ = std::make_unique<msg::VehicleOdometry_>();
+  status_wire_ = std::make_unique<msg::VehicleStatus_>();
+  start_repeater();
+  return true;
 }
 
 void SimLink::detach() {
+  stop_repeater();
   if (!node_) return;
   for (fdds::DataReader* r : {hb_reader_, thrust_reader_, torque_reader_, rates_reader_, motors_reader_, command_reader_})
     if (r) node_->remove(r);
@@ -143,22 +177,27 @@ bool SimLink::await_controller(const std::atomic<bool>& stop) {
 }
 
 void SimLink::publish_status(double t) {
-  msg::VehicleStatus_ st;
-  to_wire(vehicle_.status(), to_us(t), &st);
-  status_writer_->write(&st);
+  std::lock_guard<std::mutex> lk(repeat_mu_);
+  to_wire(vehicle_.status(), to_us(t), status_wire_.get());
+  status_writer_->write(status_wire_.get());
   last_status_ = t;
   status_dirty_ = false;
 }
 
 void SimLink::publish(double t, const OdometryData* estimate) {
-  if (estimate) {
-    Odometry o;
-    odometry_from_ros(*estimate, to_us(t), opt_.velocity_frame, &o);
-    msg::VehicleOdometry_ m;
-    to_wire(o, &m);
-    odom_writer_->write(&m);
+  {
+    std::lock_guard<std::mutex> lk(repeat_mu_);
+    have_odom_wire_ = estimate != nullptr;
+    if (estimate) {
+      Odometry o;
+      odometry_from_ros(*estimate, to_us(t), opt_.velocity_frame, &o);
+      to_wire(o, odom_wire_.get());
+      odom_writer_->write(odom_wire_.get());
+    }
   }
   if (status_dirty_ || t - last_status_ >= 1.0 / opt_.status_rate - 1e-9) publish_status(t);
+  std::lock_guard<std::mutex> lk(repeat_mu_);
+  waiting_ = true;
 }
 
 void SimLink::on_heartbeat(std::uint64_t ts, const ControlModeFlags& f) {
@@ -195,6 +234,10 @@ void SimLink::on_motors(std::uint64_t ts, const std::array<float, 12>& control) 
 }
 
 bool SimLink::command_for(double t, const Vec3& rates_flu, bool* wrench, std::vector<double>* target) {
+  {
+    std::lock_guard<std::mutex> lk(repeat_mu_);
+    waiting_ = false;
+  }
   std::vector<Heartbeat> hbs;
   std::vector<Command> cmds;
   std::uint64_t received;
@@ -300,6 +343,7 @@ std::vector<Metric> SimLink::metrics() const {
           {"px4_sim_setpoints_late", d(late_)},
           {"px4_sim_vehicle_commands", d(commands_handled_)},
           {"px4_sim_offboard_losses", d(vehicle_.offboard_losses())},
+          {"px4_sim_odometry_repeats", d(repeats_)},
           {"px4_sim_armed", vehicle_.armed() ? 1.0 : 0.0}};
 }
 

@@ -446,7 +446,8 @@ class Px4Transport : public Transport {
                                       velocity_frame_word_);
       return;
     }
-    if (o.timestamp == 0 || (o.timestamp_sample != 0 && (o.timestamp_sample > o.timestamp ||
+    // 0 is "no stamp" for PX4 (simulated time starts at 0 in lock-step).
+    if ((o.timestamp == 0 && !lockstep_) || (o.timestamp_sample != 0 && (o.timestamp_sample > o.timestamp ||
                                                          to_seconds(o.timestamp - o.timestamp_sample) > max_sample_age_))) {
       count_drop(&dropped_stale_, "timestamp " + std::to_string(o.timestamp) + " us, timestamp_sample " +
                                       std::to_string(o.timestamp_sample) + " us: no stamp, or the sample is older than "
@@ -509,14 +510,21 @@ class Px4Transport : public Transport {
         continue;
       }
       sync_->command_due(fresh);  // notes re-send requests
-      if (fresh) act(sync_->now(), true);
+      // The step is the newer of the clock and the state the command was computed from (the
+      // state of a step may arrive before its clock).
+      auto step_time = [&] { return have_command ? std::max(sync_->now(), command_slot_.front().time) : sync_->now(); };
+      if (fresh) act(step_time(), true);
       double ack_t;
       if (sync_->acknowledgement_due(&ack_t)) {
         // A command sent just before the step ended goes out before the acknowledgement.
-        if (command_slot_.update()) act(sync_->now(), true);
-        else if (!fresh) act(sync_->now(), false);  // a step without a command: heartbeat and vehicle commands
+        if (command_slot_.update()) {
+          have_command = true;
+          act(step_time(), true);
+        } else if (!fresh) {
+          act(step_time(), false);  // a step without a command: heartbeat and vehicle commands
+        }
         rosgraph_msgs::msg::dds_::Clock_ ck;
-        const Stamp st = Stamp::from_seconds(ack_t);
+        const Stamp st = Stamp::from_seconds(std::max(ack_t, step_time()));
         ck.clock().sec(st.sec);
         ck.clock().nanosec(st.nanosec);
         step_writer_->write(&ck);

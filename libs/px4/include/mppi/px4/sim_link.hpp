@@ -22,7 +22,9 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <condition_variable>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "mppi/dds/lockstep.hpp"
@@ -30,6 +32,8 @@
 #include "mppi/dds/simulator_loop.hpp"
 #include "mppi/px4/setpoints.hpp"
 #include "mppi/px4/vehicle.hpp"
+
+namespace px4_msgs { namespace msg { namespace dds_ { class VehicleOdometry_; class VehicleStatus_; } } }
 
 namespace mppi {
 namespace px4 {
@@ -44,6 +48,7 @@ struct SimLinkOptions {
   double rate_gain = 0.15;       ///< body rates mode: normalised torque per rad/s of rate error
   double setpoint_wait = 0.25;   ///< [wall s] wait for the step's setpoint after the controller's answer
   double match_timeout = 30.0;   ///< [wall s] for the controller to appear
+  double repeat = 0.25;          ///< [wall s] a step's odometry and status again while it waits for its answer
 };
 
 class SimLink {
@@ -80,6 +85,8 @@ class SimLink {
  private:
   struct Listeners;
   void publish_status(double t);
+  void start_repeater();
+  void stop_repeater();
 
   SimLinkOptions opt_;
   VehicleLimits lim_;
@@ -90,6 +97,14 @@ class SimLink {
   fdds::DataWriter *odom_writer_ = nullptr, *status_writer_ = nullptr, *ack_writer_ = nullptr;
   fdds::DataReader *hb_reader_ = nullptr, *thrust_reader_ = nullptr, *torque_reader_ = nullptr,
                    *rates_reader_ = nullptr, *motors_reader_ = nullptr, *command_reader_ = nullptr;
+  // the step's messages, repeated while it waits (repeater thread)
+  std::mutex repeat_mu_;
+  std::condition_variable repeat_cv_;
+  std::thread repeater_;
+  bool repeater_stop_ = false, waiting_ = false, have_odom_wire_ = false;
+  std::unique_ptr<px4_msgs::msg::dds_::VehicleOdometry_> odom_wire_;
+  std::unique_ptr<px4_msgs::msg::dds_::VehicleStatus_> status_wire_;
+  std::uint64_t repeats_ = 0;
   double last_status_ = -1e300;
   bool status_dirty_ = true;
 
