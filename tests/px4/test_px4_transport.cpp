@@ -1,0 +1,176 @@
+// The px4 transport in one process, this test playing PX4's uXRCE-DDS
+// topics on loopback: one-line configuration errors (odometry frame,
+// normalisation that does not match the vehicle, a setpoint the vehicle
+// cannot take), malformed vehicle_odometry samples refused and counted (NaN,
+// zero quaternion, wrong frame enums, stale and out-of-order timestamps),
+// vehicle_status mode changes followed, and the heartbeat only once odometry
+// and status are valid. Waits are bounded polls on counters, not timings.
+#include <cmath>
+#include <limits>
+
+#include "dds/dds_test_util.hpp"
+#include "mppi/px4/wire.hpp"
+
+using namespace mppi_test;
+namespace msg = px4_msgs::msg::dds_;
+
+namespace {
+
+struct Fixture {
+  mppi::Registry registry;
+  std::shared_ptr<mppi::Dynamics> dyn;
+  std::string err;
+  Fixture() {
+    dyn = registry.create_as<mppi::Dynamics>("quadrotor", mppi::PluginKind::kDynamics, &err);
+    if (!dyn) return;
+    mppi::ParameterDeclarer d;
+    dyn->declare_parameters(d);
+    for (const auto& s : d.specs()) s->assign(s->default_value);
+    mppi::InitContext c;
+    c.instance = "dynamics";
+    if (!dyn->init(c, &err)) dyn.reset();
+  }
+  // The px4 transport with its defaults and `params`; null + *error when init fails.
+  std::shared_ptr<mppi::Transport> make(const Params& params, std::string* error) {
+    auto t = registry.create_as<mppi::Transport>("px4", mppi::PluginKind::kTransport, error);
+    if (!t) return nullptr;
+    mppi::ParameterDeclarer d;
+    t->declare_parameters(d);
+    for (const auto& s : d.specs()) s->assign(s->default_value);
+    for (const auto& [k, v] : params) {
+      const mppi::ParamSpec* s = d.find(k);
+      if (!s) { *error = "no parameter " + k; return nullptr; }
+      std::string why;
+      if (!s->IsValid(v, &why)) { *error = k + ": " + why; return nullptr; }
+      s->assign(v);
+    }
+    mppi::InitContext ctx;
+    ctx.instance = "transport";
+    ctx.dynamics = dyn.get();
+    if (!t->init(ctx, error)) return nullptr;
+    return t;
+  }
+};
+
+void expect_one_line_error(Fixture& f, const Params& p, const std::string& words) {
+  std::string error;
+  auto t = f.make(p, &error);
+  EXPECT_FALSE(t) << "accepted: " << words;
+  EXPECT_NE(error.find(words), std::string::npos) << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+}
+
+msg::VehicleOdometry_ odometry(std::uint64_t ts) {
+  mppi::px4::Odometry o;
+  o.timestamp = o.timestamp_sample = ts;
+  o.position = {1, 2, -3};
+  msg::VehicleOdometry_ m;
+  mppi::px4::to_wire(o, &m);
+  return m;
+}
+
+}  // namespace
+
+TEST(Px4Transport, ConfigurationErrorsAreOneLine) {
+  Fixture f;
+  if (!f.dyn) GTEST_SKIP() << "quadrotor plugin not built: " << f.err;
+  const Params base{{"domain_id", std::int64_t(88)}, {"wait_for_state", 0.0}};
+  auto with = [&](Params p, const std::string& k, mppi::ParamValue v) {
+    p[k] = std::move(v);
+    return p;
+  };
+  expect_one_line_error(f, with(base, "odometry_frame", std::string("frd")), "odometry_frame 'frd' is not supported");
+  expect_one_line_error(f, with(base, "velocity_frame", std::string("frd")), "velocity_frame 'frd'");
+  // The hummingbird's rotors give 24.0 N: 30 N is not this vehicle's maximum.
+  expect_one_line_error(f, with(base, "max_thrust", 30.0), "max_thrust 30.000000 N does not match the vehicle");
+  expect_one_line_error(f, with(base, "max_torque", std::vector<double>{1.0, 1.0, 1.0}),
+                        "max_torque[2] 1.000000 N m does not match the vehicle");
+  expect_one_line_error(f, with(base, "max_torque", std::vector<double>{1.0, 1.0}), "max_torque needs 3 values");
+  // PX4 takes no position setpoint from this controller: the choice is refused by the parameter itself.
+  std::string error;
+  EXPECT_FALSE(f.make(with(base, "setpoint", std::string("position")), &error));
+  EXPECT_NE(error.find("setpoint"), std::string::npos) << error;
+  // The documented values are accepted (within normalisation_tolerance).
+  auto ok = f.make(with(with(base, "max_thrust", 24.0), "max_torque", std::vector<double>{1.02, 1.02, 0.192}), &error);
+  EXPECT_TRUE(ok) << error;
+}
+
+TEST(Px4Transport, MalformedOdometryRefusedAndCounted) {
+  Fixture f;
+  if (!f.dyn) GTEST_SKIP() << "quadrotor plugin not built: " << f.err;
+  std::string error;
+  auto tr = f.make({{"domain_id", std::int64_t(89)}, {"wait_for_state", 0.0}}, &error);
+  ASSERT_TRUE(tr) << error;
+  auto peer = make_peer(89, "px4_peer");
+  auto* w = peer->make_writer_raw(mppi::px4::topic("", "fmu/out/vehicle_odometry"),
+                                  new mppi::dds::SafePubSubType<msg::VehicleOdometry_PubSubType>(),
+                                  mppi::px4::px4_writer_qos(), &error);
+  auto* ws = peer->make_writer_raw(mppi::px4::topic("", "fmu/out/vehicle_status_v1"),
+                                   new mppi::dds::SafePubSubType<msg::VehicleStatus_PubSubType>(),
+                                   mppi::px4::px4_writer_qos(), &error);
+  ASSERT_TRUE(w && ws) << error;
+  ASSERT_TRUE(wait_until([&] { return matched_count(w) > 0 && matched_count(ws) > 0; }));
+  auto send = [&](const msg::VehicleOdometry_& m, const char* counter) {
+    const double before = metric(*tr, counter);
+    // Best effort: write again until counted (the reader may match a moment after the writer).
+    return wait_until([&] {
+      w->write(const_cast<msg::VehicleOdometry_*>(&m));
+      return metric(*tr, counter) > before;
+    }, 10.0);
+  };
+  // A valid sample: NED position (1, 2, -3) -> ENU (2, 1, 3), level facing north -> yaw +90 deg.
+  ASSERT_TRUE(send(odometry(1000000), "px4_odom_accepted"));
+  const mppi::StateSample s = tr->latest_state();
+  ASSERT_TRUE(s.x);
+  EXPECT_NEAR(s.x[0], 2.0, 1e-6);
+  EXPECT_NEAR(s.x[1], 1.0, 1e-6);
+  EXPECT_NEAR(s.x[2], 3.0, 1e-6);
+  EXPECT_NEAR(s.x[5], M_PI / 2, 1e-6);
+
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  msg::VehicleOdometry_ m = odometry(1100000);
+  m.position()[0] = nan;
+  EXPECT_TRUE(send(m, "px4_odom_dropped_nan"));
+  m = odometry(1100000);
+  m.q()[0] = nan;
+  EXPECT_TRUE(send(m, "px4_odom_dropped_nan"));
+  m = odometry(1100000);
+  m.q() = {0, 0, 0, 0};
+  EXPECT_TRUE(send(m, "px4_odom_dropped_quaternion"));
+  m = odometry(1100000);
+  m.pose_frame(mppi::px4::kPoseFrameFrd);
+  EXPECT_TRUE(send(m, "px4_odom_dropped_frame"));
+  m = odometry(1100000);
+  m.velocity_frame(mppi::px4::kVelocityFrameFrd);
+  EXPECT_TRUE(send(m, "px4_odom_dropped_frame"));
+  m = odometry(1100000);
+  m.velocity_frame(9);
+  EXPECT_TRUE(send(m, "px4_odom_dropped_frame"));
+  m = odometry(3000000);
+  m.timestamp_sample(1000000);  // a 2 s old sample (max_sample_age 0.5 s)
+  EXPECT_TRUE(send(m, "px4_odom_dropped_stale"));
+  m = odometry(0);  // no stamp (outside lock-step)
+  EXPECT_TRUE(send(m, "px4_odom_dropped_stale"));
+  EXPECT_TRUE(send(odometry(900000), "px4_odom_dropped_out_of_order"));
+  EXPECT_EQ(metric(*tr, "px4_odom_accepted"), 1.0);
+  EXPECT_TRUE(send(odometry(1200000), "px4_odom_accepted"));
+
+  // vehicle_status: each change of arming or navigation state is counted (and logged).
+  auto status = [&](std::uint8_t arming, std::uint8_t nav, double want) {
+    mppi::px4::Status st;
+    st.arming_state = arming;
+    st.nav_state = nav;
+    msg::VehicleStatus_ sm;
+    mppi::px4::to_wire(st, 1200000, &sm);
+    return wait_until([&] {
+      ws->write(&sm);
+      return metric(*tr, "px4_mode_changes") >= want;
+    });
+  };
+  EXPECT_TRUE(status(mppi::px4::kArmingStateArmed, mppi::px4::kNavStateOffboard, 1.0));
+  EXPECT_TRUE(status(mppi::px4::kArmingStateDisarmed, mppi::px4::kNavStateOffboard, 2.0));
+  EXPECT_EQ(metric(*tr, "px4_disarmed_in_flight"), 0.0) << "never in control: no setpoint went out";
+  EXPECT_EQ(metric(*tr, "px4_setpoints"), 0.0);
+  EXPECT_EQ(metric(*tr, "px4_vehicle_commands"), 0.0) << "arm and set_offboard are off by default";
+  tr->stop();
+}
