@@ -5,7 +5,7 @@
 // model error) to a first goal 9.4 m out with reduced K (512; T 100), through
 // PX4's Offboard sequence: heartbeat, switch to Offboard and arm by vehicle
 // commands, then thrust and torque setpoints normalised by the vehicle's
-// maxima. Lock-step: nothing depends on the machine's speed (the `timeout`
+// maxima (also actuator motors and body rates). Lock-step: nothing depends on the machine's speed (the `timeout`
 // wrapper is only a safety net). The full mission is run by hand
 // (docs/results.md, "PX4 Offboard").
 #include <cmath>
@@ -34,13 +34,11 @@ double num(const nlohmann::json& j, const char* key) {
   if (j.contains(key) && j[key].is_number()) return j[key].get<double>();
   return -1;
 }
-}  // namespace
-
-TEST(Px4TwoProcess, OffboardSequenceThenMissionWithoutCollision) {
+// One flight with the given setpoint kind on `domain`.
+void fly(const std::string& setpoint, const std::string& domain) {
   const std::string src = MPPI_TEST_SOURCE_DIR, bin = MPPI_TEST_BINARY_DIR;
-  const fs::path out = fs::path(bin) / "tests" / "px4_two_process";
+  const fs::path out = fs::path(bin) / "tests" / ("px4_two_process_" + setpoint);
   fs::remove_all(out);
-  const std::string domain = "87";
   const std::string config = " " + src + "/config/forest_3d_poc.yaml";
   const std::string common = " --no-plots --quiet --set 'mission.goals=[[5, 8, 1.5]]' --set reference.params.land=false"
                              " --set mission.timeout=60 --set controller.rollouts=512 --set controller.horizon=100";
@@ -49,7 +47,7 @@ TEST(Px4TwoProcess, OffboardSequenceThenMissionWithoutCollision) {
             (out / "sim").string() + " --lockstep-timeout 60" + common);
   Child ctl(guard + bin + "/bin/mppi_run" + config + " --output " + (out / "ctl").string() + common +
             " --set 'transport={plugin: px4, params: {domain_id: " + domain +
-            ", lockstep: true, arm: true, set_offboard: true, setpoint: thrust_torque, fallback: hover}}'");
+            ", lockstep: true, arm: true, set_offboard: true, setpoint: " + setpoint + ", fallback: hover}}'");
   ASSERT_TRUE(sim.started() && ctl.started());
   const int sim_rc = sim.wait();
   const int ctl_rc = ctl.wait();
@@ -92,11 +90,20 @@ TEST(Px4TwoProcess, OffboardSequenceThenMissionWithoutCollision) {
             0.0);
   EXPECT_EQ(num(c, "px4_fallbacks"), 0.0);
   EXPECT_EQ(num(c, "px4_vehicle_commands_refused"), 0.0);
-  EXPECT_EQ(num(c, "px4_heartbeats"), heartbeats);
+  // Sent and received heartbeats: the one of the last step may leave after the simulator's end.
+  EXPECT_GE(num(c, "px4_heartbeats"), heartbeats);
+  EXPECT_LE(num(c, "px4_heartbeats"), heartbeats + 1);
   EXPECT_EQ(num(c, "px4_setpoints"), num(s, "px4_sim_setpoints_applied"));
   EXPECT_GE(num(c, "px4_mode_changes"), 2.0);
   EXPECT_NE(ctl.output().find("-> armed, OFFBOARD"), std::string::npos) << ctl.output();
-  std::printf("px4 two-process: %s, %.0f steps (%.0f in Offboard), %.2f m, %g collisions, controller wall %.2f s\n",
-              s.value("stop_reason", std::string("?")).c_str(), steps, offboard, num(s, "distance_m"),
+  std::printf("px4 two-process (%s): %s, %.0f steps (%.0f in Offboard), %.2f m, %g collisions, controller wall %.2f s\n",
+              setpoint.c_str(), s.value("stop_reason", std::string("?")).c_str(), steps, offboard, num(s, "distance_m"),
               num(s, "n_collisions"), num(c, "wall_time_s"));
 }
+
+}  // namespace
+
+TEST(Px4TwoProcess, ThrustTorqueSetpoints) { fly("thrust_torque", "87"); }
+TEST(Px4TwoProcess, ActuatorMotorsSetpoints) { fly("actuator_motors", "97"); }
+// Body rates: the simulated vehicle's rate loop is a proportional term (docs/px4.md).
+TEST(Px4TwoProcess, BodyRatesSetpoints) { fly("body_rates", "98"); }

@@ -71,7 +71,7 @@ struct CommandBuf {
 };
 struct RatesBuf {
   bool valid = false;
-  Vec3 rates{0, 0, 0};  // body FLU, one step ahead on the nominal trajectory
+  Vec3 rates{0, 0, 0};  // body FLU, on the nominal trajectory one step after the next command
 };
 
 template <class Msg, class Fn>
@@ -130,9 +130,12 @@ class Px4Transport : public Transport {
   void report(const IterationReport& r) override {
     if (setpoint_ != SetpointKind::kBodyRates) return;
     RatesBuf& b = rates_slot_.back();
+    // The setpoint of the next command is published before this report arrives: the rates
+    // predicted one step after that command's time (two steps after this iteration's state).
     b.valid = r.nominal_states && r.nx == nx_ && r.horizon >= 1;
+    const int row = std::min(2, r.horizon);
     if (b.valid)
-      for (int i = 0; i < 3; ++i) b.rates[i] = r.nominal_states[nx_ + rate_index_[i]];
+      for (int i = 0; i < 3; ++i) b.rates[i] = r.nominal_states[row * nx_ + rate_index_[i]];
     rates_slot_.publish();
   }
 
@@ -190,7 +193,7 @@ class Px4Transport : public Transport {
     p.add("heartbeat_rate", &hb_rate_, 10.0).range(2.5, 1000).unit("Hz")
         .describe("OffboardControlMode rate; PX4 leaves Offboard when it falls to about 2 Hz");
     p.add("odom_timeout", &odom_timeout_, 0.2).positive().unit("s").describe("no accepted odometry for this long: stale (fallback)");
-    p.add("status_timeout", &status_timeout_, 1.5).positive().unit("s").describe("no vehicle_status for this long: no setpoints (PX4 sends it at 5 Hz... 1 Hz)");
+    p.add("status_timeout", &status_timeout_, 1.5).positive().unit("s").describe("no vehicle_status for this long: no setpoints (PX4 sends it at up to 5 Hz and on changes)");
     p.add("max_sample_age", &max_sample_age_, 0.5).positive().unit("s")
         .describe("odometry whose timestamp_sample is older than its timestamp by more than this is stale (dropped)");
     p.add("arm", &arm_, false).describe("send the arm command (never unless set; never again after a disarm)");
