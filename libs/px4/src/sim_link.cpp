@@ -87,8 +87,11 @@ void SimLink::start_repeater() {
   repeater_ = std::thread([this] {
     std::unique_lock<std::mutex> lk(repeat_mu_);
     while (!repeater_stop_) {
-      repeat_cv_.wait_for(lk, std::chrono::duration<double>(opt_.repeat));
-      if (repeater_stop_ || !waiting_) continue;
+      repeat_cv_.wait_for(lk, std::chrono::duration<double>(opt_.repeat / 4));
+      if (repeater_stop_ || !waiting_ ||
+          std::chrono::steady_clock::now() - waiting_since_ < std::chrono::duration<double>(opt_.repeat))
+        continue;
+      waiting_since_ = std::chrono::steady_clock::now();
       if (have_odom_wire_) odom_writer_->write(odom_wire_.get());
       status_writer_->write(status_wire_.get());
       ++repeats_;
@@ -198,6 +201,7 @@ void SimLink::publish(double t, const OdometryData* estimate) {
   if (status_dirty_ || t - last_status_ >= 1.0 / opt_.status_rate - 1e-9) publish_status(t);
   std::lock_guard<std::mutex> lk(repeat_mu_);
   waiting_ = true;
+  waiting_since_ = std::chrono::steady_clock::now();
 }
 
 void SimLink::on_heartbeat(std::uint64_t ts, const ControlModeFlags& f) {

@@ -19,6 +19,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -102,6 +103,7 @@ class SimLink {
   std::condition_variable repeat_cv_;
   std::thread repeater_;
   bool repeater_stop_ = false, waiting_ = false, have_odom_wire_ = false;
+  std::chrono::steady_clock::time_point waiting_since_{};
   std::unique_ptr<px4_msgs::msg::dds_::VehicleOdometry_> odom_wire_;
   std::unique_ptr<px4_msgs::msg::dds_::VehicleStatus_> status_wire_;
   std::uint64_t repeats_ = 0;
