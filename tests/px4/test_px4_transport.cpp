@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "dds/dds_test_util.hpp"
+#include "mppi/px4/setpoints.hpp"
 #include "mppi/px4/wire.hpp"
 
 using namespace mppi_test;
@@ -172,5 +173,99 @@ TEST(Px4Transport, MalformedOdometryRefusedAndCounted) {
   EXPECT_EQ(metric(*tr, "px4_disarmed_in_flight"), 0.0) << "never in control: no setpoint went out";
   EXPECT_EQ(metric(*tr, "px4_setpoints"), 0.0);
   EXPECT_EQ(metric(*tr, "px4_vehicle_commands"), 0.0) << "arm and set_offboard are off by default";
+  tr->stop();
+}
+
+// Over the wire: the heartbeat starts only with valid odometry and status and
+// names the setpoint stream; thrust and torque setpoints go out only while
+// PX4 reports armed and Offboard, normalised (hover: -m g / max_thrust along
+// FRD z); a failsafe command switches to the hover fallback.
+TEST(Px4Transport, HeartbeatAndSetpointsOnTheWire) {
+  Fixture f;
+  if (!f.dyn) GTEST_SKIP() << "quadrotor plugin not built: " << f.err;
+  std::string error;
+  auto tr = f.make({{"domain_id", std::int64_t(90)}, {"wait_for_state", 0.0}, {"odom_timeout", 1.0}}, &error);
+  ASSERT_TRUE(tr) << error;
+  auto peer = make_peer(90, "px4_peer");
+  const auto in_qos = mppi::px4::reader_qos();
+  auto* w = peer->make_writer_raw(mppi::px4::topic("", "fmu/out/vehicle_odometry"),
+                                  new mppi::dds::SafePubSubType<msg::VehicleOdometry_PubSubType>(),
+                                  mppi::px4::px4_writer_qos(), &error);
+  auto* ws = peer->make_writer_raw(mppi::px4::topic("", "fmu/out/vehicle_status_v1"),
+                                   new mppi::dds::SafePubSubType<msg::VehicleStatus_PubSubType>(),
+                                   mppi::px4::px4_writer_qos(), &error);
+  Collector<msg::OffboardControlMode_> hb;
+  Collector<msg::VehicleThrustSetpoint_> thrust;
+  Collector<msg::VehicleTorqueSetpoint_> torque;
+  auto* rh = peer->make_reader_raw(mppi::px4::topic("", "fmu/in/offboard_control_mode"),
+                                   new mppi::dds::SafePubSubType<msg::OffboardControlMode_PubSubType>(), in_qos, &hb,
+                                   &error);
+  auto* rt = peer->make_reader_raw(mppi::px4::topic("", "fmu/in/vehicle_thrust_setpoint"),
+                                   new mppi::dds::SafePubSubType<msg::VehicleThrustSetpoint_PubSubType>(), in_qos,
+                                   &thrust, &error);
+  auto* rq = peer->make_reader_raw(mppi::px4::topic("", "fmu/in/vehicle_torque_setpoint"),
+                                   new mppi::dds::SafePubSubType<msg::VehicleTorqueSetpoint_PubSubType>(), in_qos,
+                                   &torque, &error);
+  ASSERT_TRUE(w && ws && rh && rt && rq) << error;
+  ASSERT_TRUE(wait_until([&] {
+    return matched_count(w) > 0 && matched_count(ws) > 0 && matched_count(rh) > 0 && matched_count(rt) > 0;
+  }));
+  auto status = [&](std::uint8_t arming, std::uint8_t nav) {
+    mppi::px4::Status st;
+    st.arming_state = arming;
+    st.nav_state = nav;
+    msg::VehicleStatus_ sm;
+    mppi::px4::to_wire(st, 1, &sm);
+    ws->write(&sm);
+  };
+  std::vector<float> u(f.dyn->nu());
+  f.dyn->nominal_control(u.data());
+  mppi::CommandOut cmd;
+  cmd.u = u.data();
+  std::uint64_t ts = 1000000;
+  auto tick = [&](bool failsafe) {  // odometry, then a command, as a control cycle does
+    msg::VehicleOdometry_ m = odometry(ts += 20000);
+    w->write(&m);
+    cmd.failsafe = failsafe;
+    tr->send_command(cmd);
+  };
+  // Disarmed in AUTO_LOITER: the heartbeat starts (so that a pilot can switch), no setpoint.
+  ASSERT_TRUE(wait_until([&] {
+    status(mppi::px4::kArmingStateDisarmed, mppi::px4::kNavStateAutoLoiter);
+    tick(false);
+    return hb.count.load() > 0;
+  }));
+  const msg::OffboardControlMode_ h = hb.get();
+  EXPECT_TRUE(h.thrust_and_torque());
+  EXPECT_FALSE(h.position() || h.velocity() || h.acceleration() || h.attitude() || h.body_rate() ||
+               h.direct_actuator());
+  EXPECT_GT(h.timestamp(), 0u);
+  EXPECT_EQ(thrust.count.load(), 0);
+  EXPECT_EQ(metric(*tr, "px4_setpoints"), 0.0);
+  // Armed and in Offboard: setpoints.
+  ASSERT_TRUE(wait_until([&] {
+    status(mppi::px4::kArmingStateArmed, mppi::px4::kNavStateOffboard);
+    tick(false);
+    return thrust.count.load() > 0 && torque.count.load() > 0;
+  }));
+  mppi::px4::VehicleLimits lim;
+  ASSERT_TRUE(mppi::px4::probe_limits(*f.dyn, &lim, &error)) << error;
+  const msg::VehicleThrustSetpoint_ th = thrust.get();
+  EXPECT_NEAR(th.xyz()[0], 0.f, 1e-6);
+  EXPECT_NEAR(th.xyz()[1], 0.f, 1e-6);
+  EXPECT_NEAR(th.xyz()[2], -lim.hover_thrust / lim.max_thrust, 1e-5);
+  EXPECT_NEAR(th.xyz()[2], -0.716 * 9.81 / 24.0128, 1e-3);
+  for (float v : torque.get().xyz()) EXPECT_NEAR(v, 0.f, 1e-6);
+  EXPECT_EQ(th.timestamp(), torque.get().timestamp());
+  // A failsafe command: the hover fallback (counted once), setpoints go on.
+  const int before = thrust.count.load();
+  ASSERT_TRUE(wait_until([&] {
+    status(mppi::px4::kArmingStateArmed, mppi::px4::kNavStateOffboard);
+    tick(true);
+    return metric(*tr, "px4_fallback_setpoints") > 0 && thrust.count.load() > before;
+  }));
+  EXPECT_EQ(metric(*tr, "px4_fallbacks"), 1.0);
+  EXPECT_EQ(metric(*tr, "px4_optimizer_failures"), 1.0);
+  EXPECT_EQ(metric(*tr, "px4_vehicle_commands"), 0.0);
   tr->stop();
 }
