@@ -4,7 +4,7 @@ if(NOT MPPI_WITH_DDS OR NOT TARGET mppi_px4_dds)
 endif()
 # In one process: configuration errors, malformed PX4 messages (this test plays PX4's topics).
 mppi_add_test(test_px4_transport SOURCES test_px4_transport.cpp LIBRARIES mppi_px4_dds LABELS dds px4)
-add_dependencies(test_px4_transport mppi_transport_px4 mppi_dynamics_quadrotor)
+add_dependencies(test_px4_transport mppi_transport_px4 mppi_dynamics_quadrotor mppi_dynamics_toys)
 
 # Two processes: mppi_run (px4 transport, lock-step) and mppi_sim --px4 fly a short mission.
 # no_sanitizer: as test_dds_two_process (Fast DDS's process-wide state in the children at exit).

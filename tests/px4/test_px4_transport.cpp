@@ -21,8 +21,8 @@ struct Fixture {
   mppi::Registry registry;
   std::shared_ptr<mppi::Dynamics> dyn;
   std::string err;
-  Fixture() {
-    dyn = registry.create_as<mppi::Dynamics>("quadrotor", mppi::PluginKind::kDynamics, &err);
+  explicit Fixture(const std::string& dynamics = "quadrotor") {
+    dyn = registry.create_as<mppi::Dynamics>(dynamics, mppi::PluginKind::kDynamics, &err);
     if (!dyn) return;
     mppi::ParameterDeclarer d;
     dyn->declare_parameters(d);
@@ -91,6 +91,10 @@ TEST(Px4Transport, ConfigurationErrorsAreOneLine) {
   std::string error;
   EXPECT_FALSE(f.make(with(base, "setpoint", std::string("position")), &error));
   EXPECT_NE(error.find("setpoint"), std::string::npos) << error;
+  // A vehicle without rotors (a double integrator) has no thrust or torque to normalise.
+  Fixture toy("double_integrator");
+  ASSERT_TRUE(toy.dyn) << toy.err;
+  expect_one_line_error(toy, base, "setpoint 'thrust_torque' needs the vehicle's thrust and rotor limits");
   // The documented values are accepted (within normalisation_tolerance).
   auto ok = f.make(with(with(base, "max_thrust", 24.0), "max_torque", std::vector<double>{1.02, 1.02, 0.192}), &error);
   EXPECT_TRUE(ok) << error;
