@@ -9,6 +9,7 @@
 #   fuzz_octomap  the OctoMap .bt reader (stream check, liboctomap) (corpus/octomap)
 #   fuzz_dds      DDS sample payloads -> deserialize -> validation (corpus/dds; with Fast DDS)
 #   fuzz_run_manifest mppi_run's run.yaml reader + the loader on its config (corpus/run_manifest)
+#   fuzz_px4      px4_msgs payloads -> deserialize -> PX4 frames, Offboard logic (corpus/px4; with Fast DDS)
 # FUZZ_SECONDS (default 60) per target. A crash, leak, sanitizer report or
 # timeout fails the stage; the reproducer is kept in $B/fuzz-artifacts/ (fix
 # it, then commit the input into the target's corpus: the *_corpus ctest of

@@ -7,4 +7,3 @@ if(NOT MPPI_WITH_DDS)
   return()
 endif()
 mppi_add_plugin(mppi_transport_px4 SOURCES px4_transport.cpp LIBRARIES mppi_px4_dds)
-target_include_directories(mppi_transport_px4 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../dds)  # handoff.hpp
