@@ -190,6 +190,10 @@ TEST(Px4Transport, HeartbeatAndSetpointsOnTheWire) {
   std::string error;
   auto tr = f.make({{"domain_id", std::int64_t(90)}, {"wait_for_state", 0.0}, {"odom_timeout", 1.0}}, &error);
   ASSERT_TRUE(tr) << error;
+  // The listeners outlive the peer's readers (declared before it).
+  Collector<msg::OffboardControlMode_> hb;
+  Collector<msg::VehicleThrustSetpoint_> thrust;
+  Collector<msg::VehicleTorqueSetpoint_> torque;
   auto peer = make_peer(90, "px4_peer");
   const auto in_qos = mppi::px4::reader_qos();
   auto* w = peer->make_writer_raw(mppi::px4::topic("", "fmu/out/vehicle_odometry"),
@@ -198,9 +202,6 @@ TEST(Px4Transport, HeartbeatAndSetpointsOnTheWire) {
   auto* ws = peer->make_writer_raw(mppi::px4::topic("", "fmu/out/vehicle_status_v1"),
                                    new mppi::dds::SafePubSubType<msg::VehicleStatus_PubSubType>(),
                                    mppi::px4::px4_writer_qos(), &error);
-  Collector<msg::OffboardControlMode_> hb;
-  Collector<msg::VehicleThrustSetpoint_> thrust;
-  Collector<msg::VehicleTorqueSetpoint_> torque;
   auto* rh = peer->make_reader_raw(mppi::px4::topic("", "fmu/in/offboard_control_mode"),
                                    new mppi::dds::SafePubSubType<msg::OffboardControlMode_PubSubType>(), in_qos, &hb,
                                    &error);
