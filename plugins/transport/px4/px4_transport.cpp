@@ -185,7 +185,7 @@ class Px4Transport : public Transport {
     p.add("setpoint", &setpoint_word_, std::string("thrust_torque"))
         .choices({"thrust_torque", "body_rates", "actuator_motors"})
         .describe("what goes to PX4: vehicle_thrust_setpoint + vehicle_torque_setpoint (normalised, FRD), "
-                  "vehicle_rates_setpoint (the nominal trajectory's body rates one step ahead, normalised thrust) "
+                  "vehicle_rates_setpoint (the nominal trajectory's body rates one step after the command, normalised thrust) "
                   "or actuator_motors (rotor thrust fractions)");
     p.add("fallback", &fallback_word_, std::string("hover")).choices({"hover", "land", "stop_heartbeat"})
         .describe("on stale odometry or optimizer failure while in control: hover setpoint, VEHICLE_CMD_NAV_LAND, "
