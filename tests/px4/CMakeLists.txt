@@ -11,5 +11,5 @@ add_dependencies(test_px4_transport mppi_transport_px4 mppi_dynamics_quadrotor m
 if(TARGET mppi_sim AND TARGET mppi_run)
   mppi_add_test(test_px4_two_process SOURCES test_px4_two_process.cpp
                 LIBRARIES mppi_dds nlohmann_json::nlohmann_json LABELS dds px4 no_sanitizer PROPERTIES TIMEOUT 300)
-  add_dependencies(test_px4_two_process mppi_sim mppi_run mppi_transport_px4)
+  add_dependencies(test_px4_two_process mppi_sim mppi_run mppi_transport_px4 mppi_transport_fault_injection)
 endif()

@@ -34,10 +34,11 @@ double num(const nlohmann::json& j, const char* key) {
   if (j.contains(key) && j[key].is_number()) return j[key].get<double>();
   return -1;
 }
-// One flight with the given setpoint kind on `domain`.
-void fly(const std::string& setpoint, const std::string& domain) {
+// One flight with the given setpoint kind on `domain`; `faults`: mppi_run --faults for the
+// controller (state dropouts: the executive's failsafe, so the transport's hover fallback).
+void fly(const std::string& setpoint, const std::string& domain, const std::string& faults = "") {
   const std::string src = MPPI_TEST_SOURCE_DIR, bin = MPPI_TEST_BINARY_DIR;
-  const fs::path out = fs::path(bin) / "tests" / ("px4_two_process_" + setpoint);
+  const fs::path out = fs::path(bin) / "tests" / ("px4_two_process_" + setpoint + (faults.empty() ? "" : "_faults"));
   fs::remove_all(out);
   const std::string config = " " + src + "/config/forest_3d_poc.yaml";
   const std::string common = " --no-plots --quiet --set 'mission.goals=[[5, 8, 1.5]]' --set reference.params.land=false"
@@ -46,6 +47,7 @@ void fly(const std::string& setpoint, const std::string& domain) {
   Child sim(guard + bin + "/bin/mppi_sim" + config + " --px4 --domain " + domain + " --output " +
             (out / "sim").string() + " --lockstep-timeout 60" + common);
   Child ctl(guard + bin + "/bin/mppi_run" + config + " --output " + (out / "ctl").string() + common +
+            (faults.empty() ? "" : " --faults " + faults) +
             " --set 'transport={plugin: px4, params: {domain_id: " + domain +
             ", lockstep: true, arm: true, set_offboard: true, setpoint: " + setpoint + ", fallback: hover}}'");
   ASSERT_TRUE(sim.started() && ctl.started());
@@ -75,8 +77,10 @@ void fly(const std::string& setpoint, const std::string& domain) {
   EXPECT_EQ(num(s, "px4_sim_setpoints_refused"), 0.0);
   const double offboard = num(s, "px4_sim_offboard_steps");
   EXPECT_GT(offboard, steps - 80) << "Offboard within about 1.5 s (offboard_delay 1 s)";
-  // The step on which PX4 switched had no setpoint yet (the controller learns it from the next status).
-  EXPECT_EQ(num(s, "px4_sim_setpoints_applied"), offboard - 1);
+  // The step on which PX4 switched had no setpoint yet (the controller learns it from the next
+  // status); with faults, a step where the fallback begins or ends may lack one too.
+  if (faults.empty()) EXPECT_EQ(num(s, "px4_sim_setpoints_applied"), offboard - 1);
+  else EXPECT_GE(num(s, "px4_sim_setpoints_applied"), offboard - 1 - 2 * num(c, "px4_fallbacks"));
   EXPECT_EQ(num(s, "sim_commands_rejected"), 0.0);
   EXPECT_EQ(num(s, "sim_lockstep_timeouts"), 0.0);
   // Heartbeats at 10 Hz of simulated time over the run (from the first one on).
@@ -88,12 +92,23 @@ void fly(const std::string& setpoint, const std::string& domain) {
   EXPECT_EQ(num(c, "px4_odom_dropped_nan") + num(c, "px4_odom_dropped_frame") + num(c, "px4_odom_dropped_stale") +
                 num(c, "px4_odom_dropped_quaternion") + num(c, "px4_odom_dropped_out_of_order"),
             0.0);
-  EXPECT_EQ(num(c, "px4_fallbacks"), 0.0);
+  if (faults.empty()) {
+    EXPECT_EQ(num(c, "px4_fallbacks"), 0.0);
+    EXPECT_EQ(num(c, "px4_fallback_setpoints"), 0.0);
+  } else {
+    // Each state dropout long enough for the executive's failsafe: one hover fallback, a hover
+    // setpoint on every failsafe cycle, then the optimizer's again.
+    EXPECT_GE(num(c, "px4_fallbacks"), 1.0) << c.dump(1);
+    EXPECT_EQ(num(c, "px4_fallbacks"), num(c, "failsafe_engagements"));
+    EXPECT_EQ(num(c, "px4_optimizer_failures"), num(c, "px4_fallbacks"));
+    EXPECT_EQ(num(c, "px4_fallback_setpoints"), num(c, "failsafe_cycles"));
+    EXPECT_NE(ctl.output().find("fallback hover ends"), std::string::npos);
+  }
   EXPECT_EQ(num(c, "px4_vehicle_commands_refused"), 0.0);
   // Sent and received heartbeats: the one of the last step may leave after the simulator's end.
   EXPECT_GE(num(c, "px4_heartbeats"), heartbeats);
   EXPECT_LE(num(c, "px4_heartbeats"), heartbeats + 1);
-  EXPECT_EQ(num(c, "px4_setpoints"), num(s, "px4_sim_setpoints_applied"));
+  EXPECT_EQ(num(c, "px4_setpoints") + num(c, "px4_fallback_setpoints"), num(s, "px4_sim_setpoints_applied"));
   EXPECT_GE(num(c, "px4_mode_changes"), 2.0);
   EXPECT_NE(ctl.output().find("-> armed, OFFBOARD"), std::string::npos) << ctl.output();
   std::printf("px4 two-process (%s): %s, %.0f steps (%.0f in Offboard), %.2f m, %g collisions, controller wall %.2f s\n",
@@ -107,3 +122,7 @@ TEST(Px4TwoProcess, ThrustTorqueSetpoints) { fly("thrust_torque", "87"); }
 TEST(Px4TwoProcess, ActuatorMotorsSetpoints) { fly("actuator_motors", "97"); }
 // Body rates: the simulated vehicle's rate loop is a proportional term (docs/px4.md).
 TEST(Px4TwoProcess, BodyRatesSetpoints) { fly("body_rates", "98"); }
+// Two 0.8 s state dropouts (seed 3: at about 3.4 s and 6.9 s): hover fallback, then back to MPPI.
+TEST(Px4TwoProcess, HoverFallbackOnStateDropouts) {
+  fly("thrust_torque", "99", "period=3,seed=3,length=0.8,kinds=dropout");
+}
