@@ -339,6 +339,11 @@ bool SimLink::command_for(double t, const Vec3& rates_flu, bool* wrench, std::ve
 
 std::vector<Metric> SimLink::metrics() const {
   auto d = [](std::uint64_t v) { return static_cast<double>(v); };
+  std::uint64_t repeats;
+  {
+    std::lock_guard<std::mutex> lk(repeat_mu_);
+    repeats = repeats_;
+  }
   return {{"px4_sim_heartbeats", d(vehicle_.heartbeats())},
           {"px4_sim_max_heartbeat_gap", vehicle_.max_heartbeat_gap()},
           {"px4_sim_offboard_steps", d(offboard_steps_)},
@@ -347,7 +352,7 @@ std::vector<Metric> SimLink::metrics() const {
           {"px4_sim_setpoints_late", d(late_)},
           {"px4_sim_vehicle_commands", d(commands_handled_)},
           {"px4_sim_offboard_losses", d(vehicle_.offboard_losses())},
-          {"px4_sim_odometry_repeats", d(repeats_)},
+          {"px4_sim_odometry_repeats", d(repeats)},
           {"px4_sim_armed", vehicle_.armed() ? 1.0 : 0.0}};
 }
 

@@ -99,7 +99,7 @@ class SimLink {
   fdds::DataReader *hb_reader_ = nullptr, *thrust_reader_ = nullptr, *torque_reader_ = nullptr,
                    *rates_reader_ = nullptr, *motors_reader_ = nullptr, *command_reader_ = nullptr;
   // the step's messages, repeated while it waits (repeater thread)
-  std::mutex repeat_mu_;
+  mutable std::mutex repeat_mu_;
   std::condition_variable repeat_cv_;
   std::thread repeater_;
   bool repeater_stop_ = false, waiting_ = false, have_odom_wire_ = false;
