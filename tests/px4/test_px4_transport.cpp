@@ -4,9 +4,14 @@
 // cannot take), malformed vehicle_odometry samples refused and counted (NaN,
 // zero quaternion, wrong frame enums, stale and out-of-order timestamps),
 // vehicle_status mode changes followed, and the heartbeat only once odometry
-// and status are valid. Waits are bounded polls on counters, not timings.
+// and status are valid; the generated types against bytes laid out from the
+// .msg definitions. Waits are bounded polls on counters, not timings.
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <limits>
+#include <vector>
 
 #include "dds/dds_test_util.hpp"
 #include "mppi/px4/setpoints.hpp"
@@ -273,4 +278,66 @@ TEST(Px4Transport, HeartbeatAndSetpointsOnTheWire) {
   EXPECT_EQ(metric(*tr, "px4_optimizer_failures"), 1.0);
   EXPECT_EQ(metric(*tr, "px4_vehicle_commands"), 0.0);
   tr->stop();
+}
+
+// The generated types decode bytes laid out from the px4_msgs .msg files by
+// an independent encoder (tests/fuzz/make_px4_corpus.py, the fuzzer's seeds):
+// the IDL's field order and types match the definitions.
+TEST(Px4Transport, IdlMatchesTheMessageDefinitions) {
+  auto load = [](const std::string& name) {
+    std::ifstream f(std::string(MPPI_TEST_SOURCE_DIR) + "/tests/fuzz/corpus/px4/" + name, std::ios::binary);
+    std::vector<char> b((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    EXPECT_GT(b.size(), 1u) << name;
+    eprosima::fastrtps::rtps::SerializedPayload_t p(static_cast<std::uint32_t>(b.size()));
+    if (b.size() > 1) std::memcpy(p.data, b.data() + 1, b.size() - 1);  // first byte: the fuzzer's selector
+    p.length = static_cast<std::uint32_t>(b.size() > 0 ? b.size() - 1 : 0);
+    return p;
+  };
+  {
+    auto p = load("odometry.bin");
+    msg::VehicleOdometry_ m;
+    mppi::dds::SafePubSubType<msg::VehicleOdometry_PubSubType> t;
+    ASSERT_TRUE(t.deserialize(&p, &m));
+    EXPECT_EQ(m.timestamp(), 1000000u);
+    EXPECT_EQ(m.timestamp_sample(), 1000000u);
+    EXPECT_EQ(m.pose_frame(), 1);
+    EXPECT_EQ(m.position(), (std::array<float, 3>{1, 2, -3}));
+    EXPECT_EQ(m.q(), (std::array<float, 4>{1, 0, 0, 0}));
+    EXPECT_EQ(m.velocity_frame(), 1);
+    EXPECT_EQ(m.velocity(), (std::array<float, 3>{0.5f, 0, 0}));
+    EXPECT_EQ(m.angular_velocity(), (std::array<float, 3>{0, 0.1f, 0}));
+  }
+  {
+    auto p = load("status_failsafe.bin");
+    msg::VehicleStatus_ m;
+    mppi::dds::SafePubSubType<msg::VehicleStatus_PubSubType> t;
+    ASSERT_TRUE(t.deserialize(&p, &m));
+    EXPECT_EQ(m.arming_state(), 2);
+    EXPECT_EQ(m.nav_state(), 14);
+    EXPECT_EQ(m.vehicle_type(), 1);
+    EXPECT_TRUE(m.failsafe());
+    EXPECT_FALSE(m.pre_flight_checks_pass());
+  }
+  {
+    auto p = load("command_offboard.bin");
+    msg::VehicleCommand_ m;
+    mppi::dds::SafePubSubType<msg::VehicleCommand_PubSubType> t;
+    ASSERT_TRUE(t.deserialize(&p, &m));
+    EXPECT_EQ(m.command(), 176u);
+    EXPECT_EQ(m.param1(), 1.f);
+    EXPECT_EQ(m.param2(), 6.f);
+    EXPECT_EQ(m.target_system(), 1);
+    EXPECT_EQ(m.source_component(), 1);
+    EXPECT_TRUE(m.from_external());
+  }
+  {
+    auto p = load("ack_denied.bin");
+    msg::VehicleCommandAck_ m;
+    mppi::dds::SafePubSubType<msg::VehicleCommandAck_PubSubType> t;
+    ASSERT_TRUE(t.deserialize(&p, &m));
+    EXPECT_EQ(m.command(), 176u);
+    EXPECT_EQ(m.result(), 2);
+    EXPECT_EQ(m.target_component(), 1);
+    EXPECT_TRUE(m.from_external());
+  }
 }
