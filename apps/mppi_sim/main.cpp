@@ -201,6 +201,7 @@ int main(int argc, char** argv) {
     po.px4_namespace = px4_ns;
     po.vehicle.offboard_loss_timeout = px4_loss_timeout;
     po.match_timeout = lockstep_timeout;
+    po.step_period = 1.0 / rate;
     mppi::px4::SimLink px4_side(po, limits, logger);
     if (!px4_side.attach(*node, &error) || !node->announce(&error)) {
       std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());

@@ -303,8 +303,15 @@ bool SimLink::command_for(double t, const Vec3& rates_flu, bool* wrench, std::ve
         case SetpointKind::kBodyRates: have = rates_ts_ >= t_us; any = rates_ts_ > 0; break;
         default: have = motors_ts_ >= t_us; any = motors_ts_ > 0; break;
       }
-      if (have || (std::chrono::steady_clock::now() > deadline)) {
-        if (!have) ++late_;
+      std::uint64_t newest = 0;
+      switch (kind) {
+        case SetpointKind::kThrustTorque: newest = std::min(thrust_ts_, torque_ts_); break;
+        case SetpointKind::kBodyRates: newest = rates_ts_; break;
+        default: newest = motors_ts_; break;
+      }
+      const bool stopped = to_seconds(t_us) - to_seconds(newest) > 2.5 * opt_.step_period;
+      if (have || stopped || std::chrono::steady_clock::now() > deadline) {
+        if (!have && !stopped) ++late_;  // waited for it in vain
         if (!any) return false;
         switch (kind) {
           case SetpointKind::kThrustTorque: {

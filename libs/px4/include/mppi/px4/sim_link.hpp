@@ -48,6 +48,8 @@ struct SimLinkOptions {
   std::uint8_t velocity_frame = kVelocityFrameNed;
   double rate_gain = 0.15;       ///< body rates mode: normalised torque per rad/s of rate error
   double setpoint_wait = 0.25;   ///< [wall s] wait for the step's setpoint after the controller's answer
+  double step_period = 0.02;     ///< [s] simulated time between steps: a stream whose newest setpoint is
+                                 ///< older than 2.5 steps has stopped (no wait, the last one is used)
   double match_timeout = 30.0;   ///< [wall s] for the controller to appear
   double repeat = 0.25;          ///< [wall s] a step's odometry and status again while it waits for its answer
 };
