@@ -309,7 +309,7 @@ bool SimLink::command_for(double t, const Vec3& rates_flu, bool* wrench, std::ve
         case SetpointKind::kBodyRates: newest = rates_ts_; break;
         default: newest = motors_ts_; break;
       }
-      const bool stopped = to_seconds(t_us) - to_seconds(newest) > 2.5 * opt_.step_period;
+      const bool stopped = newest > 0 && to_seconds(t_us) - to_seconds(newest) > 2.5 * opt_.step_period;
       if (have || stopped || std::chrono::steady_clock::now() > deadline) {
         if (!have && !stopped) ++late_;  // waited for it in vain
         if (!any) return false;
