@@ -22,8 +22,15 @@ namespace msg = px4_msgs::msg::dds_;
 
 namespace {
 
+// One registry for the whole test program: the plugin libraries stay loaded (as in tests/dds),
+// so nothing Fast DDS keeps from a transport outlives its code.
+mppi::Registry& shared_registry() {
+  static mppi::Registry r;
+  return r;
+}
+
 struct Fixture {
-  mppi::Registry registry;
+  mppi::Registry& registry = shared_registry();
   std::shared_ptr<mppi::Dynamics> dyn;
   std::string err;
   explicit Fixture(const std::string& dynamics = "quadrotor") {
