@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <condition_variable>
 #include <mutex>
@@ -19,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mppi/crash_report.hpp"
+#include "mppi/executive_controls.hpp"
 #include "mppi/interruptible_sleep.hpp"
 #include "mppi/optimizer.hpp"
 #include "mppi/pipeline.hpp"
@@ -82,6 +84,7 @@ struct Executive::Impl {
   struct ParameterRequest {
     std::string name, value, why;
     bool done = false, ok = false;
+    std::function<bool(std::string*)> fn;  // run_between_cycles(); set_parameter() when empty
   };
   std::mutex callers_mu;  // one caller at a time
   std::mutex request_mu;
@@ -92,11 +95,27 @@ struct Executive::Impl {
   void apply_pending_parameter() {
     std::lock_guard<std::mutex> lk(request_mu);
     if (!request_pending.load(std::memory_order_acquire)) return;
-    request.ok = p->parameters.set_yaml(request.name, request.value, &request.why);
+    request.ok = request.fn ? request.fn(&request.why)
+                            : p->parameters.set_yaml(request.name, request.value, &request.why);
     request.done = true;
     request_pending.store(false, std::memory_order_release);
     request_done.notify_all();
   }
+  bool run_between_cycles(const std::function<bool(std::string*)>& fn, std::string* why, double timeout_s);
+
+  // What the transport sees of the executive (ExecutiveControls).
+  struct Controls final : ExecutiveControls {
+    Impl* impl = nullptr;
+    ControllerSettings settings;  // the configured values, bound to `declared`
+    ParameterDeclarer declared;
+    RuntimeParameters& parameters() override { return impl->p->parameters; }
+    const std::vector<std::unique_ptr<ParamSpec>>& controller_settings() const override { return declared.specs(); }
+    bool run_between_cycles(const std::function<bool(std::string*)>& fn, std::string* why,
+                            double timeout_s) override {
+      return impl->run_between_cycles(fn, why, timeout_s);
+    }
+  };
+  Controls controls;
 };
 
 Executive::Executive() : impl_(std::make_unique<Impl>()) {}
@@ -147,23 +166,39 @@ std::vector<Executive::PluginRecord> Executive::plugin_records(const PipelineCon
 bool Executive::set_parameter(const std::string& name, const std::string& yaml_value, std::string* why,
                               double timeout_s) {
   Impl& I = *impl_;
-  std::lock_guard<std::mutex> caller(I.callers_mu);
-  std::unique_lock<std::mutex> lk(I.request_mu);
-  if (!I.looping.load(std::memory_order_acquire)) return I.p->parameters.set_yaml(name, yaml_value, why);
-  I.request = Impl::ParameterRequest{name, yaml_value, "", false, false};
-  I.request_pending.store(true, std::memory_order_release);
-  I.request_done.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] {
-    return I.request.done || !I.looping.load(std::memory_order_acquire);
+  bool applied = false;
+  const bool ok = I.run_between_cycles(
+      [&](std::string* w) {
+        applied = true;
+        return I.p->parameters.set_yaml(name, yaml_value, w);
+      },
+      why, timeout_s);
+  if (!ok && !applied && why) *why = name + ": " + *why;  // the loop did not take it
+  return ok;
+}
+
+bool Executive::Impl::run_between_cycles(const std::function<bool(std::string*)>& fn, std::string* why,
+                                         double timeout_s) {
+  std::string ignored;
+  std::string& w = why ? *why : ignored;
+  std::lock_guard<std::mutex> caller(callers_mu);
+  std::unique_lock<std::mutex> lk(request_mu);
+  if (!looping.load(std::memory_order_acquire)) return fn(&w);
+  request = ParameterRequest{"", "", "", false, false, fn};
+  request_pending.store(true, std::memory_order_release);
+  request_done.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] {
+    return request.done || !looping.load(std::memory_order_acquire);
   });
-  if (!I.request.done) {
-    I.request_pending.store(false, std::memory_order_release);
-    if (!I.looping.load(std::memory_order_acquire))
-      return I.p->parameters.set_yaml(name, yaml_value, why);  // the loop ended meanwhile
-    if (why) *why = fmt::format("{}: the control loop did not take the change within {:g} s", name, timeout_s);
+  if (!request.done) {
+    request_pending.store(false, std::memory_order_release);
+    request.fn = nullptr;
+    if (!looping.load(std::memory_order_acquire)) return fn(&w);  // the loop ended meanwhile
+    w = fmt::format("the control loop did not take the change within {:g} s", timeout_s);
     return false;
   }
-  if (why) *why = I.request.why;
-  return I.request.ok;
+  w = request.why;
+  request.fn = nullptr;
+  return request.ok;
 }
 
 namespace {
@@ -229,6 +264,10 @@ std::unique_ptr<Executive> Executive::create(const PipelineConfig& config, const
     if (error) *error = "pipeline has no transport";
     return nullptr;
   }
+  I.controls.impl = &I;
+  I.controls.settings = I.config.controller;
+  I.controls.settings.declare(I.controls.declared);  // defaults = the configured values
+  I.p->transport->attach_controls(&I.controls);
   if (!options.faults.empty()) I.log->info(fmt::format("fault injection on: {}", options.faults));
   return e;
 }

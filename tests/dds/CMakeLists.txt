@@ -68,3 +68,7 @@ if(TARGET mppi_sim)
     add_dependencies(test_mppi_sim mppi_run)  # mppi_run --replay refuses mppi_sim's run.yaml
   endif()
 endif()
+
+# ROS 2 services (mppi/dds/service.hpp), parameter services and lifecycle over loopback,
+# server and clients on participants of their own.
+mppi_add_test(test_ros2_services SOURCES test_ros2_services.cpp LIBRARIES mppi_dds LABELS dds)

@@ -18,6 +18,8 @@
 
 namespace mppi {
 
+class ExecutiveControls;
+
 enum class ClockMode {
   kSimulated,  ///< the executive calls advance_to(); time is the transport's
   kWall,       ///< the executive paces itself on the steady clock
@@ -85,6 +87,9 @@ class Transport : public Plugin {
   virtual std::vector<Metric> metrics() const { return {}; }
   /// Simulators: the true state (dynamics' layout) for evaluation, else null.
   virtual const float* true_state() const { return nullptr; }
+  /// The executive's controls (mppi/executive_controls.hpp), given once after
+  /// init() and before start(); they live as long as the executive.
+  virtual void attach_controls(ExecutiveControls* controls) { (void)controls; }
 
   /// A decorator wraps another transport (transport.decorators in YAML, or
   /// `mppi_run --faults`): non-null here, it receives the inner transport,
@@ -114,6 +119,7 @@ class TransportDecorator : public Transport {
   void stop() override { inner_->stop(); }
   std::vector<Metric> metrics() const override { return inner_->metrics(); }
   const float* true_state() const override { return inner_->true_state(); }
+  void attach_controls(ExecutiveControls* c) override { inner_->attach_controls(c); }
 
  protected:
   std::shared_ptr<Transport> inner_;

@@ -44,6 +44,7 @@
 #include "mppi/log_text.hpp"
 #include "mppi/transport.hpp"
 #include "mppi/voxel_grid.hpp"
+#include "ros2_node.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "nav_msgs/msg/PathPubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
@@ -110,6 +111,7 @@ class DdsTransport : public Transport {
   }
 
   void start() override {
+    ros2_.start();
     // Wait (bounded) for the first state (and clock) so the run does not begin in failsafe.
     if (lockstep_) {
       if (!sync_->await_simulator([this] { return state_count_.load() > 0; }, command_writer_))
@@ -150,13 +152,15 @@ class DdsTransport : public Transport {
   }
 
   void send_command(const CommandOut& cmd) override {
+    const float* u = ros2_.command(cmd.u);  // lifecycle: null while not commanding
+    if (!u) return;
     CommandBuf& b = command_slot_.back();
     // Lock-step: the stamp names the step (the simulator waits for it), even
     // when the state it was computed from is older (a dropped state).
     b.time = lockstep_ ? std::max(cmd.time, sync_->now()) : cmd.time;
     b.computation_time = cmd.computation_time;
     b.failsafe = cmd.failsafe;
-    std::copy(cmd.u, cmd.u + nu_, b.u.begin());
+    std::copy(u, u + nu_, b.u.begin());
     command_slot_.publish();
     sync_->command_sent();
     ring();
@@ -189,12 +193,16 @@ class DdsTransport : public Transport {
     if (lockstep_) sync_->advance_to(t);
   }
 
-  bool finished(std::string* reason) const override { return lockstep_ && sync_->finished(reason); }
+  bool finished(std::string* reason) const override {
+    return (lockstep_ && sync_->finished(reason)) || ros2_.finished(reason);
+  }
+
+  void attach_controls(ExecutiveControls* controls) override { ros2_.attach_controls(controls); }
 
   void stop() override { shutdown(); }
 
   std::vector<Metric> metrics() const override {
-    return {
+    std::vector<Metric> m = {
         {"dds_odom_received", static_cast<double>(odom_received_.load())},
         {"dds_odom_accepted", static_cast<double>(state_count_.load())},
         {"dds_dropped_nan", static_cast<double>(dropped_nan_.load())},
@@ -221,6 +229,8 @@ class DdsTransport : public Transport {
         {"dds_command_errors", static_cast<double>(command_errors_.load())},
         {"dds_clock_received", static_cast<double>(sync_ ? sync_->clock_count() : 0)},
     };
+    ros2_.append_metrics(&m);
+    return m;
   }
 
  protected:
@@ -275,6 +285,7 @@ class DdsTransport : public Transport {
     p.add("security_permissions_ca", &security_.permissions_ca, std::string("")).describe("permissions CA certificate (PEM)");
     p.add("security_governance", &security_.governance, std::string("")).describe("signed governance document (.p7s)");
     p.add("security_permissions", &security_.permissions, std::string("")).describe("signed permissions document (.p7s)");
+    ros2_.declare(p);  // parameter services, lifecycle (ros2_node.hpp)
   }
 
   bool on_validate(std::string* error) const override {
@@ -385,6 +396,11 @@ class DdsTransport : public Transport {
       rollouts_writer_ = need(node_->make_writer<visualization_msgs::msg::dds_::MarkerArray_PubSubType>(rollouts_.name, rollouts_.qos(), &err));
     if (!diagnostics_.name.empty() && diagnostics_rate_ > 0)
       diagnostics_writer_ = need(node_->make_writer<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(diagnostics_.name, diagnostics_.qos(), &err));
+    {
+      std::vector<float> u0(nu_, 0.f);
+      dyn_->nominal_control(u0.data());
+      ros2_.init(node_.get(), logger_, instance_name(), u0);
+    }
     if (!node_->announce(&err)) throw PluginError(err);
     running_.store(true);
     io_thread_ = std::thread([this] { io_loop(); });
@@ -795,6 +811,7 @@ class DdsTransport : public Transport {
       if (io_thread_.joinable()) io_thread_.join();
     }
     if (io_thread_.joinable()) io_thread_.join();
+    ros2_.stop();  // its servers go before the node
     if (sync_) sync_->detach();  // its readers and writer go before the node
     node_.reset();  // deletes readers (listeners stop) before our members go
   }
@@ -821,6 +838,7 @@ class DdsTransport : public Transport {
 
   // DDS
   std::unique_ptr<Node> node_;
+  Ros2Node ros2_;  // after node_: stopped in shutdown() before the node goes
   std::unique_ptr<ControllerLockstep> sync_;  // after node_: goes first
   OdomListener odom_listener_;
   GoalListener goal_listener_;

@@ -1,0 +1,114 @@
+// ros2_node.cpp - see ros2_node.hpp.
+#include "ros2_node.hpp"
+
+namespace mppi {
+namespace dds {
+
+void Ros2Node::declare(ParameterDeclarer& p) {
+  p.add("parameter_services", &params_, true)
+      .describe("serve the ROS 2 parameter services (ros2 param) over every plugin parameter and the controller "
+                "settings, and publish /parameter_events");
+  p.add("lifecycle", &lifecycle_, false)
+      .describe("a ROS 2 managed node: starts unconfigured, serves the lifecycle services and commands only while "
+                "active; false: commands from the start");
+  p.add_enum("inactive_command", &inactive_, Inactive::kQuiet,
+             {{"quiet", Inactive::kQuiet}, {"nominal", Inactive::kNominal}})
+      .describe("with lifecycle, while not active: publish nothing (quiet) or the dynamics' nominal control");
+  p.add("bond_heartbeat_period", &bond_period_, 0.1).range(0, 10).unit("s")
+      .describe("with lifecycle: bond/Status heartbeat period from activation on (Nav2's lifecycle manager); 0 = "
+                "no bond (set the manager's bond_timeout to 0)");
+  p.add("bond_heartbeat_timeout", &bond_timeout_, 4.0).positive().unit("s")
+      .describe("heartbeat timeout announced in bond/Status");
+  p.add("service_queue", &queue_, 64).range(1, 100000)
+      .describe("requests per service waiting for the handler; more are dropped and counted");
+  p.add("service_timeout", &service_timeout_, 2.0).positive().unit("s")
+      .describe("how long a parameter request waits for the control loop to take it");
+}
+
+void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, const std::vector<float>& nominal_u) {
+  node_ = node;
+  logger_ = logger;
+  instance_ = instance;
+  nominal_ = nominal_u;
+  if (!params_ && !lifecycle_) return;
+  host_ = std::make_unique<ServiceHost>(node);
+  if (lifecycle_) {
+    Lifecycle::Hooks hooks;
+    auto note = [this](const char* what) {
+      return [this, what](std::string*) {
+        if (logger_) logger_->info(instance_ + ": lifecycle " + what);
+        return true;
+      };
+    };
+    hooks.configure = note("configured (the pipeline was built at start; not commanding)");
+    hooks.activate = note("active: commanding");
+    hooks.deactivate = note("inactive: not commanding");
+    hooks.cleanup = note("cleaned up: unconfigured");
+    hooks.shutdown = note("shut down: the run ends");
+    Lifecycle::BondOptions bo;
+    bo.heartbeat_period = bond_period_;
+    bo.heartbeat_timeout = bond_timeout_;
+    lc_ = std::make_unique<Lifecycle>(hooks, bo);
+    std::string err;
+    if (!lc_->attach(host_.get(), &err)) throw PluginError("lifecycle services: " + err);
+  }
+}
+
+void Ros2Node::attach_controls(ExecutiveControls* controls) {
+  if (!params_ || !host_ || !controls || parameters_) return;
+  const NodeOptions& o = node_->options();
+  std::string full = ros_name(o.node_namespace, o.node_name, "~/x");  // "/ns/node/x"
+  full.resize(full.size() - 2);
+  parameters_ = std::make_unique<ParameterServices>(controls, full);
+  parameters_->set_timeout(service_timeout_);
+  std::string err;
+  if (!parameters_->attach(host_.get(), &err)) throw PluginError("parameter services: " + err);
+  if (!node_->announce(&err) && logger_) logger_->warn(instance_ + ": " + err);
+}
+
+void Ros2Node::start() {
+  if (!host_) return;
+  std::string err;
+  if (!node_->announce(&err) && logger_) logger_->warn(instance_ + ": " + err);
+  host_->start();
+}
+
+void Ros2Node::stop() {
+  if (host_) host_->stop();
+}
+
+bool Ros2Node::finished(std::string* reason) const {
+  if (!lc_ || lc_->state() != kStateFinalized) return false;
+  if (reason) *reason = "lifecycle shutdown";
+  return true;
+}
+
+void Ros2Node::append_metrics(std::vector<Metric>* m) const {
+  if (!host_) return;
+  std::uint64_t received = 0, answered = 0, dropped = 0, timeouts = 0, undecodable = 0;
+  for (const auto* s : host_->servers()) {
+    const ServiceCounters c = s->counters();
+    received += c.received;
+    answered += c.answered;
+    dropped += c.dropped_full;
+    timeouts += c.reply_timeouts;
+    undecodable += c.undecodable;
+  }
+  m->push_back({"ros2_requests_received", static_cast<double>(received)});
+  m->push_back({"ros2_replies_sent", static_cast<double>(answered)});
+  m->push_back({"ros2_requests_dropped_queue_full", static_cast<double>(dropped)});
+  m->push_back({"ros2_reply_timeouts", static_cast<double>(timeouts)});
+  m->push_back({"ros2_requests_undecodable", static_cast<double>(undecodable)});
+  if (parameters_) {
+    m->push_back({"ros2_parameter_sets_accepted", static_cast<double>(parameters_->sets_accepted())});
+    m->push_back({"ros2_parameter_sets_refused", static_cast<double>(parameters_->sets_refused())});
+  }
+  if (lc_) {
+    m->push_back({"ros2_lifecycle_state", static_cast<double>(lc_->state())});
+    m->push_back({"ros2_lifecycle_refused", static_cast<double>(lc_->transitions_refused())});
+    m->push_back({"ros2_bond_heartbeats", static_cast<double>(lc_->heartbeats())});
+  }
+}
+
+}  // namespace dds
+}  // namespace mppi

@@ -1,0 +1,68 @@
+// ros2_node.hpp - what makes the `dds` transport a ROS 2 node beyond its
+// topics: the parameter services over the executive's parameters, the
+// lifecycle (managed node) with the bond heartbeat, all served by one
+// ServiceHost thread (mppi/dds/service.hpp, ros2_parameters.hpp,
+// ros2_lifecycle.hpp; docs/ros2.md).
+//
+// The transport calls: declare() from on_declare_parameters, init() once its
+// node exists, attach_controls() when the executive hands them over,
+// start()/stop(), and, on the control thread, command() (one atomic load: is
+// the node commanding?) and finished().
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mppi/dds/participant.hpp"
+#include "mppi/dds/ros2_lifecycle.hpp"
+#include "mppi/dds/ros2_parameters.hpp"
+#include "mppi/dds/service.hpp"
+#include "mppi/executive_controls.hpp"
+#include "mppi/parameters.hpp"
+#include "mppi/plugin.hpp"
+#include "mppi/types.hpp"
+
+namespace mppi {
+namespace dds {
+
+class Ros2Node {
+ public:
+  enum class Inactive { kQuiet, kNominal };
+
+  void declare(ParameterDeclarer& p);
+  /// Makes the service host and the lifecycle services (when configured).
+  /// Throws PluginError.
+  void init(Node* node, Logger* logger, const std::string& instance, const std::vector<float>& nominal_u);
+  /// Serves the parameter services over `controls` (when configured).
+  void attach_controls(ExecutiveControls* controls);
+  void start();
+  void stop();
+
+  /// Control thread: the command to publish, or null when the node does not
+  /// command now (lifecycle not active and inactive_command quiet).
+  const float* command(const float* u) const {
+    if (!lifecycle_ || lc_->state() == kStateActive) return u;
+    return inactive_ == Inactive::kNominal ? nominal_.data() : nullptr;
+  }
+  /// True once the lifecycle reached finalized (shutdown).
+  bool finished(std::string* reason) const;
+  void append_metrics(std::vector<Metric>* m) const;
+
+ private:
+  bool params_ = true, lifecycle_ = false;
+  double bond_period_ = 0.1, bond_timeout_ = 4.0, service_timeout_ = 2.0;
+  int queue_ = 64;
+  Inactive inactive_ = Inactive::kQuiet;
+  std::vector<float> nominal_;
+  Logger* logger_ = nullptr;
+  std::string instance_;
+  Node* node_ = nullptr;
+  std::unique_ptr<ServiceHost> host_;
+  std::unique_ptr<Lifecycle> lc_;
+  std::unique_ptr<ParameterServices> parameters_;
+};
+
+}  // namespace dds
+}  // namespace mppi
