@@ -72,3 +72,12 @@ endif()
 # ROS 2 services (mppi/dds/service.hpp), parameter services and lifecycle over loopback,
 # server and clients on participants of their own.
 mppi_add_test(test_ros2_services SOURCES test_ros2_services.cpp LIBRARIES mppi_dds LABELS dds)
+
+# mppi_run as a managed ROS 2 node (lifecycle, bond, parameters), this test as the other side.
+# no_sanitizer: the child process is the one of test_dds_two_process.
+if(TARGET mppi_run)
+  mppi_add_test(test_ros2_node SOURCES test_ros2_node.cpp LIBRARIES mppi_dds nlohmann_json::nlohmann_json
+                LABELS dds no_sanitizer)
+  add_dependencies(test_ros2_node mppi_run mppi_transport_dds mppi_dynamics_ground mppi_sampler_gaussian
+                   mppi_cost_ground_critics mppi_reference_goal_sequence mppi_smoother_savitzky_golay)
+endif()

@@ -267,7 +267,8 @@ void Participant::detach(int node) {
 }
 
 fdds::DataWriter* Participant::make_writer(int node, const std::string& dds_topic, fdds::TopicDataType* type,
-                                           const QosSpec& q, std::string* error) {
+                                           const QosSpec& q, std::string* error,
+                                           fdds::DataWriterListener* listener) {
   std::lock_guard<std::mutex> lk(mutex_);
   fdds::Topic* t = topic_for(dds_topic, type, error);
   if (!t) return nullptr;
@@ -278,7 +279,8 @@ fdds::DataWriter* Participant::make_writer(int node, const std::string& dds_topi
   wq.history().depth = q.depth;
   // Publishing from the caller's own thread: synchronous, no extra Fast DDS thread.
   wq.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
-  fdds::DataWriter* w = publisher_->create_datawriter(t, wq);
+  fdds::DataWriter* w = listener ? publisher_->create_datawriter(t, wq, listener, fdds::StatusMask::publication_matched())
+                                 : publisher_->create_datawriter(t, wq);
   if (!w) {
     *error = "could not create a writer on '" + dds_topic + "'";
     return nullptr;
@@ -396,8 +398,8 @@ Node::~Node() {
 }
 
 fdds::DataWriter* Node::make_writer_raw(const std::string& dds_topic, fdds::TopicDataType* type, const QosSpec& q,
-                                        std::string* error) {
-  return host_->make_writer(id_, dds_topic, type, q, error);
+                                        std::string* error, fdds::DataWriterListener* listener) {
+  return host_->make_writer(id_, dds_topic, type, q, error, listener);
 }
 
 fdds::DataReader* Node::make_reader_raw(const std::string& dds_topic, fdds::TopicDataType* type, const QosSpec& q,

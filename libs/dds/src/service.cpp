@@ -73,6 +73,7 @@ void ServiceServerBase::write_reply(const RequestId& id, std::shared_ptr<void> r
 }
 
 bool ServiceServerBase::retry_replies() {
+  if (!writer_) return false;  // stopped
   std::deque<PendingReply> todo;
   {
     std::lock_guard<std::mutex> lk(reply_mutex_);
@@ -117,10 +118,6 @@ void ServiceServerBase::MatchListener::on_publication_matched(fdds::DataWriter*,
 bool ServiceServerBase::MatchListener::has(const fdds::InstanceHandle_t& h) {
   std::lock_guard<std::mutex> lk(mutex);
   return std::find(readers.begin(), readers.end(), h) != readers.end();
-}
-
-void ServiceServerBase::watch_matches() {
-  writer_->set_listener(&matched_, fdds::StatusMask::publication_matched());
 }
 
 // ---- ServiceHost -------------------------------------------------------------
@@ -168,16 +165,20 @@ void ServiceHost::stop() {
   }
   cv_.notify_all();
   if (thread_.joinable()) thread_.join();
-  std::vector<std::unique_ptr<ServiceServerBase>> servers;
+  // The servers stay (their counters are read after the stop); their readers
+  // and writers go, so no listener runs any more.
+  std::vector<ServiceServerBase*> servers;
   {
     std::lock_guard<std::mutex> lk(mutex_);
-    servers.swap(servers_);
     periodic_.clear();
     posted_.clear();
+    for (auto& s : servers_) servers.push_back(s.get());
   }
-  for (auto& s : servers) {
-    if (s->reader_) node_->remove(s->reader_);  // its listener stops before the server goes
+  for (auto* s : servers) {  // outside the lock: a listener that runs now may wake() the host
+    if (s->reader_) node_->remove(s->reader_);
     if (s->writer_) node_->remove(s->writer_);
+    s->reader_ = nullptr;
+    s->writer_ = nullptr;
   }
 }
 

@@ -39,6 +39,7 @@
 #include <fastcdr/exceptions/Exception.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -173,7 +174,8 @@ class Participant {
   int attach(const std::string& name, const std::string& node_namespace);
   void detach(int node);
   fdds::DataWriter* make_writer(int node, const std::string& dds_topic, fdds::TopicDataType* type,
-                                const QosSpec& q, std::string* error);
+                                const QosSpec& q, std::string* error,
+                                fdds::DataWriterListener* listener = nullptr);
   fdds::DataReader* make_reader(int node, const std::string& dds_topic, fdds::TopicDataType* type,
                                 const QosSpec& q, fdds::DataReaderListener* listener, std::string* error);
   void remove(int node, fdds::DataReader* r);
@@ -220,8 +222,10 @@ class Node {
     return make_reader_raw(ros_topic(options_.node_namespace, name), new SafePubSubType<PubSubT>(), q, listener, error);
   }
   /// On a DDS topic name as it is (no "rt/" prefix added); the participant takes `type`.
+  /// A writer's listener (optional) hears of its matches from its creation on.
   fdds::DataWriter* make_writer_raw(const std::string& dds_topic, fdds::TopicDataType* type,
-                                    const QosSpec& q, std::string* error);
+                                    const QosSpec& q, std::string* error,
+                                    fdds::DataWriterListener* listener = nullptr);
   fdds::DataReader* make_reader_raw(const std::string& dds_topic, fdds::TopicDataType* type,
                                     const QosSpec& q, fdds::DataReaderListener* listener,
                                     std::string* error);

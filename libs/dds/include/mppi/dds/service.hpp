@@ -136,7 +136,6 @@ class ServiceServerBase {
     bool has(const fdds::InstanceHandle_t& h);
   };
   MatchListener matched_;
-  void watch_matches();
 };
 
 /// A server of one service type (ReqPS/RespPS: fastddsgen PubSubTypes of the
@@ -235,9 +234,8 @@ class ServiceHost {
     s->undecodable_at_start_ = SafePubSubType<ReqPS>::refused();
     const ServiceTopics t = service_topics(node_->options().node_namespace, node_->options().node_name, name);
     // Writer first: a request that arrives at once finds its reply writer.
-    s->writer_ = node_->make_writer_raw(t.reply, new SafePubSubType<RespPS>(), options.qos, error);
+    s->writer_ = node_->make_writer_raw(t.reply, new SafePubSubType<RespPS>(), options.qos, error, &s->matched_);
     if (!s->writer_) return nullptr;
-    s->watch_matches();
     s->reader_ = node_->make_reader_raw(t.request, new SafePubSubType<ReqPS>(), options.qos, &s->listener_, error);
     if (!s->reader_) return nullptr;
     auto* raw = s.get();

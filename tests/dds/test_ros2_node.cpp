@@ -1,0 +1,164 @@
+// mppi_run as a ROS 2 managed node, this test as the other side (a
+// lifecycle manager and `ros2 param`, built from the official definitions
+// with the service layer), two processes over Fast DDS on loopback (domain
+// 145). The node starts unconfigured and publishes no command; configure and
+// activate start the commands (the failsafe's nominal input: no odometry
+// comes) and the bond heartbeat; parameters are read and set while the loop
+// runs (a good set takes effect, bad ones are refused with a reason and
+// change nothing); deactivate stops the bond; shutdown ends the run, whose
+// summary.json carries the node's counters.
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "bond/msg/StatusPubSubTypes.h"
+#include "dds_test_util.hpp"
+#include "mppi/dds/ros2_lifecycle.hpp"
+#include "mppi/dds/ros2_parameters.hpp"
+#include "mppi/dds/service.hpp"
+
+using namespace mppi_test;
+using namespace mppi::dds;
+namespace fs = std::filesystem;
+namespace srv = rcl_interfaces::srv::dds_;
+
+namespace {
+
+const char* kConfig = R"(
+controller: {rollouts: 32, horizon: 10, dt: 0.05, rate: 20, threads: 1, seed: 1}
+dynamics: {plugin: diff_drive}
+sampler: {plugin: gaussian, params: {sigma: [0.2, 0.2]}}
+smoother: {plugin: none}
+costs:
+  - {name: goal, plugin: goal, params: {cost_weight: 5.0, threshold_to_consider: 1000.0}}
+transport:
+  plugin: dds
+  params: {domain_id: 145, node_name: controller_server, lifecycle: true, wait_for_state: 0,
+           bond_heartbeat_period: 0.05, path_rate: 0, rollouts_rate: 0, diagnostics_rate: 0}
+mission: {start: [0, 0, 0], goals: [[3, 0, 0]], timeout: 1000}
+reference: {plugin: goal_sequence, params: {yaw_mode: goal, land: false}}
+run: {duration: 60, plots: false, save_maps: false}
+)";
+
+rcl::Parameter_ double_param(const std::string& name, double v) {
+  rcl::Parameter_ p;
+  p.name(name);
+  p.value().type(kRosDouble);
+  p.value().double_value(v);
+  return p;
+}
+
+}  // namespace
+
+TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
+  const std::string bin = MPPI_TEST_BINARY_DIR;
+  const fs::path out = fs::path(bin) / "tests" / "ros2_node";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  { std::ofstream(out / "node.yaml") << kConfig; }
+
+  NodeOptions o;
+  o.domain_id = 145;
+  o.node_name = "lifecycle_manager";
+  o.loopback_only = true;
+  std::string err;
+  auto node = Node::create(o, &err);
+  ASSERT_TRUE(node) << err;
+  Collector<actuator_msgs::msg::dds_::Actuators_> commands;
+  Collector<bond::msg::dds_::Status_> bonds;
+  auto* command_reader = node->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>(
+      "command/motor_speed", QosSpec(), &commands, &err);
+  ASSERT_TRUE(command_reader) << err;
+  QosSpec bq;
+  bq.depth = 100;
+  ASSERT_TRUE(node->make_reader<bond::msg::dds_::Status_PubSubType>("bond", bq, &bonds, &err)) << err;
+  auto change = ServiceClient<lc_srv::ChangeState_Request_PubSubType, lc_srv::ChangeState_Response_PubSubType>::create(
+      node.get(), "/controller_server/change_state", &err);
+  auto get_state = ServiceClient<lc_srv::GetState_Request_PubSubType, lc_srv::GetState_Response_PubSubType>::create(
+      node.get(), "/controller_server/get_state", &err);
+  auto get = ServiceClient<srv::GetParameters_Request_PubSubType, srv::GetParameters_Response_PubSubType>::create(
+      node.get(), "/controller_server/get_parameters", &err, parameters_qos());
+  auto set = ServiceClient<srv::SetParameters_Request_PubSubType, srv::SetParameters_Response_PubSubType>::create(
+      node.get(), "/controller_server/set_parameters", &err, parameters_qos());
+  ASSERT_TRUE(change && get_state && get && set) << err;
+
+  // Safety net only (a hung child must not hang ctest); the run ends on shutdown.
+  Child run("timeout -k 5 90 " + bin + "/bin/mppi_run " + (out / "node.yaml").string() + " --output " +
+            (out / "run").string() + " --quiet --no-plots");
+  ASSERT_TRUE(run.started());
+  ASSERT_TRUE(get_state->wait_for_service(30)) << run.output();
+  ASSERT_TRUE(change->wait_for_service(10) && get->wait_for_service(10) && set->wait_for_service(10));
+
+  auto state = [&] {
+    lc_srv::GetState_Response_ r;
+    EXPECT_TRUE(get_state->call(lc_srv::GetState_Request_(), &r, 10));
+    return r.current_state().id();
+  };
+  auto transition = [&](std::uint8_t id) {
+    lc_srv::ChangeState_Request_ rq;
+    rq.transition().id(id);
+    lc_srv::ChangeState_Response_ r;
+    EXPECT_TRUE(change->call(rq, &r, 10));
+    return r.success();
+  };
+  auto get_value = [&](const std::string& name) {
+    srv::GetParameters_Request_ rq;
+    rq.names({name});
+    srv::GetParameters_Response_ r;
+    EXPECT_TRUE(get->call(rq, &r, 10));
+    EXPECT_EQ(r.values().size(), 1u);
+    return r.values().empty() ? rcl::ParameterValue_() : r.values()[0];
+  };
+
+  EXPECT_EQ(state(), kStateUnconfigured);
+  // The loop has been running (its parameters are read between two cycles) and published nothing.
+  EXPECT_EQ(get_value("controller.rollouts").integer_value(), 32);
+  EXPECT_EQ(get_value("costs.goal.cost_weight").double_value(), 5.0);
+  EXPECT_FALSE(transition(kTransitionActivate)) << "activate before configure is refused";
+  EXPECT_TRUE(transition(kTransitionConfigure));
+  EXPECT_EQ(state(), kStateInactive);
+  ASSERT_TRUE(wait_until([&] { return matched_count(command_reader) >= 1; }));
+  EXPECT_EQ(state(), kStateInactive);  // one more round trip with the command writer matched
+  EXPECT_EQ(commands.count.load(), 0) << "no command before activation";
+  EXPECT_EQ(bonds.count.load(), 0) << "no bond before activation";
+  EXPECT_TRUE(transition(kTransitionActivate));
+  ASSERT_TRUE(wait_until([&] { return commands.count.load() >= 3; }, 20)) << run.output();
+  ASSERT_TRUE(wait_until([&] { return bonds.count.load() >= 3; }, 20));
+  EXPECT_EQ(bonds.get().id(), "controller_server");
+  EXPECT_TRUE(bonds.get().active());
+
+  // Parameters while it commands: one good set, three refused ones.
+  srv::SetParameters_Request_ sq;
+  sq.parameters({double_param("costs.goal.cost_weight", 7.5), double_param("costs.goal.cost_weight", -1.0),
+                 double_param("controller.lambda", 2.0), double_param("transport.bond_heartbeat_period", 1.0)});
+  srv::SetParameters_Response_ sr;
+  ASSERT_TRUE(set->call(sq, &sr, 10)) << run.output();
+  ASSERT_EQ(sr.results().size(), 4u);
+  EXPECT_TRUE(sr.results()[0].successful()) << sr.results()[0].reason();
+  EXPECT_FALSE(sr.results()[1].successful());
+  EXPECT_NE(sr.results()[1].reason().find("costs.goal.cost_weight"), std::string::npos) << sr.results()[1].reason();
+  EXPECT_FALSE(sr.results()[2].successful());
+  EXPECT_NE(sr.results()[2].reason().find("read-only"), std::string::npos) << sr.results()[2].reason();
+  EXPECT_FALSE(sr.results()[3].successful());
+  EXPECT_EQ(get_value("costs.goal.cost_weight").double_value(), 7.5);
+  EXPECT_EQ(get_value("controller.lambda").double_value(), 0.02) << "unchanged";
+
+  EXPECT_TRUE(transition(kTransitionDeactivate));
+  ASSERT_TRUE(wait_until([&] { return !bonds.get().active(); }, 20)) << "the bond ends on deactivation";
+  EXPECT_TRUE(transition(kTransitionInactiveShutdown));
+  const int rc = run.wait();
+  EXPECT_EQ(rc, 0) << run.output();
+  std::ifstream in(out / "run" / "summary.json");
+  ASSERT_TRUE(in.good()) << run.output();
+  const nlohmann::json s = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(s.is_discarded());
+  EXPECT_EQ(s.value("stop_reason", ""), "lifecycle shutdown");
+  const auto& m = s["metrics"];
+  EXPECT_EQ(m.value("ros2_parameter_sets_accepted", -1.0), 1.0);
+  EXPECT_EQ(m.value("ros2_parameter_sets_refused", -1.0), 3.0);
+  EXPECT_EQ(m.value("ros2_lifecycle_refused", -1.0), 1.0);
+  EXPECT_EQ(m.value("ros2_lifecycle_state", -1.0), static_cast<double>(kStateFinalized));
+  EXPECT_GE(m.value("ros2_bond_heartbeats", -1.0), 3.0);
+  EXPECT_EQ(m.value("ros2_requests_dropped_queue_full", -1.0), 0.0);
+}
