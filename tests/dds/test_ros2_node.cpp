@@ -90,6 +90,25 @@ TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
   ASSERT_TRUE(get_state->wait_for_service(30)) << run.output();
   ASSERT_TRUE(change->wait_for_service(10) && get->wait_for_service(10) && set->wait_for_service(10));
 
+  // The first call of each client may be repeated (see ServiceClient::call_retry).
+  lc_srv::GetState_Response_ first_state;
+  ASSERT_TRUE(get_state->call_retry(lc_srv::GetState_Request_(), &first_state, 10, 1.0)) << run.output();
+  EXPECT_EQ(first_state.current_state().id(), kStateUnconfigured);
+  srv::SetParameters_Response_ no_set;
+  ASSERT_TRUE(set->call_retry(srv::SetParameters_Request_(), &no_set, 10, 1.0)) << "an empty set changes nothing";
+  EXPECT_TRUE(no_set.results().empty());
+  srv::GetParameters_Request_ first_get;
+  first_get.names({"controller.rollouts"});
+  srv::GetParameters_Response_ first_value;
+  ASSERT_TRUE(get->call_retry(first_get, &first_value, 10, 1.0));
+  ASSERT_EQ(first_value.values().size(), 1u);
+  EXPECT_EQ(first_value.values()[0].integer_value(), 32);
+  lc_srv::ChangeState_Request_ early;
+  early.transition().id(kTransitionActivate);
+  lc_srv::ChangeState_Response_ refused;
+  ASSERT_TRUE(change->call_retry(early, &refused, 10, 1.0));
+  EXPECT_FALSE(refused.success()) << "activate before configure is refused";
+
   auto state = [&] {
     lc_srv::GetState_Response_ r;
     EXPECT_TRUE(get_state->call(lc_srv::GetState_Request_(), &r, 10));
@@ -115,7 +134,6 @@ TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
   // The loop has been running (its parameters are read between two cycles) and published nothing.
   EXPECT_EQ(get_value("controller.rollouts").integer_value(), 32);
   EXPECT_EQ(get_value("costs.goal.cost_weight").double_value(), 5.0);
-  EXPECT_FALSE(transition(kTransitionActivate)) << "activate before configure is refused";
   EXPECT_TRUE(transition(kTransitionConfigure));
   EXPECT_EQ(state(), kStateInactive);
   ASSERT_TRUE(wait_until([&] { return matched_count(command_reader) >= 1; }));
@@ -157,7 +175,7 @@ TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
   const auto& m = s["metrics"];
   EXPECT_EQ(m.value("ros2_parameter_sets_accepted", -1.0), 1.0);
   EXPECT_EQ(m.value("ros2_parameter_sets_refused", -1.0), 3.0);
-  EXPECT_EQ(m.value("ros2_lifecycle_refused", -1.0), 1.0);
+  EXPECT_GE(m.value("ros2_lifecycle_refused", -1.0), 1.0);  // more if a refused call's reply was lost and repeated
   EXPECT_EQ(m.value("ros2_lifecycle_state", -1.0), static_cast<double>(kStateFinalized));
   EXPECT_GE(m.value("ros2_bond_heartbeats", -1.0), 3.0);
   EXPECT_EQ(m.value("ros2_requests_dropped_queue_full", -1.0), 0.0);

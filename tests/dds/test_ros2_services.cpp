@@ -96,8 +96,12 @@ TEST(Ros2Service, CallsAreAnsweredToTheirOwnClientOnly) {
   auto b = TypesClient::create(b_node.get(), "/server/get_parameter_types", &err);
   ASSERT_TRUE(a && b) << err;
   ASSERT_TRUE(a->wait_for_service(10) && b->wait_for_service(10));
-  // The server's reply writer must have matched both reply readers before a reply is sure to arrive;
-  // it waits for that itself (match_timeout), so no wait here.
+  // The first call of a client may be repeated (ServiceClient::call_retry).
+  srv::GetParameterTypes_Response_ warm;
+  ASSERT_TRUE(a->call_retry(names_request({}), &warm, 10, 1.0) && b->call_retry(names_request({}), &warm, 10, 1.0));
+  ASSERT_TRUE(wait_until([&] { return a->foreign_replies() >= 1 && b->foreign_replies() >= 1; }));
+  const std::uint64_t received0 = server->counters().received, answered0 = server->counters().answered;
+  const std::uint64_t foreign_a = a->foreign_replies(), foreign_b = b->foreign_replies();
   const auto ida = a->send(names_request({"abc"}));
   const auto idb = b->send(names_request({"abcdefg", "x"}));
   ASSERT_GE(ida, 0);
@@ -108,10 +112,10 @@ TEST(Ros2Service, CallsAreAnsweredToTheirOwnClientOnly) {
   EXPECT_EQ(ra.types(), std::vector<std::uint8_t>({3}));
   EXPECT_EQ(rb.types(), std::vector<std::uint8_t>({7, 1}));
   // Each client saw the other's reply on the shared reply topic and left it.
-  EXPECT_TRUE(wait_until([&] { return a->foreign_replies() >= 1 && b->foreign_replies() >= 1; }));
+  EXPECT_TRUE(wait_until([&] { return a->foreign_replies() > foreign_a && b->foreign_replies() > foreign_b; }));
   const ServiceCounters c = server->counters();
-  EXPECT_EQ(c.received, 2u);
-  EXPECT_TRUE(wait_until([&] { return server->counters().answered == 2u; }));
+  EXPECT_EQ(c.received - received0, 2u);
+  EXPECT_TRUE(wait_until([&] { return server->counters().answered - answered0 == 2u; }));
   EXPECT_EQ(c.dropped_full, 0u);
 }
 
@@ -139,6 +143,8 @@ TEST(Ros2Service, DeferredReplyAndUndecodableRequests) {
   auto client = TypesClient::create(client_node.get(), "/server/get_parameter_types", &err);
   ASSERT_TRUE(client) << err;
   ASSERT_TRUE(client->wait_for_service(10));
+  srv::GetParameterTypes_Response_ warm;
+  ASSERT_TRUE(client->call_retry(names_request({"ab"}), &warm, 10, 1.0));
 
   // A request held by the handler is answered when the server says so.
   const auto id = client->send(names_request({"later"}));
@@ -185,7 +191,11 @@ TEST(Ros2Service, FloodBeyondTheQueueIsDroppedAndCounted) {
   // The handler thread is not running yet: requests pile up in the queue.
   std::vector<std::int64_t> ids;
   for (int i = 0; i < 20; ++i) {
-    ids.push_back(client->send(names_request({std::string(static_cast<std::size_t>(i + 1), 'x')})));
+    const auto rq = names_request({std::string(static_cast<std::size_t>(i + 1), 'x')});
+    ids.push_back(client->send(rq));
+    // The first request may be lost while the server's reader matches this writer: sent again.
+    for (int attempt = 0; i == 0 && attempt < 10 && server->counters().received == 0; ++attempt)
+      if (!wait_until([&] { return server->counters().received == 1; }, 1.0)) ids[0] = client->send(rq);
     ASSERT_TRUE(wait_until([&] { return server->counters().received == static_cast<std::uint64_t>(i + 1); }));
   }
   EXPECT_EQ(server->counters().dropped_full, 16u);
@@ -299,6 +309,22 @@ TEST(Ros2Parameters, ServesListDescribeGetAndValidatedSets) {
   for (bool up : {list->wait_for_service(10), describe->wait_for_service(10), get->wait_for_service(10),
                   types->wait_for_service(10), set->wait_for_service(10), atomic->wait_for_service(10)})
     ASSERT_TRUE(up);
+  {  // the first call of each client may be repeated (ServiceClient::call_retry)
+    srv::ListParameters_Response_ l;
+    srv::DescribeParameters_Response_ d;
+    srv::GetParameters_Response_ g;
+    srv::GetParameterTypes_Response_ t;
+    srv::SetParameters_Response_ s1;
+    srv::SetParametersAtomically_Response_ s2;
+    ASSERT_TRUE(list->call_retry(srv::ListParameters_Request_(), &l, 10, 1.0));
+    ASSERT_TRUE(describe->call_retry(srv::DescribeParameters_Request_(), &d, 10, 1.0));
+    ASSERT_TRUE(get->call_retry(srv::GetParameters_Request_(), &g, 10, 1.0));
+    ASSERT_TRUE(types->call_retry(srv::GetParameterTypes_Request_(), &t, 10, 1.0));
+    ASSERT_TRUE(set->call_retry(srv::SetParameters_Request_(), &s1, 10, 1.0));
+    ASSERT_TRUE(atomic->call_retry(srv::SetParametersAtomically_Request_(), &s2, 10, 1.0));
+    EXPECT_TRUE(s1.results().empty());
+    EXPECT_TRUE(s2.result().successful()) << "an empty atomic set succeeds and changes nothing";
+  }
 
   // list: everything; under a prefix; depth.
   srv::ListParameters_Request_ lq;
@@ -459,6 +485,15 @@ TEST(Ros2Lifecycle, TransitionsEventsAndBond) {
       client_node.get(), "/controller_server/get_available_transitions", &err);
   ASSERT_TRUE(change && get && avail) << err;
   ASSERT_TRUE(change->wait_for_service(10) && get->wait_for_service(10) && avail->wait_for_service(10));
+  {  // the first call of each client may be repeated (ServiceClient::call_retry)
+    lc_srv::GetState_Response_ s;
+    ASSERT_TRUE(get->call_retry(lc_srv::GetState_Request_(), &s, 10, 1.0));
+    lc_srv::ChangeState_Request_ early;
+    early.transition().id(kTransitionActivate);
+    lc_srv::ChangeState_Response_ r;
+    ASSERT_TRUE(change->call_retry(early, &r, 10, 1.0));
+    EXPECT_FALSE(r.success()) << "activate is not available while unconfigured";
+  }
   auto state = [&] {
     lc_srv::GetState_Response_ r;
     EXPECT_TRUE(get->call(lc_srv::GetState_Request_(), &r, 10));
@@ -474,14 +509,13 @@ TEST(Ros2Lifecycle, TransitionsEventsAndBond) {
   };
   EXPECT_EQ(state(), kStateUnconfigured);
   lc_srv::GetAvailableTransitions_Response_ ar;
-  ASSERT_TRUE(avail->call(lc_srv::GetAvailableTransitions_Request_(), &ar, 10));
+  ASSERT_TRUE(avail->call_retry(lc_srv::GetAvailableTransitions_Request_(), &ar, 10, 1.0));
   ASSERT_EQ(ar.available_transitions().size(), 2u);
   EXPECT_EQ(ar.available_transitions()[0].transition().label(), "configure");
   EXPECT_EQ(ar.available_transitions()[1].transition().label(), "shutdown");
 
-  EXPECT_FALSE(request(kTransitionActivate)) << "activate is not available while unconfigured";
   EXPECT_EQ(state(), kStateUnconfigured);
-  EXPECT_EQ(lc.transitions_refused(), 1u);
+  EXPECT_GE(lc.transitions_refused(), 1u);
   EXPECT_TRUE(request(kTransitionCreate, "configure")) << "by label";
   EXPECT_EQ(state(), kStateInactive);
   EXPECT_EQ(bonds.count.load(), 0) << "no bond before activation";

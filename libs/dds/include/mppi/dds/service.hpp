@@ -82,7 +82,7 @@ struct ServiceOptions {
   /// Requests waiting for the handler thread; more are dropped and counted.
   int queue_capacity = 64;
   /// How long a reply waits for the reply writer to match the client's reader.
-  double match_timeout = 1.0;
+  double match_timeout = 5.0;
 };
 
 /// Counters of one server (all since it was made).
@@ -341,6 +341,17 @@ class ServiceClient {
   bool call(const Request& request, Response* response, double timeout_s) {
     const std::int64_t id = send(request);
     return id >= 0 && wait(id, response, timeout_s);
+  }
+  /// call() up to `attempts` times, for requests that may be repeated (reads,
+  /// a set of the same values). A request written in the instant after this
+  /// client matched the server, but before the server's reader matched this
+  /// writer, is not delivered (a volatile reader does not get samples written
+  /// before it matched): the first call after wait_for_service() should be one
+  /// of these.
+  bool call_retry(const Request& request, Response* response, int attempts, double attempt_timeout_s) {
+    for (int i = 0; i < attempts; ++i)
+      if (call(request, response, attempt_timeout_s)) return true;
+    return false;
   }
   /// Replies taken that were not for this client (other clients' calls).
   std::uint64_t foreign_replies() const { return foreign_.load(); }
