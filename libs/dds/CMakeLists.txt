@@ -11,7 +11,8 @@ add_library(mppi_dds SHARED
   src/simulator_loop.cpp
   src/service.cpp
   src/ros2_parameters.cpp
-  src/ros2_lifecycle.cpp)
+  src/ros2_lifecycle.cpp
+  src/ros2_follow_path.cpp)
 add_library(mppi::dds ALIAS mppi_dds)
 target_include_directories(mppi_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mppi_dds PUBLIC mppi_ros2_msgs mppi_core PRIVATE fmt::fmt)

@@ -81,3 +81,6 @@ if(TARGET mppi_run)
   add_dependencies(test_ros2_node mppi_run mppi_transport_dds mppi_dynamics_ground mppi_sampler_gaussian
                    mppi_cost_ground_critics mppi_reference_goal_sequence mppi_smoother_savitzky_golay)
 endif()
+
+# Nav2's follow_path action server over loopback, this test as the action client.
+mppi_add_test(test_ros2_follow_path SOURCES test_ros2_follow_path.cpp LIBRARIES mppi_dds LABELS dds)

@@ -145,6 +145,8 @@ class DdsTransport : public Transport {
     return s;
   }
 
+  bool poll_path(std::vector<Pose>* path) override { return ros2_.poll_path(path); }  // follow_path
+
   bool poll_goal(Pose* goal) override {
     if (!goal_slot_.update()) return false;
     *goal = goal_slot_.front().pose;
@@ -399,7 +401,7 @@ class DdsTransport : public Transport {
     {
       std::vector<float> u0(nu_, 0.f);
       dyn_->nominal_control(u0.data());
-      ros2_.init(node_.get(), logger_, instance_name(), u0);
+      ros2_.init(node_.get(), logger_, instance_name(), u0, frame_id_);
     }
     if (!node_->announce(&err)) throw PluginError(err);
     running_.store(true);
@@ -698,6 +700,7 @@ class DdsTransport : public Transport {
         const ReportBuf& r = report_slot_.front();
         const double tw = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
         const double stamp_s = (lockstep_ || use_sim_time_) ? sync_->now() : wall_seconds();
+        if (r.horizon >= 0) ros2_.on_pose(tw, dyn_->pose(r.nominal.data()).position);  // follow_path progress
         if (path_writer_ && r.horizon >= 0 && (path_rate_ <= 0 || tw - last_path >= 1.0 / path_rate_)) {
           last_path = tw;
           publish_path(r, stamp_s);

@@ -23,14 +23,27 @@ void Ros2Node::declare(ParameterDeclarer& p) {
       .describe("requests per service waiting for the handler; more are dropped and counted");
   p.add("service_timeout", &service_timeout_, 2.0).positive().unit("s")
       .describe("how long a parameter request waits for the control loop to take it");
+  p.add("follow_path", &follow_path_, false)
+      .describe("serve Nav2's follow_path action (nav2_msgs/action/FollowPath): its path is the reference, and the "
+                "node commands only while a goal executes");
+  p.add("follow_path_name", &fp_options_.name, std::string("follow_path")).describe("the action's name");
+  p.add("goal_tolerance", &fp_options_.goal_tolerance, 0.25).positive().unit("m")
+      .describe("follow_path succeeds within this xy distance of the path's last pose (Nav2 xy_goal_tolerance)");
+  p.add("progress_radius", &fp_options_.progress_radius, 0.5).positive().unit("m")
+      .describe("follow_path aborts (FAILED_TO_MAKE_PROGRESS) when the robot moves less than this in progress_time");
+  p.add("progress_time", &fp_options_.progress_time, 10.0).positive().unit("s")
+      .describe("Nav2 movement_time_allowance");
+  p.add("follow_path_timeout", &fp_options_.timeout, 0.0).at_least(0).unit("s")
+      .describe("follow_path aborts (CONTROLLER_TIMED_OUT) after this long; 0 = no limit");
 }
 
-void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, const std::vector<float>& nominal_u) {
+void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, const std::vector<float>& nominal_u,
+                    const std::string& frame_id) {
   node_ = node;
   logger_ = logger;
   instance_ = instance;
   nominal_ = nominal_u;
-  if (!params_ && !lifecycle_) return;
+  if (!params_ && !lifecycle_ && !follow_path_) return;
   host_ = std::make_unique<ServiceHost>(node);
   if (lifecycle_) {
     Lifecycle::Hooks hooks;
@@ -42,7 +55,11 @@ void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, con
     };
     hooks.configure = note("configured (the pipeline was built at start; not commanding)");
     hooks.activate = note("active: commanding");
-    hooks.deactivate = note("inactive: not commanding");
+    hooks.deactivate = [this](std::string*) {
+      if (fp_) fp_->abort_all(kFollowPathUnknown, "the controller was deactivated");
+      if (logger_) logger_->info(instance_ + ": lifecycle inactive: not commanding");
+      return true;
+    };
     hooks.cleanup = note("cleaned up: unconfigured");
     hooks.shutdown = note("shut down: the run ends");
     Lifecycle::BondOptions bo;
@@ -51,6 +68,17 @@ void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, con
     lc_ = std::make_unique<Lifecycle>(hooks, bo);
     std::string err;
     if (!lc_->attach(host_.get(), &err)) throw PluginError("lifecycle services: " + err);
+  }
+  if (follow_path_) {
+    fp_options_.frame_id = frame_id;
+    fp_ = std::make_unique<FollowPathServer>(
+        fp_options_, [this] { return !lifecycle_ || lc_->state() == kStateActive; },
+        [this](const std::vector<Pose>& path) {  // handler thread: the only producer
+          path_slot_.back() = path;
+          path_slot_.publish();
+        });
+    std::string err;
+    if (!fp_->attach(host_.get(), &err)) throw PluginError("follow_path action: " + err);
   }
 }
 
@@ -102,6 +130,12 @@ void Ros2Node::append_metrics(std::vector<Metric>* m) const {
   if (parameters_) {
     m->push_back({"ros2_parameter_sets_accepted", static_cast<double>(parameters_->sets_accepted())});
     m->push_back({"ros2_parameter_sets_refused", static_cast<double>(parameters_->sets_refused())});
+  }
+  if (fp_) {
+    m->push_back({"follow_path_goals_accepted", static_cast<double>(fp_->goals_accepted())});
+    m->push_back({"follow_path_goals_rejected", static_cast<double>(fp_->goals_rejected())});
+    m->push_back({"follow_path_goals_invalid", static_cast<double>(fp_->goals_invalid())});
+    m->push_back({"follow_path_goals_succeeded", static_cast<double>(fp_->goals_succeeded())});
   }
   if (lc_) {
     m->push_back({"ros2_lifecycle_state", static_cast<double>(lc_->state())});

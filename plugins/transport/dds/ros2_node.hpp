@@ -1,13 +1,14 @@
 // ros2_node.hpp - what makes the `dds` transport a ROS 2 node beyond its
 // topics: the parameter services over the executive's parameters, the
-// lifecycle (managed node) with the bond heartbeat, all served by one
-// ServiceHost thread (mppi/dds/service.hpp, ros2_parameters.hpp,
-// ros2_lifecycle.hpp; docs/ros2.md).
+// lifecycle (managed node) with the bond heartbeat, Nav2's follow_path
+// action, all served by one ServiceHost thread (mppi/dds/service.hpp,
+// ros2_parameters.hpp, ros2_lifecycle.hpp, ros2_follow_path.hpp; docs/ros2.md).
 //
 // The transport calls: declare() from on_declare_parameters, init() once its
 // node exists, attach_controls() when the executive hands them over,
-// start()/stop(), and, on the control thread, command() (one atomic load: is
-// the node commanding?) and finished().
+// start()/stop(), and, on the control thread, command() (atomic loads: is
+// the node commanding?), poll_path() and finished(); on its I/O thread
+// on_pose() with the robot's position.
 #pragma once
 
 #include <atomic>
@@ -15,7 +16,9 @@
 #include <string>
 #include <vector>
 
+#include "handoff.hpp"
 #include "mppi/dds/participant.hpp"
+#include "mppi/dds/ros2_follow_path.hpp"
 #include "mppi/dds/ros2_lifecycle.hpp"
 #include "mppi/dds/ros2_parameters.hpp"
 #include "mppi/dds/service.hpp"
@@ -34,7 +37,8 @@ class Ros2Node {
   void declare(ParameterDeclarer& p);
   /// Makes the service host and the lifecycle services (when configured).
   /// Throws PluginError.
-  void init(Node* node, Logger* logger, const std::string& instance, const std::vector<float>& nominal_u);
+  void init(Node* node, Logger* logger, const std::string& instance, const std::vector<float>& nominal_u,
+            const std::string& frame_id);
   /// Serves the parameter services over `controls` (when configured).
   void attach_controls(ExecutiveControls* controls);
   void start();
@@ -43,8 +47,19 @@ class Ros2Node {
   /// Control thread: the command to publish, or null when the node does not
   /// command now (lifecycle not active and inactive_command quiet).
   const float* command(const float* u) const {
-    if (!lifecycle_ || lc_->state() == kStateActive) return u;
+    const bool active = !lifecycle_ || lc_->state() == kStateActive;
+    if (active && (!fp_ || fp_->executing())) return u;
     return inactive_ == Inactive::kNominal ? nominal_.data() : nullptr;
+  }
+  /// Control thread: a new follow_path goal's path (*path keeps its capacity).
+  bool poll_path(std::vector<Pose>* path) {
+    if (!fp_ || !path_slot_.update()) return false;
+    *path = path_slot_.front();
+    return true;
+  }
+  /// I/O thread: the robot's position at time t (steady seconds).
+  void on_pose(double t, const std::array<double, 3>& p) {
+    if (fp_) fp_->update_pose(t, p);
   }
   /// True once the lifecycle reached finalized (shutdown).
   bool finished(std::string* reason) const;
@@ -54,6 +69,8 @@ class Ros2Node {
   bool params_ = true, lifecycle_ = false;
   double bond_period_ = 0.1, bond_timeout_ = 4.0, service_timeout_ = 2.0;
   int queue_ = 64;
+  bool follow_path_ = false;
+  FollowPathServer::Options fp_options_;
   Inactive inactive_ = Inactive::kQuiet;
   std::vector<float> nominal_;
   Logger* logger_ = nullptr;
@@ -62,6 +79,8 @@ class Ros2Node {
   std::unique_ptr<ServiceHost> host_;
   std::unique_ptr<Lifecycle> lc_;
   std::unique_ptr<ParameterServices> parameters_;
+  std::unique_ptr<FollowPathServer> fp_;
+  LatestSlot<std::vector<Pose>> path_slot_;
 };
 
 }  // namespace dds
