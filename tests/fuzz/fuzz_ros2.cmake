@@ -1,6 +1,7 @@
 # The ROS 2 service requests a node answers (the code under test: libs/dds
-# ros2_parameters.cpp, ros2_lifecycle.cpp): request payloads -> generated
-# deserialize -> the parameter and lifecycle handlers. Needs Fast DDS.
+# ros2_parameters.cpp, ros2_lifecycle.cpp, ros2_follow_path.cpp): request payloads
+# -> generated deserialize -> the parameter and lifecycle handlers and the
+# follow_path goal check. Needs Fast DDS.
 # The generated deserializers of the request types and the handlers are
 # compiled into the libFuzzer binary (coverage-instrumented).
 if(COMMAND mppi_add_fuzzer AND MPPI_WITH_DDS AND TARGET mppi_dds)
@@ -10,10 +11,12 @@ if(COMMAND mppi_add_fuzzer AND MPPI_WITH_DDS AND TARGET mppi_dds)
              rcl_interfaces/srv/GetParameterTypes rcl_interfaces/srv/SetParameters
              rcl_interfaces/srv/SetParametersAtomically rcl_interfaces/msg/Parameter rcl_interfaces/msg/ParameterValue
              lifecycle_msgs/srv/ChangeState lifecycle_msgs/srv/GetState lifecycle_msgs/srv/GetAvailableStates
-             lifecycle_msgs/srv/GetAvailableTransitions lifecycle_msgs/msg/Transition)
+             lifecycle_msgs/srv/GetAvailableTransitions lifecycle_msgs/msg/Transition
+             nav2_msgs/action/FollowPath action_msgs/srv/CancelGoal nav_msgs/msg/Path)
     list(APPEND _ros2_gen ${_g}/${_t}.cxx ${_g}/${_t}PubSubTypes.cxx)
   endforeach()
-  set(_ros2_src ${CMAKE_SOURCE_DIR}/libs/dds/src/ros2_parameters.cpp ${CMAKE_SOURCE_DIR}/libs/dds/src/ros2_lifecycle.cpp)
+  set(_ros2_src ${CMAKE_SOURCE_DIR}/libs/dds/src/ros2_parameters.cpp ${CMAKE_SOURCE_DIR}/libs/dds/src/ros2_lifecycle.cpp
+    ${CMAKE_SOURCE_DIR}/libs/dds/src/ros2_follow_path.cpp)
   mppi_add_fuzzer(fuzz_ros2_requests SOURCES ${CMAKE_CURRENT_LIST_DIR}/fuzz_ros2_requests.cpp
     INSTRUMENT ${_ros2_gen} ${_ros2_src}
     LIBRARIES mppi_dds fmt::fmt

@@ -6,7 +6,8 @@
 // controller settings, and of the lifecycle (ros2_lifecycle.hpp).
 // The first input byte picks the request type (0 list, 1 describe, 2 get,
 // 3 get_types, 4 set, 5 set_atomically, 6 change_state, 7 get_state,
-// 8 get_available_states, 9 get_available_transitions); the rest is the payload.
+// 8 get_available_states, 9 get_available_transitions, 10 follow_path
+// send_goal, 11 cancel_goal); the rest is the payload.
 //   cmake -DMPPI_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ ...; build fuzz_ros2_requests
 //   build-fuzz/tests/fuzz/fuzz_ros2_requests tests/fuzz/corpus/ros2_requests
 // Invariants checked (a trap is a finding):
@@ -17,7 +18,10 @@
 //    set_atomically) leaves every parameter value as it was, and values only
 //    ever stay within their declared ranges;
 //  * the lifecycle is always in a primary state and a refused transition
-//    leaves it where it was.
+//    leaves it where it was;
+//  * follow_path_check() accepts a path only when it is non-empty, every
+//    number finite and the stamps do not decrease, and then converts every pose
+//    with a unit quaternion.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -26,7 +30,9 @@
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include "action_msgs/srv/CancelGoalPubSubTypes.h"
 #include "mppi/dds/participant.hpp"
+#include "mppi/dds/ros2_follow_path.hpp"
 #include "mppi/dds/ros2_lifecycle.hpp"
 #include "mppi/dds/ros2_parameters.hpp"
 #include "mppi/settings.hpp"
@@ -137,7 +143,7 @@ bool primary(std::uint8_t s) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
-  const std::uint8_t which = data[0] % 10;
+  const std::uint8_t which = data[0] % 12;
   ++data;
   --size;
   Controls c;
@@ -228,6 +234,31 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       lcs::GetAvailableStates_Request_ rq;
       lcs::GetAvailableStates_Response_ r;
       if (decode<lcs::GetAvailableStates_Request_PubSubType>(data, size, &rq)) lc.available_states(&r);
+      break;
+    }
+    case 10: {
+      nav2_msgs::action::dds_::FollowPath_SendGoal_Request_ rq;
+      if (!decode<nav2_msgs::action::dds_::FollowPath_SendGoal_Request_PubSubType>(data, size, &rq)) break;
+      std::vector<mppi::Pose> path;
+      std::uint16_t code = 0;
+      std::string why;
+      const bool ok = mppi::dds::follow_path_check(rq.goal().path(), "map", &path, &code, &why);
+      check(ok == why.empty());
+      if (ok) {
+        check(path.size() == rq.goal().path().poses().size() && !path.empty());
+        for (const auto& p : path) {
+          const auto& q = p.orientation;
+          const double n = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+          check(n > 0.999 && n < 1.001);
+        }
+      } else {
+        check(code == mppi::dds::kFollowPathInvalidPath || code == mppi::dds::kFollowPathTfError);
+      }
+      break;
+    }
+    case 11: {
+      action_msgs::srv::dds_::CancelGoal_Request_ rq;
+      decode<action_msgs::srv::dds_::CancelGoal_Request_PubSubType>(data, size, &rq);
       break;
     }
     default: {

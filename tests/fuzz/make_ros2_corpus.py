@@ -3,7 +3,8 @@
 
 Each file: one selector byte (0 list, 1 describe, 2 get, 3 get_types, 4 set,
 5 set_atomically, 6 change_state, 7 get_state, 8 get_available_states,
-9 get_available_transitions; see fuzz_ros2_requests.cpp) and then a request
+9 get_available_transitions, 10 follow_path send_goal, 11 cancel_goal;
+see fuzz_ros2_requests.cpp) and then a request
 payload as Fast DDS hands it to deserialize: the CDR encapsulation (little or
 big endian, XCDR1) and the body, aligned as CDR requires (relative to the body).
 Valid requests, refused ones (wrong type, out of range, read-only, NaN,
@@ -81,6 +82,25 @@ def change_state(tid, label="", big=False):
     return bytes([6]) + c.payload()
 
 
+def send_goal(poses, frame="map", stamps=None, big=False):
+    c = Cdr(big)
+    for i in range(16):
+        c.put("B", i)
+    c.put("i", 0)
+    c.put("I", 0)
+    c.string(frame)
+    c.put("I", len(poses))
+    for k, (x, y) in enumerate(poses):
+        c.put("i", stamps[k] if stamps else 0)
+        c.put("I", 0)
+        c.string(frame)
+        for v in (x, y, 0.0, 0.0, 0.0, 0.0, 1.0):
+            c.put("d", v)
+    for s in ("FollowPath", "goal_checker", "progress_checker"):
+        c.string(s)
+    return bytes([10]) + c.payload()
+
+
 def empty(sel):
     c = Cdr()
     c.put("B", 0)
@@ -124,6 +144,17 @@ def main():
     files["get_state.bin"] = empty(7)
     files["states.bin"] = empty(8)
     files["transitions.bin"] = empty(9)
+    files["follow_path_good.bin"] = send_goal([(0.0, 0.0), (1.0, 0.5), (2.0, 1.0)])
+    files["follow_path_empty_be.bin"] = send_goal([], big=True)
+    files["follow_path_nan.bin"] = send_goal([(0.0, math.nan)])
+    files["follow_path_frame.bin"] = send_goal([(1.0, 1.0)], frame="odom")
+    files["follow_path_stamps.bin"] = send_goal([(0.0, 0.0), (1.0, 0.0)], stamps=[20, 10])
+    c = Cdr()
+    for i in range(16):
+        c.put("B", 0)
+    c.put("i", 0)
+    c.put("I", 0)
+    files["cancel_all.bin"] = bytes([11]) + c.payload()
     good = files["set_good.bin"]
     files["set_truncated.bin"] = good[: len(good) // 2]
     files["get_huge_length.bin"] = bytes([2]) + b"\x00\x01\x00\x00" + struct.pack("<I", 0x7FFFFFFF) + b"ab"
