@@ -79,7 +79,7 @@ if(TARGET mppi_run)
   mppi_add_test(test_ros2_node SOURCES test_ros2_node.cpp LIBRARIES mppi_dds nlohmann_json::nlohmann_json
                 LABELS dds no_sanitizer)
   add_dependencies(test_ros2_node mppi_run mppi_transport_dds mppi_dynamics_ground mppi_sampler_gaussian
-                   mppi_cost_ground_critics mppi_reference_goal_sequence mppi_smoother_savitzky_golay)
+                   mppi_cost_ground_critics mppi_reference_goal_sequence mppi_reference_path mppi_smoother_savitzky_golay)
 endif()
 
 # Nav2's follow_path action server over loopback, this test as the action client.

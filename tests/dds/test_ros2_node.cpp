@@ -6,7 +6,7 @@
 // comes) and the bond heartbeat; parameters are read and set while the loop
 // runs (a good set takes effect, bad ones are refused with a reason and
 // change nothing); deactivate stops the bond; shutdown ends the run, whose
-// summary.json carries the node's counters.
+// summary.json carries the node's counters. Then follow_path (domain 147).
 #include <filesystem>
 #include <fstream>
 
@@ -14,6 +14,7 @@
 
 #include "bond/msg/StatusPubSubTypes.h"
 #include "dds_test_util.hpp"
+#include "mppi/dds/ros2_follow_path.hpp"
 #include "mppi/dds/ros2_lifecycle.hpp"
 #include "mppi/dds/ros2_parameters.hpp"
 #include "mppi/dds/service.hpp"
@@ -179,4 +180,168 @@ TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
   EXPECT_EQ(m.value("ros2_lifecycle_state", -1.0), static_cast<double>(kStateFinalized));
   EXPECT_GE(m.value("ros2_bond_heartbeats", -1.0), 3.0);
   EXPECT_EQ(m.value("ros2_requests_dropped_queue_full", -1.0), 0.0);
+}
+
+// follow_path through mppi_run: this test plays Nav2's behaviour tree and the
+// robot's odometry (standing at the origin). A goal while inactive is
+// rejected; after activation no command goes out until a goal executes; an
+// empty path ends with INVALID_PATH; a path ending next to the robot succeeds
+// (the robot's position comes from the controller's iterations); a far one
+// executes (commands flow, feedback gives the distance) until it is canceled.
+TEST(Ros2Node, MppiRunServesFollowPath) {
+  const char* config = R"(
+controller: {rollouts: 32, horizon: 10, dt: 0.05, rate: 20, threads: 1, seed: 1}
+dynamics: {plugin: diff_drive}
+sampler: {plugin: gaussian, params: {sigma: [0.2, 0.2]}}
+smoother: {plugin: none}
+costs:
+  - {name: goal, plugin: goal, params: {cost_weight: 5.0, threshold_to_consider: 1000.0}}
+transport:
+  plugin: dds
+  params: {domain_id: 147, node_name: controller_server, lifecycle: true, follow_path: true, wait_for_state: 0,
+           frame_id: map, child_frame_id: base_link, path_rate: 0, rollouts_rate: 0, diagnostics_rate: 0}
+mission: {start: [0, 0, 0], goals: [[3, 0, 0]], timeout: 1000}
+reference: {plugin: path}
+run: {duration: 60, plots: false, save_maps: false}
+)";
+  namespace nav2 = nav2_msgs::action::dds_;
+  namespace am = action_msgs::srv::dds_;
+  const std::string bin = MPPI_TEST_BINARY_DIR;
+  const fs::path out = fs::path(bin) / "tests" / "ros2_follow_path";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  { std::ofstream(out / "node.yaml") << config; }
+
+  NodeOptions o;
+  o.domain_id = 147;
+  o.node_name = "bt_navigator";
+  o.loopback_only = true;
+  std::string err;
+  auto node = Node::create(o, &err);
+  ASSERT_TRUE(node) << err;
+  Collector<actuator_msgs::msg::dds_::Actuators_> commands;
+  Collector<nav2::FollowPath_FeedbackMessage_> feedback;
+  auto* command_reader = node->make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>(
+      "command/motor_speed", QosSpec(), &commands, &err);
+  ASSERT_TRUE(command_reader) << err;
+  ASSERT_TRUE(node->make_reader<nav2::FollowPath_FeedbackMessage_PubSubType>("follow_path/_action/feedback",
+                                                                             services_qos(), &feedback, &err));
+  auto* odom = node->make_writer<nav_msgs::msg::dds_::Odometry_PubSubType>("odom", QosSpec(), &err);
+  ASSERT_TRUE(odom) << err;
+  auto change = ServiceClient<lc_srv::ChangeState_Request_PubSubType, lc_srv::ChangeState_Response_PubSubType>::create(
+      node.get(), "/controller_server/change_state", &err);
+  auto send = ServiceClient<nav2::FollowPath_SendGoal_Request_PubSubType,
+                            nav2::FollowPath_SendGoal_Response_PubSubType>::create(
+      node.get(), "follow_path/_action/send_goal", &err);
+  auto result = ServiceClient<nav2::FollowPath_GetResult_Request_PubSubType,
+                              nav2::FollowPath_GetResult_Response_PubSubType>::create(
+      node.get(), "follow_path/_action/get_result", &err);
+  auto cancel = ServiceClient<am::CancelGoal_Request_PubSubType, am::CancelGoal_Response_PubSubType>::create(
+      node.get(), "follow_path/_action/cancel_goal", &err);
+  ASSERT_TRUE(change && send && result && cancel) << err;
+
+  Child run("timeout -k 5 90 " + bin + "/bin/mppi_run " + (out / "node.yaml").string() + " --output " +
+            (out / "run").string() + " --quiet --no-plots");
+  ASSERT_TRUE(run.started());
+  std::atomic<bool> publishing{true};
+  std::thread robot([&] {  // the robot stands at the origin
+    while (publishing.load()) {
+      nav_msgs::msg::dds_::Odometry_ m;
+      to_wire(mppi::Stamp::from_seconds(std::chrono::duration<double>(
+                                            std::chrono::system_clock::now().time_since_epoch()).count()),
+              &m.header().stamp());
+      m.header().frame_id("map");
+      m.child_frame_id("base_link");
+      m.pose().pose().orientation().w(1.0);
+      odom->write(&m);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  struct Stop {
+    std::atomic<bool>* flag;
+    std::thread* t;
+    ~Stop() { flag->store(false); if (t->joinable()) t->join(); }
+  } stop{&publishing, &robot};
+
+  ASSERT_TRUE(send->wait_for_service(30) && result->wait_for_service(10) && cancel->wait_for_service(10) &&
+              change->wait_for_service(10)) << run.output();
+  auto make_goal = [](std::uint8_t id, std::vector<std::array<double, 2>> xy) {
+    nav2::FollowPath_SendGoal_Request_ g;
+    g.goal_id().uuid().fill(0);
+    g.goal_id().uuid()[0] = id;
+    g.goal().path().header().frame_id("map");
+    for (const auto& q : xy) {
+      geometry_msgs::msg::dds_::PoseStamped_ ps;
+      ps.header().frame_id("map");
+      ps.pose().position().x(q[0]);
+      ps.pose().position().y(q[1]);
+      ps.pose().orientation().w(1.0);
+      g.goal().path().poses().push_back(ps);
+    }
+    return g;
+  };
+  auto result_of = [&](std::uint8_t id) {
+    nav2::FollowPath_GetResult_Request_ rq;
+    rq.goal_id().uuid().fill(0);
+    rq.goal_id().uuid()[0] = id;
+    nav2::FollowPath_GetResult_Response_ r;
+    EXPECT_TRUE(result->call_retry(rq, &r, 20, 1.0));  // a repeated get_result is harmless
+    return r;
+  };
+  // First calls may be repeated (ServiceClient::call_retry).
+  nav2::FollowPath_SendGoal_Response_ sr;
+  ASSERT_TRUE(send->call_retry(make_goal(1, {{1, 0}}), &sr, 10, 1.0)) << run.output();
+  EXPECT_FALSE(sr.accepted()) << "a goal while the node is inactive is rejected";
+  am::CancelGoal_Response_ cr;
+  ASSERT_TRUE(cancel->call_retry(am::CancelGoal_Request_(), &cr, 10, 1.0));
+  for (std::uint8_t t : {kTransitionConfigure, kTransitionActivate}) {
+    lc_srv::ChangeState_Request_ rq;
+    rq.transition().id(t);
+    lc_srv::ChangeState_Response_ r;
+    ASSERT_TRUE(change->call_retry(rq, &r, 10, 1.0));
+    EXPECT_TRUE(r.success()) << static_cast<int>(t);
+  }
+  ASSERT_TRUE(wait_until([&] { return matched_count(command_reader) >= 1; }));
+  EXPECT_EQ(result_of(1).status(), kGoalUnknown) << "a rejected goal is not kept";
+  EXPECT_EQ(commands.count.load(), 0) << "active, but no goal: no command";
+
+  ASSERT_TRUE(send->call(make_goal(2, {}), &sr, 10));
+  EXPECT_TRUE(sr.accepted());
+  auto r = result_of(2);
+  EXPECT_EQ(r.status(), kGoalAborted);
+  EXPECT_EQ(r.result().error_code(), kFollowPathInvalidPath);
+
+  ASSERT_TRUE(send->call(make_goal(3, {{0.05, 0}, {0.1, 0}}), &sr, 10));
+  EXPECT_TRUE(sr.accepted());
+  r = result_of(3);
+  EXPECT_EQ(r.status(), kGoalSucceeded) << r.result().error_msg();
+
+  ASSERT_TRUE(send->call(make_goal(4, {{1, 0}, {3, 0}, {5, 0}}), &sr, 10));
+  EXPECT_TRUE(sr.accepted());
+  ASSERT_TRUE(wait_until([&] { return commands.count.load() >= 3; }, 20)) << "commands while the goal executes";
+  ASSERT_TRUE(wait_until([&] {
+    const auto f = feedback.get();
+    return f.goal_id().uuid()[0] == 4 && std::fabs(f.feedback().distance_to_goal() - 5.0f) < 0.3f;
+  }, 20)) << "feedback: about 5 m to go";
+  am::CancelGoal_Request_ cq;
+  cq.goal_info().goal_id().uuid().fill(0);
+  cq.goal_info().goal_id().uuid()[0] = 4;
+  ASSERT_TRUE(cancel->call(cq, &cr, 10));
+  EXPECT_EQ(cr.return_code(), 0);
+  r = result_of(4);
+  EXPECT_EQ(r.status(), kGoalCanceled);
+
+  lc_srv::ChangeState_Request_ down;
+  down.transition().id(kTransitionActiveShutdown);
+  lc_srv::ChangeState_Response_ dr;
+  ASSERT_TRUE(change->call(down, &dr, 10));
+  EXPECT_TRUE(dr.success());
+  EXPECT_EQ(run.wait(), 0) << run.output();
+  std::ifstream in(out / "run" / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(s.is_discarded()) << run.output();
+  const auto& m = s["metrics"];
+  EXPECT_GE(m.value("follow_path_goals_rejected", -1.0), 1.0);
+  EXPECT_EQ(m.value("follow_path_goals_invalid", -1.0), 1.0);
+  EXPECT_EQ(m.value("follow_path_goals_succeeded", -1.0), 1.0);
 }
