@@ -121,6 +121,8 @@ struct Executive::Impl {
 Executive::Executive() : impl_(std::make_unique<Impl>()) {}
 Executive::~Executive() {
   if (g_active.load() == this) g_active.store(nullptr);
+  // The transport stops using the controls before they go.
+  if (impl_->p && impl_->p->transport && impl_->controls.impl) impl_->p->transport->attach_controls(nullptr);
 }
 
 void Executive::request_stop() { impl_->stop.store(true); }

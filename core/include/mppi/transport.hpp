@@ -88,7 +88,8 @@ class Transport : public Plugin {
   /// Simulators: the true state (dynamics' layout) for evaluation, else null.
   virtual const float* true_state() const { return nullptr; }
   /// The executive's controls (mppi/executive_controls.hpp), given once after
-  /// init() and before start(); they live as long as the executive.
+  /// init() and before start(), and once more as null before the executive
+  /// goes: from then on the transport must not use them (nor be using them).
   virtual void attach_controls(ExecutiveControls* controls) { (void)controls; }
 
   /// A decorator wraps another transport (transport.decorators in YAML, or

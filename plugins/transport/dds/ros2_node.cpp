@@ -83,7 +83,11 @@ void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, con
 }
 
 void Ros2Node::attach_controls(ExecutiveControls* controls) {
-  if (!params_ || !host_ || !controls || parameters_) return;
+  if (!controls) {  // the executive goes: no handler may reach it any more
+    if (host_ && parameters_) host_->stop();
+    return;
+  }
+  if (!params_ || !host_ || parameters_) return;
   const NodeOptions& o = node_->options();
   std::string full = ros_name(o.node_namespace, o.node_name, "~/x");  // "/ns/node/x"
   full.resize(full.size() - 2);
