@@ -415,7 +415,12 @@ RunResult Executive::Impl::loop() {
   c.opt.reset();
   const auto wall_start = clock::now();
   auto next_tick = wall_start;
-  looping.store(true, std::memory_order_release);
+  {
+    // Under the request mutex: a change run at once by a caller (the loop was
+    // not running yet) ends before the first cycle.
+    std::lock_guard<std::mutex> lk(request_mu);
+    looping.store(true, std::memory_order_release);
+  }
   try {
     const std::string& tn = tr.instance_name();
     {

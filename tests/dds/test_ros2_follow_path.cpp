@@ -5,7 +5,8 @@
 // paths (empty, NaN, decreasing stamps, another frame) ending with Nav2's
 // error codes, a goal that succeeds with get_result answered when it ends,
 // feedback, preemption by a new goal, cancel (and cancel of unknown and ended
-// goals), and a robot that makes no progress. Domain 146.
+// goals), and a robot that makes no progress. Domains 146, 148, 149 (one per test:
+// ctest runs the tests of this file as parallel processes).
 #include <cmath>
 
 #include "action_msgs/msg/GoalStatusArrayPubSubTypes.h"
@@ -60,9 +61,9 @@ struct Fixture {
   std::mutex mu;
   std::vector<std::vector<mppi::Pose>> handed;
 
-  explicit Fixture(FollowPathServer::Options o) {
+  Fixture(int domain, FollowPathServer::Options o) {
     NodeOptions no;
-    no.domain_id = 146;
+    no.domain_id = domain;
     no.loopback_only = true;
     no.node_name = "controller_server";
     std::string err;
@@ -144,7 +145,7 @@ FollowPathServer::Options options() {
 }  // namespace
 
 TEST(Ros2FollowPath, InvalidPathsEndWithNav2ErrorCodes) {
-  Fixture f(options());
+  Fixture f(146, options());
   f.may_command = true;
   EXPECT_TRUE(f.send_goal(1, path({})));
   auto r = f.result_of(1);
@@ -179,7 +180,7 @@ TEST(Ros2FollowPath, InvalidPathsEndWithNav2ErrorCodes) {
 }
 
 TEST(Ros2FollowPath, GoalSucceedsPreemptsAndCancels) {
-  Fixture f(options());
+  Fixture f(148, options());
   f.may_command = true;
   f.fp->update_pose(1.0, {0, 0, 0});
   // Goal 1: executing, its result asked for at once (answered when it ends).
@@ -246,7 +247,7 @@ TEST(Ros2FollowPath, GoalSucceedsPreemptsAndCancels) {
 TEST(Ros2FollowPath, NoProgressAborts) {
   auto o = options();
   o.progress_time = 0.2;
-  Fixture f(o);
+  Fixture f(149, o);
   f.may_command = true;
   f.fp->update_pose(1.0, {0, 0, 0});
   ASSERT_TRUE(f.send_goal(1, path({{3, 0}})));

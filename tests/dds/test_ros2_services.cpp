@@ -100,6 +100,10 @@ TEST(Ros2Service, CallsAreAnsweredToTheirOwnClientOnly) {
   srv::GetParameterTypes_Response_ warm;
   ASSERT_TRUE(a->call_retry(names_request({}), &warm, 10, 1.0) && b->call_retry(names_request({}), &warm, 10, 1.0));
   ASSERT_TRUE(wait_until([&] { return a->foreign_replies() >= 1 && b->foreign_replies() >= 1; }));
+  ASSERT_TRUE(wait_until([&] {  // every warm-up request answered (a repeated one too)
+    const ServiceCounters c = server->counters();
+    return c.answered == c.received;
+  }));
   const std::uint64_t received0 = server->counters().received, answered0 = server->counters().answered;
   const std::uint64_t foreign_a = a->foreign_replies(), foreign_b = b->foreign_replies();
   const auto ida = a->send(names_request({"abc"}));
