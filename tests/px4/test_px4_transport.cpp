@@ -184,8 +184,10 @@ TEST(Px4Transport, MalformedOdometryRefusedAndCounted) {
       return metric(*tr, "px4_mode_changes") >= want;
     });
   };
-  EXPECT_TRUE(status(mppi::px4::kArmingStateArmed, mppi::px4::kNavStateOffboard, 1.0));
-  EXPECT_TRUE(status(mppi::px4::kArmingStateDisarmed, mppi::px4::kNavStateOffboard, 2.0));
+  // Armed in hold (not Offboard), then disarmed: the transport was never in control (in Offboard
+  // it may be, depending on when its heartbeat tick falls between the two samples).
+  EXPECT_TRUE(status(mppi::px4::kArmingStateArmed, mppi::px4::kNavStateAutoLoiter, 1.0));
+  EXPECT_TRUE(status(mppi::px4::kArmingStateDisarmed, mppi::px4::kNavStateAutoLoiter, 2.0));
   EXPECT_EQ(metric(*tr, "px4_disarmed_in_flight"), 0.0) << "never in control: no setpoint went out";
   EXPECT_EQ(metric(*tr, "px4_setpoints"), 0.0);
   EXPECT_EQ(metric(*tr, "px4_vehicle_commands"), 0.0) << "arm and set_offboard are off by default";

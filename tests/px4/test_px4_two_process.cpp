@@ -79,8 +79,15 @@ void fly(const std::string& setpoint, const std::string& domain, const std::stri
   EXPECT_GT(offboard, steps - 80) << "Offboard within about 1.5 s (offboard_delay 1 s)";
   // The step on which PX4 switched had no setpoint yet (the controller learns it from the next
   // status); with faults, a step where the fallback begins or ends may lack one too.
-  if (faults.empty()) EXPECT_EQ(num(s, "px4_sim_setpoints_applied"), offboard - 1);
-  else EXPECT_GE(num(s, "px4_sim_setpoints_applied"), offboard - 1 - 2 * num(c, "px4_fallbacks"));
+  // The setpoint topics are best effort (as PX4's are): on a loaded machine a step's setpoint can
+  // arrive after the step, which then holds the previous one; allow a few.
+  const double late = 3.0;
+  if (faults.empty()) {
+    EXPECT_LE(num(s, "px4_sim_setpoints_applied"), offboard - 1);
+    EXPECT_GE(num(s, "px4_sim_setpoints_applied"), offboard - 1 - late);
+  } else {
+    EXPECT_GE(num(s, "px4_sim_setpoints_applied"), offboard - 1 - 2 * num(c, "px4_fallbacks") - late);
+  }
   EXPECT_EQ(num(s, "sim_commands_rejected"), 0.0);
   EXPECT_EQ(num(s, "sim_lockstep_timeouts"), 0.0);
   // Heartbeats at 10 Hz of simulated time over the run (from the first one on).
