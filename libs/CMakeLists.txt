@@ -24,6 +24,7 @@ install(DIRECTORY quadrotor_model/include/mppi world/include/mppi DESTINATION ${
 add_subdirectory(ground_world)  # mppi_ground_world: exact 2D worlds, forests, 2D LiDAR (docs/ground_world.md)
 add_subdirectory(costmap2d)    # mppi_costmap2d: Nav2 costmap values, map_server maps, inflation, footprints, A*/Theta* (docs/ground_maps.md)
 add_subdirectory(ground_model)  # mppi_ground_model: header-only ground-robot motion models
+add_subdirectory(tf_buffer)     # mppi_tf_buffer: tf2-style transform buffer (/tf, /tf_static), no ROS needed
 
 # mppi_dds  DDS participants shared per process and domain, wire conversions, both halves of the
 #           lock-step protocol (the dds transport, mppi_sim, the DDS tests); needs Fast DDS
