@@ -8,7 +8,8 @@ add_library(mppi_dds SHARED
   src/wait_clock.cpp
   src/lockstep_controller.cpp
   src/lockstep_simulator.cpp
-  src/simulator_loop.cpp)
+  src/simulator_loop.cpp
+  src/twist.cpp)
 add_library(mppi::dds ALIAS mppi_dds)
 target_include_directories(mppi_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mppi_dds PUBLIC mppi_ros2_msgs mppi_core PRIVATE fmt::fmt)

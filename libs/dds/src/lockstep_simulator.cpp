@@ -6,6 +6,7 @@
 
 #include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "geometry_msgs/msg/TwistStampedPubSubTypes.h"
 #include "geometry_msgs/msg/WrenchStampedPubSubTypes.h"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/wire.hpp"
@@ -20,11 +21,20 @@ using eprosima::fastrtps::types::ReturnCode_t;
 struct SimulatorLockstep::Listeners {
   struct Command : fdds::DataReaderListener {
     SimulatorLockstep* self = nullptr;
-    bool wrench = false;
+    bool wrench = false, twist = false;
     std::vector<double> values;  // listener thread
     void on_data_available(fdds::DataReader* r) override {
       fdds::SampleInfo info;
-      if (wrench) {
+      if (twist) {
+        geometry_msgs::msg::dds_::TwistStamped_ m;
+        while (r->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
+          if (!info.valid_data) continue;
+          const auto& l = m.twist().linear();
+          const auto& a = m.twist().angular();
+          values = {l.x(), l.y(), l.z(), a.x(), a.y(), a.z()};
+          self->on_command(from_wire(m.header().stamp()).seconds(), values);
+        }
+      } else if (wrench) {
         geometry_msgs::msg::dds_::WrenchStamped_ m;
         while (r->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
           if (!info.valid_data) continue;
@@ -66,6 +76,7 @@ SimulatorLockstep::SimulatorLockstep(const Options& options, WaitClock* clock)
   wc_ = clock ? clock : own_clock_.get();
   listeners_->command.self = this;
   listeners_->command.wrench = options.wrench;
+  listeners_->command.twist = options.twist;
   listeners_->ack.self = this;
 }
 
@@ -84,7 +95,10 @@ bool SimulatorLockstep::attach(Node& node, std::string* error) {
   status_writer_ = node.make_writer<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>("sim/status", q, error);
   if (!status_writer_) return false;
   command_reader_ =
-      options_.wrench
+      options_.twist
+          ? node.make_reader<geometry_msgs::msg::dds_::TwistStamped_PubSubType>(options_.twist_topic, q,
+                                                                                &listeners_->command, error)
+      : options_.wrench
           ? node.make_reader<geometry_msgs::msg::dds_::WrenchStamped_PubSubType>("command/wrench", q,
                                                                                  &listeners_->command, error)
           : node.make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", q,

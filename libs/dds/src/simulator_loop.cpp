@@ -1,10 +1,12 @@
 // simulator_loop.cpp - see mppi/dds/simulator_loop.hpp.
 #include "mppi/dds/simulator_loop.hpp"
+#include "mppi/dds/twist.hpp"
 #include "mppi/interruptible_sleep.hpp"
 
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <thread>
 
 #include <Eigen/Dense>
@@ -87,11 +89,16 @@ SimulatorLoopResult run_simulator_loop(Transport& sim, const Dynamics& dyn, Refe
                                        const std::atomic<bool>& stop) {
   SimulatorLoopResult r;
   const bool wrench = link.options().wrench;
+  const bool twist = link.options().twist;
+  TwistLayout twist_layout;
   const double period = 1.0 / options.rate;
   const int domain = link.node() ? link.node()->options().domain_id : 0;
   std::vector<float> u(dyn.nu(), 0.f);
   dyn.nominal_control(u.data());
   try {
+    std::string layout_why;
+    if (twist && !twist_layout.from_spec(dyn.control_spec(), &layout_why))
+      throw std::runtime_error("cmd_vel commands: " + layout_why);
     sim.start();
     if (!options.quiet)
       log.info(fmt::format("{}: domain {} namespace '{}', {} at {} Hz; waiting for a controller", options.name,
@@ -118,6 +125,7 @@ SimulatorLoopResult run_simulator_loop(Transport& sim, const Dynamics& dyn, Refe
         have_estimate = dyn.odometry_from_state(s.x, &estimate, &why);
       }
       if (const float* xt = sim.true_state()) have_truth = dyn.odometry_from_state(xt, &truth, &why);
+      if (options.on_step) options.on_step(t, have_estimate ? &estimate : nullptr);
       link.publish_step(t, have_estimate ? &estimate : nullptr, have_truth ? &truth : nullptr);
 
       // ---- the command for this step
@@ -138,7 +146,13 @@ SimulatorLoopResult run_simulator_loop(Transport& sim, const Dynamics& dyn, Refe
       }
       if (have) {
         ++r.applied;
-        const double res = invert_command(dyn, wrench, values, &u);
+        double res = 0.0;
+        if (twist && values.size() == 6) {
+          twist_layout.to_controls({values[0], values[1], values[2], values[3], values[4], values[5]}, u.data());
+          for (float v : u) if (!std::isfinite(v)) res = std::numeric_limits<double>::infinity();
+        } else {
+          res = invert_command(dyn, wrench, values, &u);
+        }
         if (std::isfinite(res) && res < 1e-3) {
           r.worst_residual = std::max(r.worst_residual, res);
           CommandOut c;

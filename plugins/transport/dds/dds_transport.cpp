@@ -44,6 +44,7 @@
 #include "mppi/log_text.hpp"
 #include "mppi/transport.hpp"
 #include "mppi/voxel_grid.hpp"
+#include "nav2_io.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "nav_msgs/msg/PathPubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
@@ -149,6 +150,8 @@ class DdsTransport : public Transport {
     return true;
   }
 
+  bool poll_path(std::vector<Pose>* path) override { return nav2_.poll_path(path); }
+
   void send_command(const CommandOut& cmd) override {
     CommandBuf& b = command_slot_.back();
     // Lock-step: the stamp names the step (the simulator waits for it), even
@@ -194,7 +197,9 @@ class DdsTransport : public Transport {
   void stop() override { shutdown(); }
 
   std::vector<Metric> metrics() const override {
-    return {
+    std::vector<Metric> m = nav2_.metrics();
+    m.push_back({"dds_dropped_tf", static_cast<double>(dropped_tf_.load())});
+    std::vector<Metric> base = {
         {"dds_odom_received", static_cast<double>(odom_received_.load())},
         {"dds_odom_accepted", static_cast<double>(state_count_.load())},
         {"dds_dropped_nan", static_cast<double>(dropped_nan_.load())},
@@ -221,6 +226,8 @@ class DdsTransport : public Transport {
         {"dds_command_errors", static_cast<double>(command_errors_.load())},
         {"dds_clock_received", static_cast<double>(sync_ ? sync_->clock_count() : 0)},
     };
+    base.insert(base.end(), m.begin(), m.end());
+    return base;
   }
 
  protected:
@@ -228,8 +235,10 @@ class DdsTransport : public Transport {
     p.add("domain_id", &domain_id_, 0).range(0, 232).describe("DDS domain id (ROS_DOMAIN_ID)");
     p.add("namespace", &namespace_, std::string("")).describe("ROS 2 namespace of every relative topic, e.g. /uav1");
     p.add("node_name", &node_name_, std::string("mppi_controller")).describe("node name announced on ros_discovery_info");
-    p.add("command_type", &command_type_, std::string("actuators")).choices({"actuators", "wrench"})
-        .describe("actuator_msgs/Actuators (rotor speeds) or geometry_msgs/WrenchStamped (thrust, torques)");
+    p.add("command_type", &command_type_, std::string("actuators")).choices({"actuators", "wrench", "twist", "twist_stamped"})
+        .describe("actuator_msgs/Actuators (rotor speeds), geometry_msgs/WrenchStamped (thrust, torques), or a ground "
+                  "robot's cmd_vel as geometry_msgs/Twist (Nav2 Jazzy) or TwistStamped (Nav2 Kilted)");
+    nav2_.declare_parameters(p);
     declare_topic(p, "odom", &odom_, "odom", "state in (nav_msgs/Odometry)");
     declare_topic(p, "goal", &goal_, "goal_pose", "goals in (geometry_msgs/PoseStamped); empty: none");
     declare_topic(p, "command", &command_, "", "command out; empty: command/motor_speed or command/wrench");
@@ -288,6 +297,7 @@ class DdsTransport : public Transport {
       }
       if (t->depth < 1) { *error = "QoS depth for topic '" + t->name + "' must be >= 1"; return false; }
     }
+    if (!nav2_.validate(error)) return false;
     if (odom_.name.empty()) { *error = "odom_topic must not be empty (the controller needs a state)"; return false; }
     if ((lockstep_ || use_sim_time_) && clock_.name.empty()) {
       *error = "clock_topic must be set with use_sim_time or lockstep";
@@ -316,9 +326,12 @@ class DdsTransport : public Transport {
     }
     scratch_x_.assign(nx_, 0.f);
     wire_u_.assign(nu_, 0.f);
-    if (command_.name.empty()) command_.name = command_type_ == "wrench" ? "command/wrench" : "command/motor_speed";
+    if (command_.name.empty())
+      command_.name = Nav2Io::is_twist(command_type_) ? "cmd_vel"
+                      : command_type_ == "wrench"     ? "command/wrench"
+                                                      : "command/motor_speed";
     // Check once that the dynamics can make the command type we were asked for.
-    {
+    if (!Nav2Io::is_twist(command_type_)) {
       std::vector<float> u0(nu_, 0.f);
       dyn_->nominal_control(u0.data());
       std::string why;
@@ -375,7 +388,11 @@ class DdsTransport : public Transport {
       topics.status = {sim_status_.name, sim_status_.qos()};
       if (!sync_->attach(*node_, topics, lockstep_, &err)) throw PluginError(err);
     }
-    if (command_type_ == "wrench")
+    nav2_.attach(*node_, *dyn_, command_type_, command_.name, command_.qos(),
+                 [this](const std::atomic<std::uint64_t>* c, const std::string& m) { log_limited(c, m); });
+    if (Nav2Io::is_twist(command_type_))
+      command_writer_ = nav2_.command_writer();
+    else if (command_type_ == "wrench")
       command_writer_ = need(node_->make_writer<geometry_msgs::msg::dds_::WrenchStamped_PubSubType>(command_.name, command_.qos(), &err));
     else
       command_writer_ = need(node_->make_writer<actuator_msgs::msg::dds_::Actuators_PubSubType>(command_.name, command_.qos(), &err));
@@ -474,6 +491,14 @@ class DdsTransport : public Transport {
       count_drop(&dropped_frame_, "odometry dropped: frames '" + log_text(odom_scratch_.frame_id) + "'/'" +
                                       log_text(odom_scratch_.child_frame_id) + "', expected '" + frame_id_ + "'/'" +
                                       child_frame_id_ + "' (set frame_id/child_frame_id)");
+      return;
+    }
+    if (!nav2_.resolve_pose(&odom_scratch_, &why)) {
+      count_drop(&dropped_tf_, "odometry dropped: " + log_text(why, 300));
+      return;
+    }
+    if (nav2_.tf_enabled() && !position_plausible(odom_scratch_.position, &why)) {
+      count_drop(&dropped_position_, "odometry dropped: " + why);
       return;
     }
     const double stamp = odom_scratch_.stamp.seconds();
@@ -665,7 +690,9 @@ class DdsTransport : public Transport {
         const Stamp st = Stamp::from_seconds((lockstep_ || use_sim_time_) ? c.time : wall_seconds());
         std::string why;
         bool ok;
-        if (command_type_ == "wrench") {
+        if (Nav2Io::is_twist(command_type_)) {
+          ok = nav2_.write_command(wire_u_.data(), st.seconds());
+        } else if (command_type_ == "wrench") {
           ok = dyn_->command_to_wrench(wire_u_.data(), &wd, &why);
           wd.stamp = st;
           if (ok) { to_wire(wd, &wr); ok = command_writer_->write(&wr); }
@@ -698,10 +725,16 @@ class DdsTransport : public Transport {
     }
   }
 
+  // The frame of the states (and so of the published trajectories).
+  std::string out_frame() const {
+    if (nav2_.tf_enabled()) return nav2_.global_frame();
+    return frame_id_.empty() ? "world" : frame_id_;
+  }
+
   void publish_path(const ReportBuf& r, double stamp_s) {
     nav_msgs::msg::dds_::Path_ path;
     to_wire(Stamp::from_seconds(stamp_s), &path.header().stamp());
-    path.header().frame_id(frame_id_.empty() ? "world" : frame_id_);
+    path.header().frame_id(out_frame());
     OdometryData od;
     for (int t = 0; t <= r.horizon; ++t) {
       std::string why;
@@ -724,7 +757,7 @@ class DdsTransport : public Transport {
                 double stamp_s, float r, float g, float b, float a) {
     visualization_msgs::msg::dds_::Marker_ mk;
     to_wire(Stamp::from_seconds(stamp_s), &mk.header().stamp());
-    mk.header().frame_id(frame_id_.empty() ? "world" : frame_id_);
+    mk.header().frame_id(out_frame());
     mk.ns("mppi");
     mk.id(id);
     mk.type(4);    // LINE_STRIP
@@ -785,6 +818,12 @@ class DdsTransport : public Transport {
     kv("undecodable_goal", std::to_string(undecodable(kGoalType)));
     kv("undecodable_map", std::to_string(undecodable(kMapType)));
     kv("undecodable_clock", std::to_string(undecodable(kClockType)));
+    if (nav2_.tf_enabled()) {
+      kv("odom_dropped_tf", std::to_string(dropped_tf_.load()));
+      const std::string tf_status = nav2_.tf_status();
+      kv("tf", tf_status.empty() ? "ok" : tf_status);
+      if (!tf_status.empty()) st.level(2);  // ERROR: no pose, not commanding
+    }
     arr.status().push_back(st);
     diagnostics_writer_->write(&arr);
   }
@@ -796,6 +835,7 @@ class DdsTransport : public Transport {
     }
     if (io_thread_.joinable()) io_thread_.join();
     if (sync_) sync_->detach();  // its readers and writer go before the node
+    nav2_.detach();
     node_.reset();  // deletes readers (listeners stop) before our members go
   }
 
@@ -822,6 +862,7 @@ class DdsTransport : public Transport {
   // DDS
   std::unique_ptr<Node> node_;
   std::unique_ptr<ControllerLockstep> sync_;  // after node_: goes first
+  Nav2Io nav2_;  // after node_: detached in shutdown()
   OdomListener odom_listener_;
   GoalListener goal_listener_;
   MapListener map_listener_;
@@ -866,7 +907,7 @@ class DdsTransport : public Transport {
   std::atomic<std::uint64_t> odom_received_{0}, state_count_{0}, dropped_nan_{0}, dropped_frame_{0},
       dropped_size_{0}, dropped_order_{0}, dropped_duplicate_{0}, dropped_convert_{0}, goals_received_{0}, goals_refused_{0},
       maps_received_{0}, maps_dropped_{0}, commands_published_{0}, command_errors_{0}, dropped_stamp_{0},
-      dropped_future_{0}, dropped_position_{0}, clock_resets_{0};
+      dropped_future_{0}, dropped_position_{0}, clock_resets_{0}, dropped_tf_{0};
 };
 
 }  // namespace dds

@@ -23,8 +23,8 @@
 // Topics (relative names get the node's namespace), all ROS 2 default QoS
 // unless configured: /clock and mppi/step rosgraph_msgs/Clock, sim/status
 // diagnostic_msgs/DiagnosticArray, odom and ground_truth/odom nav_msgs/Odometry,
-// command/motor_speed actuator_msgs/Actuators or command/wrench
-// geometry_msgs/WrenchStamped.
+// command/motor_speed actuator_msgs/Actuators, command/wrench
+// geometry_msgs/WrenchStamped or cmd_vel geometry_msgs/TwistStamped.
 #pragma once
 
 #include <atomic>
@@ -184,6 +184,10 @@ class SimulatorLockstep {
  public:
   struct Options {
     bool wrench = false;    ///< commands on command/wrench (WrenchStamped), else command/motor_speed (Actuators)
+    /// Commands on `cmd_vel` as geometry_msgs/TwistStamped (a ground robot under Nav2's interface; the
+    /// stamp names the step), numbers linear x, y, z, angular x, y, z (mppi/dds/twist.hpp). Overrides wrench.
+    bool twist = false;
+    std::string twist_topic = "cmd_vel";
     double timeout = 30.0;  ///< wall seconds: matching the controller, and each step's answer
     double repeat = 0.25;   ///< wall seconds between repeats of a step's odometry and clock
     std::string frame_id = "world";            ///< odometry header.frame_id

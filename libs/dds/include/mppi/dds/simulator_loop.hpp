@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,10 @@ struct SimulatorLoopOptions {
   bool free_run = false;    ///< wall-clock pacing, the newest command (no lock-step)
   bool quiet = false;       ///< no start-up line
   std::string name = "mppi_sim";  ///< prefix of the log lines
+  /// Called each step before its odometry goes out, with the step's time and
+  /// the estimate's odometry (null when there is none): what else the
+  /// environment publishes with the step (TF: mppi_sim's Nav2 side). May be empty.
+  std::function<void(double t, const OdometryData* estimate)> on_step;
 };
 
 struct SimulatorLoopResult {
@@ -44,6 +49,8 @@ struct SimulatorLoopResult {
   std::vector<Metric> metrics() const;
 };
 
+/// With a twist link (SimulatorLockstep::Options::twist) the command's
+/// numbers go to the controls by name (TwistLayout) instead of inverting.
 /// Runs `sim` (a transport of ClockMode::kSimulated, initialised) against the
 /// controller on `link` (attached, node announced) until the simulator
 /// finishes, the duration elapses, `stop` is raised, the lock-step times out
