@@ -30,6 +30,7 @@
 
 #include "figures.hpp"
 #include "manifest.hpp"
+#include "nav2_env.hpp"
 #include "mppi/config.hpp"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/participant.hpp"
@@ -56,6 +57,9 @@ int main(int argc, char** argv) {
   int domain = 0;
   bool free_run = false, quiet = false, no_plots = false, network = false, shm = false, force = false;
   double rate = 0.0, lockstep_timeout = 30.0;
+  bool nav2 = false;
+  mppi::apps::Nav2EnvOptions nav2_options;
+  std::vector<double> map_odom;
   app.add_option("config", config, "pipeline YAML with transport: simulator")->required()->check(CLI::ExistingFile);
   app.add_option("--set", sets, "override a key, e.g. --set transport.params.wind=false (repeatable)");
   app.add_option("--output,-o", output, "output folder (overrides run.output)");
@@ -77,6 +81,15 @@ int main(int argc, char** argv) {
   app.add_option("--profile", profile, "Fast DDS XML profiles file")->check(CLI::ExistingFile);
   app.add_option("--security-dir", security_dir, "DDS-Security files made by scripts/make_test_certs.sh");
   app.add_option("--identity", identity, "identity name in --security-dir (default: sim)");
+  app.add_flag("--nav2", nav2,
+               "play Nav2 around a ground robot (nav2_env.hpp): TF (map -> odom -> base_link), odometry in odom, "
+               "commands on cmd_vel (TwistStamped), the path on plan, the costmap with --nav2-map");
+  app.add_option("--nav2-map", nav2_options.map_yaml, "with --nav2: a map_server map (YAML) published as Nav2's costmap")
+      ->check(CLI::ExistingFile);
+  app.add_option("--map-odom", map_odom, "with --nav2: odom's pose in map, x y yaw [m, m, rad] (default 0 0 0)")
+      ->expected(3);
+  app.add_option("--nav2-inflation", nav2_options.inflation_radius, "with --nav2-map: inflation radius [m]")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-plots", no_plots, "do not make the PNG figures");
   app.add_flag("--quiet,-q", quiet, "less output");
   CLI11_PARSE(app, argc, argv);
@@ -166,7 +179,18 @@ int main(int argc, char** argv) {
   mppi::dds::SimulatorLockstep::Options so;
   so.wrench = command_type == "wrench";
   so.timeout = lockstep_timeout;
+  if (nav2) {
+    so.twist = true;
+    so.frame_id = nav2_options.odom_frame;
+    so.child_frame_id = nav2_options.base_frame;
+  }
   mppi::dds::SimulatorLockstep sim_side(so);
+  mppi::apps::Nav2Env nav2_env;
+  if (map_odom.size() == 3) nav2_options.map_to_odom = {map_odom[0], map_odom[1], map_odom[2]};
+  if (nav2 && !nav2_env.attach(*node, nav2_options, cfg.has_mission ? &cfg.mission : nullptr, &error)) {
+    std::fprintf(stderr, "mppi_sim: --nav2: %s\n", error.c_str());
+    return 2;
+  }
   if (!sim_side.attach(*node, &error) || !node->announce(&error)) {
     std::fprintf(stderr, "mppi_sim: %s\n", error.c_str());
     return 2;
@@ -179,6 +203,7 @@ int main(int argc, char** argv) {
   lo.duration = cfg.run.duration;
   lo.free_run = free_run;
   lo.quiet = quiet;
+  if (nav2) lo.on_step = [&nav2_env](double t, OdometryData* estimate) { nav2_env.on_step(t, estimate); };
   // The simulator scores the mission with the reference the controller would track (its landing leg).
   const mppi::dds::SimulatorLoopResult res =
       mppi::dds::run_simulator_loop(sim, *lp->dynamics, lp->reference.get(), sim_side, lo, logger, g_stop);

@@ -3,8 +3,8 @@
 // nav_msgs/OccupancyGrid on costmap) into the controller's one-layer grid,
 // through CostmapInbox (costmap_inbox.hpp: the checks and the cell rules).
 // QoS as Nav2 publishes them: reliable, transient local, keep last 1, so the
-// last full map arrives when this reader joins. The node attaches to the
-// process's participant of domain_id (the dds transport's, same network
+// last full map arrives when this reader joins. The node is on a
+// participant of its own in domain_id (the dds transport's network
 // settings). docs/dds.md, "Nav2".
 #include <chrono>
 #include <memory>
@@ -85,7 +85,7 @@ class Nav2CostmapSource final : public MapSource {
     p.add("domain_id", &domain_id_, 0).range(0, 232).describe("DDS domain id (the dds transport's)");
     p.add("node_name", &node_name_, std::string("mppi_costmap_client")).describe("node name announced");
     p.add("namespace", &namespace_, std::string("")).describe("ROS 2 namespace of relative topic names");
-    p.add("loopback_only", &loopback_only_, true).describe("as the dds transport's (one participant per process and domain)");
+    p.add("loopback_only", &loopback_only_, true).describe("UDPv4 on 127.0.0.1 only (as the dds transport's)");
     p.add("shared_memory", &shared_memory_, false).describe("as the dds transport's");
   }
 
@@ -106,7 +106,10 @@ class Nav2CostmapSource final : public MapSource {
     inbox_.reset(geometry_, o);
     for (int k = 0; k < 3; ++k) undecodable_at_init_[k] = undecodable_total(k);
     dds::NodeOptions no;
-    no.shared_participant = true;
+    // A participant of its own: a type registered on the process's shared
+    // participant from this library would outlive the library when the
+    // participant's last holder is another plugin (its code gone at deletion).
+    no.shared_participant = false;
     no.domain_id = domain_id_;
     no.node_name = node_name_;
     no.node_namespace = namespace_;

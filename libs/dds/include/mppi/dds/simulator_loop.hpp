@@ -34,9 +34,10 @@ struct SimulatorLoopOptions {
   bool quiet = false;       ///< no start-up line
   std::string name = "mppi_sim";  ///< prefix of the log lines
   /// Called each step before its odometry goes out, with the step's time and
-  /// the estimate's odometry (null when there is none): what else the
-  /// environment publishes with the step (TF: mppi_sim's Nav2 side). May be empty.
-  std::function<void(double t, const OdometryData* estimate)> on_step;
+  /// the estimate's odometry (null when there is none), which it may change
+  /// (another frame): what else the environment publishes with the step (TF:
+  /// mppi_sim's Nav2 side). May be empty.
+  std::function<void(double t, OdometryData* estimate)> on_step;
 };
 
 struct SimulatorLoopResult {
