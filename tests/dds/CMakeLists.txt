@@ -68,3 +68,10 @@ if(TARGET mppi_sim)
     add_dependencies(test_mppi_sim mppi_run)  # mppi_run --replay refuses mppi_sim's run.yaml
   endif()
 endif()
+
+# Nav2's controller interface: twist layouts, path checks, the costmap inbox, and the transport
+# with this test as Nav2 (TF, speed limit, paths, cmd_vel). Compiles the plugin's nav2_io.cpp in.
+mppi_add_test(test_dds_nav2 SOURCES test_dds_nav2.cpp ${PROJECT_SOURCE_DIR}/plugins/transport/dds/nav2_io.cpp
+              LIBRARIES mppi_dds mppi_tf_buffer mppi_costmap_inbox LABELS dds)
+target_include_directories(test_dds_nav2 PRIVATE ${PROJECT_SOURCE_DIR}/plugins/transport/dds)
+add_dependencies(test_dds_nav2 mppi_transport_dds)

@@ -251,7 +251,8 @@ bool Nav2Io::write_command(const float* u, double stamp_s) {
     bool limited = false;
     auto clamp = [&](double* v, int i) {
       if (i < 0) return;
-      const double hi = r * hi_[i], lo = r * lo_[i];
+      // An unbounded side stays unbounded.
+      const double hi = finite_bits(hi_[i]) ? r * hi_[i] : *v, lo = finite_bits(lo_[i]) ? r * lo_[i] : *v;
       const double c = std::min(std::max(*v, lo), hi);
       limited = limited || c != *v;
       *v = c;
@@ -395,7 +396,13 @@ void Nav2Io::on_speed_limit(bool percentage, double limit, std::uint32_t nanosec
       r = limit / 100.0;
     } else {
       const double vmax = layout_.vx >= 0 && !hi_.empty() ? hi_[layout_.vx] : 0.0;
-      r = vmax > 0 ? limit / vmax : 1.0;
+      if (!(vmax > 0) || !finite_bits(vmax)) {
+        limits_refused_.fetch_add(1);
+        warn(&limits_refused_, "speed limit refused: an absolute limit (m/s) needs a finite positive vx bound in the "
+                               "dynamics (send it as a percentage)");
+        return;
+      }
+      r = limit / vmax;
     }
   }
   ratio_.store(std::min(1.0, r));
