@@ -75,3 +75,11 @@ mppi_add_test(test_dds_nav2 SOURCES test_dds_nav2.cpp ${PROJECT_SOURCE_DIR}/plug
               LIBRARIES mppi_dds mppi_tf_buffer mppi_costmap_inbox LABELS dds)
 target_include_directories(test_dds_nav2 PRIVATE ${PROJECT_SOURCE_DIR}/plugins/transport/dds)
 add_dependencies(test_dds_nav2 mppi_transport_dds)
+
+# mppi_sim as Nav2's environment (--nav2) and mppi_run in controller_server's place, two processes.
+# no_sanitizer: the children are the ones of test_dds_two_process.
+if(TARGET mppi_sim AND TARGET mppi_run)
+  mppi_add_test(test_nav2_two_process SOURCES test_nav2_two_process.cpp
+                LIBRARIES mppi_dds nlohmann_json::nlohmann_json LABELS dds no_sanitizer PROPERTIES TIMEOUT 300)
+  add_dependencies(test_nav2_two_process mppi_sim mppi_run mppi_transport_dds mppi_map_source_nav2_costmap)
+endif()
