@@ -2,6 +2,7 @@
 // mission, metrics) as its own process, talking ROS 2 over DDS.
 //
 //   mppi_sim CONFIG [--set a.b=v]... [--output DIR] [--force] [--seed S] [--domain N] [--namespace NS]
+//            [--nav2 [--nav2-map MAP.yaml] [--map-odom X Y YAW]]  (Nav2 side of a ground robot: nav2_env.hpp)
 //            [--free-run] [--rate HZ] [--duration S] [--command-type actuators|wrench] ...
 //
 // CONFIG is a pipeline YAML whose transport is the `simulator` plugin (the
