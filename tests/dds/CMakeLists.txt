@@ -83,3 +83,8 @@ if(TARGET mppi_sim AND TARGET mppi_run)
                 LIBRARIES mppi_dds nlohmann_json::nlohmann_json LABELS dds no_sanitizer PROPERTIES TIMEOUT 300)
   add_dependencies(test_nav2_two_process mppi_sim mppi_run mppi_transport_dds mppi_map_source_nav2_costmap)
 endif()
+
+# A stale transform stops commanding: the executive with the dds transport's Nav2 interface in
+# lock-step, the test as robot and Nav2, map -> odom withheld.
+mppi_add_test(test_dds_nav2_failsafe SOURCES test_dds_nav2_failsafe.cpp LIBRARIES mppi_dds LABELS dds)
+add_dependencies(test_dds_nav2_failsafe mppi_transport_dds)
