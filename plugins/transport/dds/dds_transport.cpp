@@ -197,9 +197,7 @@ class DdsTransport : public Transport {
   void stop() override { shutdown(); }
 
   std::vector<Metric> metrics() const override {
-    std::vector<Metric> m = nav2_.metrics();
-    m.push_back({"dds_dropped_tf", static_cast<double>(dropped_tf_.load())});
-    std::vector<Metric> base = {
+    std::vector<Metric> m = {
         {"dds_odom_received", static_cast<double>(odom_received_.load())},
         {"dds_odom_accepted", static_cast<double>(state_count_.load())},
         {"dds_dropped_nan", static_cast<double>(dropped_nan_.load())},
@@ -226,8 +224,9 @@ class DdsTransport : public Transport {
         {"dds_command_errors", static_cast<double>(command_errors_.load())},
         {"dds_clock_received", static_cast<double>(sync_ ? sync_->clock_count() : 0)},
     };
-    base.insert(base.end(), m.begin(), m.end());
-    return base;
+    m.push_back({"dds_dropped_tf", static_cast<double>(dropped_tf_.load())});
+    for (const Metric& n : nav2_.metrics()) m.push_back(n);  // Nav2 interface (nav2_io.hpp)
+    return m;
   }
 
  protected:
