@@ -74,7 +74,7 @@ endif()
 mppi_add_test(test_dds_nav2 SOURCES test_dds_nav2.cpp ${PROJECT_SOURCE_DIR}/plugins/transport/dds/nav2_io.cpp
               LIBRARIES mppi_dds mppi_tf_buffer mppi_costmap_inbox LABELS dds)
 target_include_directories(test_dds_nav2 PRIVATE ${PROJECT_SOURCE_DIR}/plugins/transport/dds)
-add_dependencies(test_dds_nav2 mppi_transport_dds)
+add_dependencies(test_dds_nav2 mppi_transport_dds mppi_map_source_nav2_costmap)
 
 # mppi_sim as Nav2's environment (--nav2) and mppi_run in controller_server's place, two processes.
 # no_sanitizer: the children are the ones of test_dds_two_process.

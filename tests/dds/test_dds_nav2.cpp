@@ -10,7 +10,11 @@
 #include "geometry_msgs/msg/TwistPubSubTypes.h"
 #include "mppi/dds/twist.hpp"
 #include "mppi/tf/tf_buffer.hpp"
+#include "mppi/map_source.hpp"
 #include "nav2_io.hpp"
+#include "nav2_msgs/msg/CostmapPubSubTypes.h"
+#include "nav2_msgs/msg/CostmapUpdatePubSubTypes.h"
+#include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
 #include "nav2_msgs/msg/SpeedLimitPubSubTypes.h"
 #include "nav_msgs/msg/PathPubSubTypes.h"
 #include "tf2_msgs/msg/TFMessagePubSubTypes.h"
@@ -430,4 +434,100 @@ TEST(DdsNav2, PoseThroughTfSpeedLimitAndPathsOverDds) {
   EXPECT_EQ(metric(*t, "nav2_paths_received"), 4.0);
   EXPECT_LT(log.longest(), 400u);  // one line each
   t->stop();
+}
+
+// The nav2_costmap map source over DDS: a costmap published before the source
+// starts arrives (transient local, as Nav2 publishes it), an update patches
+// it, a bad one is counted; the OccupancyGrid input likewise.
+TEST(DdsNav2, CostmapSourceTakesNav2sLatchedCostmapAndUpdates) {
+  const int domain = 86;
+  auto peer = make_peer(domain, "local_costmap");
+  ASSERT_TRUE(peer);
+  std::string err;
+  QosSpec latched;
+  latched.depth = 1;
+  latched.transient_local = true;
+  auto* raw_w = peer->make_writer<nav2_msgs::msg::dds_::Costmap_PubSubType>("/local_costmap/costmap_raw", latched, &err);
+  auto* upd_w = peer->make_writer<nav2_msgs::msg::dds_::CostmapUpdate_PubSubType>("/local_costmap/costmap_raw_updates",
+                                                                                  latched, &err);
+  auto* occ_w = peer->make_writer<nav_msgs::msg::dds_::OccupancyGrid_PubSubType>("/local_costmap/costmap", latched, &err);
+  ASSERT_TRUE(raw_w && upd_w && occ_w) << err;
+  // 4 x 2 cells of 0.5 m at (1, 1) in odom, published before the source exists.
+  nav2_msgs::msg::dds_::Costmap_ c;
+  c.header().frame_id("odom");
+  c.metadata().resolution(0.5f);
+  c.metadata().size_x(4);
+  c.metadata().size_y(2);
+  c.metadata().origin().position().x(1.0);
+  c.metadata().origin().position().y(1.0);
+  c.metadata().origin().orientation().w(1.0);
+  c.data() = {0, 254, 0, 0, 0, 0, 0, 253};
+  raw_w->write(&c);
+  nav_msgs::msg::dds_::OccupancyGrid_ g;
+  g.header().frame_id("odom");
+  g.info().resolution(0.5f);
+  g.info().width(2);
+  g.info().height(1);
+  g.info().origin() = c.metadata().origin();
+  g.data() = {100, static_cast<std::uint8_t>(-1)};
+  occ_w->write(&g);
+
+  static mppi::Registry registry;
+  auto make = [&](const Params& params) -> std::shared_ptr<mppi::MapSource> {
+    auto m = registry.create_as<mppi::MapSource>("nav2_costmap", mppi::PluginKind::kMapSource, &err);
+    EXPECT_TRUE(m) << err;
+    if (!m) return nullptr;
+    mppi::ParameterDeclarer d;
+    m->declare_parameters(d);
+    for (const auto& sp : d.specs()) sp->assign(sp->default_value);
+    for (const auto& [k, v] : params) {
+      const mppi::ParamSpec* sp = d.find(k);
+      EXPECT_TRUE(sp) << k;
+      if (sp) sp->assign(v);
+    }
+    mppi::InitContext ctx;
+    EXPECT_TRUE(m->init(ctx, &err)) << err;
+    return m;
+  };
+  const Params common = {{"domain_id", domain}, {"frame", std::string("odom")}, {"bounds", std::vector<double>{0, 0, 4, 3}},
+                         {"resolution", 0.5}, {"wait_for_map", 10.0}};
+  auto raw = make(common);
+  ASSERT_TRUE(raw);
+  mppi::VoxelGrid grid;
+  raw->initialize(grid);  // waits for the latched costmap
+  ASSERT_EQ(grid.nx(), 8);
+  ASSERT_EQ(grid.ny(), 6);
+  EXPECT_EQ(grid.at(3, 2, 0), mppi::Cell::kOccupied);  // (1.5..2, 1..1.5): the 254
+  EXPECT_EQ(grid.at(2, 2, 0), mppi::Cell::kFree);
+  EXPECT_EQ(grid.at(5, 3, 0), mppi::Cell::kOccupied);  // the 253
+  EXPECT_EQ(grid.at(0, 0, 0), mppi::Cell::kUnknown);   // not covered
+  EXPECT_EQ(grid.at(-1, 0, 0), mppi::Cell::kOccupied); // outside: occupied
+  // An update: cell (0, 0) of the costmap becomes lethal; a bad one (size != data) is counted.
+  nav2_msgs::msg::dds_::CostmapUpdate_ u;
+  u.header().frame_id("odom");
+  u.size_x(1);
+  u.size_y(1);
+  u.data() = {254};
+  upd_w->write(&u);
+  u.size_x(2);
+  upd_w->write(&u);
+  auto counted = [&](const std::string& key) {
+    for (const auto& m : raw->metrics()) if (m.key == key) return m.value;
+    return -1.0;
+  };
+  ASSERT_TRUE(wait_until([&] { return counted("costmap_refused_size") >= 1.0; }));
+  mppi::MapUpdateInput in;
+  raw->update(in, grid);
+  EXPECT_EQ(grid.at(2, 2, 0), mppi::Cell::kOccupied);
+  EXPECT_EQ(counted("costmap_accepted"), 2.0);
+
+  Params occ = common;
+  occ["input"] = std::string("occupancy_grid");
+  occ["node_name"] = std::string("occupancy_client");
+  auto og = make(occ);
+  ASSERT_TRUE(og);
+  mppi::VoxelGrid g2;
+  og->initialize(g2);
+  EXPECT_EQ(g2.at(2, 2, 0), mppi::Cell::kOccupied);  // 100
+  EXPECT_EQ(g2.at(3, 2, 0), mppi::Cell::kUnknown);   // -1
 }
