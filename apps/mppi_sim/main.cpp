@@ -183,6 +183,7 @@ int main(int argc, char** argv) {
   if (nav2) {
     so.twist = true;
     so.frame_id = nav2_options.odom_frame;
+    so.truth_frame_id = nav2_options.map_frame;  // the truth stays in the simulator's world frame
     so.child_frame_id = nav2_options.base_frame;
   }
   mppi::dds::SimulatorLockstep sim_side(so);

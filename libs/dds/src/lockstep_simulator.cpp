@@ -140,20 +140,21 @@ bool SimulatorLockstep::await_controller(const std::atomic<bool>* stop) {
 
 void SimulatorLockstep::publish_step(double t, const OdometryData* estimate, const OdometryData* truth) {
   const Stamp st = Stamp::from_seconds(t);
-  auto convert = [&](const OdometryData& in, nav_msgs::msg::dds_::Odometry_* out) {
+  auto convert = [&](const OdometryData& in, nav_msgs::msg::dds_::Odometry_* out, const std::string& frame) {
     scratch_ = in;
     scratch_.stamp = st;
-    scratch_.frame_id = options_.frame_id;
+    scratch_.frame_id = frame;
     scratch_.child_frame_id = options_.child_frame_id;
     to_wire(scratch_, out);
   };
   have_estimate_ = estimate != nullptr;
   if (estimate) {
-    convert(*estimate, estimate_wire_.get());
+    convert(*estimate, estimate_wire_.get(), options_.frame_id);
     if (odom_writer_) odom_writer_->write(estimate_wire_.get());
   }
   if (truth) {
-    convert(*truth, truth_wire_.get());
+    convert(*truth, truth_wire_.get(),
+            options_.truth_frame_id.empty() ? options_.frame_id : options_.truth_frame_id);
     if (truth_writer_) truth_writer_->write(truth_wire_.get());
   }
   to_wire(st, &clock_wire_->clock());

@@ -191,6 +191,7 @@ class SimulatorLockstep {
     double timeout = 30.0;  ///< wall seconds: matching the controller, and each step's answer
     double repeat = 0.25;   ///< wall seconds between repeats of a step's odometry and clock
     std::string frame_id = "world";            ///< odometry header.frame_id
+    std::string truth_frame_id;                ///< ground_truth/odom header.frame_id ("": frame_id)
     std::string child_frame_id = "base_link";  ///< odometry child_frame_id
     std::string status_name = "mppi_sim";      ///< name and hardware_id of the sim/status entry
   };
