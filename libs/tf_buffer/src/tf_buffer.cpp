@@ -197,7 +197,7 @@ bool TfBuffer::edge_at(const std::string& child, const Edge& e, double time, Tra
   const auto& s = e.samples;
   const std::string name = e.parent + " -> " + child;
   if (time >= s.back().stamp) {
-    if (time - s.back().stamp > options_.tolerance) {
+    if (time - s.back().stamp > options_.tolerance + 1e-9) {  // exactly the tolerance is still good
       if (why)
         *why = "transform " + name + " is stale: its newest sample (" + num(s.back().stamp) + " s) is " +
                num(time - s.back().stamp) + " s older than requested (" + num(time) + " s, tolerance " +
@@ -208,7 +208,7 @@ bool TfBuffer::edge_at(const std::string& child, const Edge& e, double time, Tra
     return true;
   }
   if (time <= s.front().stamp) {
-    if (s.front().stamp - time > options_.tolerance) {
+    if (s.front().stamp - time > options_.tolerance + 1e-9) {
       if (why)
         *why = "transform " + name + " at " + num(time) + " s is older than the buffer's oldest sample (" +
                num(s.front().stamp) + " s)";

@@ -100,6 +100,7 @@ TEST(TfBuffer, StaleAndTooOldTimesAreRefused) {
   // Newest is 5.0: 5.1 is within the tolerance (the newest sample), 5.5 is stale.
   ASSERT_TRUE(b.lookup("map", "base_link", 5.1, &t, &why)) << why;
   expect_pose(t, 10, 0, 0);
+  ASSERT_TRUE(b.lookup("map", "base_link", 5.2, &t, &why)) << why;  // exactly the tolerance (in floating point)
   EXPECT_FALSE(b.lookup("map", "base_link", 5.5, &t, &why));
   EXPECT_NE(why.find("odom -> base_link is stale"), std::string::npos) << why;
   EXPECT_NE(why.find("0.500 s older than requested"), std::string::npos) << why;
