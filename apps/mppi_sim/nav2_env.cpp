@@ -120,6 +120,16 @@ bool Nav2Env::attach(mppi::dds::Node& node, const Nav2EnvOptions& options, const
   return true;
 }
 
+void Nav2Env::wait_matched(eprosima::fastdds::dds::DataWriter* w) const {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(o_.match_timeout);
+  eprosima::fastdds::dds::PublicationMatchedStatus st;
+  while (std::chrono::steady_clock::now() < end) {
+    w->get_publication_matched_status(st);
+    if (st.current_count > 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
 void Nav2Env::publish_costmap() {
   const auto& m = inflated_;
   nav2_msgs::msg::dds_::Costmap_ c;
@@ -161,15 +171,14 @@ void Nav2Env::publish_path(double t) {
 }
 
 void Nav2Env::on_step(double t, OdometryData* estimate) {
+  if (!static_matched_) {
+    // The controller's /tf_static reader first (it gets map -> odom on matching), so that its first
+    // odometry rarely comes before the transform (when it does, it is dropped and the repeat taken).
+    wait_matched(tf_static_);
+    static_matched_ = true;
+  }
   if (plan_ && !path_sent_) {
-    // Sent once, when the controller's (volatile) reader is there.
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(o_.match_timeout);
-    eprosima::fastdds::dds::PublicationMatchedStatus st;
-    while (std::chrono::steady_clock::now() < end) {
-      plan_->get_publication_matched_status(st);
-      if (st.current_count > 0) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
+    wait_matched(plan_);  // sent once, when the controller's (volatile) reader is there
     publish_path(t);
     path_sent_ = true;
   }

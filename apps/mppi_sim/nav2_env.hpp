@@ -38,7 +38,7 @@ struct Nav2EnvOptions {
   std::string map_yaml;                        ///< map_server map ("" : no costmap)
   double inflation_radius = 0.55, cost_scaling_factor = 10.0, inscribed_radius = 0.0;  ///< Nav2's inflation layer
   std::string plan_topic = "plan";             ///< "" : no path
-  double match_timeout = 30.0;                 ///< wall seconds to wait for the controller's path reader
+  double match_timeout = 30.0;                 ///< wall seconds to wait for the controller's /tf_static and path readers
 };
 
 class Nav2Env {
@@ -56,13 +56,15 @@ class Nav2Env {
  private:
   void publish_costmap();
   void publish_path(double t);
+  /// Waits (match_timeout at most) until `w` has matched a reader.
+  void wait_matched(eprosima::fastdds::dds::DataWriter* w) const;
 
   Nav2EnvOptions o_;
   mppi::dds::Node* node_ = nullptr;
   eprosima::fastdds::dds::DataWriter *tf_ = nullptr, *tf_static_ = nullptr, *costmap_ = nullptr, *grid_ = nullptr,
                                      *plan_ = nullptr;
   costmap2d::Costmap2D inflated_;
-  bool have_map_ = false, path_sent_ = false;
+  bool have_map_ = false, path_sent_ = false, static_matched_ = false;
   std::vector<std::array<double, 3>> path_;  // x, y, yaw in map
 };
 

@@ -101,7 +101,8 @@ TEST(Nav2TwoProcess, RobotDrivesThePlanAroundTheBlockToTheGoal) {
             (out / "sim").string() + " --lockstep-timeout 60");
   Child ctl(guard + bin + "/bin/mppi_run " + src + "/config/nav2_controller.yaml --quiet --no-plots --output " +
             (out / "ctl").string() + " --set transport.params.domain_id=" + domain +
-            " --set map.params.domain_id=" + domain);
+            " --set map.params.domain_id=" + domain +
+            " --set transport.params.path_rate=0");  // optimal_trajectory every iteration, not at 10 Hz wall time
   ASSERT_TRUE(sim.started() && ctl.started());
   const int sim_rc = sim.wait();
   const int ctl_rc = ctl.wait();
@@ -129,7 +130,9 @@ TEST(Nav2TwoProcess, RobotDrivesThePlanAroundTheBlockToTheGoal) {
   EXPECT_EQ(num(c, "costmap_refused"), 0.0);
   EXPECT_GT(num(c, "nav2_tf_received"), steps - 1);
   EXPECT_EQ(num(c, "nav2_tf_refused"), 0.0);
-  EXPECT_EQ(num(c, "dds_dropped_tf"), 0.0);
+  // The very first odometry may overtake the latched map -> odom (another reader): it is dropped
+  // and the step's repeat taken (dds_odom_accepted below); no later state lacks its transform.
+  EXPECT_LE(num(c, "dds_dropped_tf"), 1.0);
   EXPECT_EQ(num(c, "dds_odom_accepted"), steps);
   EXPECT_EQ(num(c, "failsafe_engagements"), 0.0);
 
