@@ -12,7 +12,8 @@ add_library(mppi_dds SHARED
   src/service.cpp
   src/ros2_parameters.cpp
   src/ros2_lifecycle.cpp
-  src/ros2_follow_path.cpp)
+  src/ros2_follow_path.cpp
+  src/twist.cpp)
 add_library(mppi::dds ALIAS mppi_dds)
 target_include_directories(mppi_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mppi_dds PUBLIC mppi_ros2_msgs mppi_core PRIVATE fmt::fmt)

@@ -84,3 +84,23 @@ endif()
 
 # Nav2's follow_path action server over loopback, this test as the action client.
 mppi_add_test(test_ros2_follow_path SOURCES test_ros2_follow_path.cpp LIBRARIES mppi_dds LABELS dds)
+
+# Nav2's controller interface: twist layouts, path checks, the costmap inbox, and the transport
+# with this test as Nav2 (TF, speed limit, paths, cmd_vel). Compiles the plugin's nav2_io.cpp in.
+mppi_add_test(test_dds_nav2 SOURCES test_dds_nav2.cpp ${PROJECT_SOURCE_DIR}/plugins/transport/dds/nav2_io.cpp
+              LIBRARIES mppi_dds mppi_tf_buffer mppi_costmap_inbox LABELS dds)
+target_include_directories(test_dds_nav2 PRIVATE ${PROJECT_SOURCE_DIR}/plugins/transport/dds)
+add_dependencies(test_dds_nav2 mppi_transport_dds mppi_map_source_nav2_costmap)
+
+# mppi_sim as Nav2's environment (--nav2) and mppi_run in controller_server's place, two processes.
+# no_sanitizer: the children are the ones of test_dds_two_process.
+if(TARGET mppi_sim AND TARGET mppi_run)
+  mppi_add_test(test_nav2_two_process SOURCES test_nav2_two_process.cpp
+                LIBRARIES mppi_dds nlohmann_json::nlohmann_json LABELS dds no_sanitizer PROPERTIES TIMEOUT 300)
+  add_dependencies(test_nav2_two_process mppi_sim mppi_run mppi_transport_dds mppi_map_source_nav2_costmap)
+endif()
+
+# A stale transform stops commanding: the executive with the dds transport's Nav2 interface in
+# lock-step, the test as robot and Nav2, map -> odom withheld.
+mppi_add_test(test_dds_nav2_failsafe SOURCES test_dds_nav2_failsafe.cpp LIBRARIES mppi_dds LABELS dds)
+add_dependencies(test_dds_nav2_failsafe mppi_transport_dds)

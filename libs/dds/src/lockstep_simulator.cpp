@@ -6,6 +6,7 @@
 
 #include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "geometry_msgs/msg/TwistStampedPubSubTypes.h"
 #include "geometry_msgs/msg/WrenchStampedPubSubTypes.h"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/wire.hpp"
@@ -20,11 +21,20 @@ using eprosima::fastrtps::types::ReturnCode_t;
 struct SimulatorLockstep::Listeners {
   struct Command : fdds::DataReaderListener {
     SimulatorLockstep* self = nullptr;
-    bool wrench = false;
+    bool wrench = false, twist = false;
     std::vector<double> values;  // listener thread
     void on_data_available(fdds::DataReader* r) override {
       fdds::SampleInfo info;
-      if (wrench) {
+      if (twist) {
+        geometry_msgs::msg::dds_::TwistStamped_ m;
+        while (r->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
+          if (!info.valid_data) continue;
+          const auto& l = m.twist().linear();
+          const auto& a = m.twist().angular();
+          values = {l.x(), l.y(), l.z(), a.x(), a.y(), a.z()};
+          self->on_command(from_wire(m.header().stamp()).seconds(), values);
+        }
+      } else if (wrench) {
         geometry_msgs::msg::dds_::WrenchStamped_ m;
         while (r->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
           if (!info.valid_data) continue;
@@ -66,6 +76,7 @@ SimulatorLockstep::SimulatorLockstep(const Options& options, WaitClock* clock)
   wc_ = clock ? clock : own_clock_.get();
   listeners_->command.self = this;
   listeners_->command.wrench = options.wrench;
+  listeners_->command.twist = options.twist;
   listeners_->ack.self = this;
 }
 
@@ -84,7 +95,10 @@ bool SimulatorLockstep::attach(Node& node, std::string* error) {
   status_writer_ = node.make_writer<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>("sim/status", q, error);
   if (!status_writer_) return false;
   command_reader_ =
-      options_.wrench
+      options_.twist
+          ? node.make_reader<geometry_msgs::msg::dds_::TwistStamped_PubSubType>(options_.twist_topic, q,
+                                                                                &listeners_->command, error)
+      : options_.wrench
           ? node.make_reader<geometry_msgs::msg::dds_::WrenchStamped_PubSubType>("command/wrench", q,
                                                                                  &listeners_->command, error)
           : node.make_reader<actuator_msgs::msg::dds_::Actuators_PubSubType>("command/motor_speed", q,
@@ -126,20 +140,21 @@ bool SimulatorLockstep::await_controller(const std::atomic<bool>* stop) {
 
 void SimulatorLockstep::publish_step(double t, const OdometryData* estimate, const OdometryData* truth) {
   const Stamp st = Stamp::from_seconds(t);
-  auto convert = [&](const OdometryData& in, nav_msgs::msg::dds_::Odometry_* out) {
+  auto convert = [&](const OdometryData& in, nav_msgs::msg::dds_::Odometry_* out, const std::string& frame) {
     scratch_ = in;
     scratch_.stamp = st;
-    scratch_.frame_id = options_.frame_id;
+    scratch_.frame_id = frame;
     scratch_.child_frame_id = options_.child_frame_id;
     to_wire(scratch_, out);
   };
   have_estimate_ = estimate != nullptr;
   if (estimate) {
-    convert(*estimate, estimate_wire_.get());
+    convert(*estimate, estimate_wire_.get(), options_.frame_id);
     if (odom_writer_) odom_writer_->write(estimate_wire_.get());
   }
   if (truth) {
-    convert(*truth, truth_wire_.get());
+    convert(*truth, truth_wire_.get(),
+            options_.truth_frame_id.empty() ? options_.frame_id : options_.truth_frame_id);
     if (truth_writer_) truth_writer_->write(truth_wire_.get());
   }
   to_wire(st, &clock_wire_->clock());
