@@ -22,6 +22,7 @@ install(TARGETS mppi_quadrotor_model mppi_world EXPORT mppiTargets
 install(DIRECTORY quadrotor_model/include/mppi world/include/mppi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 add_subdirectory(ground_world)  # mppi_ground_world: exact 2D worlds, forests, 2D LiDAR (docs/ground_world.md)
+add_subdirectory(gridsearch)   # mppi_gridsearch: header-only A*/Theta* search shared by the 2D and 3D planners
 add_subdirectory(costmap2d)    # mppi_costmap2d: Nav2 costmap values, map_server maps, inflation, footprints, A*/Theta* (docs/ground_maps.md)
 add_subdirectory(ground_model)  # mppi_ground_model: header-only ground-robot motion models
 

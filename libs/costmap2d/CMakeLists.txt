@@ -15,7 +15,7 @@ add_library(mppi::costmap2d ALIAS mppi_costmap2d)
 target_include_directories(mppi_costmap2d PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(mppi_costmap2d PUBLIC mppi_core PRIVATE yaml-cpp)
+target_link_libraries(mppi_costmap2d PUBLIC mppi_core mppi_gridsearch PRIVATE yaml-cpp)
 # PNG map images when libpng is there (libpng-dev); PGM is always read.
 find_package(PNG QUIET)
 if(PNG_FOUND)

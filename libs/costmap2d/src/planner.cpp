@@ -106,15 +106,6 @@ void GridPlanner::set_params(const PlannerParams& p) {
   }
 }
 
-void GridPlanner::resize(std::size_t n) {
-  if (nodes_.size() == n) return;
-  nodes_.assign(n, Node{0.0, -1, -1, 0u, 0u});
-  heap_.clear();
-  heap_.reserve(n);
-  cells_.reserve(1024);
-  generation_ = 0;
-}
-
 double GridPlanner::segment_cost(const Costmap2D& map, int a, int b) const {
   const int nx = map.nx();
   const int x0 = a % nx, y0 = a / nx, x1 = b % nx, y1 = b / nx;
@@ -133,65 +124,50 @@ double GridPlanner::segment_cost(const Costmap2D& map, int a, int b) const {
   return len * (1.0 + p_.cost_penalty * (sum / count) / MAX_NON_OBSTACLE);
 }
 
-double GridPlanner::heuristic(int a, int goal, int nx) const {
-  const double dx = std::abs(a % nx - goal % nx), dy = std::abs(a / nx - goal / nx);
-  if (p_.algorithm == PlannerAlgorithm::kAStar)
-    return (std::max(dx, dy) + (kSqrt2 - 1.0) * std::min(dx, dy)) * res_;
-  return std::hypot(dx, dy) * res_;
-}
-
-void GridPlanner::sift_up(std::size_t i) {
-  const HeapEntry e = heap_[i];
-  while (i > 0) {
-    const std::size_t parent = (i - 1) / 2;
-    if (heap_[parent].f <= e.f) break;
-    heap_[i] = heap_[parent];
-    nodes_[heap_[i].node].heap_pos = static_cast<int>(i);
-    i = parent;
+// The 8-connected grid of cell centres as a gridsearch graph: a move costs
+// length * (1 + cost_penalty * mean(c) / 252) over the cells it touches.
+struct GridPlanner::Graph {
+  const GridPlanner& pl;
+  const Costmap2D& map;
+  const std::uint8_t* cells;
+  int nx, ny, goal;
+  double res;
+  bool octile;
+  static constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  static constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  int successor_count() const { return 8; }
+  int successor(int s, int k) const {
+    const int xn = s % nx + kDx[k], yn = s / nx + kDy[k];
+    if (xn < 0 || yn < 0 || xn >= nx || yn >= ny) return -1;
+    return yn * nx + xn;
   }
-  heap_[i] = e;
-  nodes_[e.node].heap_pos = static_cast<int>(i);
-}
-
-void GridPlanner::sift_down(std::size_t i) {
-  const std::size_t n = heap_.size();
-  const HeapEntry e = heap_[i];
-  while (true) {
-    std::size_t c = 2 * i + 1;
-    if (c >= n) break;
-    if (c + 1 < n && heap_[c + 1].f < heap_[c].f) ++c;
-    if (e.f <= heap_[c].f) break;
-    heap_[i] = heap_[c];
-    nodes_[heap_[i].node].heap_pos = static_cast<int>(i);
-    i = c;
+  double move_cost(int s, int k, int n) const {
+    // The move's cells: s, n and, diagonally, the two corner cells (segment_cost()'s arithmetic).
+    const float cs = pl.lut_[cells[s]], cn = pl.lut_[cells[n]];
+    if (cn < 0.f) return -1.0;
+    double sum = double(cs) + double(cn);
+    double len = res;
+    int count = 2;
+    if (k >= 4) {
+      const int x = s % nx, y = s / nx, xn = n % nx, yn = n / nx;
+      const float c1 = pl.lut_[cells[y * nx + xn]], c2 = pl.lut_[cells[yn * nx + x]];
+      if (c1 < 0.f || c2 < 0.f) return -1.0;
+      sum = double(cs) + double(c1) + double(c2) + double(cn);
+      count = 4;
+      len = kSqrt2 * res;
+    }
+    return len * (1.0 + pl.p_.cost_penalty * (sum / count) / MAX_NON_OBSTACLE);
   }
-  heap_[i] = e;
-  nodes_[e.node].heap_pos = static_cast<int>(i);
-}
-
-void GridPlanner::heap_push_or_decrease(int node, double f) {
-  const int pos = nodes_[node].heap_pos;
-  if (pos < 0) {
-    heap_.push_back({f, node});
-    sift_up(heap_.size() - 1);
-  } else {
-    heap_[static_cast<std::size_t>(pos)].f = f;  // f only decreases
-    sift_up(static_cast<std::size_t>(pos));
+  double heuristic(int a) const {
+    const double dx = std::abs(a % nx - goal % nx), dy = std::abs(a / nx - goal / nx);
+    if (octile) return (std::max(dx, dy) + (kSqrt2 - 1.0) * std::min(dx, dy)) * res;
+    return std::hypot(dx, dy) * res;
   }
-}
-
-int GridPlanner::heap_pop() {
-  const int top = heap_[0].node;
-  nodes_[top].heap_pos = -1;
-  const HeapEntry last = heap_.back();
-  heap_.pop_back();
-  if (!heap_.empty()) {
-    heap_[0] = last;
-    nodes_[last.node].heap_pos = 0;
-    sift_down(0);
+  double straight_length(int a, int b) const {
+    return std::hypot(double(b % nx - a % nx), double(b / nx - a / nx)) * res;
   }
-  return top;
-}
+  double line_cost(int a, int b) const { return pl.segment_cost(map, a, b); }
+};
 
 bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, double gy,
                        std::vector<Pose2>* path, std::string* error) {
@@ -238,90 +214,24 @@ bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, do
   if (lut_[map.at(six, siy)] < 0.f) return fail(blocked_reason("start", sx, sy, six, siy));
   if (lut_[map.at(gix, giy)] < 0.f) return fail(blocked_reason("goal", gx, gy, gix, giy));
 
-  resize(map.cell_count());
   res_ = map.resolution();
-  if (++generation_ == 0) {
-    for (Node& nd : nodes_) nd.stamp = 0u;
-    generation_ = 1;
-  }
-  heap_.clear();
   const int start = static_cast<int>(map.index(six, siy));
   const int goal = static_cast<int>(map.index(gix, giy));
-  auto touch = [&](int n) -> Node& {
-    Node& nd = nodes_[n];
-    if (nd.stamp != generation_) nd = Node{std::numeric_limits<double>::infinity(), -1, -1, generation_, 0u};
-    return nd;
-  };
-  touch(start).g = 0.0;
-  nodes_[start].parent = start;
-  heap_push_or_decrease(start, heuristic(start, goal, nx));
+  const Graph graph{*this, map, map.data(), nx, ny, goal, res_, p_.algorithm == PlannerAlgorithm::kAStar};
   const std::size_t budget =
       p_.max_expansions > 0 ? static_cast<std::size_t>(p_.max_expansions) : map.cell_count();
-  const bool theta = p_.algorithm == PlannerAlgorithm::kThetaStar;
-  static const int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
-  static const int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  const std::uint8_t* cells = map.data();
-  bool found = false;
-  while (!heap_.empty()) {
-    const int s = heap_pop();
-    if (s == goal) {
-      found = true;
-      break;
-    }
-    nodes_[s].closed = 1;
-    if (last_expansions_ >= budget) {
-      std::ostringstream os;
-      os << "planner: expansion budget of " << budget << " nodes exhausted before reaching the goal "
-         << pt(gx, gy) << "; raise max_expansions or plan a shorter leg";
-      return fail(os.str());
-    }
-    ++last_expansions_;
-    const int x = s % nx, y = s / nx;
-    const int ps = nodes_[s].parent;
-    const double gs = nodes_[s].g;
-    for (int k = 0; k < 8; ++k) {
-      const int xn = x + kDx[k], yn = y + kDy[k];
-      if (xn < 0 || yn < 0 || xn >= nx || yn >= ny) continue;
-      const int n = yn * nx + xn;
-      Node& nn = touch(n);
-      if (nn.closed) continue;
-      // Path 1: the move from s (its cells: s, n and, diagonally, the two
-      // corner cells), the same arithmetic as segment_cost().
-      const float cs = lut_[cells[s]], cn = lut_[cells[n]];
-      if (cn < 0.f) continue;
-      double sum = double(cs) + double(cn);
-      double len = res_;
-      int count = 2;
-      if (k >= 4) {
-        const float c1 = lut_[cells[y * nx + xn]], c2 = lut_[cells[yn * nx + x]];
-        if (c1 < 0.f || c2 < 0.f) continue;
-        sum = double(cs) + double(c1) + double(c2) + double(cn);
-        count = 4;
-        len = kSqrt2 * res_;
-      }
-      double g = gs + len * (1.0 + p_.cost_penalty * (sum / count) / MAX_NON_OBSTACLE);
-      int parent = s;
-      // Path 2 (Theta*): straight from s's parent, when it can beat the best
-      // known cost (a move costs at least its length).
-      if (theta && ps != s) {
-        const double gp = nodes_[ps].g;
-        const double lb = gp + std::hypot(double(xn - ps % nx), double(yn - ps / nx)) * res_;
-        if (lb < std::min(g, nn.g)) {
-          const double c = segment_cost(map, ps, n);
-          if (c >= 0.0 && gp + c < g) {
-            g = gp + c;
-            parent = ps;
-          }
-        }
-      }
-      if (g < nn.g) {
-        nn.g = g;
-        nn.parent = parent;
-        heap_push_or_decrease(n, g + heuristic(n, goal, nx));
-      }
-    }
+  search_.begin(map.cell_count(), start, goal, graph.heuristic(start), budget,
+                p_.algorithm == PlannerAlgorithm::kThetaStar ? gridsearch::Mode::kThetaStar
+                                                             : gridsearch::Mode::kAStar);
+  const gridsearch::Status st = search_.run(graph);
+  last_expansions_ = search_.expansions();
+  if (st == gridsearch::Status::kBudget) {
+    std::ostringstream os;
+    os << "planner: expansion budget of " << budget << " nodes exhausted before reaching the goal "
+       << pt(gx, gy) << "; raise max_expansions or plan a shorter leg";
+    return fail(os.str());
   }
-  if (!found) {
+  if (st != gridsearch::Status::kFound) {
     std::ostringstream os;
     os << "planner: goal " << pt(gx, gy) << " is unreachable from the start " << pt(sx, sy)
        << ": every route crosses cells >= lethal_cost " << p_.lethal_cost
@@ -329,12 +239,8 @@ bool GridPlanner::plan(const Costmap2D& map, double sx, double sy, double gx, do
        << " cells expanded)";
     return fail(os.str());
   }
-  last_cost_ = nodes_[goal].g;
-  for (int n = goal;; n = nodes_[n].parent) {
-    cells_.push_back(n);
-    if (n == start) break;
-  }
-  std::reverse(cells_.begin(), cells_.end());
+  last_cost_ = search_.cost_to(goal);
+  search_.path(&cells_);
   path->reserve(cells_.size() + 1);
   path->push_back({sx, sy, 0.0});
   for (std::size_t i = 1; i + 1 < cells_.size(); ++i) {

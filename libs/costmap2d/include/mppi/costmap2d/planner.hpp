@@ -12,8 +12,10 @@
 // A* with the octile heuristic returns a minimum-cost path on the grid;
 // Theta*'s paths are any-angle and usually shorter, not necessarily optimal.
 //
-// Buffers are sized to the map on the first plan() and reused: a replan on a
-// map of the same size allocates nothing (except growing `path`).
+// The search itself is libs/gridsearch's BestFirstSearch (shared with the 3D
+// guidance planner); this class is the 2D grid graph over it. Buffers are
+// sized to the map on the first plan() and reused: a replan on a map of the
+// same size allocates nothing (except growing `path`).
 #pragma once
 
 #include <cstddef>
@@ -22,6 +24,7 @@
 #include <vector>
 
 #include "mppi/costmap2d/costmap2d.hpp"
+#include "mppi/gridsearch/best_first.hpp"
 
 namespace mppi {
 namespace costmap2d {
@@ -79,34 +82,12 @@ class GridPlanner {
   double segment_cost(const Costmap2D& map, int a, int b) const;
 
  private:
-  void resize(std::size_t n);
-  double heuristic(int a, int goal, int nx) const;
-  // Indexed binary heap on f_.
-  void heap_push_or_decrease(int node, double f);
-  int heap_pop();
-  void sift_up(std::size_t i);
-  void sift_down(std::size_t i);
-
+  struct Graph;
   PlannerParams p_;
   float lut_[256];  // per cell value: cost used in the mean, negative: blocked
   double res_ = 1.0;
-  // One record per cell (one cache line holds two): valid in this plan
-  // when stamp == generation_.
-  struct Node {
-    double g;
-    int parent;
-    int heap_pos;  // -1: not in the heap
-    std::uint32_t stamp;
-    std::uint32_t closed;
-  };
-  struct HeapEntry {
-    double f;
-    int node;
-  };
-  std::vector<Node> nodes_;
-  std::vector<HeapEntry> heap_;
+  gridsearch::BestFirstSearch search_;
   std::vector<int> cells_;
-  std::uint32_t generation_ = 0;
   double last_cost_ = 0.0;
   std::size_t last_expansions_ = 0;
 };
