@@ -37,7 +37,7 @@ namespace {
 // docs/robustness.md, "Exit codes" holds the same table.
 const char* const kExitCodes =
     "Exit codes (mppi_run, mppi_sim, mppi_run --trials; summary.json \"status\"):\n"
-    "  0    the run ended as planned: completed, duration, collision, mission_timeout\n"
+    "  0    the run ended as planned: completed, duration, collision, mission_timeout, mission_failed\n"
     "  1    --trials: a trial exited with a code other than 0 and 130 (trials.json: per trial)\n"
     "  2    bad configuration or command line value, or the output folder holds an earlier run\n"
     "  3    the pipeline could not be built (plugins, maps, transport)\n"

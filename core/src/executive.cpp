@@ -457,6 +457,12 @@ RunResult Executive::Impl::loop() {
       if (!options.quiet && ran && n % 500 == 0 && n > 0)
         push_event(rec.ring(), EventCode::kProgress, elapsed, ref.goal_index + 1, rep.iteration_ms, c.stats.mean_ms());
 
+      // ---- the reference provider may give the mission up (unreachable goal, recoveries exhausted)
+      if (p->reference && p->reference->mission_failed(&why)) {
+        stop_reason = "mission failed: " + why;
+        break;
+      }
+
       // ---- parameter changes, between two cycles
       if (request_pending.load(std::memory_order_acquire)) apply_pending_parameter();
 
@@ -501,6 +507,7 @@ RunResult Executive::Impl::loop() {
     for (const auto& m : tr.metrics()) result.metrics.push_back(m);
     for (const MapSource* m : {p->world.get(), p->map.get()})
       if (m) for (const auto& x : m->metrics()) result.metrics.push_back(x);
+    if (p->reference) for (const auto& x : p->reference->metrics()) result.metrics.push_back(x);
   } catch (...) {
   }
   c.append_metrics(&result.metrics);
@@ -523,6 +530,7 @@ const char* run_status_name(RunStatus s) {
     case RunStatus::kDuration: return "duration";
     case RunStatus::kCollision: return "collision";
     case RunStatus::kMissionTimeout: return "mission_timeout";
+    case RunStatus::kMissionFailed: return "mission_failed";
     case RunStatus::kError: return "error";
     case RunStatus::kDiverged: return "diverged";
     case RunStatus::kPartnerLost: return "partner_lost";
@@ -538,6 +546,7 @@ int run_exit_code(RunStatus s) {
     case RunStatus::kDuration:
     case RunStatus::kCollision:
     case RunStatus::kMissionTimeout: return exit_code::kOk;
+    case RunStatus::kMissionFailed: return exit_code::kOk;
     case RunStatus::kError: return exit_code::kError;
     case RunStatus::kDiverged: return exit_code::kDiverged;
     case RunStatus::kPartnerLost: return exit_code::kPartnerLost;
@@ -552,6 +561,7 @@ RunStatus classify_stop(const std::string& r) {
   if (r == "duration") return RunStatus::kDuration;
   if (r == "signal") return RunStatus::kStopped;
   if (r == "mission timeout") return RunStatus::kMissionTimeout;
+  if (r.rfind("mission failed", 0) == 0) return RunStatus::kMissionFailed;
   if (r == "collision") return RunStatus::kCollision;
   if (has("non-finite") || has("diverged")) return RunStatus::kDiverged;
   if (has("lock-step")) return RunStatus::kPartnerLost;

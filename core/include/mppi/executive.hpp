@@ -59,6 +59,7 @@ enum class RunStatus {
   kDuration,        ///< "duration": run.duration elapsed (exit 0)
   kCollision,       ///< "collision": the simulator ended the run on a collision (exit 0: a mission outcome)
   kMissionTimeout,  ///< "mission_timeout": mission.timeout elapsed before the last goal (exit 0)
+  kMissionFailed,   ///< "mission_failed": the reference provider gave the mission up (ReferenceProvider::mission_failed(); exit 0)
   kError,           ///< "error": an exception or persistently failing plugin ended the run (exit 4)
   kDiverged,        ///< "diverged": the simulated state became non-finite (exit 5)
   kPartnerLost,     ///< "partner_lost": the lock-step partner's clock stopped (exit 6)
@@ -74,7 +75,7 @@ inline bool run_status_ok(RunStatus s) {
 /// The process exit code of a run that ended with `s`.
 int run_exit_code(RunStatus s);
 /// The status for a stop reason: "duration", "signal", "mission timeout",
-/// "collision", a transport's reason ("... non-finite ...", "... diverged ...":
+/// "collision", "mission failed: ...", a transport's reason ("... non-finite ...", "... diverged ...":
 /// diverged; "lock-step: ...": partner lost; "error: ...": error), anything
 /// else completed.
 RunStatus classify_stop(const std::string& stop_reason);

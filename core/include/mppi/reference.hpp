@@ -73,6 +73,16 @@ class ReferenceProvider : public Plugin {
   virtual void on_maps_ready(const InitContext& ctx) { (void)ctx; }
   /// True once the provider considers its task done (every goal reached).
   virtual bool complete() const { return false; }
+  /// True when the provider gives the mission up (a goal it cannot reach,
+  /// every recovery from a stall failed): the executive ends the run with the
+  /// stop reason "mission failed: <why>" (status mission_failed). Checked once
+  /// per cycle after update(); write *why only when returning true.
+  virtual bool mission_failed(std::string* why) const {
+    (void)why;
+    return false;
+  }
+  /// Figures for summary.json (e.g. plans made, recoveries), read once at the end of the run.
+  virtual std::vector<Metric> metrics() const { return {}; }
   /// Back to the initial reference (a new run on the same objects).
   virtual void reset() {}
 };

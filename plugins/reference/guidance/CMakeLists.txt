@@ -1,0 +1,13 @@
+# `guidance` reference provider: a global path through the controller's 3D map
+# (libs/gridsearch), a carrot along it, stall detection and recoveries.
+# GoalSequence (goal order, landing leg) comes from goal_sequence's sources.
+mppi_add_plugin(mppi_reference_guidance
+                SOURCES guidance.cpp voxel_planner.cpp ${CMAKE_CURRENT_SOURCE_DIR}/../goal_sequence/goal_sequence.cpp
+                EXPORT_SOURCES plugin.cpp
+                LIBRARIES mppi::gridsearch fmt::fmt)
+target_include_directories(mppi_reference_guidance_objs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../goal_sequence)
+
+if(MPPI_BUILD_TESTS)
+  mppi_add_test(test_guidance SOURCES tests/test_guidance.cpp LIBRARIES mppi_reference_guidance_objs
+                LABELS reference unit)
+endif()
