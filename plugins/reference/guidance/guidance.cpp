@@ -58,8 +58,8 @@ void Guidance::on_declare_parameters(ParameterDeclarer& p) {
       .describe("|z - landing_height| below this counts as landed");
   p.add("landed_speed", &opt_.landed_speed, d.landed_speed).positive().unit("m/s")
       .describe("and speed below this counts as landed");
-  p.add("algorithm", &algorithm_, std::string("theta_star")).choices({"astar", "theta_star"})
-      .describe("A* on the 26-connected voxel grid, or Theta* (any-angle)");
+  p.add("algorithm", &algorithm_, std::string("astar")).choices({"astar", "theta_star"})
+      .describe("A* on the 26-connected voxel grid (path shortened by line of sight), or Theta* (any-angle, slower)");
   p.add("unknown_space", &unknown_space_, std::string("costly")).choices({"free", "costly", "forbidden"})
       .describe("how the path treats unknown cells: as free, at unknown_cost, or not at all");
   p.add("unknown_cost", &unknown_cost_, 0.5).at_least(0.0)
@@ -77,7 +77,7 @@ void Guidance::on_declare_parameters(ParameterDeclarer& p) {
       .describe("a start or goal in a closed cell plans from the nearest open cell this close");
   p.add("max_expansions", &max_expansions_, 300000).range(1, 1 << 30)
       .describe("most nodes one plan expands (its budget); a plan that runs out keeps the previous path");
-  p.add("expansions_per_cycle", &expansions_per_cycle_, 20000).range(1, 1 << 30)
+  p.add("expansions_per_cycle", &expansions_per_cycle_, 5000).range(1, 1 << 30)
       .describe("most nodes expanded in one control cycle: a plan is spread over cycles and never holds the loop");
   p.add("lookahead", &lookahead_, 4.0).positive().unit("m")
       .describe("the carrot's distance along the path beyond the vehicle");

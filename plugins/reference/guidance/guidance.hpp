@@ -91,11 +91,11 @@ class Guidance final : public ReferenceProvider {
   // parameters
   GoalSequenceOptions opt_;
   std::string yaw_mode_ = "next_goal";
-  std::string algorithm_ = "theta_star";
+  std::string algorithm_ = "astar";
   std::string unknown_space_ = "costly";
   double unknown_cost_ = 0.5, cost_penalty_ = 2.0, clearance_ = 0.5, inflation_radius_ = 1.5;
   double z_min_ = 0.5, z_max_ = -1.0, snap_radius_ = 1.5;
-  int max_expansions_ = 300000, expansions_per_cycle_ = 20000;
+  int max_expansions_ = 300000, expansions_per_cycle_ = 5000;
   double lookahead_ = 3.0, replan_period_ = 1.0;
   double stuck_time_ = 6.0, progress_distance_ = 0.5, recovery_time_ = 3.0;
   double climb_height_ = 1.5, back_off_distance_ = 2.0;

@@ -237,6 +237,23 @@ void VoxelPlanner::path(std::vector<std::array<double, 3>>* out) {
   out->clear();
   if (search_.status() != gridsearch::Status::kFound) return;
   search_.path(&cells_);
+  if (p_.mode == gridsearch::Mode::kAStar && p_.smooth) {
+    // Shortcuts: from each kept cell, the farthest later cell in line of sight
+    // whose straight move costs no more than the path between them.
+    std::size_t w = 1;
+    for (std::size_t i = 0; i + 1 < cells_.size();) {
+      std::size_t j = i + 1;
+      const double gi = search_.cost_to(cells_[i]);
+      for (std::size_t k = i + 2; k < cells_.size(); ++k) {
+        const double lc = line_cost(cells_[i], cells_[k]);
+        if (lc < 0.0 || lc > search_.cost_to(cells_[k]) - gi + 1e-9) break;
+        j = k;
+      }
+      cells_[w++] = cells_[j];
+      i = j;
+    }
+    cells_.resize(w);
+  }
   out->push_back(start_in_);
   if (start_ != start_in_) out->push_back(start_);
   for (std::size_t i = 1; i + 1 < cells_.size(); ++i) out->push_back(centre(cells_[i]));

@@ -12,7 +12,9 @@
 // cells (26 neighbours; a diagonal move also needs the cells it passes
 // beside to be open) costs length [m] * (1 + cost_penalty * mean(c)), the
 // mean over the cells the straight segment visits (voxel traversal). The
-// heuristic is the straight-line length. A* or Theta* (any-angle).
+// heuristic is the straight-line length. A* (its path then shortened where a
+// straight move between two of its cells costs no more than the path between
+// them) or Theta* (any-angle, more line-of-sight checks per expansion).
 // A search is begun from a start and goal point and run in slices of
 // expansions (step()), so a caller can spread it over control cycles; the
 // field stays the snapshot's until the next prepare(). Buffers are sized on
@@ -37,7 +39,9 @@ bool parse_unknown_space(const std::string& w, UnknownSpace* out);
 const char* unknown_space_name(UnknownSpace u);
 
 struct VoxelPlannerParams {
-  gridsearch::Mode mode = gridsearch::Mode::kThetaStar;
+  gridsearch::Mode mode = gridsearch::Mode::kAStar;
+  /// A*: shortcut the path where a straight move costs no more (line of sight on the field).
+  bool smooth = true;
   UnknownSpace unknown = UnknownSpace::kCostly;
   double unknown_cost = 0.5;      ///< added to an unknown cell's cost (costly), >= 0
   double cost_penalty = 2.0;      ///< weight of the cell costs in a move's cost, >= 0

@@ -88,8 +88,18 @@ TEST(VoxelPlanner, GoesThroughTheOneGapAndNeverThroughAClosedCell) {
     for (const P3& q : path)
       if (std::fabs(q[0] - 10.5) < 0.6) through_gap = std::fabs(q[1] - 9.5) < 0.6 && q[2] > 0.9 && q[2] < 2.1;
     EXPECT_TRUE(through_gap);
-    if (mode == gridsearch::Mode::kAStar) astar_vertices = path.size();
-    else EXPECT_LT(path.size(), astar_vertices);  // any-angle: fewer vertices
+    EXPECT_LE(path.size(), 10u);  // A* shortened by line of sight, Theta* any-angle
+    if (mode == gridsearch::Mode::kAStar) {
+      // Without the shortcuts: one vertex per cell.
+      pp.smooth = false;
+      pl.set_params(pp);
+      ASSERT_TRUE(pl.begin({2.5, 2.5, 1.25}, {17.5, 2.5, 1.25}, &why)) << why;
+      ASSERT_EQ(pl.step(0), Status::kFound);
+      pl.path(&path);
+      astar_vertices = path.size();
+      EXPECT_GT(astar_vertices, 15u);
+      expect_open(pl, path);
+    }
   }
 }
 
