@@ -11,3 +11,10 @@ if(MPPI_BUILD_TESTS)
   mppi_add_test(test_guidance SOURCES tests/test_guidance.cpp LIBRARIES mppi_reference_guidance_objs
                 LABELS reference unit)
 endif()
+
+if(MPPI_BUILD_TESTS)
+  # In a full quadrotor pipeline from YAML text, through the plugins this build made.
+  mppi_add_test(test_guidance_pipeline SOURCES tests/test_guidance_pipeline.cpp LABELS reference integration)
+  add_dependencies(test_guidance_pipeline mppi_reference_guidance mppi_dynamics_quadrotor mppi_sampler_gaussian
+                   mppi_cost_quadrotor_navigation mppi_map_source_forest mppi_map_source_basic mppi_transport_simulator)
+endif()

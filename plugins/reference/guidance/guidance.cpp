@@ -440,7 +440,9 @@ const Reference& Guidance::update(const ReferenceInput& in) {
 
   project(p);
   if (reset_best_) {
-    best_remaining_ = remaining_;
+    // A new path: a longer one (a detour) raises the mark without counting as
+    // progress; a shorter one keeps it, so the distance made before the replan counts.
+    if (std::isfinite(best_remaining_)) best_remaining_ = std::max(best_remaining_, remaining_);
     reset_best_ = false;
   }
   if (remaining_ < best_remaining_ - progress_distance_ || !std::isfinite(best_remaining_)) {

@@ -20,9 +20,10 @@
 // (Reference::path). On the landing leg the Reference is GoalSequence's.
 //
 // Progress: the path length left from the vehicle's projection to the goal.
-// When it has not fallen by `progress_distance` for `stuck_time` seconds
-// (a replan restarts the comparison from the new path's length, not the
-// time), the next recovery of `recoveries` runs for `recovery_time`:
+// When it has not fallen by `progress_distance` below its lowest value for
+// `stuck_time` seconds (a longer new path raises that mark, without resetting
+// the time), the next recovery of `recoveries` runs (climb and back_off for
+// `recovery_time`):
 //   replan              plan again on the current map;
 //   climb               carrot `climb_height` above the vehicle (within the altitude band);
 //   back_off            carrot `back_off_distance` back from the vehicle, away from the carrot;
