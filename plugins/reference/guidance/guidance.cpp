@@ -79,6 +79,9 @@ void Guidance::on_declare_parameters(ParameterDeclarer& p) {
       .describe("most nodes one plan expands (its budget); a plan that runs out keeps the previous path");
   p.add("expansions_per_cycle", &expansions_per_cycle_, 5000).range(1, 1 << 30)
       .describe("most nodes expanded in one control cycle: a plan is spread over cycles and never holds the loop");
+  p.add("field_cells_per_cycle", &field_cells_per_cycle_, 400000).range(1, 1 << 30)
+      .describe("most cell updates of the planning field's build in one control cycle (the field is built in "
+                "slices before each search)");
   p.add("lookahead", &lookahead_, 4.0).positive().unit("m")
       .describe("the carrot's distance along the path beyond the vehicle");
   p.add("replan_period", &replan_period_, 1.0).at_least(0.0).unit("s")
@@ -240,33 +243,43 @@ void Guidance::request_plan(UnknownSpace unknown) {
   planning_ = false;  // a search in progress is superseded
 }
 
-void Guidance::start_plan(const std::array<double, 3>& from, double now) {
+void Guidance::start_plan(double now) {
   const auto t0 = clock_type::now();
   want_plan_ = false;
   planner_.set_params(planner_params(unknown_));
-  planner_.prepare(*map_);
+  planner_.prepare_begin(*map_);
   planned_version_ = map_->version();
   last_plan_time_ = now;
-  const std::array<double, 3> goal = seq_goal_;
-  bool unreachable = false;
-  why_.clear();
-  ++plans_;
-  if (!planner_.begin(from, goal, &why_, &unreachable)) {
-    if (unreachable) {
-      give_up(fmt::format("goal {} of {} cannot be reached: {}", goal_index_ + 1, std::max(1, seq_->goal_count()), why_));
-    }
-    return;  // a start that cannot be planned from: the previous path stays, tried again later
-  }
+  searching_ = false;
   planning_ = true;
   plan_cycles_ = 0;
+  ++plans_;
   plan_ms_ = ms_since(t0);
 }
 
-void Guidance::continue_plan(double now) {
+void Guidance::continue_plan(const std::array<double, 3>& from, double now) {
   const auto t0 = clock_type::now();
+  ++plan_cycles_;
+  if (!searching_) {
+    // The field first (in slices), then the search from where the vehicle is now.
+    const bool ready = planner_.prepare_step(static_cast<std::size_t>(field_cells_per_cycle_));
+    if (!ready) {
+      plan_ms_ += ms_since(t0);
+      return;
+    }
+    bool unreachable = false;
+    why_.clear();
+    if (!planner_.begin(from, seq_goal_, &why_, &unreachable)) {
+      planning_ = false;
+      plan_ms_ += ms_since(t0);
+      if (unreachable)
+        give_up(fmt::format("goal {} of {} cannot be reached: {}", goal_index_ + 1, std::max(1, seq_->goal_count()), why_));
+      return;  // a start that cannot be planned from: the previous path stays, tried again later
+    }
+    searching_ = true;
+  }
   const Status st = planner_.step(static_cast<std::size_t>(expansions_per_cycle_));
   plan_ms_ += ms_since(t0);
-  ++plan_cycles_;
   if (st == Status::kRunning) return;
   planning_ = false;
   last_plan_time_ = now;
@@ -429,8 +442,8 @@ const Reference& Guidance::update(const ReferenceInput& in) {
   if (!want_plan_ && !planning_ && have_path_ && map_->version() != planned_version_) {
     if (now - last_plan_time_ >= replan_period_ || path_blocked_on_map()) request_plan(unknown_);
   }
-  if (want_plan_ && !planning_) start_plan(p, now);
-  if (planning_) continue_plan(now);
+  if (want_plan_ && !planning_) start_plan(now);
+  if (planning_) continue_plan(p, now);
   cycle_ms_max_ = std::max(cycle_ms_max_, ms_since(t0));
   if (failed_) {
     hold_ = p;

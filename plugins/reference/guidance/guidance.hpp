@@ -6,8 +6,9 @@
 // mode, landing leg, tolerances). The path is planned by VoxelPlanner (A* or
 // Theta* on libs/gridsearch) on a snapshot of InitContext::map. Planning
 // runs off the control path's critical part: a plan is spread over control
-// cycles, at most `expansions_per_cycle` node expansions per cycle and
-// `max_expansions` per plan; until it is done the previous path (or the goal
+// cycles, its field built at most `field_cells_per_cycle` cell updates per
+// cycle, then its search at most `expansions_per_cycle` node expansions per
+// cycle and `max_expansions` per plan; until it is done the previous path (or the goal
 // itself) stays the reference, so update() never waits for a whole plan.
 // A plan is made for a new goal, when the map changed and the path crosses a
 // cell now occupied (at once) or `replan_period` passed since the last one,
@@ -81,8 +82,8 @@ class Guidance final : public ReferenceProvider {
  private:
   void setup();
   void request_plan(guidance::UnknownSpace unknown);
-  void start_plan(const std::array<double, 3>& from, double now);
-  void continue_plan(double now);
+  void start_plan(double now);
+  void continue_plan(const std::array<double, 3>& from, double now);
   bool path_blocked_on_map() const;
   void project(const std::array<double, 3>& p);
   void compose(const Reference& seq_ref, const std::array<double, 3>& p);
@@ -96,7 +97,7 @@ class Guidance final : public ReferenceProvider {
   std::string unknown_space_ = "costly";
   double unknown_cost_ = 0.5, cost_penalty_ = 2.0, clearance_ = 0.5, inflation_radius_ = 1.5;
   double z_min_ = 0.5, z_max_ = -1.0, snap_radius_ = 1.5;
-  int max_expansions_ = 300000, expansions_per_cycle_ = 5000;
+  int max_expansions_ = 300000, expansions_per_cycle_ = 5000, field_cells_per_cycle_ = 400000;
   double lookahead_ = 3.0, replan_period_ = 1.0;
   double stuck_time_ = 6.0, progress_distance_ = 0.5, recovery_time_ = 3.0;
   double climb_height_ = 1.5, back_off_distance_ = 2.0;
@@ -141,6 +142,7 @@ class Guidance final : public ReferenceProvider {
   double yaw_ = 0.0, stall_since_ = 0.0, last_time_ = 0.0;
   std::uint64_t path_version_ = 0;
   bool reset_best_ = false;
+  bool searching_ = false;  ///< the field of the plan in progress is ready, its search runs
 };
 
 }  // namespace mppi::plugins

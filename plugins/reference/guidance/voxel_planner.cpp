@@ -54,7 +54,7 @@ std::array<double, 3> VoxelPlanner::centre(int n) const {
   return grid_.center(x, y, z);
 }
 
-void VoxelPlanner::prepare(const VoxelGrid& map) {
+void VoxelPlanner::prepare_begin(const VoxelGrid& map) {
   const GridGeometry& g = map.geometry();
   if (!(grid_.geometry() == g) || grid_.cell_count() != map.cell_count()) {
     grid_.reset(g, Cell::kUnknown);
@@ -94,55 +94,80 @@ void VoxelPlanner::prepare(const VoxelGrid& map) {
     kernel_geom_ = g;
   }
   std::memcpy(grid_.mutable_data(), map.data(), map.cell_count());
+  std::fill(dist_.begin(), dist_.end(), static_cast<float>(p_.inflation_radius) + 1.f);
+  cursor_ = 0;
+  phase_ = Phase::kDistances;
+}
+
+void VoxelPlanner::prepare(const VoxelGrid& map) {
+  prepare_begin(map);
+  while (!prepare_step(0)) {
+  }
+}
+
+bool VoxelPlanner::prepare_step(std::size_t work) {
   const std::int8_t* c = grid_.data();
-  const float far = static_cast<float>(p_.inflation_radius) + 1.f;
-  std::fill(dist_.begin(), dist_.end(), far);
+  const std::size_t n = grid_.cell_count();
+  const std::size_t limit = work > 0 ? work : std::numeric_limits<std::size_t>::max();
+  std::size_t done = 0;
   const auto occ = [&](int x, int y, int z) {
     return x >= 0 && y >= 0 && z >= 0 && x < nx_ && y < ny_ && z < nz_ &&
            c[grid_.index(x, y, z)] == static_cast<std::int8_t>(Cell::kOccupied);
   };
   // Distances from the occupied cells on an obstacle's surface (an interior
   // cell is never the nearest occupied cell of an open one).
-  for (int z = 0; z < nz_; ++z)
-    for (int y = 0; y < ny_; ++y)
-      for (int x = 0; x < nx_; ++x) {
-        if (c[grid_.index(x, y, z)] != static_cast<std::int8_t>(Cell::kOccupied)) continue;
-        if (occ(x - 1, y, z) && occ(x + 1, y, z) && occ(x, y - 1, z) && occ(x, y + 1, z) && occ(x, y, z - 1) &&
-            occ(x, y, z + 1))
-          continue;
-        for (const Offset& o : kernel_) {
-          const int xn = x + o.dx, yn = y + o.dy, zn = z + o.dz;
-          if (xn < 0 || yn < 0 || zn < 0 || xn >= nx_ || yn >= ny_ || zn >= nz_) continue;
-          float& d = dist_[grid_.index(xn, yn, zn)];
-          d = std::min(d, o.d);
-        }
-      }
+  while (phase_ == Phase::kDistances && done < limit) {
+    if (cursor_ >= n) {
+      phase_ = Phase::kField;
+      cursor_ = 0;
+      break;
+    }
+    const std::size_t i = cursor_++;
+    ++done;
+    if (c[i] != static_cast<std::int8_t>(Cell::kOccupied)) continue;
+    int x, y, z;
+    cell_of(static_cast<int>(i), &x, &y, &z);
+    if (occ(x - 1, y, z) && occ(x + 1, y, z) && occ(x, y - 1, z) && occ(x, y + 1, z) && occ(x, y, z - 1) &&
+        occ(x, y, z + 1))
+      continue;
+    for (const Offset& o : kernel_) {
+      const int xn = x + o.dx, yn = y + o.dy, zn = z + o.dz;
+      if (xn < 0 || yn < 0 || zn < 0 || xn >= nx_ || yn >= ny_ || zn >= nz_) continue;
+      float& d = dist_[grid_.index(xn, yn, zn)];
+      d = std::min(d, o.d);
+    }
+    done += kernel_.size();
+  }
   const bool band = nz_ > 1;
   const double span = p_.inflation_radius - p_.clearance;
-  for (int z = 0; z < nz_; ++z) {
-    const double cz = grid_.center(0, 0, z)[2];
+  while (phase_ == Phase::kField && done < limit) {
+    if (cursor_ >= n) {
+      phase_ = Phase::kReady;
+      break;
+    }
+    const std::size_t i = cursor_++;
+    ++done;
+    const double cz = grid_.geometry().origin[2] + (static_cast<double>(i / (static_cast<std::size_t>(nx_) * ny_)) + 0.5) *
+                                                       grid_.geometry().resolution[2];
     const bool out_of_band = band && (cz < p_.z_min || cz > p_.z_max);
-    for (int y = 0; y < ny_; ++y)
-      for (int x = 0; x < nx_; ++x) {
-        const std::size_t i = grid_.index(x, y, z);
-        const Cell v = static_cast<Cell>(c[i]);
-        const double d = dist_[i];
-        float f;
-        if (v == Cell::kOccupied || out_of_band || d < p_.clearance ||
-            (v == Cell::kUnknown && p_.unknown == UnknownSpace::kForbidden)) {
-          f = -1.f;
-        } else {
-          double prox = 0.0;
-          if (d < p_.inflation_radius) {
-            const double q = span > 0.0 ? (p_.inflation_radius - d) / span : 1.0;
-            prox = q * q;
-          }
-          if (v == Cell::kUnknown && p_.unknown == UnknownSpace::kCostly) prox += p_.unknown_cost;
-          f = static_cast<float>(prox);
-        }
-        field_[i] = f;
+    const Cell v = static_cast<Cell>(c[i]);
+    const double d = dist_[i];
+    float f;
+    if (v == Cell::kOccupied || out_of_band || d < p_.clearance ||
+        (v == Cell::kUnknown && p_.unknown == UnknownSpace::kForbidden)) {
+      f = -1.f;
+    } else {
+      double prox = 0.0;
+      if (d < p_.inflation_radius) {
+        const double q = span > 0.0 ? (p_.inflation_radius - d) / span : 1.0;
+        prox = q * q;
       }
+      if (v == Cell::kUnknown && p_.unknown == UnknownSpace::kCostly) prox += p_.unknown_cost;
+      f = static_cast<float>(prox);
+    }
+    field_[i] = f;
   }
+  return phase_ == Phase::kReady;
 }
 
 float VoxelPlanner::field_at(const std::array<double, 3>& p) const {
@@ -191,7 +216,7 @@ bool VoxelPlanner::begin(const std::array<double, 3>& start, const std::array<do
     if (goal_unreachable) *goal_unreachable = unreachable;
     return false;
   };
-  if (grid_.cell_count() == 0) return fail("the planner has no map", false);
+  if (grid_.cell_count() == 0 || phase_ != Phase::kReady) return fail("the planner has no prepared map", false);
   const GridGeometry& g = grid_.geometry();
   auto bounds = [&]() {
     std::ostringstream os;

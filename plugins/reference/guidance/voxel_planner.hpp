@@ -1,7 +1,8 @@
 // VoxelPlanner: a path through a 3D occupancy grid (mppi/voxel_grid.hpp) for
 // the `guidance` reference provider, on libs/gridsearch's BestFirstSearch.
 //
-// prepare() takes a snapshot of the map and builds the planning field: a cell
+// prepare() takes a snapshot of the map and builds the planning field (also in
+// slices: prepare_begin(), then prepare_step() with a work budget): a cell
 // is blocked when it is occupied, when its centre lies closer than
 // `clearance` to an occupied cell's centre, when its centre is outside the
 // altitude band [z_min, z_max] (grids with more than one layer), or, with
@@ -59,8 +60,14 @@ class VoxelPlanner {
   void set_params(const VoxelPlannerParams& p) { p_ = p; }
   const VoxelPlannerParams& params() const { return p_; }
 
-  /// Snapshot of `map` and the planning field (see above).
+  /// Snapshot of `map` and the planning field (see above): prepare_begin() and
+  /// prepare_step() until it returns true.
   void prepare(const VoxelGrid& map);
+  /// Takes the snapshot (a copy of the cells); the field is built by prepare_step().
+  void prepare_begin(const VoxelGrid& map);
+  /// Builds at most about `work` cell updates of the field (0: all); true once it is ready.
+  bool prepare_step(std::size_t work);
+  bool prepared() const { return phase_ == Phase::kReady; }
   /// Starts a search; false with a one-line reason when the start or goal is
   /// off the map, or the goal is inside an obstacle (known occupied, or
   /// blocked with no open cell within snap_radius), or the start has no open
@@ -114,6 +121,9 @@ class VoxelPlanner {
   std::array<double, 3> start_{}, goal_{}, start_in_{}, goal_in_{};
   gridsearch::BestFirstSearch search_;
   std::vector<int> cells_;
+  enum class Phase { kIdle, kDistances, kField, kReady };
+  Phase phase_ = Phase::kIdle;
+  std::size_t cursor_ = 0;
 };
 
 }  // namespace mppi::guidance

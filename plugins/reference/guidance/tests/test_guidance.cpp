@@ -109,7 +109,14 @@ TEST(VoxelPlanner, SlicedSearchEndsWithTheSamePath) {
   a.set_params(small_params());
   b.set_params(small_params());
   a.prepare(m);
-  b.prepare(m);
+  // b's field in slices of 200 cell updates.
+  b.prepare_begin(m);
+  int field_slices = 1;
+  while (!b.prepare_step(200)) ++field_slices;
+  EXPECT_GT(field_slices, 10);
+  EXPECT_TRUE(b.prepared());
+  for (double x = 0.5; x < 20; x += 1.0)
+    for (double z = 0.25; z < 5; z += 0.5) EXPECT_EQ(a.field_at({x, 9.5, z}), b.field_at({x, 9.5, z}));
   std::string why;
   ASSERT_TRUE(a.begin({2.5, 2.5, 1.25}, {17.5, 2.5, 1.25}, &why));
   ASSERT_TRUE(b.begin({2.5, 2.5, 1.25}, {17.5, 2.5, 1.25}, &why));
@@ -247,6 +254,7 @@ TEST(Guidance, PlansInSlicesThenTracksACarrotAlongThePath) {
   std::string err;
   Params prm = kParams;
   prm["expansions_per_cycle"] = 20;
+  prm["field_cells_per_cycle"] = 500;
   auto g = w.make(prm, &err);
   ASSERT_TRUE(g) << err;
   // While the search runs the goal itself is the reference.
