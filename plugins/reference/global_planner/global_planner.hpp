@@ -26,7 +26,8 @@
 // cell it may enter, or the goal is in an obstacle, or off the map) is
 // reported with one line on the log; the Reference then holds the vehicle's
 // pose at that moment (goal and a one-pose path) and complete() is true with
-// failed() and status() saying why, so the run does not drive into a wall. A
+// failed() and status() saying why, so the run does not drive into a wall;
+// mission_failed() then ends the run with that reason (status mission_failed). A
 // plan that runs out of its expansion budget keeps the previous path (or holds
 // the pose) and is tried again at the next trigger.
 // Buffers (costmap, planner, path) are sized at init; update() allocates only
@@ -56,6 +57,12 @@ class GlobalPlanner final : public ReferenceProvider {
   const Reference& current() const override { return ref_; }
   bool set_goal(const Pose& goal, std::string* why) override;
   bool complete() const override { return complete_; }
+  /// An unreachable goal ends the run (status mission_failed) with status() as the reason.
+  bool mission_failed(std::string* why) const override {
+    if (!failed_) return false;
+    if (why) *why = status_;
+    return true;
+  }
   void reset() override;
   void on_maps_ready(const InitContext& ctx) override;
 

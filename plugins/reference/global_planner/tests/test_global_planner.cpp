@@ -160,6 +160,9 @@ TEST(GlobalPlanner, UnreachableGoalIsReportedOnceAndThePoseIsHeld) {
   EXPECT_NE(s.log.errors[0].find("holding the current pose"), std::string::npos);
   EXPECT_EQ(s.log.errors[0].find('\n'), std::string::npos);
   EXPECT_EQ(p->status(), s.log.errors[0]);
+  std::string why;
+  EXPECT_TRUE(p->mission_failed(&why));
+  EXPECT_EQ(why, p->status());
   EXPECT_NEAR(r.goal.position[0], 0.7, 1e-9);
   EXPECT_NEAR(r.goal.position[1], 0.6, 1e-9);
   EXPECT_NEAR(r.goal.yaw(), 0.3, 1e-9);
