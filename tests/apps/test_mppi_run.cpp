@@ -132,6 +132,9 @@ TEST(MppiRunStatus, EveryStopReasonHasItsStatusAndExitCode) {
   EXPECT_EQ(mppi::classify_stop("signal"), RunStatus::kStopped);
   EXPECT_EQ(mppi::classify_stop("collision"), RunStatus::kCollision);
   EXPECT_EQ(mppi::classify_stop("mission timeout"), RunStatus::kMissionTimeout);
+  EXPECT_EQ(mppi::classify_stop("mission failed: guidance: goal 1 of 1 cannot be reached"), RunStatus::kMissionFailed);
+  EXPECT_STREQ(mppi::run_status_name(RunStatus::kMissionFailed), "mission_failed");
+  EXPECT_EQ(mppi::run_exit_code(RunStatus::kMissionFailed), 0);
   EXPECT_EQ(mppi::classify_stop("model_sim: the state became non-finite"), RunStatus::kDiverged);
   EXPECT_EQ(mppi::classify_stop("error: the simulated state diverged (NaN)"), RunStatus::kDiverged);
   EXPECT_EQ(mppi::classify_stop("error: lock-step: the simulator's clock stopped (timeout 30.000000 s)"),
