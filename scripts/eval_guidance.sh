@@ -9,6 +9,8 @@
 # SEED0 (first seed, default 1), JOBS (trials at a time, default: cores),
 # SCENARIOS (default "3d_poc 2d_poc"; also 3d_foc 2d_foc), DENSITIES
 # (default "0.0625 0.1"), MODES (default "off on"), EXTRA (appended to every call),
+# GUIDANCE_EXTRA (appended to the guidance runs only, e.g.
+# '--set map.params.orientation=bearing': the field of view looks towards the carrot),
 # LATTICE=1 adds the paper's lattice forest (layout grid) with guidance on.
 # A case whose trials.json exists is not run again.
 # Usage: scripts/eval_guidance.sh   (docs/results.md, "Guidance in random forests", gives the call)
@@ -35,13 +37,14 @@ run_case() {  # name config args...
 for sc in $SCENARIOS; do
   for d in $DENSITIES; do
     for m in $MODES; do
-      ref=goal_sequence; [ "$m" = on ] && ref=guidance
+      ref=goal_sequence; more=""
+      [ "$m" = on ] && ref=guidance && more=${GUIDANCE_EXTRA:-}
       run_case "${sc}_random_${d}_${m}" "config/forest_${sc}.yaml" \
-        --set world.params.layout=random --set world.params.density="$d" --set reference.plugin=$ref
+        --set world.params.layout=random --set world.params.density="$d" --set reference.plugin=$ref $more
     done
   done
   if [ "${LATTICE:-0}" = 1 ]; then
-    run_case "${sc}_lattice_on" "config/forest_${sc}.yaml" --set reference.plugin=guidance
+    run_case "${sc}_lattice_on" "config/forest_${sc}.yaml" --set reference.plugin=guidance ${GUIDANCE_EXTRA:-}
   fi
 done
 python3 "$(dirname "$0")/guidance_table.py" "$OUT" > "$OUT/guidance_table.md"
