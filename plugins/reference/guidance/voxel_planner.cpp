@@ -64,7 +64,7 @@ void VoxelPlanner::prepare_begin(const VoxelGrid& map) {
     res_ = g.resolution;
     dist_.assign(grid_.cell_count(), 0.f);
     field_.assign(grid_.cell_count(), 0.f);
-    cells_.reserve(1024);
+    cells_.reserve(std::max<std::size_t>(4096, 4 * static_cast<std::size_t>(nx_ + ny_ + nz_)));
     int k = 0;
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
