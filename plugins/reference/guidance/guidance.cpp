@@ -64,11 +64,11 @@ void Guidance::on_declare_parameters(ParameterDeclarer& p) {
       .describe("how the path treats unknown cells: as free, at unknown_cost, or not at all");
   p.add("unknown_cost", &unknown_cost_, 0.5).at_least(0.0)
       .describe("extra cost of an unknown cell (unknown_space: costly), in units of the proximity cost");
-  p.add("cost_penalty", &cost_penalty_, 2.0).at_least(0.0)
+  p.add("cost_penalty", &cost_penalty_, 5.0).at_least(0.0)
       .describe("weight of the cells' costs in a move's cost (0: shortest path)");
   p.add("clearance", &clearance_, 0.5).at_least(0.0).unit("m")
       .describe("cells whose centre is nearer than this to an occupied cell's centre are closed to the path");
-  p.add("inflation_radius", &inflation_radius_, 1.5).at_least(0.0).unit("m")
+  p.add("inflation_radius", &inflation_radius_, 2.0).at_least(0.0).unit("m")
       .describe("cells nearer than this to an occupied cell cost more (quadratic in the distance); >= clearance");
   p.add("z_min", &z_min_, 0.5).unit("m").describe("lowest altitude of the path (maps of several layers)");
   p.add("z_max", &z_max_, -1.0).unit("m")

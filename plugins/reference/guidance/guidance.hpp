@@ -95,7 +95,7 @@ class Guidance final : public ReferenceProvider {
   std::string yaw_mode_ = "next_goal";
   std::string algorithm_ = "astar";
   std::string unknown_space_ = "costly";
-  double unknown_cost_ = 0.5, cost_penalty_ = 2.0, clearance_ = 0.5, inflation_radius_ = 1.5;
+  double unknown_cost_ = 0.5, cost_penalty_ = 5.0, clearance_ = 0.5, inflation_radius_ = 2.0;
   double z_min_ = 0.5, z_max_ = -1.0, snap_radius_ = 1.5;
   int max_expansions_ = 300000, expansions_per_cycle_ = 5000, field_cells_per_cycle_ = 400000;
   double lookahead_ = 3.0, replan_period_ = 1.0;
