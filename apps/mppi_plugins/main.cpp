@@ -24,7 +24,7 @@ namespace {
 constexpr mppi::PluginKind kKinds[] = {mppi::PluginKind::kDynamics,  mppi::PluginKind::kCost,
                                        mppi::PluginKind::kSampler,   mppi::PluginKind::kSmoother,
                                        mppi::PluginKind::kMapSource, mppi::PluginKind::kTransport,
-                                       mppi::PluginKind::kReference};
+                                       mppi::PluginKind::kReference, mppi::PluginKind::kParameterization};
 
 std::string number(double v) {
   if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";

@@ -245,7 +245,7 @@ void declare_run(ParameterDeclarer& p, RunSettings* r) {
 }
 
 const std::vector<std::string>& top_level_keys() {
-  static const std::vector<std::string> k = {"plugin_paths", "controller", "dynamics", "sampler", "smoother",
+  static const std::vector<std::string> k = {"plugin_paths", "controller", "dynamics", "sampler", "smoother", "parameterization",
                                              "costs", "world", "map", "transport", "reference", "mission",
                                              "run"};
   return k;
@@ -508,6 +508,7 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
   const SourceMark file_mark{root_mark.file, 0, 0};
   cfg.sampler = default_instance("sampler", "gaussian", file_mark);
   cfg.smoother = default_instance("smoother", "none", file_mark);
+  cfg.parameterization = default_instance("parameterization", "", file_mark);
   cfg.transport = default_instance("transport", "model_sim", file_mark);
   cfg.world = default_instance("world", "", file_mark);
   cfg.map = default_instance("map", "", file_mark);
@@ -569,6 +570,8 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
       cfg.sampler = parse_instance(e.value, e.key_mark, k, k, "gaussian", false, 0);
     } else if (k == "smoother") {
       cfg.smoother = parse_instance(e.value, e.key_mark, k, k, "none", false, 0);
+    } else if (k == "parameterization") {
+      cfg.parameterization = parse_instance(e.value, e.key_mark, k, k, "direct", false, 0);
     } else if (k == "transport") {
       cfg.transport = parse_instance(e.value, e.key_mark, k, k, "model_sim", false, 0);
     } else if (k == "reference") {

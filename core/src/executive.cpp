@@ -136,6 +136,7 @@ std::vector<Executive::PluginRecord> Executive::plugin_records(const PipelineCon
   add(c.dynamics, "dynamics");
   add(c.sampler, "sampler");
   add(c.smoother, "smoother");
+  add(c.parameterization, "parameterization");
   for (const auto& k : c.costs) add(k, "costs." + k.name);
   add(c.world, "world");
   with_decorators(c.map);
@@ -451,7 +452,8 @@ RunResult Executive::Impl::loop() {
       rec.row(TimingRow{c.stats.iterations(), elapsed, st.sample, st.rollout, st.cost, st.update, st.smooth,
                         rep.iteration_ms, std::chrono::duration<double, std::milli>(clock::now() - cycle_begin).count(),
                         ran ? rep.effective_sample_size : 0.0, ran ? rep.min_cost : 0.0, ran ? rep.mean_cost : 0.0,
-                        ran ? c.opt.diagnostics().rejected : 0, rep.failsafe_state, ref.goal_index});
+                        ran ? c.opt.diagnostics().lambda : 0.0, ran ? c.opt.diagnostics().rejected : 0,
+                        rep.failsafe_state, ref.goal_index});
       rec.snapshot(elapsed);
       const std::uint64_t n = c.stats.iterations();
       if (!options.quiet && ran && n % 500 == 0 && n > 0)

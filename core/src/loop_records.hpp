@@ -21,6 +21,7 @@ struct TimingRow {
   double time;
   double sample, rollout, cost, update, smooth, total, cycle;
   double ess, min_cost, mean_cost;
+  double lambda;  // temperature of the last update's weights
   int rejected;
   int failsafe;
   int goal;

@@ -95,7 +95,7 @@ bool check_record(const Manifest& m, std::size_t index, std::string* error) {
   };
   if (m.magic != kManifestMagic) return fail("bad magic (not written by MPPI_EXPORT_PLUGIN)");
   if (m.kind < static_cast<std::uint32_t>(PluginKind::kDynamics) ||
-      m.kind > static_cast<std::uint32_t>(PluginKind::kReference))
+      m.kind > static_cast<std::uint32_t>(PluginKind::kParameterization))
     return fail(fmt::format("unknown plugin kind {}", m.kind));
   struct Field { const char* data; std::size_t size; const char* what; };
   const Field fields[] = {{m.name, sizeof m.name, "name"},

@@ -61,6 +61,17 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
   if (!(s.lambda > 0) || !std::isfinite(s.lambda))
     return fail(error, fmt::format("controller.lambda: {} must be positive (inverse temperature, "
                                    "the paper uses 0.02)", s.lambda));
+  if (!setting_name(s.temperature))
+    return fail(error, fmt::format("controller.temperature: value {} is not one of {}",
+                                   static_cast<int>(s.temperature), choice_list<Temperature>()));
+  if (s.temperature == Temperature::kAdaptive) {
+    if (!(s.ess_target > 0.0 && s.ess_target <= 1.0))
+      return fail(error, fmt::format("controller.ess_target: {} is outside (0, 1]; it is the effective sample "
+                                     "size sought as a fraction of the rollouts (e.g. 0.01)", s.ess_target));
+    if (!(s.lambda_min > 0.0) || !(s.lambda_max > s.lambda_min) || !std::isfinite(s.lambda_max))
+      return fail(error, fmt::format("controller.lambda_min {} / lambda_max {}: need 0 < lambda_min < lambda_max "
+                                     "< inf (the bounds of the adaptive temperature)", s.lambda_min, s.lambda_max));
+  }
   if (!(s.nu > 0) || !std::isfinite(s.nu))
     return fail(error, fmt::format("controller.nu: {} must be positive (exploration variance factor, "
                                    "the paper uses 1000)", s.nu));
@@ -149,6 +160,26 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
   o.nominal_u.assign(nu, 0.f);
   dyn.nominal_control(o.nominal_u.data());
 
+  o.param_steps = s.horizon;
+  if (p.parameterization) {
+    Parameterization& par = *p.parameterization;
+    const std::string pname = name_of(par, "parameterization");
+    std::string why;
+    if (!par.bind(s.horizon, nu, static_cast<float>(s.dt), &why))
+      return fail(error, fmt::format("{}: {}", pname, why));
+    if (!par.identity()) {
+      o.parameterized = true;
+      o.param_steps = par.steps();
+      if (o.param_steps < 1 || o.param_steps > s.horizon)
+        return fail(error, fmt::format("{}: {} parameter steps, outside 1..horizon ({})", pname, o.param_steps,
+                                       s.horizon));
+      if (s.weighting == Weighting::kCostToGo)
+        return fail(error, fmt::format("{}: controller.weighting 'cost_to_go' needs the direct parameterization "
+                                       "(per-step weights of theta have no step to go with); use weighting: "
+                                       "total_cost", pname));
+    }
+  }
+
   o.K = s.rollouts;
   o.Kp = (s.rollouts + kBlockLanes - 1) / kBlockLanes * kBlockLanes;
   o.blocks = o.Kp / kBlockLanes;
@@ -157,6 +188,11 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
   o.nu = nu;
   o.dt = static_cast<float>(s.dt);
   o.lambda = s.lambda;
+  o.adaptive = s.temperature == Temperature::kAdaptive;
+  o.ess_goal = s.ess_target * s.rollouts;
+  o.log_lambda_lo = std::log(s.lambda_min);
+  o.log_lambda_hi = std::log(s.lambda_max);
+  o.temperature_steps = ControllerSettings::kTemperatureSteps;
   o.nu_factor = s.nu;
   o.williams = s.noise_convention == NoiseConvention::kWilliams;
   o.cost_to_go = s.weighting == Weighting::kCostToGo;
@@ -225,6 +261,27 @@ int compute_weights(const double* S, int n, double lambda, double* w, double* s_
   return finite;
 }
 
+double adaptive_temperature(const double* S, int n, double goal, double log_lo, double log_hi, int steps) {
+  double mn = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k)
+    if (std::isfinite(S[k]) && S[k] < mn) mn = S[k];
+  if (!std::isfinite(mn)) return std::exp(log_hi);
+  double lo = log_lo, hi = log_hi;
+  for (int i = 0; i < steps; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    const double inv_lambda = std::exp(-mid);
+    double z = 0.0, q = 0.0;
+    for (int k = 0; k < n; ++k) {
+      const double e = std::isfinite(S[k]) ? std::exp(-(S[k] - mn) * inv_lambda) : 0.0;
+      z += e;
+      q += e * e;
+    }
+    // z >= 1 and q >= 1 (the minimum contributes exp(0)): no division by zero.
+    if (z * z >= goal * q) hi = mid; else lo = mid;
+  }
+  return std::exp(hi);
+}
+
 std::uint64_t estimate_optimizer_bytes(const ControllerSettings& s, int nx, int nu) {
   // In long double so that no product of the declared ranges overflows.
   const long double K = std::max(1, s.rollouts), T = std::max(1, s.horizon);
@@ -283,6 +340,7 @@ std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
     if (!plugins.dynamics->has_cuda()) missing = name_of(*plugins.dynamics, "dynamics");
     else if (!plugins.sampler->has_cuda()) missing = name_of(*plugins.sampler, "sampler");
     else if (plugins.smoother && !plugins.smoother->has_cuda()) missing = name_of(*plugins.smoother, "smoother");
+    else if (setup.parameterized) missing = name_of(*plugins.parameterization, "parameterization");
     else
       for (const auto& c : plugins.costs)
         if (!c.cost->has_cuda()) { missing = name_of(*c.cost, "cost"); break; }

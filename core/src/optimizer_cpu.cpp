@@ -92,6 +92,13 @@ class CpuOptimizer final : public Optimizer {
       while (r < static_cast<int>(ps_.vis_index.size()) && ps_.vis_index[r] < b * L) ++r;
       vis_begin_[b] = r;
     }
+    if (p_.parameterization && !p_.parameterization->identity()) {
+      par_ = p_.parameterization.get();
+      P_ = ps_.param_steps;
+      theta_.assign(static_cast<std::size_t>(P_) * nu, 0.f);
+      th_.assign(static_cast<std::size_t>(P_) * nu * L * ps_.blocks, 0.f);
+    }
+    std::fill(std::begin(anchor_), std::end(anchor_), 0.f);
     p_.sampler->set_scale(ps_.williams ? ps_.nu_factor : 1.0);
     reset(nullptr);
   }
@@ -102,7 +109,15 @@ class CpuOptimizer final : public Optimizer {
   int nx() const override { return ps_.nx; }
   int nu() const override { return ps_.nu; }
 
-  void reset(const float* u_init) override { seq_.reset(u_init); }
+  void reset(const float* u_init) override {
+    seq_.reset(u_init);
+    if (par_) {
+      // theta relative to the sequence's u_0, then u as theta gives it.
+      std::memcpy(anchor_, u_, sizeof(float) * ps_.nu);
+      par_->from_controls(u_, anchor_, theta_.data());
+      map_nominal();
+    }
+  }
 
   void set_reference(const Reference& ref) override {
     for (auto& c : p_.costs) {
@@ -118,10 +133,14 @@ class CpuOptimizer final : public Optimizer {
     for (auto& sc : scratch_) sc.t_sample = sc.t_rollout = sc.t_cost = 0;
     double t_update = 0, t_smooth = 0;
     bool any_update = false;
+    if (par_) map_nominal();
+    const float* base = par_ ? theta_.data() : u_;
+    const int steps = par_ ? P_ : T;
     for (int it = 0; it < ps_.iterations; ++it) {
-      // Per-step constants of the control terms: Ru_t and 1/2 u_t'R u_t.
-      for (int t = 0; t < T; ++t) {
-        const float* ut = &u_[static_cast<std::size_t>(t) * nu];
+      // Per-step constants of the control terms: Ru_t and 1/2 u_t'R u_t
+      // (theta's with a parameterisation).
+      for (int t = 0; t < steps; ++t) {
+        const float* ut = &base[static_cast<std::size_t>(t) * nu];
         double c0 = 0.0;
         for (int i = 0; i < nu; ++i) {
           double r = 0.0;
@@ -136,6 +155,7 @@ class CpuOptimizer final : public Optimizer {
       pool_.run(&CpuOptimizer::block_task, this, ps_.blocks);
       const auto t_u0 = Clock::now();
       any_update |= weights_and_update();
+      if (par_) map_nominal();
       diag_.iteration += 1;
       t_update += ms_since(t_u0, Clock::now());
     }
@@ -164,7 +184,21 @@ class CpuOptimizer final : public Optimizer {
     return seq_.command();
   }
 
-  void shift() override { seq_.shift(); }
+  void shift() override {
+    if (!par_) {
+      seq_.shift();
+      return;
+    }
+    // theta moves by one step; the executed command becomes the anchor.
+    const int nu = ps_.nu;
+    float tail[kMaxControlDim];
+    std::memcpy(tail, &u_[static_cast<std::size_t>(ps_.T - 1) * nu], sizeof(float) * nu);
+    seq_.init_tail(tail);
+    seq_.shift();
+    std::memcpy(anchor_, seq_.command(), sizeof(float) * nu);
+    par_->shift(theta_.data(), tail);
+    map_nominal();
+  }
 
   const float* nominal_controls() const override { return u_; }
 
@@ -209,6 +243,15 @@ class CpuOptimizer final : public Optimizer {
   }
 
   float* block_v(int b) { return v_.data() + static_cast<std::size_t>(b) * ps_.T * ps_.nu * L; }
+  float* block_theta(int b) { return th_.data() + static_cast<std::size_t>(b) * P_ * ps_.nu * L; }
+
+  // u = to_controls(theta) for the nominal sequence (one lane).
+  void map_nominal() {
+    BatchView<const float> th{theta_.data(), P_, ps_.nu, 1, 1};
+    BatchView<float> uv{u_, ps_.T, ps_.nu, 1, 1};
+    crash::CallScope in(par_->instance_name(), "Parameterization::to_controls");
+    par_->to_controls(th, anchor_, uv);
+  }
 
   // x (T+1) x nx x L from x0_ under applied controls v (T x nu x L).
   void rollout(const float* v, float* x) const {
@@ -231,20 +274,24 @@ class CpuOptimizer final : public Optimizer {
     const auto t0 = Clock::now();
     // 1. noise, 2. v = u + eps (rollout 0 unperturbed), 3. projection.
     BatchView<float> vv{V, T, nu, L, L};
-    {
-      crash::CallScope in(p_.sampler->instance_name(), "Sampler::sample");
-      p_.sampler->sample(NoiseKey{ps_.seed, noise_iteration_, b * L}, vv);
-    }
-    for (int t = 0; t < T; ++t)
-      for (int j = 0; j < nu; ++j) {
-        const float uj = u_[static_cast<std::size_t>(t) * nu + j];
-        float* p = V + (static_cast<std::size_t>(t) * nu + j) * L;
-        for (int l = 0; l < L; ++l) p[l] += uj;
+    if (par_) {
+      perturb_theta(b, vv);
+    } else {
+      {
+        crash::CallScope in(p_.sampler->instance_name(), "Sampler::sample");
+        p_.sampler->sample(NoiseKey{ps_.seed, noise_iteration_, b * L}, vv);
       }
-    if (b == 0 && ps_.nominal_rollout)
       for (int t = 0; t < T; ++t)
-        for (int j = 0; j < nu; ++j)
-          V[(static_cast<std::size_t>(t) * nu + j) * L] = u_[static_cast<std::size_t>(t) * nu + j];
+        for (int j = 0; j < nu; ++j) {
+          const float uj = u_[static_cast<std::size_t>(t) * nu + j];
+          float* p = V + (static_cast<std::size_t>(t) * nu + j) * L;
+          for (int l = 0; l < L; ++l) p[l] += uj;
+        }
+      if (b == 0 && ps_.nominal_rollout)
+        for (int t = 0; t < T; ++t)
+          for (int j = 0; j < nu; ++j)
+            V[(static_cast<std::size_t>(t) * nu + j) * L] = u_[static_cast<std::size_t>(t) * nu + j];
+    }
     {
       crash::CallScope in(p_.dynamics->instance_name(), "Dynamics::project_controls");
       p_.dynamics->project_controls(vv);
@@ -257,7 +304,16 @@ class CpuOptimizer final : public Optimizer {
     const auto t2 = Clock::now();
     // 5. state costs (weighted, double) and control terms.
     double* step = sc.step.data();
-    control_terms(V, step);  // initialises step(t, l) with the control terms
+    if (par_) {
+      // theta's control terms at steps 0..P-1 (their sum is what counts), then the
+      // parameterisation's own cost of the projected controls.
+      control_terms(theta_.data(), block_theta(b), P_, step);
+      for (std::size_t i = static_cast<std::size_t>(P_) * L; i < static_cast<std::size_t>(T) * L; ++i) step[i] = 0.0;
+      crash::CallScope in(par_->instance_name(), "Parameterization::control_cost");
+      par_->control_cost(BatchView<const float>{V, T, nu, L, L}, anchor_, step);
+    } else {
+      control_terms(u_, V, T, step);  // initialises step(t, l) with the control terms
+    }
     for (int l = 0; l < L; ++l) sc.term_d[l] = 0.0;
     BatchView<const float> xs{x + static_cast<std::size_t>(nx) * L, T, nx, L, L};
     BatchView<const float> us{V, T, nu, L, L};
@@ -293,6 +349,30 @@ class CpuOptimizer final : public Optimizer {
     sc.t_cost += ms_since(t2, t3);
   }
 
+  // theta_k = theta + eps (rollout 0 unperturbed with nominal_rollout), then
+  // the block's controls V = to_controls(theta_k).
+  void perturb_theta(int b, const BatchView<float>& vv) {
+    const int nu = ps_.nu, P = P_;
+    float* TH = block_theta(b);
+    BatchView<float> tv{TH, P, nu, L, L};
+    {
+      crash::CallScope in(p_.sampler->instance_name(), "Sampler::sample");
+      p_.sampler->sample(NoiseKey{ps_.seed, noise_iteration_, b * L}, tv);
+    }
+    for (int t = 0; t < P; ++t)
+      for (int j = 0; j < nu; ++j) {
+        const float tj = theta_[static_cast<std::size_t>(t) * nu + j];
+        float* p = TH + (static_cast<std::size_t>(t) * nu + j) * L;
+        for (int l = 0; l < L; ++l) p[l] += tj;
+      }
+    if (b == 0 && ps_.nominal_rollout)
+      for (int t = 0; t < P; ++t)
+        for (int j = 0; j < nu; ++j)
+          TH[(static_cast<std::size_t>(t) * nu + j) * L] = theta_[static_cast<std::size_t>(t) * nu + j];
+    crash::CallScope in(par_->instance_name(), "Parameterization::to_controls");
+    par_->to_controls(BatchView<const float>{TH, P, nu, L, L}, anchor_, vv);
+  }
+
   // Copies the recorded lanes of block b from its SoA states x ((T+1) x nx x L)
   // into vis_x_ (per rollout (T+1) x nx). Each block writes only its own rollouts.
   void record_rollouts(int b, const float* x) {
@@ -308,11 +388,13 @@ class CpuOptimizer final : public Optimizer {
 
   // step(t, l) = 1/2 u'Ru + (1 - 1/nu)/2 du'R du + u'R du for du = v - u
   // (written, not added: this initialises the step costs of the block).
-  void control_terms(const float* V, double* step) const {
-    const int nu = ps_.nu, T = ps_.T;
+  // `base`: the nominal sequence the terms are taken about (u, or theta with
+  // `steps` = P steps); V holds its perturbed copy.
+  void control_terms(const float* base, const float* V, int steps, double* step) const {
+    const int nu = ps_.nu, T = steps;
     const float a = 0.5f * ctrl_a_;
     for (int t = 0; t < T; ++t) {
-      const float* ut = &u_[static_cast<std::size_t>(t) * nu];
+      const float* ut = &base[static_cast<std::size_t>(t) * nu];
       const float* Ru = &Ru_[static_cast<std::size_t>(t) * nu];
       float lin[L], quad[L];
       for (int l = 0; l < L; ++l) { lin[l] = 0.f; quad[l] = 0.f; }
@@ -355,7 +437,10 @@ class CpuOptimizer final : public Optimizer {
   bool weights_and_update() {
     const int K = ps_.K, T = ps_.T;
     double s_min = 0, mean = 0, ess = 0;
-    const int finite = compute_weights(S_.data(), K, ps_.lambda, w_.data(), &s_min, &mean, &ess);
+    const double lambda = ps_.adaptive ? adaptive_temperature(S_.data(), K, ps_.ess_goal, ps_.log_lambda_lo,
+                                                              ps_.log_lambda_hi, ps_.temperature_steps)
+                                       : ps_.lambda;
+    const int finite = compute_weights(S_.data(), K, lambda, w_.data(), &s_min, &mean, &ess);
     for (int k = K; k < ps_.Kp; ++k) w_[k] = 0.0;
     diag_.rejected = K - finite;
     diag_.rejected_total += static_cast<std::uint64_t>(K - finite);
@@ -363,12 +448,13 @@ class CpuOptimizer final : public Optimizer {
     diag_.min_cost = s_min;
     diag_.mean_cost = mean;
     diag_.effective_sample_size = ess;
+    diag_.lambda = lambda;
     if (finite == 0) return false;
     if (ps_.cost_to_go) {
       for (int t = 0; t < T; ++t) {
         double* wt = &wt_[static_cast<std::size_t>(t) * ps_.Kp];
         double a, b, c;
-        t_ok_[t] = compute_weights(&ctg_[static_cast<std::size_t>(t) * ps_.Kp], K, ps_.lambda, wt, &a, &b, &c) > 0;
+        t_ok_[t] = compute_weights(&ctg_[static_cast<std::size_t>(t) * ps_.Kp], K, lambda, wt, &a, &b, &c) > 0;
         for (int k = K; k < ps_.Kp; ++k) wt[k] = 0.0;
       }
       for (int b = 0; b < ps_.blocks; ++b) block_active_[b] = 1;
@@ -379,24 +465,27 @@ class CpuOptimizer final : public Optimizer {
         block_active_[b] = any;
       }
     }
-    pool_.run(&CpuOptimizer::update_task, this, (T + kUpdateSteps - 1) / kUpdateSteps);
+    const int steps = par_ ? P_ : T;
+    pool_.run(&CpuOptimizer::update_task, this, (steps + kUpdateSteps - 1) / kUpdateSteps);
     return true;
   }
 
+  // u_t += sum_k w_k (v_tk - u_t), or theta's with a parameterisation.
   void update_chunk(int chunk) {
-    const int nu = ps_.nu, T = ps_.T;
+    const int nu = ps_.nu, T = par_ ? P_ : ps_.T;
+    float* const base = par_ ? theta_.data() : u_;
     const int t0 = chunk * kUpdateSteps, t1 = std::min(T, t0 + kUpdateSteps);
     double* acc = &acc_[static_cast<std::size_t>(t0) * nu * L];
     const std::size_t n = static_cast<std::size_t>(t1 - t0) * nu * L;
     for (std::size_t i = 0; i < n; ++i) acc[i] = 0.0;
     for (int b = 0; b < ps_.blocks; ++b) {
       if (!block_active_[b]) continue;
-      const float* V = block_v(b);
+      const float* V = par_ ? block_theta(b) : block_v(b);
       for (int t = t0; t < t1; ++t) {
         if (ps_.cost_to_go && !t_ok_[t]) continue;
         const double* w = ps_.cost_to_go ? &wt_[static_cast<std::size_t>(t) * ps_.Kp + b * L] : &w_[b * L];
         for (int j = 0; j < nu; ++j) {
-          const float uj = u_[static_cast<std::size_t>(t) * nu + j];
+          const float uj = base[static_cast<std::size_t>(t) * nu + j];
           const float* vp = V + (static_cast<std::size_t>(t) * nu + j) * L;
           double* ap = &acc_[(static_cast<std::size_t>(t) * nu + j) * L];
           for (int l = 0; l < L; ++l) ap[l] += w[l] * static_cast<double>(vp[l] - uj);
@@ -408,7 +497,7 @@ class CpuOptimizer final : public Optimizer {
         const double* ap = &acc_[(static_cast<std::size_t>(t) * nu + j) * L];
         double d = 0.0;
         for (int l = 0; l < L; ++l) d += ap[l];
-        float& u = u_[static_cast<std::size_t>(t) * nu + j];
+        float& u = base[static_cast<std::size_t>(t) * nu + j];
         u = static_cast<float>(static_cast<double>(u) + d);
       }
   }
@@ -436,6 +525,11 @@ class CpuOptimizer final : public Optimizer {
   std::vector<int> vis_begin_;  // first recorded rollout of each block (blocks + 1)
   bool record_ = false;         // this update records (the last of iterate())
   float x0_[kMaxStateDim];
+  Parameterization* par_ = nullptr;  // null: u is sampled itself (no or `direct` parameterisation)
+  int P_ = 0;                        // theta steps
+  std::vector<float> theta_;         // nominal theta, P x nu
+  std::vector<float> th_;            // perturbed theta per block, P x nu x L each
+  float anchor_[kMaxControlDim];     // the last command sent (to_controls' anchor)
   OptimizerDiagnostics diag_;
   StageTimes times_;
 };

@@ -20,6 +20,12 @@ struct ProblemSetup {
   int nu = 0;
   float dt = 0.f;
   double lambda = 0.0;
+  bool adaptive = false;      ///< temperature: adaptive
+  double ess_goal = 0.0;      ///< adaptive: ess_target * K
+  double log_lambda_lo = 0.0, log_lambda_hi = 0.0;  ///< adaptive: log of lambda_min, lambda_max
+  int temperature_steps = 0;  ///< adaptive: bisection steps
+  bool parameterized = false; ///< a parameterisation other than direct (theta sampled, not u)
+  int param_steps = 0;        ///< its theta steps P (T without one)
   double nu_factor = 1.0;     ///< settings.nu
   bool williams = false;      ///< noise ~ N(0, nu Sigma)
   bool cost_to_go = false;    ///< per-step weights from the cost-to-go
@@ -51,6 +57,15 @@ bool prepare_problem(const ControllerSettings& settings, const PipelinePlugins& 
 /// are 0. Otherwise *s_min, *mean (over finite), *ess = 1 / sum w^2.
 int compute_weights(const double* S, int n, double lambda, double* w, double* s_min,
                     double* mean, double* ess);
+
+/// temperature: adaptive. The temperature for the n totals S: bisection on
+/// log lambda in [log_lo, log_hi], `steps` halvings, keeping the upper end
+/// when ESS(lambda) = (sum e_k)^2 / sum e_k^2, e_k = exp(-(S_k - S_min)/lambda)
+/// over the finite S_k (rollout order, double), reaches `goal`. Returns
+/// exp(upper end): the smallest lambda on the bisection's grid that meets the
+/// goal, lambda_max when none does (or no S is finite), about lambda_min when
+/// lambda_min does. The CUDA kernels evaluate the same steps (block sums).
+double adaptive_temperature(const double* S, int n, double goal, double log_lo, double log_hi, int steps);
 
 std::unique_ptr<Optimizer> create_cpu_optimizer(const ControllerSettings& settings,
                                                 const PipelinePlugins& plugins,

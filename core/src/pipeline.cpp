@@ -12,6 +12,7 @@ LoadedPipeline::~LoadedPipeline() {
   transport.reset();
   costs.clear();
   reference.reset();
+  parameterization.reset();
   smoother.reset();
   sampler.reset();
   map.reset();
@@ -27,6 +28,7 @@ PipelinePlugins LoadedPipeline::plugins() const {
   p.dynamics = dynamics;
   p.sampler = sampler;
   p.smoother = smoother;
+  p.parameterization = parameterization;
   p.costs = costs;
   p.map = controller_map();
   return p;
@@ -144,6 +146,11 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
     if (!config.smoother.plugin.empty()) {
       P.smoother = make<Smoother>(config.smoother, PluginKind::kSmoother, registry, &P.parameters, &err);
       if (!P.smoother) return nullptr;
+    }
+    if (config.parameterization.present && !config.parameterization.plugin.empty()) {
+      P.parameterization = make<Parameterization>(config.parameterization, PluginKind::kParameterization, registry,
+                                                  &P.parameters, &err);
+      if (!P.parameterization) return nullptr;
     }
     for (const auto& ci : config.costs) {
       auto c = make<Cost>(ci, PluginKind::kCost, registry, &P.parameters, &err);
@@ -270,6 +277,14 @@ std::unique_ptr<LoadedPipeline> build_pipeline(const PipelineConfig& config, con
 
     if (!init(*P.sampler, config.sampler, base)) return nullptr;
     if (P.smoother && !init(*P.smoother, config.smoother, base)) return nullptr;
+    if (P.parameterization) {
+      if (!init(*P.parameterization, config.parameterization, base)) return nullptr;
+      std::string why;
+      if (!P.parameterization->bind(cs.horizon, P.dynamics->nu(), static_cast<float>(cs.dt), &why)) {
+        err = fmt::format("{}: {}", where(config.parameterization), why);
+        return nullptr;
+      }
+    }
     for (std::size_t i = 0; i < P.costs.size(); ++i) {
       InitContext ctx = base;
       ctx.map = cmap;

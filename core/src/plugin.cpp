@@ -15,6 +15,7 @@ const char* to_string(PluginKind kind) {
     case PluginKind::kMapSource: return "map_source";
     case PluginKind::kTransport: return "transport";
     case PluginKind::kReference: return "reference";
+    case PluginKind::kParameterization: return "parameterization";
   }
   return "unknown";
 }

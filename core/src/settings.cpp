@@ -1,5 +1,7 @@
 #include "mppi/settings.hpp"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 namespace mppi {
@@ -35,6 +37,13 @@ const std::vector<EnumChoice<CudaFusion>>& setting_choices<CudaFusion>() {
   return c;
 }
 
+template <>
+const std::vector<EnumChoice<Temperature>>& setting_choices<Temperature>() {
+  static const std::vector<EnumChoice<Temperature>> c = {{"fixed", Temperature::kFixed},
+                                                         {"adaptive", Temperature::kAdaptive}};
+  return c;
+}
+
 void ControllerSettings::declare(ParameterDeclarer& p) {
   p.add_enum("backend", &backend, backend, setting_choices<BackendChoice>())
       .describe("where the optimizer runs; auto = CUDA when a device is present, else CPU");
@@ -46,6 +55,16 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
                             kMaxStepsPerCycle));
   p.add("rate", &rate, rate).range(kMinRate, kMaxRate).unit("Hz").describe("control rate");
   p.add("lambda", &lambda, lambda).positive().describe("inverse temperature of the weights");
+  p.add_enum("temperature", &temperature, temperature, setting_choices<Temperature>())
+      .describe("fixed: the weights use lambda; adaptive: each update chooses the temperature of the weights "
+                "(bisection on log lambda over the rollout costs) so that the effective sample size reaches "
+                "ess_target x rollouts, within lambda_min..lambda_max; R = lambda Sigma^-1 keeps lambda");
+  p.add("ess_target", &ess_target, ess_target).range(0.0, 1.0).greater_than(0.0)
+      .describe("temperature adaptive: effective sample size sought, as a fraction of rollouts, in (0, 1]");
+  p.add("lambda_min", &lambda_min, lambda_min).positive()
+      .describe("temperature adaptive: smallest temperature chosen (units of the rollout costs)");
+  p.add("lambda_max", &lambda_max, lambda_max).positive()
+      .describe("temperature adaptive: largest temperature chosen (units of the rollout costs), > lambda_min");
   p.add("nu", &nu, nu).positive().describe("exploration variance factor");
   p.add_enum("noise_convention", &noise_convention, noise_convention, setting_choices<NoiseConvention>())
       .describe("paper: du ~ N(0, Sigma); williams: du ~ N(0, nu Sigma)");
@@ -96,6 +115,18 @@ bool ControllerSettings::IsValid(std::string* error) const {
   }
   if (!(dt > 0) || !(lambda > 0) || !(nu > 0) || !(rate > 0)) {
     if (error) *error = "dt, lambda, nu and rate must be positive";
+    return false;
+  }
+  if (!(ess_target > 0.0 && ess_target <= 1.0)) {
+    if (error)
+      *error = fmt::format("ess_target {} is outside (0, 1]: it is a fraction of the rollouts (e.g. 0.01)",
+                           ess_target);
+    return false;
+  }
+  if (!(lambda_min > 0.0) || !(lambda_max > lambda_min) || !std::isfinite(lambda_max)) {
+    if (error)
+      *error = fmt::format("lambda_min {} and lambda_max {} must satisfy 0 < lambda_min < lambda_max < inf "
+                           "(the bounds of the adaptive temperature)", lambda_min, lambda_max);
     return false;
   }
   if (!(dt >= kMinDt && dt <= kMaxDt)) {

@@ -867,3 +867,48 @@ TEST(CudaBackend, RecordedRolloutsMatchTheCpuBackend) {
 }
 
 }  // namespace
+
+namespace {
+
+// controller.temperature: adaptive. The device bisects log lambda as the CPU
+// does (block sums instead of rollout-order sums): the same lambda to the
+// bisection's resolution, the same ESS and sequence to rounding, on the
+// staged path (small K, the totals' last block), the separate temperature
+// kernel (large K) and the fused kernels (K >= 16384), from a fixed lambda
+// that would collapse the weights.
+TEST(CudaBackend, AdaptiveTemperatureParity) {
+  REQUIRE_DEVICE();
+  const std::vector<std::pair<int, int>> sizes = {{300, 30}, {10000, 20}, {20000, 10}};
+  for (auto [K, T] : sizes) {
+    Pipeline pc = double_integrator(K, T, true), pg = double_integrator(K, T, true);
+    ControllerSettings sc = settings(BackendChoice::kCpu, K, T, 1e-4), sg = settings(BackendChoice::kCuda, K, T, 1e-4);
+    for (ControllerSettings* s : {&sc, &sg}) {
+      s->temperature = Temperature::kAdaptive;
+      s->ess_target = 0.05;
+      s->iterations = 2;
+    }
+    auto cpu = create(sc, pc);
+    auto gpu = create(sg, pg);
+    ASSERT_TRUE(cpu && gpu);
+    const Reference ref = goal_ref(2.0, -1.0, 0.0);
+    cpu->set_reference(ref);
+    gpu->set_reference(ref);
+    const float x0[4] = {0.f, 0.f, 0.3f, -0.2f};
+    for (int step = 0; step < 2; ++step) {
+      cpu->iterate(x0);
+      gpu->iterate(x0);
+      const OptimizerDiagnostics &dc = cpu->diagnostics(), &dg = gpu->diagnostics();
+      EXPECT_NEAR(dg.lambda, dc.lambda, 1e-4 * dc.lambda) << "K=" << K << " step " << step;
+      EXPECT_GE(dg.effective_sample_size, 0.05 * K * (1 - 1e-6)) << "K=" << K;
+      EXPECT_NEAR(dg.effective_sample_size, dc.effective_sample_size, 1e-3 * dc.effective_sample_size);
+      const double du = max_scaled_diff(cpu->nominal_controls(), gpu->nominal_controls(), T, 2, {1.0, 0.5});
+      EXPECT_LT(du, 1e-3) << "K=" << K << " step " << step;
+      std::printf("[ parity   ] adaptive temperature K=%d T=%d: lambda %.6g / %.6g, ESS %.2f / %.2f, |du|/sigma %.3g\n",
+                  K, T, dc.lambda, dg.lambda, dc.effective_sample_size, dg.effective_sample_size, du);
+      cpu->shift();
+      gpu->shift();
+    }
+  }
+}
+
+}  // namespace

@@ -110,15 +110,19 @@ TEST(Executive, DoubleIntegratorReachesGoalAndRecordsTimings) {
   std::stringstream ss(row);
   std::string cell;
   int col = 0;
+  double lambda = 0;
   while (std::getline(ss, cell, ',')) {
     if (col >= 2 && col <= 7) {
       const double v = std::stod(cell);
       EXPECT_GE(v, 0.0) << "column " << col;
       sum += v;
     }
+    if (col == 15) lambda = std::stod(cell);
     ++col;
   }
-  EXPECT_EQ(col, 15);
+  EXPECT_EQ(col, 16);
+  EXPECT_NE(header.find(",lambda"), std::string::npos) << header;
+  EXPECT_GT(lambda, 0.0);  // the temperature of the row's weights
   EXPECT_GT(sum, 0.0);
 
   std::ifstream sj(dir / "out" / "summary.json");

@@ -20,7 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } else {
     for (const auto& m : out) {
       if (m.magic != mppi::kManifestMagic) __builtin_trap();
-      if (m.kind < 1 || m.kind > static_cast<std::uint32_t>(mppi::PluginKind::kReference)) __builtin_trap();
+      if (m.kind < 1 || m.kind > static_cast<std::uint32_t>(mppi::PluginKind::kParameterization)) __builtin_trap();
       if (std::memchr(m.name, 0, sizeof m.name) == nullptr || m.name[0] == 0) __builtin_trap();
       if (std::memchr(m.factory, 0, sizeof m.factory) == nullptr) __builtin_trap();
       if (std::memchr(m.description, 0, sizeof m.description) == nullptr) __builtin_trap();

@@ -11,3 +11,5 @@ set(_toy_plugins mppi_sampler_gaussian_objs mppi_smoother_savitzky_golay_objs mp
 mppi_add_test(test_optimizer SOURCES test_optimizer.cpp LIBRARIES ${_toy_plugins} LABELS optimizer)
 
 mppi_add_test(test_optimizer_alloc SOURCES test_optimizer_alloc.cpp LIBRARIES ${_toy_plugins} LABELS optimizer)
+
+mppi_add_test(test_temperature SOURCES test_temperature.cpp LIBRARIES ${_toy_plugins} LABELS optimizer)

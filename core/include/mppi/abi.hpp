@@ -30,9 +30,10 @@ enum class PluginKind : std::uint32_t {
   kMapSource = 5,
   kTransport = 6,
   kReference = 7,
+  kParameterization = 8,
 };
 
-const char* to_string(PluginKind kind);  // "dynamics", "cost", ..., "reference"
+const char* to_string(PluginKind kind);  // "dynamics", "cost", ..., "reference", "parameterization"
 
 /// Fixed-layout, trivially copyable record; 512 bytes, 8-byte aligned, so
 /// that records from several translation units concatenate without gaps.

@@ -47,7 +47,7 @@ class ConfigError : public std::runtime_error {
 class ParamsNode;
 
 struct InstanceConfig {
-  std::string role;       ///< "dynamics", "sampler", "smoother", "cost", "world", "map", "transport", "reference"
+  std::string role;       ///< "dynamics", "sampler", "smoother", "parameterization", "cost", "world", "map", "transport", "reference"
   std::string name;       ///< instance name ("navigation" for costs, else the role)
   std::string plugin;     ///< plugin name as in the registry
   double weight = 1.0;    ///< costs only
@@ -84,6 +84,9 @@ struct PipelineConfig {
   InstanceConfig dynamics;                ///< required
   InstanceConfig sampler;                 ///< default {plugin: gaussian}
   InstanceConfig smoother;                ///< default {plugin: none}
+  /// optional (present == false): the optimizer's own direct path; else e.g.
+  /// {plugin: smooth} or {plugin: spline} (mppi/parameterization.hpp)
+  InstanceConfig parameterization;
   std::vector<InstanceConfig> costs;      ///< at least one
   InstanceConfig world;                   ///< optional (present == false)
   InstanceConfig map;                     ///< optional

@@ -17,6 +17,7 @@
 
 #include "mppi/cost.hpp"
 #include "mppi/dynamics.hpp"
+#include "mppi/parameterization.hpp"
 #include "mppi/sampler.hpp"
 #include "mppi/settings.hpp"
 #include "mppi/smoother.hpp"
@@ -40,6 +41,8 @@ struct PipelinePlugins {
   std::shared_ptr<Smoother> smoother;  ///< may be null (no smoothing)
   std::vector<WeightedCost> costs;
   VoxelGrid* map = nullptr;            ///< for the CUDA backend's map upload; may be null
+  /// may be null: the optimizer samples u itself (as with `direct`)
+  std::shared_ptr<Parameterization> parameterization;
 };
 
 /// Milliseconds spent in each stage of the last iterate() (summed over its
@@ -50,6 +53,9 @@ struct StageTimes {
 
 struct OptimizerDiagnostics {
   double effective_sample_size = 0;  ///< 1 / sum w_k^2
+  /// Temperature of the last update's weights: controller.lambda, or the one
+  /// temperature: adaptive chose (0 before the first update).
+  double lambda = 0;
   double min_cost = 0;               ///< S_min
   double mean_cost = 0;              ///< over finite costs
   int rejected = 0;                  ///< rollouts with NaN/inf cost in the last iteration (zero weight)

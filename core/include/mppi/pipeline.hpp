@@ -54,6 +54,7 @@ struct LoadedPipeline {
   std::shared_ptr<MapSource> map;        ///< may be null (then the world grid is the map)
   std::shared_ptr<Sampler> sampler;
   std::shared_ptr<Smoother> smoother;    ///< may be null (plugin `none` is a real object)
+  std::shared_ptr<Parameterization> parameterization;  ///< null without a `parameterization:` section
   std::vector<WeightedCost> costs;
   std::shared_ptr<ReferenceProvider> reference;  ///< null without a mission or a `reference:` section
   std::shared_ptr<Transport> transport;  ///< null when not requested (the outermost decorator, if any)

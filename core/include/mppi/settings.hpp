@@ -24,13 +24,17 @@ enum class TailInit { kZero, kRepeat, kNominal };
 /// controller.cuda_fusion: the fused kernels plugins offer (kAuto: from
 /// kCudaFusionMinRollouts rollouts on).
 enum class CudaFusion { kAuto, kOn, kOff };
+/// controller.temperature. kFixed: the weights use controller.lambda; kAdaptive:
+/// every update chooses the temperature of the weights so that the effective
+/// sample size reaches controller.ess_target x K (within lambda_min..lambda_max).
+enum class Temperature { kFixed, kAdaptive };
 
 /// controller.cuda_fusion auto: the fused kernels from this many rollouts on
 /// (below, the states fit in L2 and the separate kernels are as fast).
 inline constexpr int kCudaFusionMinRollouts = 16384;
 
 /// The YAML spellings of an enum-valued setting, in declaration order
-/// (specialised for the five enums above).
+/// (specialised for the six enums above).
 template <class E>
 const std::vector<EnumChoice<E>>& setting_choices();
 template <>
@@ -43,6 +47,8 @@ template <>
 const std::vector<EnumChoice<TailInit>>& setting_choices<TailInit>();
 template <>
 const std::vector<EnumChoice<CudaFusion>>& setting_choices<CudaFusion>();
+template <>
+const std::vector<EnumChoice<Temperature>>& setting_choices<Temperature>();
 
 /// The YAML spelling of a setting's value ("cuda", "cost_to_go", ...), or
 /// null for a value outside its enum.
@@ -57,7 +63,15 @@ struct ControllerSettings {
   int horizon = 150;                  ///< T
   double dt = 0.02;                   ///< prediction step [s]
   double rate = 50.0;                 ///< control rate [Hz]
-  double lambda = 0.02;               ///< inverse temperature
+  double lambda = 0.02;               ///< inverse temperature (with kAdaptive: only in R = lambda Sigma^-1)
+  /// fixed | adaptive: the temperature of the weights (see Temperature).
+  Temperature temperature = Temperature::kFixed;
+  /// kAdaptive: the effective sample size sought, as a fraction of K, in (0, 1].
+  double ess_target = 0.01;
+  /// kAdaptive: bounds of the chosen temperature (units of the costs S_k).
+  double lambda_min = 1e-6, lambda_max = 1e9;
+  /// kAdaptive: bisection steps on log lambda between the bounds per update.
+  static constexpr int kTemperatureSteps = 24;
   double nu = 1000.0;                 ///< exploration variance factor
   NoiseConvention noise_convention = NoiseConvention::kPaper;  ///< paper | williams
   Weighting weighting = Weighting::kTotalCost;                 ///< total_cost | cost_to_go

@@ -6,6 +6,14 @@
 
 namespace mppi::cuda_backend {
 
+namespace {
+
+TemperatureArgs temperature_args(const ProblemSetup& ps) {
+  return TemperatureArgs{ps.adaptive, ps.ess_goal, ps.log_lambda_lo, ps.log_lambda_hi, ps.temperature_steps};
+}
+
+}  // namespace
+
 IterationGraph::~IterationGraph() {
   destroy_graph();
   if (ev_fork_) cudaEventDestroy(ev_fork_);
@@ -61,7 +69,7 @@ void IterationGraph::enqueue_totals(const IterationInputs& in, int it) const {
   const UpdateBuffers& b = *in.buf;
   const int K = ps.K, T = ps.T;
   if (plan.staged) {
-    const WeightArgs wa{1.0 / ps.lambda, it == 0, b.w.get(), b.red.get(), b.counters.get() + T,
+    const WeightArgs wa{ps.lambda, temperature_args(ps), it == 0, b.w.get(), b.red.get(), b.counters.get() + T,
                         in.out->device_diag()};
     launch_totals_staged(kCtl, plan.staged_blocks, kStagedThreads, plan.staged_shmem, stream_, K, plan.S, T, ps.nu,
                          in.fctl, b.v.get(), b.cost.get(), b.term.get(), b.total.get(), b.partials(), wa);
@@ -159,8 +167,13 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
     }
     events.record(3 + 4 * it, s);
     if (!plan.staged) {
-      launch_weights(plan.nred, kThreads, s, K, plan.nred, 1.0 / ps.lambda, it == 0, b.total.get(), b.w.get(),
-                     b.partials(), b.red.get(), b.counters.get() + T, in.out->device_diag());
+      if (ps.adaptive) {
+        launch_temperature(kThreads, s, K, plan.nred, temperature_args(ps), b.total.get(), b.partials(),
+                           b.red.get());
+        if (!stage_ok("adaptive temperature")) return false;
+      }
+      launch_weights(plan.nred, kThreads, s, K, plan.nred, ps.lambda, ps.adaptive, it == 0, b.total.get(),
+                     b.w.get(), b.partials(), b.red.get(), b.counters.get() + T, in.out->device_diag());
       if (!stage_ok("weights")) return false;
     }
     if (nu <= 4)

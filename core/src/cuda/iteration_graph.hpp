@@ -18,6 +18,8 @@
 //                                      K <= 8192: staged in shared memory with the control
 //                                      terms, and its last block computes the weights (no
 //                                      control terms or weights kernel)
+//     temperature                      temperature: adaptive, separate path: one block bisects
+//                                      log lambda towards the ESS target (staged: its last block)
 //     weights                          exp(-(S_k - S_min)/lambda), block partial sums
 //     update                           u_t += sum_k w_k (v_tk - u_t) / sum_k w_k, K in slices
 //                                      of 8192 added in a fixed order by the last block of t

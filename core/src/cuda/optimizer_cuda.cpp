@@ -250,6 +250,7 @@ class CudaOptimizer final : public Optimizer {
     }
     const DeviceDiag& d = out_.host_diag();
     diag_.effective_sample_size = d.ess;
+    diag_.lambda = d.lambda;
     diag_.min_cost = d.min_cost;
     diag_.mean_cost = d.mean_cost;
     diag_.rejected = d.rejected;

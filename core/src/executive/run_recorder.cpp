@@ -48,7 +48,7 @@ void RunRecorder::start(const VoxelGrid* world, const VoxelGrid* map, const Voxe
     timing_ = std::fopen((fs::path(out_) / "timing.csv").c_str(), "w");
     if (timing_) {
       std::fputs("iteration,time,sample_ms,rollout_ms,cost_ms,update_ms,smooth_ms,total_ms,cycle_ms,"
-                 "ess,min_cost,mean_cost,rejected,failsafe,goal\n", timing_);
+                 "ess,min_cost,mean_cost,rejected,failsafe,goal,lambda\n", timing_);
       std::fflush(timing_);
       crash::add_fd(fileno(timing_));
     } else {
@@ -110,9 +110,9 @@ void RunRecorder::writer_main() {
   };
   auto write_row = [this, rows](const TimingRow& t) {
     if (!rows) return;
-    fmt::print(timing_, "{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.6g},{:.6g},{},{},{}\n",
+    fmt::print(timing_, "{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.6g},{:.6g},{},{},{},{:.6g}\n",
                t.iteration, t.time, t.sample, t.rollout, t.cost, t.update, t.smooth, t.total, t.cycle,
-               t.ess, t.min_cost, t.mean_cost, t.rejected, t.failsafe, t.goal);
+               t.ess, t.min_cost, t.mean_cost, t.rejected, t.failsafe, t.goal, t.lambda);
   };
   auto emit = [&](const LoopRecord& r) { events.feed(r, log_event, write_row); };
   while (!done_.load()) {

@@ -42,11 +42,18 @@ void launch_totals_staged(bool with_control_terms, int grid, int block, std::siz
 /// (needed above 48 KB). Not captured.
 cudaError_t allow_staged_totals_shared_memory(std::size_t shmem);
 
+/// temperature: adaptive, before launch_weights (one block): S_min from the
+/// totals' partials, then the bisection of adaptive_temperature() with block
+/// sums; writes red->lambda.
+void launch_temperature(int block, cudaStream_t s, int K, int nparts, const TemperatureArgs& ta,
+                        const double* total, const Partials& part, Reduced* red);
+
 /// w_k = exp(-(S_k - S_min)/lambda) and the block sums of w and w^2; the last
-/// block reduces W, the count of finite S and the diagnostics.
-void launch_weights(int grid, int block, cudaStream_t s, int K, int nparts, double inv_lambda, bool first,
-                    const double* total, double* w, const Partials& part, Reduced* red, unsigned int* counter,
-                    DeviceDiag* diag);
+/// block reduces W, the count of finite S and the diagnostics. With
+/// `adaptive`, lambda is red->lambda (launch_temperature) instead of `lambda`.
+void launch_weights(int grid, int block, cudaStream_t s, int K, int nparts, double lambda, bool adaptive,
+                    bool first, const double* total, double* w, const Partials& part, Reduced* red,
+                    unsigned int* counter, DeviceDiag* diag);
 
 /// u_t += sum_k w_k (v_tk - u_t) / W over grid (T, slices of `chunk`
 /// rollouts); `nmax` 4 (nu <= 4) or kMaxControlDim: the size of the

@@ -1,6 +1,7 @@
 // kernels/totals.cu - from the step costs to the weights: the control terms
 // (side branch), the totals S_k summed backwards from the terminal cost, the
-// weights w_k = exp(-(S_k - S_min)/lambda) with W and the diagnostics; for
+// weights w_k = exp(-(S_k - S_min)/lambda) with W and the diagnostics (lambda
+// fixed or chosen by the adaptive temperature's bisection); for
 // small K the staged totals that fold the control terms and the weights in.
 #include <cuda_runtime.h>
 
@@ -110,11 +111,51 @@ __device__ __forceinline__ void weights_range(int K, int first, int step, double
   }
 }
 
+// temperature: adaptive. The bisection of adaptive_temperature()
+// (optimizer.cpp) by one block: each step's sums of e_k and e_k^2 are block
+// sums in a fixed order, so every thread takes the same decision. Returns
+// lambda (exp of the upper end). `sh` holds blockDim.x doubles.
+__device__ double block_temperature(int K, double smin, const double* __restrict__ total, const TemperatureArgs& ta,
+                                    double* sh) {
+  if (!is_finite(smin)) return exp(ta.log_hi);
+  double lo = ta.log_lo, hi = ta.log_hi;
+  for (int i = 0; i < ta.steps; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    const double inv_lambda = exp(-mid);
+    double z = 0.0, q = 0.0;
+    for (int k = threadIdx.x; k < K; k += blockDim.x) {
+      const double sv = __ldcg(&total[k]);
+      const double e = is_finite(sv) ? exp(-__dmul_rn(__dsub_rn(sv, smin), inv_lambda)) : 0.0;
+      z += e;
+      q = __dadd_rn(q, __dmul_rn(e, e));
+    }
+    const double Z = block_sum(sh, z);
+    const double Q = block_sum(sh, q);
+    if (__dmul_rn(Z, Z) >= __dmul_rn(ta.goal, Q)) hi = mid; else lo = mid;
+  }
+  return exp(hi);
+}
+
+// temperature: adaptive, separate-kernel path: one block finds S_min from the
+// totals' partials and chooses lambda for the weights kernel.
+__global__ void temperature_kernel(int K, int nparts, TemperatureArgs ta, const double* __restrict__ total,
+                                   Partials part, Reduced* __restrict__ red) {
+  __shared__ double sh[kThreads];
+  double mn = INFINITY;
+  for (int i = threadIdx.x; i < nparts; i += blockDim.x) mn = fmin(mn, part.min[i]);
+  block_reduce_min(sh, mn);
+  const double smin = sh[0];
+  __syncthreads();
+  const double lambda = block_temperature(K, smin, total, ta, sh);
+  if (threadIdx.x == 0) red->lambda = lambda;
+}
+
 // W, the count of finite S and the diagnostics of one update (thread 0 of
 // the block that finished the reduction).
 __device__ void publish_weights(int K, bool first, double smin, double W, double W2, int finite, double sum,
-                                Reduced* __restrict__ red, DeviceDiag* __restrict__ diag) {
+                                double lambda, Reduced* __restrict__ red, DeviceDiag* __restrict__ diag) {
   const bool ok = finite > 0;
+  diag->lambda = lambda;
   red->W = W;
   red->finite = finite;
   diag->ess = ok ? (W * W) / W2 : 0.0;
@@ -204,12 +245,13 @@ __global__ void __launch_bounds__(kStagedThreads) totals_staged_kernel(int K, in
   __syncthreads();
   const int finite = block_sum(shi, nf);
   const double sum = block_sum(sh, sm);
+  const double lambda = wa.temp.adaptive ? block_temperature(K, smin, total, wa.temp, sh) : wa.lambda;
   double ws = 0.0, w2 = 0.0;
-  weights_range(K, threadIdx.x, blockDim.x, smin, wa.inv_lambda, total, wa.w, &ws, &w2);
+  weights_range(K, threadIdx.x, blockDim.x, smin, 1.0 / lambda, total, wa.w, &ws, &w2);
   const double W = block_sum(sh, ws);
   const double W2 = block_sum(sh, w2);
   if (threadIdx.x == 0) {
-    publish_weights(K, wa.first, smin, W, W2, finite, sum, wa.red, wa.diag);
+    publish_weights(K, wa.first, smin, W, W2, finite, sum, lambda, wa.red, wa.diag);
     *wa.counter = 0u;  // ready for the next update
   }
 }
@@ -220,12 +262,15 @@ __global__ void __launch_bounds__(kStagedThreads) totals_staged_kernel(int K, in
 // The last block to finish (an integer counter) reduces every block's
 // partials once, in a fixed order, into `red` (the update's W and count of
 // finite S) and writes the diagnostics, so the update's blocks need not.
-__global__ void weights_kernel(int K, int nparts, double inv_lambda, bool first, const double* __restrict__ total,
-                               double* __restrict__ w, Partials part, Reduced* __restrict__ red,
-                               unsigned int* __restrict__ counter, DeviceDiag* __restrict__ diag) {
+__global__ void weights_kernel(int K, int nparts, double lambda_fixed, bool adaptive, bool first,
+                               const double* __restrict__ total, double* __restrict__ w, Partials part,
+                               Reduced* __restrict__ red, unsigned int* __restrict__ counter,
+                               DeviceDiag* __restrict__ diag) {
   __shared__ double sh[kThreads];
   __shared__ int shi[kThreads];
   __shared__ bool last;
+  const double lambda = adaptive ? red->lambda : lambda_fixed;  // red->W etc. are written later, by the last block
+  const double inv_lambda = 1.0 / lambda;
   double mn = INFINITY;
   for (int i = threadIdx.x; i < nparts; i += blockDim.x) mn = fmin(mn, part.min[i]);
   block_reduce_min(sh, mn);
@@ -259,7 +304,7 @@ __global__ void weights_kernel(int K, int nparts, double inv_lambda, bool first,
   const double W2t = block_sum(sh, W2);
   const double mean_sum = block_sum(sh, sm);
   if (threadIdx.x == 0) {
-    publish_weights(K, first, smin, Wt, W2t, finite, mean_sum, red, diag);
+    publish_weights(K, first, smin, Wt, W2t, finite, mean_sum, lambda, red, diag);
     *counter = 0u;  // ready for the next update
   }
 }
@@ -297,10 +342,15 @@ cudaError_t allow_staged_totals_shared_memory(std::size_t shmem) {
   return cudaSuccess;
 }
 
-void launch_weights(int grid, int block, cudaStream_t s, int K, int nparts, double inv_lambda, bool first,
-                    const double* total, double* w, const Partials& part, Reduced* red, unsigned int* counter,
-                    DeviceDiag* diag) {
-  weights_kernel<<<grid, block, 0, s>>>(K, nparts, inv_lambda, first, total, w, part, red, counter, diag);
+void launch_temperature(int block, cudaStream_t s, int K, int nparts, const TemperatureArgs& ta,
+                        const double* total, const Partials& part, Reduced* red) {
+  temperature_kernel<<<1, block, 0, s>>>(K, nparts, ta, total, part, red);
+}
+
+void launch_weights(int grid, int block, cudaStream_t s, int K, int nparts, double lambda, bool adaptive,
+                    bool first, const double* total, double* w, const Partials& part, Reduced* red,
+                    unsigned int* counter, DeviceDiag* diag) {
+  weights_kernel<<<grid, block, 0, s>>>(K, nparts, lambda, adaptive, first, total, w, part, red, counter, diag);
 }
 
 }  // namespace mppi::cuda_backend

@@ -23,6 +23,7 @@ struct DeviceDiag {
   double ess;
   double min_cost;
   double mean_cost;
+  double lambda;              // temperature of the last update's weights
   std::int32_t rejected;      // last update
   std::int32_t all_rejected;  // last update
   std::int32_t any_update;    // any update of this replay accepted
@@ -38,6 +39,16 @@ struct Reduced {
   double W;
   int finite;
   int pad;
+  double lambda;  // temperature adaptive: the chosen lambda (temperature kernel)
+};
+
+/// temperature: adaptive (ProblemSetup): bisection on log lambda in
+/// [log_lo, log_hi], `steps` halvings, towards ESS >= goal.
+struct TemperatureArgs {
+  bool adaptive;
+  double goal;
+  double log_lo, log_hi;
+  int steps;
 };
 
 /// Partial results of the reductions over rollouts, one entry per block.
@@ -49,11 +60,12 @@ struct Partials {
   double* w2sum;      // sum of their squares
 };
 
-/// What the weights need besides the totals: 1/lambda, whether this is the
+/// What the weights need besides the totals: lambda (or how to choose it), whether this is the
 /// replay's first update (diagnostics restart), and where W, the weights,
 /// the blocks-done counter and the diagnostics go.
 struct WeightArgs {
-  double inv_lambda;
+  double lambda;         // the weights use 1 / lambda, as compute_weights() does
+  TemperatureArgs temp;  // adaptive: the last block chooses lambda itself
   bool first;
   double* w;
   Reduced* red;

@@ -1,0 +1,10 @@
+# `direct`, `smooth` and `spline` control parameterisations (CPU).
+mppi_add_plugin(mppi_parameterization_basic SOURCES parameterizations.cpp EXPORT_SOURCES plugin.cpp
+                LIBRARIES fmt::fmt)
+
+if(MPPI_BUILD_TESTS)
+  mppi_add_test(test_parameterizations SOURCES tests/test_parameterizations.cpp
+                LIBRARIES mppi_parameterization_basic_objs mppi_sampler_gaussian_objs mppi_dynamics_toys_objs
+                          mppi_cost_toys_objs
+                LABELS parameterization)
+endif()
