@@ -37,6 +37,10 @@ std::string choice_list() {
 
 }  // namespace
 
+namespace {
+constexpr double kSkipExponent = 40.0;  // adaptive_temperature(): exp(-40) = 4.2e-18
+}  // namespace
+
 bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, ProblemSetup* out,
                      std::string* error) {
   ProblemSetup& o = *out;
@@ -261,18 +265,25 @@ int compute_weights(const double* S, int n, double lambda, double* w, double* s_
   return finite;
 }
 
-double adaptive_temperature(const double* S, int n, double goal, double log_lo, double log_hi, int steps) {
+double adaptive_temperature(const double* S, int n, double goal, double log_lo, double log_hi, int steps,
+                            double* scratch) {
   double mn = std::numeric_limits<double>::infinity();
   for (int k = 0; k < n; ++k)
     if (std::isfinite(S[k]) && S[k] < mn) mn = S[k];
   if (!std::isfinite(mn)) return std::exp(log_hi);
+  // d_k = S_k - S_min (+inf for non-finite S_k: weight 0).
+  double* d = scratch;
+  for (int k = 0; k < n; ++k) d[k] = std::isfinite(S[k]) ? S[k] - mn : std::numeric_limits<double>::infinity();
   double lo = log_lo, hi = log_hi;
   for (int i = 0; i < steps; ++i) {
     const double mid = 0.5 * (lo + hi);
     const double inv_lambda = std::exp(-mid);
+    // e_k below exp(-kSkipExponent) changes z (>= 1) by less than 2^-55 each: skipped.
+    const double d_max = kSkipExponent * std::exp(mid);
     double z = 0.0, q = 0.0;
     for (int k = 0; k < n; ++k) {
-      const double e = std::isfinite(S[k]) ? std::exp(-(S[k] - mn) * inv_lambda) : 0.0;
+      if (!(d[k] < d_max)) continue;
+      const double e = std::exp(-d[k] * inv_lambda);
       z += e;
       q += e * e;
     }

@@ -437,8 +437,9 @@ class CpuOptimizer final : public Optimizer {
   bool weights_and_update() {
     const int K = ps_.K, T = ps_.T;
     double s_min = 0, mean = 0, ess = 0;
+    // (w_ is the bisection's scratch: compute_weights() writes it next.)
     const double lambda = ps_.adaptive ? adaptive_temperature(S_.data(), K, ps_.ess_goal, ps_.log_lambda_lo,
-                                                              ps_.log_lambda_hi, ps_.temperature_steps)
+                                                              ps_.log_lambda_hi, ps_.temperature_steps, w_.data())
                                        : ps_.lambda;
     const int finite = compute_weights(S_.data(), K, lambda, w_.data(), &s_min, &mean, &ess);
     for (int k = K; k < ps_.Kp; ++k) w_[k] = 0.0;

@@ -64,8 +64,11 @@ int compute_weights(const double* S, int n, double lambda, double* w, double* s_
 /// over the finite S_k (rollout order, double), reaches `goal`. Returns
 /// exp(upper end): the smallest lambda on the bisection's grid that meets the
 /// goal, lambda_max when none does (or no S is finite), about lambda_min when
-/// lambda_min does. The CUDA kernels evaluate the same steps (block sums).
-double adaptive_temperature(const double* S, int n, double goal, double log_lo, double log_hi, int steps);
+/// lambda_min does. Terms e_k < exp(-40) are left out of the sums (each below
+/// 2^-55 of z >= 1). `scratch`: n doubles (overwritten). The CUDA kernels
+/// evaluate the same steps (block sums, every term).
+double adaptive_temperature(const double* S, int n, double goal, double log_lo, double log_hi, int steps,
+                            double* scratch);
 
 std::unique_ptr<Optimizer> create_cpu_optimizer(const ControllerSettings& settings,
                                                 const PipelinePlugins& plugins,

@@ -37,10 +37,16 @@ std::vector<double> spread_costs(int n) {
 
 constexpr int kSteps = ControllerSettings::kTemperatureSteps;
 
+double* scratch(int n) {
+  static std::vector<double> buf;
+  buf.assign(static_cast<std::size_t>(n), 0.0);
+  return buf.data();
+}
+
 TEST(AdaptiveTemperature, ChoosesTheSmallestLambdaThatMeetsTheGoal) {
   const std::vector<double> S = spread_costs(500);
   const double goal = 50.0, lo = std::log(1e-6), hi = std::log(1e9);
-  const double lambda = adaptive_temperature(S.data(), 500, goal, lo, hi, kSteps);
+  const double lambda = adaptive_temperature(S.data(), 500, goal, lo, hi, kSteps, scratch(500));
   ASSERT_GT(lambda, 1e-6);
   ASSERT_LT(lambda, 1e9);
   EXPECT_GE(ess_at(S, lambda), goal * (1 - 1e-9));
@@ -56,20 +62,20 @@ TEST(AdaptiveTemperature, BoundsAndRejectedRollouts) {
   // Equal costs: every lambda gives ESS = n, so the bisection ends at lambda_min.
   std::vector<double> flat(64, 5.0);
   const double lo = std::log(1e-3), hi = std::log(1e3);
-  const double at_min = adaptive_temperature(flat.data(), 64, 64.0, lo, hi, kSteps);
+  const double at_min = adaptive_temperature(flat.data(), 64, 64.0, lo, hi, kSteps, scratch(64));
   EXPECT_NEAR(std::log(at_min), lo, 1e-5);
   // A goal above the number of finite costs cannot be met: lambda_max exactly.
   std::vector<double> S = spread_costs(64);
   for (int k = 0; k < 64; k += 2) S[k] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(adaptive_temperature(S.data(), 64, 33.0, lo, hi, kSteps), std::exp(hi));
+  EXPECT_EQ(adaptive_temperature(S.data(), 64, 33.0, lo, hi, kSteps, scratch(64)), std::exp(hi));
   // The non-finite costs are ignored: the same lambda as for the finite ones alone.
   std::vector<double> finite;
   for (int k = 1; k < 64; k += 2) finite.push_back(S[k]);
-  EXPECT_EQ(adaptive_temperature(S.data(), 64, 8.0, lo, hi, kSteps),
-            adaptive_temperature(finite.data(), 32, 8.0, lo, hi, kSteps));
+  EXPECT_EQ(adaptive_temperature(S.data(), 64, 8.0, lo, hi, kSteps, scratch(64)),
+            adaptive_temperature(finite.data(), 32, 8.0, lo, hi, kSteps, scratch(32)));
   // None finite: lambda_max, and no NaN.
   std::vector<double> none(8, std::numeric_limits<double>::infinity());
-  EXPECT_EQ(adaptive_temperature(none.data(), 8, 1.0, lo, hi, kSteps), std::exp(hi));
+  EXPECT_EQ(adaptive_temperature(none.data(), 8, 1.0, lo, hi, kSteps, scratch(8)), std::exp(hi));
 }
 
 // ---- the optimizer ------------------------------------------------------------------------
