@@ -8,3 +8,10 @@ if(MPPI_BUILD_TESTS)
                           mppi_cost_toys_objs
                 LABELS parameterization)
 endif()
+
+if(MPPI_BUILD_TESTS)
+  mppi_add_test(test_parameterization_alloc SOURCES tests/test_parameterization_alloc.cpp
+                LIBRARIES mppi_parameterization_basic_objs mppi_sampler_gaussian_objs mppi_dynamics_toys_objs
+                          mppi_cost_toys_objs
+                LABELS parameterization)
+endif()
