@@ -1,8 +1,8 @@
 # The paper's main scenario (config/forest_3d_poc.yaml) with the paper's Table I temperature
 # and control terms (lambda 0.02, control_cost_scale 1) and the adaptive temperature: every
-# update chooses the temperature of the weights so that the effective sample size is 1 % of K
-# (27 of 2700), instead of the hand-tuned lambda 300 with the control terms off. R = lambda
-# Sigma^-1 keeps the paper's lambda. Other scenarios: the same three lines as --set overrides
+# update chooses the temperature of the weights so that the effective sample size is 0.2 % of K
+# (5.4 of 2700), instead of the hand-tuned lambda 300 with the control terms off. R = lambda
+# Sigma^-1 keeps the paper's lambda. Other scenarios: the same four settings as --set overrides
 # (docs/results.md, "Adaptive temperature").  Run:  build/bin/mppi_run config/forest_3d_poc_adaptive.yaml
 controller:
   backend: cpu            # cpu | cuda | auto
@@ -12,7 +12,7 @@ controller:
   rate: 50                # [Hz]
   lambda: 0.02            # the paper's (in R = lambda Sigma^-1; alone it collapses the weights, ESS = 1)
   temperature: adaptive   # the weights' temperature chosen every update for ESS = ess_target x K
-  ess_target: 0.01        # 27 of 2700 rollouts (the hand-tuned lambda 300 gave ESS ~ 30)
+  ess_target: 0.002       # 5.4 of 2700 rollouts (docs/results.md, "Adaptive temperature")
   nu: 1000
   noise_convention: paper # du ~ N(0, Sigma)
   weighting: total_cost
