@@ -111,7 +111,7 @@ TEST(ManifestReader, RejectsBadRecords) {
   EXPECT_FALSE(parse(make_elf(records({good, m})), &ms, &err));
   EXPECT_EQ(err, "manifest record 1: bad magic (not written by MPPI_EXPORT_PLUGIN)");
 
-  for (std::uint32_t k : {0u, 8u, 0xffffffffu}) {
+  for (std::uint32_t k : {0u, static_cast<std::uint32_t>(mppi::PluginKind::kParameterization) + 1u, 0xffffffffu}) {
     m = good;
     m.kind = k;
     EXPECT_FALSE(parse(make_elf(records({m})), &ms, &err)) << k;
