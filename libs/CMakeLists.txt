@@ -30,3 +30,5 @@ add_subdirectory(ground_model)  # mppi_ground_model: header-only ground-robot mo
 if(MPPI_WITH_DDS)
   add_subdirectory(dds)
 endif()
+add_subdirectory(mcap)        # mppi_mcap: MCAP file writer (docs/observability.md)
+add_subdirectory(run_record)  # mppi_run_record: a run as ROS 2 messages, MCAP recording (docs/observability.md)

@@ -23,6 +23,24 @@ install_deps() {
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
   fi
+  install_node_test_deps
+}
+
+# Test-only: the official MCAP reader and Foxglove WebSocket client (tests/node,
+# pinned in its package-lock.json). Node comes from Debian when no node is
+# there; without node the observability tests skip visibly.
+install_node_test_deps() {
+  if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    local SUDO=""
+    [[ $(id -u) -ne 0 ]] && SUDO=sudo
+    { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends nodejs npm; } ||
+      echo "bootstrap: nodejs/npm not installed: the MCAP and Foxglove reader tests will skip"
+  fi
+  if command -v npm >/dev/null && [[ ! -f tests/node/node_modules/.package-lock.json ||
+        tests/node/package-lock.json -nt tests/node/node_modules/.package-lock.json ]]; then
+    (cd tests/node && npm ci --no-audit --no-fund --loglevel=error) ||
+      echo "bootstrap: npm ci in tests/node failed: the MCAP and Foxglove reader tests will skip"
+  fi
 }
 
 configure_and_build() {

@@ -20,6 +20,7 @@
 #include "mppi/config.hpp"
 #include "mppi/crash_report.hpp"
 #include "mppi/executive.hpp"
+#include "mppi/run_record/mcap_recorder.hpp"
 #include "figures.hpp"
 #include "manifest.hpp"
 #include "run_folder.hpp"
@@ -214,6 +215,8 @@ int main(int argc, char** argv) {
   eo.faults = faults;
   eo.write_outputs = !check;  // --check writes nothing
   eo.use_build_tree = in_build_tree(self);
+  if (!check && cfg.run.record != "none")
+    eo.observers.push_back(std::make_shared<mppi::run_record::McapRecorder>(cfg.run.record));
   auto exec = mppi::Executive::create(cfg, eo, &error);
   if (!exec) {
     // Errors that already name the file (file:line:col) are printed as they are.

@@ -242,6 +242,8 @@ void declare_run(ParameterDeclarer& p, RunSettings* r) {
       .describe("time between discovered-map snapshots");
   p.add("log_level", &r->log_level, d.log_level).choices({"debug", "info", "warn", "error"})
       .describe("least severe message printed");
+  p.add("record", &r->record, d.record).choices({"auto", "mcap", "none"})
+      .describe("MCAP recording <output>/run.mcap: auto = with a simulator transport, mcap = always, none = off");
 }
 
 const std::vector<std::string>& top_level_keys() {

@@ -370,6 +370,21 @@ RunResult Executive::Impl::loop() {
   // A fatal signal from here on leaves a summary.json saying so (crash_report.hpp).
   if (crash::installed() && !out.empty())
     crash::prepare_summary((fs::path(out) / "summary.json").string(), config.effective_json);
+  if (!options.observers.empty()) {
+    RunInfo info;
+    info.config = &config;
+    info.dynamics = &c.dyn;
+    info.clock = tr.clock_mode();
+    info.world = p->world_grid.get();
+    info.output_dir = out;
+    info.log = log;
+    info.nx = c.dyn.nx();
+    info.nu = c.dyn.nu();
+    info.horizon = c.opt.horizon();
+    info.rollouts = cs.visualize_rollouts;
+    info.dt = cs.dt;
+    rec.start_observers(options.observers, info);
+  }
   rec.start(p->world_grid.get(), p->map ? p->controller_map() : nullptr, p->controller_map());
   c.opt.reset();
   const auto wall_start = clock::now();
@@ -448,10 +463,12 @@ RunResult Executive::Impl::loop() {
         crash::CallScope in(tn, "Transport::report");
         tr.report(rep);
       }
-      rec.row(TimingRow{c.stats.iterations(), elapsed, st.sample, st.rollout, st.cost, st.update, st.smooth,
-                        rep.iteration_ms, std::chrono::duration<double, std::milli>(clock::now() - cycle_begin).count(),
-                        ran ? rep.effective_sample_size : 0.0, ran ? rep.min_cost : 0.0, ran ? rep.mean_cost : 0.0,
-                        ran ? c.opt.diagnostics().rejected : 0, rep.failsafe_state, ref.goal_index});
+      const TimingRow row{c.stats.iterations(), elapsed, st.sample, st.rollout, st.cost, st.update, st.smooth,
+                          rep.iteration_ms, std::chrono::duration<double, std::milli>(clock::now() - cycle_begin).count(),
+                          ran ? rep.effective_sample_size : 0.0, ran ? rep.min_cost : 0.0, ran ? rep.mean_cost : 0.0,
+                          ran ? c.opt.diagnostics().rejected : 0, rep.failsafe_state, ref.goal_index};
+      rec.row(row);
+      if (rec.observing()) rec.observe(row, now, rep, ran, c.gate.state(), c.u_last.data(), ref, cs.lambda);
       rec.snapshot(elapsed);
       const std::uint64_t n = c.stats.iterations();
       if (!options.quiet && ran && n % 500 == 0 && n > 0)
@@ -487,7 +504,7 @@ RunResult Executive::Impl::loop() {
 
   // ---- always: write everything (the writer logs the loop's last events
   // first, so the log stays in order), stop the transport
-  rec.finish();
+  rec.finish(stop_reason);
   if (!error.empty()) log->error(stop_reason);
   try { tr.stop(); } catch (const std::exception& e) { log->error(fmt::format("transport stop: {}", e.what())); }
 
@@ -506,6 +523,8 @@ RunResult Executive::Impl::loop() {
   c.append_metrics(&result.metrics);
   result.metrics.push_back({"timing_rows_dropped", static_cast<double>(rec.dropped())});  // rows and events
   result.metrics.push_back({"map_snapshots_skipped", static_cast<double>(rec.snapshots_skipped())});
+  if (!options.observers.empty())
+    result.metrics.push_back({"observer_records_dropped", static_cast<double>(rec.observations_dropped())});
   result.metrics.push_back({"map_notifications", static_cast<double>(c.map.notifications())});
   result.metrics.push_back({"wall_time_s", std::chrono::duration<double>(clock::now() - wall_start).count()});
   if (!out.empty()) {

@@ -74,6 +74,9 @@ struct RunSettings {
   bool save_maps = true;        ///< write map snapshots into <output>/maps/
   double map_snapshot_period = 5.0;  ///< [s] between discovered-map snapshots
   std::string log_level = "info";
+  /// Recording of the run into <output>/run.mcap (docs/observability.md):
+  /// "auto" records with a simulated-clock transport, "mcap" always, "none" never.
+  std::string record = "auto";
 };
 
 struct PipelineConfig {

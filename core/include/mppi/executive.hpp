@@ -28,6 +28,7 @@
 
 #include "mppi/config.hpp"
 #include "mppi/registry.hpp"
+#include "mppi/run_observer.hpp"
 #include "mppi/runtime_parameters.hpp"
 #include "mppi/transport.hpp"
 
@@ -49,6 +50,9 @@ struct ExecutiveOptions {
   /// Fault injection for soak tests, e.g. "period=3,seed=1,kinds=dropout+nan"
   /// (the fault_injection decorators, plugins/transport/fault_injection); empty = off.
   std::string faults;
+  /// Receive every iteration on the writer thread (mppi/run_observer.hpp):
+  /// the MCAP recorder and the live Foxglove server (libs/run_record).
+  std::vector<std::shared_ptr<RunObserver>> observers;
 };
 
 /// How a run ended: summary.json's "status" and the process exit code

@@ -1,5 +1,6 @@
 #include "run_recorder.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <string>
 #include <filesystem>
@@ -39,7 +40,8 @@ void RunRecorder::start(const VoxelGrid* world, const VoxelGrid* map, const Voxe
     fs::create_directories(fs::path(out_) / "maps", ec);
   }
   if (maps && world) save_map(*world, "world.grid");
-  map_ = maps ? map : nullptr;
+  save_maps_ = maps;
+  map_ = maps || observing() ? map : nullptr;
   if (map_) {
     snap_.copy_from(*map_);
     snap_.clear_changes();
@@ -69,16 +71,119 @@ void RunRecorder::snapshot(double elapsed) {
   snap_.copy_from(*map_);  // same geometry: in place, no allocation
   snap_.clear_changes();
   snap_name_index_ = snapshot_index_++;
+  snap_elapsed_ = elapsed;
   pending_.store(true, std::memory_order_release);
 }
 
-void RunRecorder::finish() {
+void RunRecorder::start_observers(const std::vector<std::shared_ptr<RunObserver>>& observers,
+                                  const RunInfo& info) {
+  for (const auto& o : observers) {
+    if (!o) continue;
+    try {
+      o->on_start(info);
+      observers_.push_back(o);
+    } catch (const std::exception& e) {
+      log_.error(fmt::format("run observer left out: {}", e.what()));
+    }
+  }
+  if (observers_.empty()) return;
+  nx_ = info.nx;
+  nu_ = info.nu;
+  steps_ = info.horizon + 1;
+  max_rollouts_ = std::max(0, info.rollouts);
+  slots_.resize(64);
+  for (Slot& s : slots_) {
+    s.x.resize(nx_);
+    s.u.resize(nu_);
+    s.nominal.resize(static_cast<std::size_t>(steps_) * nx_);
+    s.rollouts.resize(static_cast<std::size_t>(max_rollouts_) * steps_ * nx_);
+  }
+}
+
+void RunRecorder::observe(const TimingRow& row, double now, const IterationReport& rep, bool optimized,
+                          const float* x, const float* u, const Reference& ref, double lambda) {
+  if (observers_.empty()) return;
+  const auto h = obs_head_.load(std::memory_order_relaxed);
+  if (h - obs_tail_.load(std::memory_order_acquire) >= slots_.size()) {
+    ++obs_dropped_;
+    return;
+  }
+  Slot& s = slots_[h % slots_.size()];
+  RunObservation& o = s.obs;
+  o = RunObservation{};
+  o.iteration = row.iteration;
+  o.time = now;
+  o.elapsed = row.time;
+  o.optimized = optimized;
+  o.failsafe = row.failsafe;
+  if (x) {
+    std::copy(x, x + nx_, s.x.begin());
+    o.x = s.x.data();
+  }
+  if (optimized && u) {
+    std::copy(u, u + nu_, s.u.begin());
+    o.u = s.u.data();
+  }
+  const std::size_t traj = static_cast<std::size_t>(steps_) * nx_;
+  if (optimized && rep.nominal_states && rep.horizon + 1 == steps_ && rep.nx == nx_) {
+    std::copy(rep.nominal_states, rep.nominal_states + traj, s.nominal.begin());
+    o.nominal = s.nominal.data();
+  }
+  if (optimized && rep.rollout_states && rep.rollout_count > 0 && rep.horizon + 1 == steps_ && rep.nx == nx_) {
+    const int n = std::min(rep.rollout_count, max_rollouts_);
+    std::copy(rep.rollout_states, rep.rollout_states + n * traj, s.rollouts.begin());
+    o.rollouts = s.rollouts.data();
+    o.rollout_count = n;
+  }
+  o.goal = ref.goal;
+  o.goal_index = ref.goal_index;
+  o.goal_count = ref.goal_count;
+  o.lambda = lambda;
+  o.sample_ms = row.sample;
+  o.rollout_ms = row.rollout;
+  o.cost_ms = row.cost;
+  o.update_ms = row.update;
+  o.smooth_ms = row.smooth;
+  o.iteration_ms = row.total;
+  o.cycle_ms = row.cycle;
+  o.ess = row.ess;
+  o.min_cost = row.min_cost;
+  o.mean_cost = row.mean_cost;
+  o.rejected = row.rejected;
+  obs_head_.store(h + 1, std::memory_order_release);
+}
+
+void RunRecorder::drain_observations() {
+  auto t = obs_tail_.load(std::memory_order_relaxed);
+  const auto h = obs_head_.load(std::memory_order_acquire);
+  for (; t < h; ++t) {
+    const RunObservation& o = slots_[t % slots_.size()].obs;
+    for (const auto& obs : observers_) {
+      try {
+        obs->on_iteration(o);
+      } catch (const std::exception& e) {
+        log_.error(fmt::format("run observer: {}", e.what()));
+      }
+    }
+    obs_tail_.store(t + 1, std::memory_order_release);
+  }
+}
+
+void RunRecorder::finish(const std::string& stop_reason) {
   if (writer_.joinable()) {
     done_.store(true);
     writer_.join();
   }
   close_timing();
   if (final_) save_map(*final_, "map_final.grid");
+  for (const auto& o : observers_) {
+    try {
+      o->on_finish(stop_reason);
+    } catch (const std::exception& e) {
+      log_.error(fmt::format("run observer: {}", e.what()));
+    }
+  }
+  observers_.clear();
 }
 
 void RunRecorder::writer_main() {
@@ -117,10 +222,12 @@ void RunRecorder::writer_main() {
   auto emit = [&](const LoopRecord& r) { events.feed(r, log_event, write_row); };
   while (!done_.load()) {
     if (ring_->drain(emit) > 0 && rows) std::fflush(timing_);
+    drain_observations();
     save_pending_snapshot();
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(observing() ? 10 : 50));
   }
   ring_->drain(emit);
+  drain_observations();
   save_pending_snapshot();
   events.flush(log_event);
   if (rows) std::fflush(timing_);
@@ -128,7 +235,14 @@ void RunRecorder::writer_main() {
 
 void RunRecorder::save_pending_snapshot() {
   if (!pending_.load(std::memory_order_acquire)) return;
-  save_map(snap_, fmt::format("map_{:04d}.grid", snap_name_index_));
+  if (save_maps_) save_map(snap_, fmt::format("map_{:04d}.grid", snap_name_index_));
+  for (const auto& o : observers_) {
+    try {
+      o->on_map(snap_, snap_elapsed_);
+    } catch (const std::exception& e) {
+      log_.error(fmt::format("run observer: {}", e.what()));
+    }
+  }
   pending_.store(false, std::memory_order_release);
 }
 

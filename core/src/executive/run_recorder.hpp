@@ -4,8 +4,11 @@
 // saves the periodic map snapshots the loop hands over (maps/map_NNNN.grid);
 // the recorder also writes maps/world.grid at the start and
 // maps/map_final.grid at the end; timing.csv is flushed after each drain
-// and its descriptor handed to the crash reporter. The loop's side (row(), snapshot()) does no
-// allocation, formatting, locking or I/O. Internal to mppi_core.
+// and its descriptor handed to the crash reporter. With run observers
+// (mppi/run_observer.hpp) the loop also copies each iteration into a slot of a
+// second preallocated ring (observe()) that the writer thread hands to them,
+// together with the map snapshots. The loop's side (row(), snapshot(),
+// observe()) does no allocation, formatting, locking or I/O. Internal to mppi_core.
 #pragma once
 
 #include <atomic>
@@ -14,9 +17,11 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "mppi/config.hpp"
 #include "mppi/plugin.hpp"
+#include "mppi/run_observer.hpp"
 #include "mppi/voxel_grid.hpp"
 #include "../loop_records.hpp"
 
@@ -33,6 +38,16 @@ class RunRecorder {
 
   TimingRing& ring() { return *ring_; }
 
+  /// Before start(): calls every observer's on_start() (one that throws is
+  /// logged and left out) and allocates the observation slots for `info`'s sizes.
+  void start_observers(const std::vector<std::shared_ptr<RunObserver>>& observers, const RunInfo& info);
+  bool observing() const { return !observers_.empty(); }
+  /// Loop side: the iteration for the observers (copied into a free slot;
+  /// dropped and counted when the writer is behind). `x` null before the first state.
+  void observe(const TimingRow& row, double now, const IterationReport& rep, bool optimized, const float* x,
+               const float* u, const Reference& ref, double lambda);
+  std::uint64_t observations_dropped() const { return obs_dropped_; }
+
   /// Before the loop: maps/world.grid, the snapshot buffer for `snapshots`
   /// (the map role's grid; null: no snapshots), timing.csv's header, the
   /// writer thread. `final_map` (the controller's map) is saved by finish().
@@ -48,8 +63,9 @@ class RunRecorder {
   /// every run.map_snapshot_period; skipped, and counted, while the previous
   /// one is still being written).
   void snapshot(double elapsed);
-  /// After the loop: drains the ring, joins the writer, writes maps/map_final.grid.
-  void finish();
+  /// After the loop: drains the rings, joins the writer, writes
+  /// maps/map_final.grid, then the observers' on_finish(stop_reason).
+  void finish(const std::string& stop_reason = "");
 
   std::uint64_t dropped() const { return ring_->dropped(); }
   std::uint64_t snapshots_skipped() const { return snapshots_skipped_; }
@@ -59,6 +75,7 @@ class RunRecorder {
   void save_pending_snapshot();
   void save_map(const VoxelGrid& g, const std::string& name);
   void close_timing();
+  void drain_observations();
   std::string out_;
   RunSettings run_;
   std::string failsafe_;
@@ -75,8 +92,21 @@ class RunRecorder {
   VoxelGrid snap_;
   std::atomic<bool> pending_{false};
   int snap_name_index_ = 0, snapshot_index_ = 0;
+  double snap_elapsed_ = 0.0;
   double last_snapshot_ = -1e9;
   std::uint64_t snapshots_skipped_ = 0;
+  bool save_maps_ = false;
+  // Observers and their single-producer single-consumer ring of slots, sized
+  // by start_observers().
+  struct Slot {
+    RunObservation obs;
+    std::vector<float> x, u, nominal, rollouts;
+  };
+  std::vector<std::shared_ptr<RunObserver>> observers_;
+  std::vector<Slot> slots_;
+  std::atomic<std::uint64_t> obs_head_{0}, obs_tail_{0};
+  std::uint64_t obs_dropped_ = 0;
+  int nx_ = 0, nu_ = 0, steps_ = 0, max_rollouts_ = 0;
 };
 
 }  // namespace mppi

@@ -1,0 +1,12 @@
+# Writes OUT: a C++ table of the .msg files under DIR (pkg/msg/Name.msg), keyed "pkg/msg/Name".
+file(GLOB_RECURSE _msgs RELATIVE ${DIR} ${DIR}/*.msg)
+list(SORT _msgs)
+set(_text "// Generated from idl/ros2msg/ by embed_msgs.cmake: do not edit.\n#include <map>\n#include <string>\nnamespace mppi::run_record {\nconst std::map<std::string, std::string>& ros2msg_texts() {\n  static const std::map<std::string, std::string> t = {\n")
+foreach(m ${_msgs})
+  file(READ ${DIR}/${m} _body)
+  string(REGEX REPLACE "\\.msg$" "" _name ${m})
+  string(APPEND _text "    {\"${_name}\", R\"MPPIMSG(${_body})MPPIMSG\"},\n")
+endforeach()
+string(APPEND _text "  };\n  return t;\n}\n}  // namespace mppi::run_record\n")
+file(WRITE ${OUT}.tmp "${_text}")
+file(COPY_FILE ${OUT}.tmp ${OUT} ONLY_IF_DIFFERENT)
