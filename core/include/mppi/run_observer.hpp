@@ -4,8 +4,10 @@
 //
 // The loop copies each iteration (state, command, optimal trajectory, rollout
 // subsample, timing and MPPI internals) into a preallocated slot of a ring (no
-// allocation, locking or I/O; a full ring drops the iteration and counts it:
-// summary.json "observer_records_dropped"); the executive's writer thread
+// allocation, locking or I/O; when the ring is full a simulated-clock run
+// waits for a slot, at most 1 s, and a wall-clock run never waits; an
+// iteration without a slot is dropped and counted: summary.json
+// "observer_records_dropped"); the executive's writer thread
 // hands the slots to every observer in order. Observers run on that thread
 // only: they may allocate, format, compress and write, and must not block for
 // long (a slow observer makes the ring drop, never slows the loop).

@@ -91,7 +91,11 @@ void RunRecorder::start_observers(const std::vector<std::shared_ptr<RunObserver>
   nu_ = info.nu;
   steps_ = info.horizon + 1;
   max_rollouts_ = std::max(0, info.rollouts);
-  slots_.resize(64);
+  // As many slots as 64 MB hold (16 to 2048): at 50 Hz, seconds of iterations.
+  const std::size_t slot_bytes =
+      sizeof(float) * (nx_ + nu_ + static_cast<std::size_t>(steps_) * nx_ * (1 + max_rollouts_)) + sizeof(Slot);
+  slots_.resize(std::clamp<std::size_t>((std::size_t{64} << 20) / slot_bytes, 16, 2048));
+  lockstep_ = info.clock == ClockMode::kSimulated;
   for (Slot& s : slots_) {
     s.x.resize(nx_);
     s.u.resize(nu_);
@@ -105,8 +109,17 @@ void RunRecorder::observe(const TimingRow& row, double now, const IterationRepor
   if (observers_.empty()) return;
   const auto h = obs_head_.load(std::memory_order_relaxed);
   if (h - obs_tail_.load(std::memory_order_acquire) >= slots_.size()) {
-    ++obs_dropped_;
-    return;
+    // Simulated time waits for the writer (at most 1 s: a stuck observer
+    // cannot stop the run); wall-clock time never waits.
+    if (lockstep_) {
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+      while (h - obs_tail_.load(std::memory_order_acquire) >= slots_.size() && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    if (h - obs_tail_.load(std::memory_order_acquire) >= slots_.size()) {
+      ++obs_dropped_;
+      return;
+    }
   }
   Slot& s = slots_[h % slots_.size()];
   RunObservation& o = s.obs;
@@ -224,7 +237,7 @@ void RunRecorder::writer_main() {
     if (ring_->drain(emit) > 0 && rows) std::fflush(timing_);
     drain_observations();
     save_pending_snapshot();
-    std::this_thread::sleep_for(std::chrono::milliseconds(observing() ? 10 : 50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(observing() ? 5 : 50));
   }
   ring_->drain(emit);
   drain_observations();

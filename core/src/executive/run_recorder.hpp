@@ -42,8 +42,10 @@ class RunRecorder {
   /// logged and left out) and allocates the observation slots for `info`'s sizes.
   void start_observers(const std::vector<std::shared_ptr<RunObserver>>& observers, const RunInfo& info);
   bool observing() const { return !observers_.empty(); }
-  /// Loop side: the iteration for the observers (copied into a free slot;
-  /// dropped and counted when the writer is behind). `x` null before the first state.
+  /// Loop side: the iteration for the observers, copied into a free slot.
+  /// When the writer is behind: with a simulated clock the loop waits for a
+  /// slot (at most 1 s), with a wall clock it never waits; an iteration that
+  /// finds no slot is dropped and counted.
   void observe(const TimingRow& row, double now, const IterationReport& rep, bool optimized, const float* x,
                const float* u, const Reference& ref, double lambda);
   std::uint64_t observations_dropped() const { return obs_dropped_; }
@@ -106,6 +108,7 @@ class RunRecorder {
   std::vector<Slot> slots_;
   std::atomic<std::uint64_t> obs_head_{0}, obs_tail_{0};
   std::uint64_t obs_dropped_ = 0;
+  bool lockstep_ = false;  // simulated clock: a full ring waits for the writer (at most 1 s)
   int nx_ = 0, nu_ = 0, steps_ = 0, max_rollouts_ = 0;
 };
 

@@ -1,0 +1,9 @@
+# The MCAP recording (libs/mcap, libs/run_record) and the live Foxglove view,
+# checked with the official readers of tests/node (skipped without node).
+if(TARGET mppi_run)
+  mppi_add_test(test_mcap SOURCES test_mcap.cpp LIBRARIES mppi_run_record nlohmann_json::nlohmann_json
+                LABELS observability)
+  target_compile_definitions(test_mcap PRIVATE MPPI_RUN_EXE="$<TARGET_FILE:mppi_run>")
+  add_dependencies(test_mcap mppi_run mppi_dynamics_toys mppi_sampler_gaussian mppi_cost_toys
+                   mppi_transport_model_sim mppi_reference_goal_sequence)
+endif()
