@@ -20,6 +20,7 @@
 #include "mppi/config.hpp"
 #include "mppi/crash_report.hpp"
 #include "mppi/executive.hpp"
+#include "mppi/run_record/foxglove_live.hpp"
 #include "mppi/run_record/mcap_recorder.hpp"
 #include "figures.hpp"
 #include "manifest.hpp"
@@ -217,6 +218,8 @@ int main(int argc, char** argv) {
   eo.use_build_tree = in_build_tree(self);
   if (!check && cfg.run.record != "none")
     eo.observers.push_back(std::make_shared<mppi::run_record::McapRecorder>(cfg.run.record));
+  if (!check && cfg.run.foxglove.enabled)
+    eo.observers.push_back(std::make_shared<mppi::run_record::FoxgloveLive>(cfg.run.foxglove));
   auto exec = mppi::Executive::create(cfg, eo, &error);
   if (!exec) {
     // Errors that already name the file (file:line:col) are printed as they are.

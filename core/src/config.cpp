@@ -1,7 +1,10 @@
 // config.cpp - the YAML pipeline loader: schema, --set overrides, parameter validation.
 #include "mppi/config.hpp"
 
+#include <arpa/inet.h>
+
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
@@ -244,6 +247,37 @@ void declare_run(ParameterDeclarer& p, RunSettings* r) {
       .describe("least severe message printed");
   p.add("record", &r->record, d.record).choices({"auto", "mcap", "none"})
       .describe("MCAP recording <output>/run.mcap: auto = with a simulator transport, mcap = always, none = off");
+}
+
+void declare_foxglove(ParameterDeclarer& p, FoxgloveSettings* f) {
+  const FoxgloveSettings d;
+  p.add("port", &f->port, d.port).range(0, 65535).describe("TCP port of the Foxglove WebSocket server; 0 = any free port");
+  p.add("address", &f->address, d.address).describe("address to bind (loopback unless allow_remote)");
+  p.add("allow_remote", &f->allow_remote, d.allow_remote)
+      .describe("allow an address that is not loopback (the server has no authentication)");
+}
+
+/// run.foxglove: a mapping (an empty one takes the defaults).
+void parse_foxglove(const Entry& e, FoxgloveSettings* f) {
+  if (!e.value->is_null() && !e.value->is_map()) fail(e.value->mark, "run.foxglove", type_error("a mapping", *e.value));
+  ParameterDeclarer p;
+  declare_foxglove(p, f);
+  apply_declared(e.value, e.key_mark, "run.foxglove", p, "");
+  f->enabled = true;
+  std::array<unsigned char, 16> raw{};
+  const bool v4 = inet_pton(AF_INET, f->address.c_str(), raw.data()) == 1;
+  const bool v6 = !v4 && inet_pton(AF_INET6, f->address.c_str(), raw.data()) == 1;
+  SourceMark at = e.key_mark;
+  for (const auto& c : e.value->entries)
+    if (c.key == "address") at = c.value->mark;
+  if (!v4 && !v6)
+    fail(at, "run.foxglove.address",
+         fmt::format("'{}' is not an IPv4 or IPv6 address (e.g. 127.0.0.1, ::1)", f->address));
+  const bool loopback = v4 ? raw[0] == 127 : (std::all_of(raw.begin(), raw.begin() + 15, [](unsigned char b) { return b == 0; }) && raw[15] == 1);
+  if (!loopback && !f->allow_remote)
+    fail(at, "run.foxglove.address",
+         fmt::format("'{}' is not loopback: anyone who reaches it sees the run; set run.foxglove.allow_remote: true "
+                     "to serve it anyway", f->address));
 }
 
 const std::vector<std::string>& top_level_keys() {
@@ -563,7 +597,10 @@ PipelineConfig build(const NodePtr& root, const Ctx& ctx) {
       check_section_type(e);
       ParameterDeclarer p;
       declare_run(p, &cfg.run);
-      apply_declared(e.value, e.key_mark, k, p, "");
+      apply_declared(e.value, e.key_mark, k, p, "", {"foxglove"});
+      if (e.value->is_map())
+        for (const auto& sub : e.value->entries)
+          if (sub.key == "foxglove") parse_foxglove(sub, &cfg.run.foxglove);
     } else if (k == "dynamics") {
       cfg.dynamics = parse_instance(e.value, e.key_mark, k, k, "", false, 0);
       have_dynamics = true;

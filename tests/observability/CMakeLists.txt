@@ -6,4 +6,9 @@ if(TARGET mppi_run)
   target_compile_definitions(test_mcap PRIVATE MPPI_RUN_EXE="$<TARGET_FILE:mppi_run>")
   add_dependencies(test_mcap mppi_run mppi_dynamics_toys mppi_sampler_gaussian mppi_cost_toys
                    mppi_transport_model_sim mppi_reference_goal_sequence)
+  mppi_add_test(test_foxglove SOURCES test_foxglove.cpp LIBRARIES mppi_foxglove_ws nlohmann_json::nlohmann_json
+                Boost::headers LABELS observability)
+  target_compile_definitions(test_foxglove PRIVATE MPPI_RUN_EXE="$<TARGET_FILE:mppi_run>")
+  add_dependencies(test_foxglove mppi_run mppi_dynamics_toys mppi_sampler_gaussian mppi_cost_toys
+                   mppi_transport_model_sim mppi_reference_goal_sequence)
 endif()

@@ -67,6 +67,14 @@ struct InstanceConfig {
 InstanceConfig make_instance(const std::string& role, const std::string& key_path, const std::string& plugin,
                              const std::string& params_yaml);
 
+/// run.foxglove: the live Foxglove WebSocket server (docs/observability.md).
+struct FoxgloveSettings {
+  bool enabled = false;              ///< the `foxglove` key is present
+  int port = 8765;                   ///< TCP port; 0 = any free port (logged)
+  std::string address = "127.0.0.1"; ///< IPv4/IPv6 address to bind
+  bool allow_remote = false;         ///< required for an address that is not loopback
+};
+
 struct RunSettings {
   double duration = 0.0;        ///< [s] of (simulated or wall) time; 0 = until the transport finishes
   std::string output;           ///< output folder ("" = none unless --output)
@@ -77,6 +85,7 @@ struct RunSettings {
   /// Recording of the run into <output>/run.mcap (docs/observability.md):
   /// "auto" records with a simulated-clock transport, "mcap" always, "none" never.
   std::string record = "auto";
+  FoxgloveSettings foxglove;
 };
 
 struct PipelineConfig {

@@ -112,6 +112,7 @@ void RunMessages::start(const RunInfo& info) {
   iter_ = add("/mppi/iteration", "mppi_msgs/msg/Iteration");
   diag_ = add("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray");
   map_ = add("/map", "sensor_msgs/msg/PointCloud2", true);
+  channels_[goal_].latched = true;
   command_type_ = Command::kNone;
   if (dyn_ && info.nu > 0) {
     std::vector<float> u(info.nu);
