@@ -1,5 +1,7 @@
 #include "mppi/foxglove/server.hpp"
 
+#include "mppi/foxglove/client_messages.hpp"
+
 #include <atomic>
 #include <deque>
 #include <map>
@@ -169,51 +171,31 @@ struct Session : std::enable_shared_from_this<Session> {
     send_text(json{{"op", "status"}, {"level", level}, {"message", message}}.dump());
   }
   void handle(const std::string& text) {
-    json j = json::parse(text, nullptr, false);
-    if (j.is_discarded() || !j.is_object() || !j.contains("op") || !j["op"].is_string())
-      return status(2, "not a JSON object with an \"op\": ignored");
-    const std::string op = j["op"].get<std::string>();
-    if (op == "subscribe") {
-      if (!j.contains("subscriptions") || !j["subscriptions"].is_array())
-        return status(2, "subscribe: \"subscriptions\" must be an array");
-      for (const auto& s : j["subscriptions"]) {
-        if (!s.is_object() || !s.contains("id") || !s.contains("channelId") || !s["id"].is_number_unsigned() ||
-            !s["channelId"].is_number_unsigned()) {
-          status(2, "subscribe: each subscription needs unsigned \"id\" and \"channelId\"");
-          continue;
-        }
-        const auto id = s["id"].get<std::uint64_t>(), ch = s["channelId"].get<std::uint64_t>();
-        const auto it = id <= 0xFFFFFFFFu && ch <= 0xFFFFFFFFu ? impl->index.find(static_cast<std::uint32_t>(ch))
-                                                                 : impl->index.end();
-        if (it == impl->index.end()) {
-          status(1, "subscribe: unknown channel " + std::to_string(ch));
-          continue;
-        }
-        if (subs.count(static_cast<std::uint32_t>(id))) {
-          status(1, "subscribe: subscription id " + std::to_string(id) + " is already in use");
-          continue;
-        }
-        subs[static_cast<std::uint32_t>(id)] = it->second;
-        ++impl->subscribers[it->second];
-        const auto& last = impl->latched[it->second];
-        if (last.second) enqueue_message(static_cast<std::uint32_t>(id), last.first, *last.second);
+    const ClientRequest r = parse_client_message(text);
+    for (const auto& st : r.statuses) status(st.first, st.second);
+    for (const auto& [id, ch] : r.subscribe) {
+      const auto it = impl->index.find(ch);
+      if (it == impl->index.end()) {
+        status(1, "subscribe: unknown channel " + std::to_string(ch));
+        continue;
       }
-    } else if (op == "unsubscribe") {
-      if (!j.contains("subscriptionIds") || !j["subscriptionIds"].is_array())
-        return status(2, "unsubscribe: \"subscriptionIds\" must be an array");
-      for (const auto& v : j["subscriptionIds"]) {
-        const auto it = v.is_number_unsigned() && v.get<std::uint64_t>() <= 0xFFFFFFFFu
-                            ? subs.find(static_cast<std::uint32_t>(v.get<std::uint64_t>()))
-                            : subs.end();
-        if (it == subs.end()) {
-          status(1, "unsubscribe: unknown subscription " + v.dump());
-          continue;
-        }
-        --impl->subscribers[it->second];
-        subs.erase(it);
+      if (subs.count(id)) {
+        status(1, "subscribe: subscription id " + std::to_string(id) + " is already in use");
+        continue;
       }
-    } else {
-      status(1, "unsupported op '" + op + "'");
+      subs[id] = it->second;
+      ++impl->subscribers[it->second];
+      const auto& last = impl->latched[it->second];
+      if (last.second) enqueue_message(id, last.first, *last.second);
+    }
+    for (const std::uint32_t id : r.unsubscribe) {
+      const auto it = subs.find(id);
+      if (it == subs.end()) {
+        status(1, "unsubscribe: unknown subscription " + std::to_string(id));
+        continue;
+      }
+      --impl->subscribers[it->second];
+      subs.erase(it);
     }
   }
   void send_text(std::string s) {
