@@ -25,6 +25,7 @@
 #include "mppi/config.hpp"
 #include "mppi/mcap/writer.hpp"
 #include "mppi/run_record/ros2msg.hpp"
+#include "mppi/run_record/run_messages.hpp"
 #include "observability/node_tools.hpp"
 
 extern char** environ;
@@ -378,4 +379,45 @@ TEST(McapRecording, SigkillLeavesEveryChunkWrittenBefore) {
   EXPECT_GT(j["stream"]["chunks"].get<int>(), 0);
   EXPECT_GT(j["stream"]["messages"].get<int>(), 20);
   EXPECT_FALSE(j["stream"]["footer"].get<bool>());
+}
+
+// ---------------------------------------------------------------- the Foxglove layout
+TEST(FoxgloveLayout, EveryTopicAndPlottedFieldIsOneTheRunHas) {
+  std::ifstream in(std::string(MPPI_TEST_SOURCE_DIR) + "/config/foxglove_layout.json");
+  ASSERT_TRUE(in);
+  const json layout = json::parse(in);
+  mppi::run_record::RunMessages m;
+  mppi::RunInfo info;
+  info.clock = mppi::ClockMode::kSimulated;
+  info.rollouts = 1;
+  m.start(info);
+  auto has_topic = [&](const std::string& t) {
+    for (const auto& c : m.channels())
+      if (c.topic == t) return true;
+    return false;
+  };
+  const std::string iteration = mppi::run_record::ros2msg_texts().at("mppi_msgs/msg/Iteration");
+  int topics = 0, plots = 0;
+  for (const auto& [id, panel] : layout["configById"].items()) {
+    if (panel.contains("topics"))
+      for (const auto& [topic, cfg] : panel["topics"].items()) {
+        EXPECT_TRUE(has_topic(topic)) << id << ": " << topic;
+        ++topics;
+      }
+    if (panel.contains("paths"))
+      for (const auto& p : panel["paths"]) {
+        const std::string v = p["value"];
+        const auto dot = v.find('.');
+        ASSERT_NE(dot, std::string::npos) << v;
+        EXPECT_TRUE(has_topic(v.substr(0, dot))) << v;
+        EXPECT_EQ(v.substr(0, dot), "/mppi/iteration");
+        const std::string field = " " + v.substr(dot + 1);
+        EXPECT_TRUE(iteration.find(field + " ") != std::string::npos || iteration.find(field + "\n") != std::string::npos)
+            << "no field in Iteration.msg: " << v;
+        ++plots;
+      }
+    if (panel.contains("topicToRender")) EXPECT_TRUE(has_topic(panel["topicToRender"])) << id;
+  }
+  EXPECT_EQ(topics, 5);
+  EXPECT_EQ(plots, 6);
 }
