@@ -15,7 +15,7 @@ namespace {
 const char* const kFiles[] = {"summary.json",      "summary.json.tmp", "timing.csv",    "trajectory.csv",
                               "log.txt",           "run.yaml",         "run.yaml.tmp",  "trials.json",
                               "trials.md",         "world_primitives.txt", "trajectory_3d.png", "top_view.png",
-                              "map_layer.png",     "states.png"};
+                              "map_layer.png",     "states.png",       "run.mcap"};
 
 bool known_file(const std::string& name) {
   return std::find(std::begin(kFiles), std::end(kFiles), name) != std::end(kFiles);

@@ -77,8 +77,8 @@ void print_summary(const mppi::RunResult& r, const std::string& out, bool plots)
   }
   std::printf("  %-20s %10.0f\n", "iterations", static_cast<double>(r.iterations));
   if (!out.empty())
-    std::printf("outputs: %s (run.yaml, summary.json, trajectory.csv, timing.csv%s)\n", out.c_str(),
-                plots ? ", *.png" : "");
+    std::printf("outputs: %s (run.yaml, summary.json, trajectory.csv, timing.csv%s%s)\n", out.c_str(),
+                fs::exists(fs::path(out) / "run.mcap") ? ", run.mcap" : "", plots ? ", *.png" : "");
 }
 
 }  // namespace

@@ -442,7 +442,7 @@ TEST(Config, CoreSectionSpecsDescribeEveryField) {
   bool goals_required = false;
   for (const auto& s : mission) if (s.name == "goals") goals_required = s.required;
   EXPECT_TRUE(goals_required);
-  EXPECT_EQ(mppi::core_section_specs("run").size(), 6u);
+  EXPECT_EQ(mppi::core_section_specs("run").size(), 7u);
   EXPECT_TRUE(mppi::core_section_specs("nothing").empty());
 }
 
