@@ -18,7 +18,7 @@ cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMPPI_CUDA=OFF -D
       -DMPPI_FUZZ=OFF >/dev/null
 all_targets=$(ninja -C "$B" -t targets all)
 tests=()
-for t in test_executive test_thread_pool test_optimizer test_dds_transport test_dds_failsafe; do
+for t in test_executive test_thread_pool test_optimizer test_dds_transport test_dds_failsafe test_run_observer; do
   grep -q "^$t:" <<<"$all_targets" && tests+=("$t")
 done
 # Every plugin the registry may load from the build tree.

@@ -1,5 +1,8 @@
 # The MCAP recording (libs/mcap, libs/run_record) and the live Foxglove view,
 # checked with the official readers of tests/node (skipped without node).
+mppi_add_test(test_run_observer SOURCES test_run_observer.cpp LABELS observability threads)
+add_dependencies(test_run_observer mppi_dynamics_toys mppi_sampler_gaussian mppi_cost_toys mppi_transport_model_sim
+                 mppi_reference_goal_sequence)
 if(TARGET mppi_run)
   mppi_add_test(test_mcap SOURCES test_mcap.cpp LIBRARIES mppi_run_record nlohmann_json::nlohmann_json
                 LABELS observability)
