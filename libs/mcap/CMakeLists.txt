@@ -1,7 +1,7 @@
 # mppi_mcap  a small MCAP writer (chunks with CRC, message indexes, summary and
 #            summary offsets, footer; zstd chunk compression with libzstd-dev).
 #            Knows no message format: docs/observability.md.
-add_library(mppi_mcap STATIC src/writer.cpp)
+add_library(mppi_mcap STATIC src/writer.cpp src/reader.cpp)
 add_library(mppi::mcap ALIAS mppi_mcap)
 target_include_directories(mppi_mcap PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 find_path(MPPI_ZSTD_INCLUDE_DIR zstd.h)

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mppi/config.hpp"
+#include "mppi/mcap/reader.hpp"
 #include "mppi/mcap/writer.hpp"
 #include "mppi/run_record/ros2msg.hpp"
 #include "mppi/run_record/run_messages.hpp"
@@ -379,6 +380,69 @@ TEST(McapRecording, SigkillLeavesEveryChunkWrittenBefore) {
   EXPECT_GT(j["stream"]["chunks"].get<int>(), 0);
   EXPECT_GT(j["stream"]["messages"].get<int>(), 20);
   EXPECT_FALSE(j["stream"]["footer"].get<bool>());
+  // mppi_mcap recover: the same messages in a complete, indexed file.
+  const fs::path fixed = dir / "fixed.mcap";
+  const std::string cmd = std::string(MPPI_MCAP_EXE) + " recover '" + (out / "run.mcap").string() + "' '" +
+                          fixed.string() + "' > '" + (dir / "recover.log").string() + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "recover.log");
+  EXPECT_NE(slurp(dir / "recover.log").find("complete chunks"), std::string::npos) << slurp(dir / "recover.log");
+  const json k = check(fixed);
+  ASSERT_FALSE(k.empty());
+  EXPECT_EQ(k["statistics"]["messageCount"], j["stream"]["messages"]);
+  EXPECT_EQ(k["stream"]["messages"], j["stream"]["messages"]);
+  EXPECT_EQ(k["channels"].size(), j["channels"].size());
+  const json* odom = channel(k, "/odom");
+  ASSERT_TRUE(odom);
+  EXPECT_EQ((*odom)["schema"], "nav_msgs/msg/Odometry");
+  EXPECT_GT((*odom)["count"].get<int>(), 5);
+}
+
+TEST(McapRecover, ACompleteFileIsCopiedAndOtherFilesAreRefused) {
+  REQUIRE_NODE();
+  const fs::path dir = fresh_dir("recover");
+  const fs::path f = dir / "w.mcap";
+  std::uint64_t third_chunk = 0;
+  {
+    mppi::mcap::Writer w;
+    std::string why;
+    ASSERT_TRUE(w.open(f.string(), {}, &why)) << why;
+    const auto ch = w.add_channel(0, "/raw", "", {{"k", "v"}});
+    const std::uint8_t data[4] = {9, 8, 7, 6};
+    for (int i = 0; i < 100; ++i) {
+      w.write(ch, i, i, data, sizeof data);
+      if (i % 25 == 24) w.flush();
+      if (i == 49) third_chunk = w.bytes_written();  // two chunks and their indexes written
+    }
+    ASSERT_TRUE(w.close());
+  }
+  const auto run = [&](const fs::path& in, const fs::path& out) {
+    const std::string cmd = std::string(MPPI_MCAP_EXE) + " recover '" + in.string() + "' '" + out.string() + "' > '" +
+                            (dir / "log").string() + "' 2>&1";
+    const int rc = std::system(cmd.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  ASSERT_EQ(run(f, dir / "copy.mcap"), 0) << slurp(dir / "log");
+  EXPECT_NE(slurp(dir / "log").find("complete; "), std::string::npos) << slurp(dir / "log");
+  EXPECT_NE(slurp(dir / "log").find("100 messages, 4 chunks"), std::string::npos) << slurp(dir / "log");
+  const json j = check(dir / "copy.mcap");
+  EXPECT_EQ(j["statistics"]["messageCount"], 100);
+  ASSERT_EQ(j["channels"].size(), 1u);
+  EXPECT_EQ(j["channels"][0]["metadata"]["k"], "v");
+  // A chunk with a wrong CRC ends the reading there: the chunks before it are kept.
+  std::string bytes = slurp(f);
+  ASSERT_EQ(bytes[third_chunk], '\x06');  // the third chunk's opcode
+  bytes[third_chunk + 60] ^= 0x5A;         // inside its compressed records
+  std::ofstream(dir / "bad_crc.mcap", std::ios::binary) << bytes;
+  ASSERT_EQ(run(dir / "bad_crc.mcap", dir / "kept.mcap"), 0) << slurp(dir / "log");
+  EXPECT_NE(slurp(dir / "log").find("is malformed"), std::string::npos) << slurp(dir / "log");
+  EXPECT_EQ(check(dir / "kept.mcap")["statistics"]["messageCount"], 50);
+  std::ofstream(dir / "text.mcap") << "hello, not an MCAP file\n";
+  EXPECT_EQ(run(dir / "text.mcap", dir / "out.mcap"), 1);
+  const std::string log = slurp(dir / "log");
+  EXPECT_NE(log.find("not an MCAP file"), std::string::npos) << log;
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+  EXPECT_EQ(run(dir / "missing.mcap", dir / "out.mcap"), 1);
+  EXPECT_NE(slurp(dir / "log").find("cannot read"), std::string::npos);
 }
 
 // ---------------------------------------------------------------- the Foxglove layout
