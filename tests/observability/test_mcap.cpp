@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <mutex>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -23,6 +24,8 @@
 #include <nlohmann/json.hpp>
 
 #include "mppi/config.hpp"
+#include "mppi/executive.hpp"
+#include "mppi/run_record/mcap_recorder.hpp"
 #include "mppi/mcap/reader.hpp"
 #include "mppi/mcap/writer.hpp"
 #include "mppi/run_record/ros2msg.hpp"
@@ -484,4 +487,46 @@ TEST(FoxgloveLayout, EveryTopicAndPlottedFieldIsOneTheRunHas) {
   }
   EXPECT_EQ(topics, 5);
   EXPECT_EQ(plots, 6);
+}
+
+// ---------------------------------------------------------------- a full disk while recording
+namespace {
+struct CaptureLog : mppi::Logger {
+  void log(Level, const std::string& m) override {
+    std::lock_guard<std::mutex> lk(mu);
+    lines.push_back(m);
+  }
+  std::mutex mu;
+  std::vector<std::string> lines;
+};
+}  // namespace
+
+TEST(McapRecording, AFullDiskStopsTheRecordingWithOneLineAndTheRunGoesOn) {
+  const fs::path dir = fresh_dir("full_disk");
+  const fs::path f = pipeline(dir, 1e4);
+  mppi::PipelineConfig cfg = mppi::load_pipeline(f.string());
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = (dir / "out").string();
+  eo.quiet = true;
+  eo.handle_signals = false;
+  eo.duration = 5.0;
+  CaptureLog log;
+  eo.logger = &log;
+  eo.observers.push_back(std::make_shared<mppi::run_record::McapRecorder>("mcap", "/dev/full"));
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  ASSERT_TRUE(exec) << error;
+  const mppi::RunResult r = exec->run();
+  EXPECT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.stop_reason, "duration");
+  int stopped = 0;
+  std::string all;
+  for (const auto& l : log.lines) {
+    all += l + "\n";
+    if (l.rfind("recording stopped: write to '/dev/full' failed: No space left on device (the run goes on)", 0) == 0)
+      ++stopped;
+  }
+  EXPECT_EQ(stopped, 1) << all;
+  EXPECT_EQ(read_csv(dir / "out" / "timing.csv").rows.size(), r.iterations);
+  EXPECT_GE(r.iterations, 100u);  // 5 s at 20 Hz
 }
