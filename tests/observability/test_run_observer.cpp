@@ -36,7 +36,7 @@ std::string toy_yaml(double duration, int rollouts_shown) {
        "costs:\n"
        "  - {name: goal, plugin: quadratic_goal, params: {q: [4, 4, 4, 0.2, 0.2, 0.2], reference_dims: 3}}\n"
        "transport: {plugin: model_sim}\n"
-       "mission: {start: [0, 0, 0], goals: [[100, 1, 0.5]], goal_tolerance: 0.3, max_speed: 2.0, timeout: 1000}\n"
+       "mission: {start: [0, 0, 0], goals: [[10000, 1, 0.5]], goal_tolerance: 0.3, max_speed: 2.0, timeout: 1000}\n"
        "reference: {plugin: goal_sequence, params: {land: false, yaw_mode: fixed}}\n"
        "run: {duration: "
     << duration << ", plots: false}\n";
