@@ -35,3 +35,6 @@ endif()
 
 # mppi_px4  PX4 frames, limits and normalised setpoints, Offboard logic of both sides (docs/px4.md)
 add_subdirectory(px4)
+add_subdirectory(mcap)        # mppi_mcap: MCAP file writer (docs/observability.md)
+add_subdirectory(foxglove_ws) # mppi_foxglove_ws: Foxglove WebSocket server (docs/observability.md)
+add_subdirectory(run_record)  # mppi_run_record: a run as ROS 2 messages, MCAP recording (docs/observability.md)

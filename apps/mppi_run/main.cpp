@@ -20,6 +20,8 @@
 #include "mppi/config.hpp"
 #include "mppi/crash_report.hpp"
 #include "mppi/executive.hpp"
+#include "mppi/run_record/foxglove_live.hpp"
+#include "mppi/run_record/mcap_recorder.hpp"
 #include "figures.hpp"
 #include "manifest.hpp"
 #include "run_folder.hpp"
@@ -75,8 +77,8 @@ void print_summary(const mppi::RunResult& r, const std::string& out, bool plots)
   }
   std::printf("  %-20s %10.0f\n", "iterations", static_cast<double>(r.iterations));
   if (!out.empty())
-    std::printf("outputs: %s (run.yaml, summary.json, trajectory.csv, timing.csv%s)\n", out.c_str(),
-                plots ? ", *.png" : "");
+    std::printf("outputs: %s (run.yaml, summary.json, trajectory.csv, timing.csv%s%s)\n", out.c_str(),
+                fs::exists(fs::path(out) / "run.mcap") ? ", run.mcap" : "", plots ? ", *.png" : "");
 }
 
 }  // namespace
@@ -214,6 +216,10 @@ int main(int argc, char** argv) {
   eo.faults = faults;
   eo.write_outputs = !check;  // --check writes nothing
   eo.use_build_tree = in_build_tree(self);
+  if (!check && cfg.run.record != "none")
+    eo.observers.push_back(std::make_shared<mppi::run_record::McapRecorder>(cfg.run.record));
+  if (!check && cfg.run.foxglove.enabled)
+    eo.observers.push_back(std::make_shared<mppi::run_record::FoxgloveLive>(cfg.run.foxglove));
   auto exec = mppi::Executive::create(cfg, eo, &error);
   if (!exec) {
     // Errors that already name the file (file:line:col) are printed as they are.
