@@ -279,7 +279,9 @@ class CpuOptimizer final : public Optimizer {
     } else {
       {
         crash::CallScope in(p_.sampler->instance_name(), "Sampler::sample");
-        p_.sampler->sample(NoiseKey{ps_.seed, noise_iteration_, b * L}, vv);
+        NoiseKey key{ps_.seed, noise_iteration_, b * L};
+        key.nominal = u_;  // the controls the noise is added to (mixture's absolute components)
+        p_.sampler->sample(key, vv);
       }
       for (int t = 0; t < T; ++t)
         for (int j = 0; j < nu; ++j) {

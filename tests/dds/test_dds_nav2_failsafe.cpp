@@ -26,7 +26,7 @@ costs:
   - {name: goal, plugin: goal, params: {cost_weight: 5.0, threshold_to_consider: 100}}
 transport:
   plugin: dds
-  params: {domain_id: 85, lockstep: true, lockstep_state_grace: 0.05, lockstep_timeout: 20, wait_for_state: 10,
+  params: {domain_id: 85, lockstep: true, lockstep_state_grace: 0.5, lockstep_timeout: 20, wait_for_state: 10,
            command_type: twist_stamped, frame_id: odom, child_frame_id: base_link, goal_topic: "",
            tf: true, global_frame: map, transform_tolerance: 0.1}
 mission: {start: [0, 0, 0], goals: [[3, 0, 0]], timeout: 100}

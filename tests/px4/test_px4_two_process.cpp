@@ -126,10 +126,10 @@ void fly(const std::string& setpoint, const std::string& domain, const std::stri
 }  // namespace
 
 TEST(Px4TwoProcess, ThrustTorqueSetpoints) { fly("thrust_torque", "87"); }
-TEST(Px4TwoProcess, ActuatorMotorsSetpoints) { fly("actuator_motors", "97"); }
+TEST(Px4TwoProcess, ActuatorMotorsSetpoints) { fly("actuator_motors", "150"); }
 // Body rates: the simulated vehicle's rate loop is a proportional term (docs/px4.md).
-TEST(Px4TwoProcess, BodyRatesSetpoints) { fly("body_rates", "98"); }
+TEST(Px4TwoProcess, BodyRatesSetpoints) { fly("body_rates", "151"); }
 // Two 0.8 s state dropouts (seed 3: at about 3.4 s and 6.9 s): hover fallback, then back to MPPI.
 TEST(Px4TwoProcess, HoverFallbackOnStateDropouts) {
-  fly("thrust_torque", "99", "period=3,seed=3,length=0.8,kinds=dropout");
+  fly("thrust_torque", "152", "period=3,seed=3,length=0.8,kinds=dropout");
 }

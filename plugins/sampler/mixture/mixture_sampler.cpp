@@ -107,7 +107,8 @@ void MixtureSampler::on_init(const InitContext& ctx) {
                                   ctx.dynamics->instance_name(), ctx.dynamics->nu(), ctx.dynamics->nu()));
   if (any_absolute_ && logger())
     logger()->info(fmt::format("{}: absolute components are placed where the optimizer passes the nominal "
-                               "sequence (NoiseKey::nominal, the fused CUDA sampler); elsewhere their rollouts "
+                               "sequence (NoiseKey::nominal: the CPU backend without a parameterization, the fused CUDA "
+                               "sampler); elsewhere their rollouts "
                                "are drawn around the nominal without offset", ctx.instance));
 }
 
