@@ -3,7 +3,7 @@
 # scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu; for
 # `ab` also .gpu/base, made by scripts/gpu/base_build.sh from an earlier commit).
 #   run (device tool): carry build-gpu and .gpu, command:
-#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_profile] [fusion] [profile] [stall] [mission]
+#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_profile] [samplers] [guidance_eval] [fusion] [profile] [stall] [mission]
 #     (default: tests bench mission)
 #   e.g. the CUDA tests and the A/B at the paper's size and at K = 131072:
 #     AB_K=2700,131072 AB_T=150 bash scripts/gpu/run_device.sh tests ab
@@ -60,7 +60,8 @@ for phase in $phases; do
     mkdir -p "$OUT/mission"
     for k in $(echo ${GROUND_K:-128,256,512,1024,2048,4096,6144,8192,16384} | tr , ' '); do
       timeout 60 "$B/bin/mppi_bench" "$ROOT/config/bench_diff_drive_task.yaml" --backend ${GROUND_BACKEND:-cuda} \
-        --rollouts $k --iterations ${GROUND_ITERS:-500} --warmup 50 --json "$OUT/mission/ground_bench_$k.json" \
+        --rollouts $k --iterations ${GROUND_ITERS:-500} --warmup 50 ${GROUND_SET:+--set $GROUND_SET} \
+        --json "$OUT/mission/ground_bench_$k${GROUND_SET:+_set}.json" \
         >"$OUT/mission/ground_bench_$k.txt" 2>&1; echo "rc=$? K=$k"
       grep -E "^  (iteration|total) " "$OUT/mission/ground_bench_$k.txt"
     done | tee "$OUT/ground_bench.txt"
@@ -80,6 +81,29 @@ for phase in $phases; do
       --warmup 2 >"$OUT/ncu_ground.csv" 2>"$OUT/ncu_ground.err"
     echo "rc=$?"; tail -3 "$OUT/ncu_ground.err"
     python3 "$ROOT/scripts/gpu/ncu_summary.py" "$OUT/ncu_ground.csv" | tee "$OUT/ncu_ground_summary.txt"
+    ;;
+  samplers)
+    # Every sampler plugin on the paper's problem (scripts/bench_samplers.sh), CUDA backend.
+    echo "== samplers, mppi_bench --backend cuda"
+    BACKEND=cuda BENCH_OUT="$OUT/samplers" timeout 180 bash "$ROOT/scripts/bench_samplers.sh" "$B" 1 \
+      ${SAMPLER_ITERS:-300} >"$OUT/samplers.txt" 2>&1; echo "rc=$?" >>"$OUT/samplers.txt"
+    grep -E "^mppi_bench|sampler|^  (sample|iteration) " "$OUT/samplers.txt"
+    ;;
+  guidance_eval)
+    # scripts/eval_guidance.sh on this machine's cores: EVAL_SEEDS trials per case (default 16, one
+    # round), the cases of EVAL_CASES ("scenario:densities" pairs), EVAL_EXTRA for every run
+    # (default: the CUDA backend), at most EVAL_TIMEOUT s; the table and the summaries come back.
+    W=/tmp/guidance_eval
+    rm -rf "$W"; mkdir -p "$W"
+    end=$((SECONDS + ${EVAL_TIMEOUT:-400}))
+    for c in ${EVAL_CASES:-3d_poc:0.0625,0.1 2d_poc:0.12}; do
+      left=$((end - SECONDS)); [ $left -gt 20 ] || break
+      (cd "$ROOT" && BIN="$B/bin/mppi_run" OUT="$W" SEEDS=${EVAL_SEEDS:-16} JOBS=$(nproc) SCENARIOS=${c%%:*} \
+        DENSITIES="$(echo ${c#*:} | tr , ' ')" EXTRA="${EVAL_EXTRA:---backend cuda}" timeout $left \
+        bash scripts/eval_guidance.sh >>"$OUT/guidance_eval.log" 2>&1)
+    done
+    python3 "$ROOT/scripts/guidance_table.py" "$W" | tee "$OUT/guidance_table.md"
+    (cd "$W" && tar czf "$OUT/guidance_summaries.tgz" $(find . -name summary.json -o -name '*.log' | sort))
     ;;
   fusion)
     # The same sizes with controller.cuda_fusion on and off (auto switches at K = 16384).
