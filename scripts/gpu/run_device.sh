@@ -3,7 +3,7 @@
 # scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu; for
 # `ab` also .gpu/base, made by scripts/gpu/base_build.sh from an earlier commit).
 #   run (device tool): carry build-gpu and .gpu, command:
-#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_profile] [samplers] [guidance_eval] [fusion] [profile] [stall] [mission]
+#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_profile] [samplers] [guidance_eval] [variants] [fusion] [profile] [stall] [mission]
 #     (default: tests bench mission)
 #   e.g. the CUDA tests and the A/B at the paper's size and at K = 131072:
 #     AB_K=2700,131072 AB_T=150 bash scripts/gpu/run_device.sh tests ab
@@ -104,6 +104,21 @@ for phase in $phases; do
     done
     python3 "$ROOT/scripts/guidance_table.py" "$W" | tee "$OUT/guidance_table.md"
     (cd "$W" && tar czf "$OUT/guidance_summaries.tgz" $(find . -name summary.json -o -name '*.log' | sort))
+    ;;
+  variants)
+    # scripts/eval_variants.sh on this machine's cores: VARIANT_SEEDS trials per case (default 16,
+    # one round), VARIANT_SCENARIOS (default "quad ground"), at most VARIANT_TIMEOUT s; the table
+    # and the summaries come back.
+    W=/tmp/variants_eval
+    rm -rf "$W"; mkdir -p "$W"
+    end=$((SECONDS + ${VARIANT_TIMEOUT:-500}))
+    for sc in ${VARIANT_SCENARIOS:-quad ground}; do
+      left=$((end - SECONDS)); [ $left -gt 20 ] || break
+      (cd "$ROOT" && BIN="$B/bin/mppi_run" OUT="$W" SEEDS=${VARIANT_SEEDS:-16} JOBS=$(nproc) SCENARIOS=$sc \
+        timeout $left bash scripts/eval_variants.sh >>"$OUT/variants.log" 2>&1)
+    done
+    python3 "$ROOT/scripts/variants_table.py" "$W" | tee "$OUT/variants_table.md"
+    (cd "$W" && tar czf "$OUT/variants_summaries.tgz" $(find . -name summary.json -o -name '*.log' | sort))
     ;;
   fusion)
     # The same sizes with controller.cuda_fusion on and off (auto switches at K = 16384).
@@ -211,8 +226,10 @@ done
 if [ -d "$OUT/mission" ]; then
   tar czf "$OUT/mission.tgz" -C "$OUT" mission && rm -rf "$OUT/mission"
 fi
-# At most 8 files come back: the summaries as they are, everything else in one archive.
+# At most 8 files come back: the summaries as they are, everything else in one archive per
+# invocation (rest.tgz, then rest2.tgz, ... when one call runs this script several times).
 (cd "$OUT" && keep="tests.log ground_bench.txt ab.txt cpu_ab.txt table2.txt cuda_bench.txt mppi_bench.txt mission.log" &&
-  rest=$(ls | grep -v -x -F -f <(tr ' ' '\n' <<<"$keep")) &&
-  if [ -n "$rest" ]; then tar czf rest.tgz $rest && rm -rf $rest; fi)
+  rest=$(ls | grep -v -x -F -f <(tr ' ' '\n' <<<"$keep") | grep -v -E '^rest[0-9]*\.tgz$') &&
+  name=rest.tgz && n=1 && while [ -e "$name" ]; do n=$((n + 1)); name=rest$n.tgz; done &&
+  if [ -n "$rest" ]; then tar czf "$name" $rest && rm -rf $rest; fi)
 ls -la "$OUT"
