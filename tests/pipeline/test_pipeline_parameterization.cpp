@@ -92,7 +92,10 @@ TEST(PipelineParameterization, BadInputIsOneLineAtItsPosition) {
   EXPECT_NE(e.find("splin"), std::string::npos) << e;
   EXPECT_NE(e.find("spline"), std::string::npos) << e;  // the nearest name
   e = build_error({"parameterization.plugin=smooth", "controller.backend=cuda"}, "  params: {smoothness: [1]}");
-  EXPECT_NE(e.find("'parameterization' has no CUDA implementation"), std::string::npos) << e;
+  // A build without CUDA refuses the backend itself before it looks at the parts.
+  EXPECT_TRUE(e.find("'parameterization' has no CUDA implementation") != std::string::npos ||
+              e.find("this build has no CUDA support") != std::string::npos)
+      << e;
 }
 
 }  // namespace

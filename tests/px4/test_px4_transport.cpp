@@ -274,8 +274,9 @@ TEST(Px4Transport, HeartbeatAndSetpointsOnTheWire) {
   EXPECT_NEAR(th.xyz()[1], 0.f, 1e-6);
   EXPECT_NEAR(th.xyz()[2], -lim.hover_thrust / lim.max_thrust, 1e-5);
   EXPECT_NEAR(th.xyz()[2], -0.716 * 9.81 / 24.0128, 1e-3);
-  for (float v : torque.get().xyz()) EXPECT_NEAR(v, 0.f, 1e-6);
-  EXPECT_EQ(th.timestamp(), torque.get().timestamp());
+  const msg::VehicleTorqueSetpoint_ tq = torque.get();  // xyz() refers into the sample: keep it
+  for (float v : tq.xyz()) EXPECT_NEAR(v, 0.f, 1e-6);
+  EXPECT_EQ(th.timestamp(), tq.timestamp());
   // A failsafe command: the hover fallback (counted once), setpoints go on.
   const int before = thrust.count.load();
   ASSERT_TRUE(wait_until([&] {

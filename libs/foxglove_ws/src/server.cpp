@@ -369,6 +369,12 @@ void Server::stop() {
   // Let the closes run, then end the loop.
   net::post(impl->ioc, [raw = impl.get()] { raw->ioc.stop(); });
   if (impl->thread.joinable()) impl->thread.join();
+  // The handlers of the operations the closes cancelled may still be queued (the stop above can
+  // run first); they hold the sessions and the accept loop's reference to impl: run them now, on
+  // this thread (every socket is closed, so each completes with an error and starts nothing new).
+  impl->ioc.restart();
+  for (int i = 0; i < 64 && impl->ioc.poll() > 0; ++i) {
+  }
   impl->sessions.clear();
 }
 

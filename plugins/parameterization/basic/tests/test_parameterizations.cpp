@@ -299,7 +299,10 @@ TEST(Parameterization, OptimizerRefusesWhatItCannotServe) {
   s = settings(64, 30);
   s.backend = BackendChoice::kCuda;
   EXPECT_FALSE(Optimizer::create(s, di_pipeline(smooth), &err));
-  EXPECT_NE(err.find("'parameterization' has no CUDA implementation"), std::string::npos) << err;
+  // A build without CUDA refuses the backend itself before it looks at the parts.
+  EXPECT_TRUE(err.find("'parameterization' has no CUDA implementation") != std::string::npos ||
+              err.find("this build has no CUDA support") != std::string::npos)
+      << err;
   EXPECT_EQ(err.find('\n'), std::string::npos);
 }
 
