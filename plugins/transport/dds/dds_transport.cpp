@@ -35,7 +35,7 @@
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "geometry_msgs/msg/WrenchStampedPubSubTypes.h"
-#include "handoff.hpp"
+#include "mppi/dds/latest_slot.hpp"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/participant.hpp"
 #include "mppi/dds/wire.hpp"

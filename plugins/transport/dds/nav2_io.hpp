@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "handoff.hpp"
+#include "mppi/dds/latest_slot.hpp"
 #include "mppi/dds/participant.hpp"
 #include "mppi/dds/twist.hpp"
 #include "mppi/dynamics.hpp"

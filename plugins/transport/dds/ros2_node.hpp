@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "handoff.hpp"
+#include "mppi/dds/latest_slot.hpp"
 #include "mppi/dds/participant.hpp"
 #include "mppi/dds/ros2_follow_path.hpp"
 #include "mppi/dds/ros2_lifecycle.hpp"

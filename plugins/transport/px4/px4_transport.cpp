@@ -36,7 +36,7 @@
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
-#include "latest_slot.hpp"
+#include "mppi/dds/latest_slot.hpp"
 #include "mppi/dds/lockstep.hpp"
 #include "mppi/dds/participant.hpp"
 #include "mppi/dynamics.hpp"
@@ -662,9 +662,9 @@ class Px4Transport : public Transport {
   std::unique_ptr<Offboard> logic_;
 
   // handoffs
-  LatestSlot<StateBuf> state_slot_;
-  LatestSlot<CommandBuf> command_slot_;
-  LatestSlot<RatesBuf> rates_slot_;
+  dds::LatestSlot<StateBuf> state_slot_;
+  dds::LatestSlot<CommandBuf> command_slot_;
+  dds::LatestSlot<RatesBuf> rates_slot_;
   RatesBuf rates_;
   bool have_state_ = false, fresh_pending_ = false;
 

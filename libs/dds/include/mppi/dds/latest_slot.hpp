@@ -1,4 +1,4 @@
-// handoff.hpp - lock-free single-producer/single-consumer "latest value" slot
+// mppi/dds/latest_slot.hpp - lock-free single-producer/single-consumer "latest value" slot
 // (triple buffer). The producer fills back() and calls publish(); the consumer
 // calls update() (true if something new arrived) and reads front(). No locks,
 // no allocation: the three buffers are preallocated by the owner.
