@@ -1,4 +1,5 @@
 // Default implementations of the plugin interfaces' virtual functions.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -68,6 +69,15 @@ Pose Pose::from_yaw(const std::array<double, 3>& p, double yaw) {
   out.position = p;
   out.orientation = {0.0, 0.0, std::sin(0.5 * yaw), std::cos(0.5 * yaw)};
   return out;
+}
+
+std::array<double, 4> unit_quaternion(double x, double y, double z, double w) {
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !std::isfinite(w)) return {0, 0, 0, 1};
+  const double m = std::max(std::max(std::abs(x), std::abs(y)), std::max(std::abs(z), std::abs(w)));
+  if (!(m > 0)) return {0, 0, 0, 1};
+  x /= m, y /= m, z /= m, w /= m;
+  const double n = std::sqrt(x * x + y * y + z * z + w * w);
+  return {x / n, y / n, z / n, w / n};
 }
 
 bool resolve_pose_layout(const VectorSpec& state, PoseLayout* out, std::string* error) {

@@ -179,6 +179,39 @@ TEST(Ros2FollowPath, InvalidPathsEndWithNav2ErrorCodes) {
   EXPECT_TRUE(f.handed.empty()) << "no invalid path reaches the controller";
 }
 
+TEST(Ros2FollowPath, OrientationsComeOutUnitWhateverTheirScale) {
+  // Components whose squares overflow (1e200) or vanish (1e-200), a plain
+  // unnormalised one and an all-zero (unset) one: each pose handed on carries
+  // a unit quaternion pointing the same way.
+  auto p = path({{0, 0}, {1, 0}, {2, 0}, {3, 0}});
+  auto set = [&](std::size_t i, double x, double y, double z, double w) {
+    auto& q = p.poses()[i].pose().orientation();
+    q.x(x);
+    q.y(y);
+    q.z(z);
+    q.w(w);
+  };
+  set(0, 0, 0, 1e200, 1e200);
+  set(1, 0, 0, 1e-200, 1e-200);
+  set(2, 0, 0, 0, 4);
+  set(3, 0, 0, 0, 0);
+  std::vector<mppi::Pose> out;
+  std::uint16_t code = 0;
+  std::string why;
+  ASSERT_TRUE(follow_path_check(p, "map", &out, &code, &why)) << why;
+  ASSERT_EQ(out.size(), 4u);
+  const double h = std::sqrt(0.5);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_NEAR(out[i].orientation[2], h, 1e-12) << "pose " << i;
+    EXPECT_NEAR(out[i].orientation[3], h, 1e-12) << "pose " << i;
+    EXPECT_NEAR(out[i].yaw(), M_PI / 2, 1e-12) << "pose " << i;
+  }
+  for (std::size_t i = 2; i < 4; ++i) {
+    EXPECT_EQ(out[i].orientation[2], 0.0) << "pose " << i;
+    EXPECT_EQ(out[i].orientation[3], 1.0) << "pose " << i;
+  }
+}
+
 TEST(Ros2FollowPath, GoalSucceedsPreemptsAndCancels) {
   Fixture f(148, options());
   f.may_command = true;

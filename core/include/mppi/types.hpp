@@ -51,6 +51,13 @@ struct Pose {
   static Pose from_yaw(const std::array<double, 3>& p, double yaw);
 };
 
+/// The unit quaternion (x, y, z, w) pointing as (x, y, z, w) does, at any
+/// scale: the components are divided by the largest first, so neither huge
+/// components (whose squares overflow) nor tiny ones (whose squares vanish)
+/// leave it off unit length. All zeros (an unset orientation, common on the
+/// wire) and any non-finite component give the identity (0, 0, 0, 1).
+std::array<double, 4> unit_quaternion(double x, double y, double z, double w);
+
 /// Number of plugin-declared extension values a Reference carries (see
 /// ReferenceProvider::extension_names(), mppi/reference.hpp).
 inline constexpr int kReferenceExtensionSize = 8;

@@ -71,8 +71,7 @@ bool follow_path_check(const nav_msgs::msg::dds_::Path_& path, const std::string
     }
     Pose pose;
     pose.position = {p.x(), p.y(), p.z()};
-    const double n = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
-    if (n > 1e-9) pose.orientation = {q.x() / n, q.y() / n, q.z() / n, q.w() / n};
+    pose.orientation = unit_quaternion(q.x(), q.y(), q.z(), q.w());
     out->push_back(pose);
   }
   return true;

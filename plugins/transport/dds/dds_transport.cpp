@@ -610,9 +610,7 @@ class DdsTransport : public Transport {
     const auto& q = m.pose().orientation();
     Pose& goal = goal_slot_.back().pose;
     goal.position = {p.x(), p.y(), p.z()};
-    const double qn = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
-    if (finite_bits(qn) && qn > 1e-9) goal.orientation = {q.x() / qn, q.y() / qn, q.z() / qn, q.w() / qn};
-    else goal.orientation = {0, 0, 0, 1};
+    goal.orientation = unit_quaternion(q.x(), q.y(), q.z(), q.w());
     goal_slot_.publish();
     log_info("new goal (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " + std::to_string(p.z()) + ")");
   }

@@ -96,8 +96,7 @@ bool path_in_frame(const nav_msgs::msg::dds_::Path_& m, const tf::TfBuffer* tf, 
     }
     tf::Transform P;
     P.translation = {p.x(), p.y(), p.z()};
-    const double n = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
-    if (n > 1e-9) P.rotation = {q.x() / n, q.y() / n, q.z() / n, q.w() / n};
+    P.rotation = unit_quaternion(q.x(), q.y(), q.z(), q.w());
     const tf::Transform G = T * P;
     Pose pose;
     pose.position = G.translation;
