@@ -24,6 +24,7 @@
 
 #define MPPI_TEST_ALLOC_COUNTER_DEFINE_OPERATORS
 #include "common/alloc_counter.hpp"
+#include "common/summary_json.hpp"
 #include "mppi/crash_report.hpp"
 #include "mppi/executive.hpp"
 
@@ -44,10 +45,7 @@ std::string slurp(const fs::path& f) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
-nlohmann::json read_json(const fs::path& f) {
-  std::ifstream in(f);
-  return nlohmann::json::parse(in);
-}
+using mppi_test::read_json;
 
 /// The toy pipeline: a 3D double integrator in model_sim; `extra_costs` are
 /// more lines of the costs list; a goal at `goal_x`.

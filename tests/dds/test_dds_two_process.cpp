@@ -17,26 +17,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/summary_json.hpp"
 #include "dds_test_util.hpp"
 
 using namespace mppi_test;
 namespace fs = std::filesystem;
 
 namespace {
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream f(p);
-  if (!f) return {};
-  try {
-    return nlohmann::json::parse(f);
-  } catch (...) {
-    return {};
-  }
-}
-double num(const nlohmann::json& j, const char* key) {
-  if (j.contains(key) && j[key].is_number()) return j[key].get<double>();
-  if (j.contains("metrics") && j["metrics"].contains(key)) return j["metrics"][key].get<double>();
-  return -1;
-}
 
 /// The numeric columns of a CSV file with a header, by column name.
 struct Csv {

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "actuator_msgs/msg/ActuatorsPubSubTypes.h"
+#include "common/summary_json.hpp"
 #include "dds_test_util.hpp"
 #include "mppi/dds/lockstep.hpp"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
@@ -21,16 +22,6 @@ using mppi::dds::QosSpec;
 namespace fs = std::filesystem;
 
 namespace {
-
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream f(p);
-  if (!f) return {};
-  try {
-    return nlohmann::json::parse(f);
-  } catch (...) {
-    return {};
-  }
-}
 
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
