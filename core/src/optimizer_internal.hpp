@@ -43,6 +43,7 @@ struct ProblemSetup {
   bool cuda_fusion = false;   ///< cuda: use the plugins' fused kernels (cuda_fusion, auto resolved)
   bool cuda_graph = true;     ///< cuda: replay one captured graph (false: enqueue every iteration)
   bool cuda_presample = true; ///< cuda: draw the next replay's first noise ahead where possible
+  bool cuda_fuse_costs = true; ///< cuda: rollout and every cost in the dynamics' kernel where offered
   bool cuda_stage_events = false;  ///< cuda: events between the stages (StageTimes per stage)
   int path_capacity = 0;      ///< cuda: poses of Reference::path on the device
 };

@@ -100,6 +100,10 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
   p.add("cuda_presample", &cuda_presample, cuda_presample)
       .describe("backend cuda: with a counter-based sampler and separate kernels, draw the next iteration's "
                 "first noise on a side branch of this one; false draws it in the chain (the same numbers)");
+  p.add("cuda_fuse_costs", &cuda_fuse_costs, cuda_fuse_costs)
+      .describe("backend cuda: where the dynamics offers it for every cost of the pipeline, project, roll out "
+                "and evaluate all the costs in one kernel; false launches each part's kernel (the same numbers "
+                "bit for bit)");
   p.add("cuda_stage_events", &cuda_stage_events, cuda_stage_events)
       .describe("backend cuda: record CUDA events between the stages inside the graph for per-stage times "
                 "(each event adds about a microsecond to the iteration)");

@@ -3,7 +3,7 @@
 # scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu; for
 # `ab` also .gpu/base, made by scripts/gpu/base_build.sh from an earlier commit).
 #   run (device tool): carry build-gpu and .gpu, command:
-#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_profile] [samplers] [guidance_eval] [variants] [fusion] [profile] [stall] [mission]
+#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_ab] [ground_profile] [samplers] [guidance_eval] [variants] [fusion] [profile] [stall] [mission]
 #     (default: tests bench mission)
 #   e.g. the CUDA tests and the A/B at the paper's size and at K = 131072:
 #     AB_K=2700,131072 AB_T=150 bash scripts/gpu/run_device.sh tests ab
@@ -65,6 +65,21 @@ for phase in $phases; do
         >"$OUT/mission/ground_bench_$k.txt" 2>&1; echo "rc=$? K=$k"
       grep -E "^  (iteration|total) " "$OUT/mission/ground_bench_$k.txt"
     done | tee "$OUT/ground_bench.txt"
+    ;;
+  ground_ab)
+    # The comparison task with the rollout and every cost in one kernel (controller.cuda_fuse_costs
+    # true, the default) and with the separate kernels (false), interleaved per K.
+    echo "== ground comparison task, mppi_bench --backend cuda, cuda_fuse_costs true / false"
+    mkdir -p "$OUT/mission"
+    for k in $(echo ${GROUND_K:-128,2048,8192,16384} | tr , ' '); do
+      for f in true false; do
+        timeout 60 "$B/bin/mppi_bench" "$ROOT/config/bench_diff_drive_task.yaml" --backend cuda --rollouts $k \
+          --iterations ${GROUND_ITERS:-500} --warmup 50 --set controller.cuda_fuse_costs=$f \
+          --json "$OUT/mission/ground_ab_${k}_$f.json" >"$OUT/mission/ground_ab_${k}_$f.txt" 2>&1
+        echo "rc=$? K=$k cuda_fuse_costs=$f"
+        grep -E "^  (iteration|total) " "$OUT/mission/ground_ab_${k}_$f.txt"
+      done
+    done | tee "$OUT/ground_ab.txt"
     ;;
   ground_profile)
     # The comparison task on the CUDA backend: stage times, then per-kernel device times (Nsight

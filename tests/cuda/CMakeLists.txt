@@ -5,7 +5,8 @@ if(NOT MPPI_WITH_CUDA)
 endif()
 mppi_add_test(test_cuda_backend SOURCES test_cuda_backend.cpp LIBRARIES CUDA::cudart LABELS cuda gpu)
 set(_cuda_test_plugins mppi_sampler_gaussian mppi_smoother_savitzky_golay mppi_dynamics_toys mppi_cost_toys
-    mppi_dynamics_quadrotor mppi_cost_quadrotor_navigation)
+    mppi_dynamics_quadrotor mppi_cost_quadrotor_navigation mppi_dynamics_ground mppi_cost_ground_critics
+    mppi_cost_costmap_obstacles)
 foreach(t ${_cuda_test_plugins})
   if(TARGET ${t})
     add_dependencies(test_cuda_backend ${t})

@@ -501,6 +501,168 @@ TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
   }
 }
 
+// The public comparison task's pipeline (config/bench_diff_drive_task.yaml):
+// diff_drive_wheels, Gaussian noise, goal and goal_angle (the ground critics)
+// and obstacles on the three-square costmap; goal_angle with cost_power 2
+// here (its per-step costs need the rollout's total first).
+Pipeline diff_drive_task(int K, int T) {
+  Pipeline p;
+  InitContext ctx;
+  ctx.rollouts = K;
+  ctx.horizon = T;
+  ctx.dt = 0.02;
+  p.dyn = make<Dynamics>("diff_drive_wheels", PluginKind::kDynamics,
+                         {{"wheel_radius", 1.0}, {"track_width", 1.0}, {"wheel_speed_min", -0.35},
+                          {"wheel_speed_max", 0.5}},
+                         ctx, "dynamics");
+  if (!p.dyn) return p;
+  ctx.dynamics = p.dyn.get();
+  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler, {{"sigma", std::vector<double>{0.2, 0.2}}}, ctx,
+                            "sampler");
+  auto goal = make<Cost>("goal", PluginKind::kCost,
+                         {{"cost_weight", 5.0}, {"cost_power", std::int64_t(1)}, {"threshold_to_consider", 1000.0}},
+                         ctx, "costs.goal");
+  auto angle = make<Cost>("goal_angle", PluginKind::kCost,
+                          {{"cost_weight", 5.0}, {"cost_power", std::int64_t(2)}, {"threshold_to_consider", 1000.0}},
+                          ctx, "costs.goal_angle");
+  auto obstacles = make<Cost>(
+      "obstacles", PluginKind::kCost,
+      {{"map_file", std::string(MPPI_TEST_SOURCE_DIR) + "/config/maps/comparison_costmap.yaml"},
+       {"map_values", std::string("cost")}, {"use_map", false}, {"trajectory_weight", 20.0},
+       {"inflation_radius", 0.1}, {"cost_scaling_factor", 1.0}, {"repulsion_weight", 0.0},
+       {"critical_weight", 20.0}, {"collision_margin_distance", 0.0}, {"near_goal_distance", 0.5},
+       {"consider_footprint", false}, {"inscribed_radius", 0.0}, {"circumscribed_radius", 0.226274},
+       {"lethal_threshold", std::int64_t(254)}},
+      ctx, "costs.obstacles");
+  if (!goal || !angle || !obstacles) {
+    p.dyn.reset();
+    return p;
+  }
+  p.costs.push_back({goal, 1.0});
+  p.costs.push_back({angle, 0.5});
+  p.costs.push_back({obstacles, 1.0});
+  return p;
+}
+
+Reference diff_drive_goal() {
+  Reference r;
+  r.goal.position = {10.0, 10.0, 0.0};
+  r.goal.orientation = mppi::Pose::from_yaw({10, 10, 0}, 0.0).orientation;
+  r.goal_orientation = true;
+  r.speed_limit = 0.5;
+  return r;
+}
+
+ControllerSettings diff_drive_settings(BackendChoice backend, int K, int T) {
+  ControllerSettings s = settings(backend, K, T, 1.0);
+  s.nu = 1.0;
+  s.control_cost_scale = 1.0;  // the control terms are part of the totals (inline in the fused path)
+  return s;
+}
+
+// controller.cuda_fuse_costs: the ground dynamics projecting, rolling out and
+// evaluating the two critics and obstacles in one kernel must give the
+// separate kernels' numbers bit for bit: K = 2001 (staged totals, K not a
+// multiple of the block), 9001 (totals with the control terms inline) and
+// 16500 (cuda_fusion auto: the sampler writes v itself; 64-rollout blocks),
+// the robot started towards the squares so that rollouts collide.
+TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
+  REQUIRE_DEVICE();
+  const int T = 100;
+  for (int K : {2001, 9001, 16500}) {
+    Pipeline pa = diff_drive_task(K, T), pb = diff_drive_task(K, T);
+    ASSERT_TRUE(pa.dyn && pb.dyn);
+    ControllerSettings sa = diff_drive_settings(BackendChoice::kCuda, K, T), sb = sa;
+    sa.cuda_fuse_costs = false;
+    CaptureLogger la, lb;
+    auto plain = create(sa, pa, &la);
+    auto fused = create(sb, pb, &lb);
+    ASSERT_TRUE(plain && fused);
+    bool engaged = false, separate = true;
+    for (const auto& l : lb.lines) engaged |= l.find("rollout with every cost in one kernel on") != std::string::npos;
+    for (const auto& l : la.lines) separate &= l.find("rollout with every cost in one kernel on") == std::string::npos;
+    EXPECT_TRUE(engaged) << "K=" << K << ": the fused rollout with costs was not used";
+    EXPECT_TRUE(separate) << "K=" << K << ": cuda_fuse_costs false still fused";
+    const Reference ref = diff_drive_goal();
+    plain->set_reference(ref);
+    fused->set_reference(ref);
+    float x0[3] = {1.0f, 1.0f, 0.7f};
+    int collided = 0;
+    for (int step = 0; step < 4; ++step) {
+      const float* ca = plain->iterate(x0);
+      const float* cb = fused->iterate(x0);
+      ASSERT_EQ(ca[0], cb[0]) << "K=" << K << " step " << step;
+      ASSERT_EQ(ca[1], cb[1]) << "K=" << K << " step " << step;
+      const std::vector<double> sa_ = plain->costs(), sb_ = fused->costs();
+      int identical = 0;
+      for (int k = 0; k < K; ++k) {
+        identical += sa_[k] == sb_[k];
+        collided += sa_[k] > 1e5;
+      }
+      std::printf("[ fused    ] diff drive K=%d step %d: %d/%d costs bit-identical, min cost %.6g\n", K, step,
+                  identical, K, plain->diagnostics().min_cost);
+      EXPECT_EQ(identical, K) << "K=" << K << " step " << step;
+      const float* ua = plain->nominal_controls();
+      const float* ub = fused->nominal_controls();
+      for (int i = 0; i < T * 2; ++i) ASSERT_EQ(ua[i], ub[i]) << "K=" << K << " step " << step << " element " << i;
+      EXPECT_EQ(plain->diagnostics().min_cost, fused->diagnostics().min_cost);
+      EXPECT_EQ(plain->diagnostics().effective_sample_size, fused->diagnostics().effective_sample_size);
+      EXPECT_GT(plain->diagnostics().min_cost, 0.0) << "the costs score nothing";
+      plain->shift();
+      fused->shift();
+      x0[0] += 0.01f;
+      x0[1] += 0.01f;
+    }
+    std::printf("[ fused    ] diff drive K=%d: %d colliding rollouts over the 4 steps\n", K, collided);
+  }
+}
+
+// The fused rollout with costs against the CPU backend (the comparison
+// task's pipeline, K = 2048).
+TEST(CudaBackend, FusedCostsAgreeWithTheCpuBackend) {
+  REQUIRE_DEVICE();
+  const int K = 2048, T = 100;
+  Pipeline pc = diff_drive_task(K, T), pg = diff_drive_task(K, T);
+  ASSERT_TRUE(pc.dyn && pg.dyn);
+  auto cpu = create(diff_drive_settings(BackendChoice::kCpu, K, T), pc);
+  CaptureLogger log;
+  auto gpu = create(diff_drive_settings(BackendChoice::kCuda, K, T), pg, &log);
+  ASSERT_TRUE(cpu && gpu);
+  bool engaged = false;
+  for (const auto& l : log.lines) engaged |= l.find("rollout with every cost in one kernel on") != std::string::npos;
+  EXPECT_TRUE(engaged) << "the fused rollout with costs was not used";
+  const Reference ref = diff_drive_goal();
+  cpu->set_reference(ref);
+  gpu->set_reference(ref);
+  float x0[3] = {1.0f, 1.0f, 0.7f};
+  for (int step = 0; step < 3; ++step) {
+    cpu->iterate(x0);
+    gpu->iterate(x0);
+    const std::vector<double> sc = cpu->costs(), sg = gpu->costs();
+    std::vector<double> rel(K);
+    double worst = 0;
+    int collide_c = 0, collide_g = 0;
+    for (int k = 0; k < K; ++k) {
+      rel[k] = std::abs(sc[k] - sg[k]) / (1.0 + std::abs(sc[k]));
+      if (sc[k] < 1e5) worst = std::max(worst, rel[k]);
+      collide_c += sc[k] >= 1e5;
+      collide_g += sg[k] >= 1e5;
+    }
+    std::nth_element(rel.begin(), rel.begin() + K / 2, rel.end());
+    const double du = max_scaled_diff(cpu->nominal_controls(), gpu->nominal_controls(), T, 2, {0.2, 0.2});
+    std::printf("[ fused    ] diff drive K=%d step %d vs cpu: |dS|/S %.3g (median %.3g), |du|/sigma %.3g, "
+                "colliding %d/%d\n",
+                K, step, worst, rel[K / 2], du, collide_c, collide_g);
+    EXPECT_LT(rel[K / 2], 1e-6) << "step " << step;
+    EXPECT_LT(worst, 1e-4) << "step " << step;
+    EXPECT_LE(std::abs(collide_c - collide_g), K / 100) << "step " << step;
+    EXPECT_LT(du, 1e-3) << "step " << step;
+    cpu->shift();
+    gpu->shift();
+    x0[0] += 0.01f;
+  }
+}
+
 // The separate-kernel path (K < 16384) draws the next replay's noise on a
 // side branch of the graph; drawing it in the chain (controller.cuda_presample
 // false) must

@@ -134,6 +134,16 @@ struct FusedCost {
   std::size_t statics_bytes = 0;    ///< their size (checked by the dynamics)
 };
 
+/// The costs of a pipeline, in its order, for a dynamics that evaluates them
+/// all in its rollout kernel (DynamicsCuda::enqueue_rollout_costs): each
+/// cost's FusedCost (CostCuda::fused()) and the pipeline's weight of it.
+inline constexpr int kMaxFusedCosts = 8;
+struct FusedCostList {
+  int count = 0;
+  FusedCost cost[kMaxFusedCosts];
+  double weight[kMaxFusedCosts] = {};
+};
+
 /// Host-side hooks shared by every device half.
 ///
 /// The refresh contract (the one way a part's per-replay values reach its
@@ -202,6 +212,22 @@ class DynamicsCuda : public CudaPart {
                                      CudaStream stream) {
     (void)b; (void)v; (void)cost; (void)weight; (void)control; (void)step; (void)terminal; (void)x;
     (void)stream;
+  }
+
+  /// Optional fused path (docs/plugins.md, "Fused CUDA paths"): true when
+  /// enqueue_rollout_costs() can evaluate every cost of `costs` (known by
+  /// their keys) inline.
+  virtual bool can_fuse_costs(const FusedCostList& costs) const { (void)costs; return false; }
+  /// Captured, only after can_fuse_costs(costs): in one kernel, project v in
+  /// place, roll out x (T+1 x nx x stride, always written) from iter->x0 and
+  /// add every cost of the list, in list order, to step (T x stride) and
+  /// terminal (K), with weight costs.weight[c]: the same doubles as
+  /// enqueue_clamp(), enqueue_rollout() and each cost's enqueue_cost()
+  /// launched one after the other (the core zeroes step and terminal before,
+  /// and adds the control terms after).
+  virtual void enqueue_rollout_costs(const DeviceBatch& b, float* v, const FusedCostList& costs, float* x,
+                                     double* step, double* terminal, CudaStream stream) {
+    (void)b; (void)v; (void)costs; (void)x; (void)step; (void)terminal; (void)stream;
   }
 };
 

@@ -105,6 +105,11 @@ struct ControllerSettings {
   /// replay's first noise on a side branch of this replay; false draws every
   /// update's noise in the chain (the same numbers bit for bit).
   bool cuda_presample = true;
+  /// CUDA backend: where the dynamics offers it for every cost of the
+  /// pipeline (DynamicsCuda::can_fuse_costs), project, roll out and evaluate
+  /// all the costs in one kernel; false launches the dynamics' and each
+  /// cost's kernels (the same numbers bit for bit).
+  bool cuda_fuse_costs = true;
   /// CUDA backend: capture events between the stages so that last_times()
   /// has per-stage times (each event adds about a microsecond).
   bool cuda_stage_events = false;

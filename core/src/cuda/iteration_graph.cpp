@@ -73,6 +73,9 @@ void IterationGraph::enqueue_totals(const IterationInputs& in, int it) const {
                         in.out->device_diag()};
     launch_totals_staged(kCtl, plan.staged_blocks, kStagedThreads, plan.staged_shmem, stream_, K, plan.S, T, ps.nu,
                          in.fctl, b.v.get(), b.cost.get(), b.term.get(), b.total.get(), b.partials(), wa);
+  } else if (kCtl && plan.fused_costs) {
+    launch_totals_inline_control(plan.nred, kThreads, stream_, K, plan.S, T, ps.nu, in.fctl, b.v.get(),
+                                 b.cost.get(), b.term.get(), b.total.get(), b.partials());
   } else {
     launch_totals(kCtl, plan.nred, kThreads, stream_, K, plan.S, T, b.cost.get(), b.ctl.get(), b.term.get(),
                   b.total.get(), b.partials());
@@ -138,6 +141,15 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
       events.record(2 + 4 * it, s);
       enqueue_totals<false>(in, it);
       if (!stage_ok("totals")) return false;
+    } else if (plan.fused_costs) {
+      // Projection, rollout and every cost in the dynamics' kernel (states
+      // stored); the totals add the control terms of the projected v.
+      p.dynamics->cuda()->enqueue_rollout_costs(batch, b.v.get(), in.fcosts, b.x.get(), b.cost.get(), b.term.get(),
+                                                vs);
+      if (!stage_ok("rollout with every cost (fused: " + p.dynamics->instance_name() + ")")) return false;
+      events.record(2 + 4 * it, s);
+      enqueue_totals<true>(in, it);
+      if (!stage_ok(plan.staged ? "totals and weights" : "totals")) return false;
     } else {
       p.dynamics->cuda()->enqueue_clamp(batch, b.v.get(), vs);
       if (!stage_ok("clamp (" + p.dynamics->instance_name() + ")")) return false;

@@ -14,6 +14,8 @@
 //     costs[c]->enqueue_cost           per-step state costs (double, no atomics)
 //   (controller.cuda_fusion: the sampler writes v itself, and one dynamics
 //   kernel clamps, rolls out, costs and adds the control terms)
+//   (controller.cuda_fuse_costs: one dynamics kernel projects, rolls out and
+//   adds every cost; the totals compute the control terms inline)
 //     totals                           S_k = terminal + sum_t (cost + control terms), backwards;
 //                                      K <= 8192: staged in shared memory with the control
 //                                      terms, and its last block computes the weights (no
@@ -63,6 +65,7 @@ struct IterationInputs {
   DeviceBatch next_batch;  ///< the next replay's first update (noise drawn ahead)
   FusedCost fcost;         ///< the fused rollout's cost (plan->fused_rollout)
   FusedControl fctl;       ///< the control terms a fused rollout adds
+  FusedCostList fcosts;    ///< every cost of the pipeline (plan->fused_costs)
 };
 
 class IterationGraph {

@@ -23,6 +23,7 @@ struct LaunchPlan {
   // Decided after the parts are prepared:
   bool fused_sample = false;    ///< the sampler writes v = u + eps itself
   bool fused_rollout = false;   ///< the dynamics rolls out and costs in one kernel
+  bool fused_costs = false;     ///< the dynamics projects, rolls out (states stored) and adds every cost in one kernel
   bool presample = false;       ///< the next replay's first noise drawn on a side branch
   bool refresh_in_kernel = false;  ///< the first kernel copies the refresh block (no copy node)
 
@@ -31,7 +32,8 @@ struct LaunchPlan {
   /// States x are stored (the separate kernels, or recorded rollouts).
   bool stores_states() const { return !fused_rollout || vis_n > 0; }
   /// The control terms have their own kernel (and buffer) on a side branch.
-  bool control_terms_kernel() const { return !fused_rollout && !staged; }
+  /// (With fused_costs the totals compute them inline instead.)
+  bool control_terms_kernel() const { return !fused_rollout && !fused_costs && !staged; }
 };
 
 }  // namespace mppi::cuda_backend

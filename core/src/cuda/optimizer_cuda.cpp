@@ -157,6 +157,26 @@ class CudaOptimizer final : public Optimizer {
             p_.dynamics->instance_name(),
             p_.costs.size() == 1 ? p_.costs[0].cost->instance_name() : std::string("several costs")));
     }
+    // Every cost in the dynamics' rollout kernel (controller.cuda_fuse_costs),
+    // where the single-cost fused rollout is not in use and the dynamics
+    // knows every cost's device function.
+    if (ps_.cuda_fuse_costs && !plan_.fused_rollout && !p_.costs.empty() &&
+        p_.costs.size() <= static_cast<std::size_t>(kMaxFusedCosts)) {
+      in_.fcosts = FusedCostList{};
+      bool all = true;
+      for (auto& c : p_.costs) {
+        const FusedCost f = c.cost->cuda()->fused();
+        all = all && f.key != nullptr;
+        in_.fcosts.cost[in_.fcosts.count] = f;
+        in_.fcosts.weight[in_.fcosts.count] = c.weight;
+        ++in_.fcosts.count;
+      }
+      plan_.fused_costs = all && p_.dynamics->cuda()->can_fuse_costs(in_.fcosts);
+      if (logger_)
+        logger_->info(fmt::format("cuda optimizer: rollout with every cost in one kernel {} ({}, {} costs)",
+                                  plan_.fused_costs ? "on" : "off", p_.dynamics->instance_name(),
+                                  p_.costs.size()));
+    }
     // Noise drawn ahead: a counter-based sampler's next draws on a side branch
     // of this replay (the separate-kernel path; the fused sampler has no noise
     // buffer). controller.cuda_presample false: draw in the chain.

@@ -1,5 +1,7 @@
 // GPU half of the `obstacles` cost (obstacles.hpp says how the costmap reaches
-// the device): each rollout's T steps are scored by kSlots threads, twice:
+// the device): each rollout's T steps are scored by kSlots threads
+// (obstacles_block(), obstacles_device.cuh, which a fused rollout evaluates
+// inline: fused()), twice:
 // first for the total A and the colliding step, then writing the per-step costs, with the
 // arithmetic of obstacles_math.hpp and the tables of the cycle from this part's
 // refresh slice (staged in shared memory per block). --fmad=false: the CPU
@@ -12,6 +14,7 @@
 
 #include "mppi/ground/models.hpp"
 #include "obstacles.hpp"
+#include "obstacles_device.cuh"
 
 namespace mppi::plugins {
 
@@ -19,80 +22,18 @@ namespace {
 
 using obstacles::ObstacleParams;
 
-struct PoseAt {
-  const float* x;
-  long long s;
-  int nx;
-  __device__ float X(int t, int i) const { return x[(static_cast<long long>(t + 1) * nx + i) * s]; }
-};
-
-__device__ bool step(const costmap2d::DeviceCostmapView& m, const ObstacleParams& P, const float* term0,
-                     const float* term1, const PoseAt& L, int t, int g, float* a) {
-  *a = 0.f;
-  if (t % P.point_step != 0) return false;
-  const float yaw = P.consider_footprint ? L.X(t, P.iyaw) : 0.f;
-  return obstacles::eval_pose(m, P, term0, term1, L.X(t, P.ix), L.X(t, P.iy), yaw, g, a);
-}
-
-// Block: kLanes rollouts (threadIdx.x) x kSlots time slots (threadIdx.y).
-// The steps of a rollout are scored kSlots at a time in parallel; the
-// running total is summed by slot 0 in step order (the CPU's order, so the
-// same float), and the first colliding step is the smallest colliding t.
+// Block: kLanes rollouts (threadIdx.x) x kSlots time slots (threadIdx.y);
+// the body is obstacles_block() (obstacles_device.cuh), which fused kernels
+// call too.
 constexpr int kLanes = 16, kSlots = 16;
 
 __global__ void __launch_bounds__(kLanes* kSlots)
     obstacles_kernel(DeviceBatch b, costmap2d::DeviceCostmapView m, const ObstacleParams* __restrict__ Pd,
                      const float* __restrict__ x, double weight, double* __restrict__ out) {
-  __shared__ float term[2][2 * 256];
-  __shared__ float part[kSlots][kLanes];
+  __shared__ float term[2 * 2 * 256];
+  __shared__ float part[kSlots * kLanes];
   __shared__ int first_hit[kLanes];
-  const int tid = threadIdx.y * kLanes + threadIdx.x;
-  for (int i = tid; i < 2 * 256; i += kLanes * kSlots) {
-    term[0][i] = (&Pd->tables.term[0][0][0])[i];
-    term[1][i] = (&Pd->tables.term[1][0][0])[i];
-  }
-  const int T = b.horizon;
-  if (threadIdx.y == 0) first_hit[threadIdx.x] = T;
-  __syncthreads();
-  const int k = blockIdx.x * kLanes + threadIdx.x;
-  const bool live = k < b.rollouts && T > 0;
-  const ObstacleParams& P = *Pd;
-  const long long s = b.stride;
-  const PoseAt L{x + (live ? k : 0), s, b.nx};
-  const int g = !live ? 0
-                : P.gate == obstacles::kGateHost ? P.near
-                                                 : (obstacles::near_goal(P, L.X(0, P.ix), L.X(0, P.iy)) ? 1 : 0);
-  float total = 0.f;  // slot 0's running sum
-  for (int base = 0; base < T; base += kSlots) {
-    const int t = base + static_cast<int>(threadIdx.y);
-    float a = 0.f;
-    if (live && t < T && step(m, P, term[0], term[1], L, t, g, &a)) atomicMin(&first_hit[threadIdx.x], t);
-    part[threadIdx.y][threadIdx.x] = a;
-    __syncthreads();
-    if (threadIdx.y == 0)
-      for (int j = 0; j < kSlots && base + j < T; ++j) total += part[j][threadIdx.x];
-    __syncthreads();
-  }
-  // Every thread reaches this barrier (no return above it).
-  if (threadIdx.y == 0) part[0][threadIdx.x] = obstacles::power_factor(P.power, total);
-  __syncthreads();
-  if (!live) return;
-  const int hit = first_hit[threadIdx.x];
-  double* o = out + k;
-  if (hit < T) {
-    if (threadIdx.y == 0) {
-      float score = P.collision_score;
-      for (int i = 1; i < P.power; ++i) score *= P.collision_score;
-      o[static_cast<long long>(hit) * s] += weight * static_cast<double>(score);
-    }
-    return;
-  }
-  const float f = part[0][threadIdx.x];
-  for (int t = static_cast<int>(threadIdx.y); t < T; t += kSlots) {
-    float a = 0.f;
-    step(m, P, term[0], term[1], L, t, g, &a);
-    o[static_cast<long long>(t) * s] += weight * static_cast<double>(a * f);
-  }
+  obstacles::obstacles_block(b, m, Pd, x, weight, out, obstacles::ObstaclesShared{term, part, first_hit});
 }
 
 bool cuda_ok(cudaError_t e, const char* what, std::string* error) {
@@ -205,6 +146,19 @@ class ObstaclesCostCuda final : public CostCuda {
     obstacles_kernel<<<blocks, dim3(kLanes, kSlots), 0, static_cast<cudaStream_t>(stream)>>>(b, m, params_d_, x,
                                                                                            weight, out);
   }
+  // Fusable: a dynamics that compiled obstacles_device.cuh in evaluates
+  // obstacles_block() in its rollout kernel with these parameters and this
+  // view of the device costmap (frozen at capture, as enqueue_cost()'s).
+  FusedCost fused() const override {
+    view_ = c_->costmap().view();
+    view_.cells = cells_d_;
+    FusedCost f;
+    f.key = obstacles::kObstaclesFusedKey;
+    f.params = params_d_;
+    f.statics = &view_;
+    f.statics_bytes = sizeof(view_);
+    return f;
+  }
 
  private:
   ObstaclesCost* c_;
@@ -213,6 +167,7 @@ class ObstaclesCostCuda final : public CostCuda {
   std::uint8_t* cells_d_ = nullptr;
   std::uint8_t* staging_ = nullptr;
   std::size_t cells_n_ = 0;
+  mutable costmap2d::DeviceCostmapView view_{};  // fused()'s statics
 };
 
 CostCuda* ObstaclesCost::cuda() {

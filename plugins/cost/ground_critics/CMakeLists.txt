@@ -5,6 +5,12 @@ mppi_add_plugin(mppi_cost_ground_critics SOURCES ground_critics.cpp EXPORT_SOURC
                 CUDA_SOURCES ground_critics_cuda.cu LIBRARIES fmt::fmt)
 # No FMA contraction on the device: the CPU path's float operations.
 target_compile_options(mppi_cost_ground_critics_objs PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
+# The fusable device side of the critics (ground_critics_device.cuh, with the
+# formula header it includes), header-only: a dynamics whose fused rollout
+# evaluates the critics inline links this target (the ground dynamics does).
+add_library(mppi_ground_critics_device INTERFACE)
+add_library(mppi::ground_critics_device ALIAS mppi_ground_critics_device)
+target_include_directories(mppi_ground_critics_device INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 # Vectorise the lane loops in every build type (as the quadrotor cost).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(mppi_cost_ground_critics_objs PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-ftree-vectorize

@@ -1,6 +1,7 @@
 // GPU half of the ground critics: kSlots threads per rollout score its T
 // steps (the critics' scores are sums or means over the horizon, raised to
-// cost_power), with the formulas of ground_critics_math.hpp and the
+// cost_power) in critic_block() (ground_critics_device.cuh, which a fused
+// rollout evaluates inline: fused()), with the formulas of ground_critics_math.hpp and the
 // CriticParams of the cycle in this part's refresh slice (written in
 // before_replay(), copied with the whole refresh block every replay).
 // Compiled with --fmad=false: the same float operations as the CPU path.
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "ground_critics.hpp"
+#include "ground_critics_device.cuh"
 
 namespace mppi::plugins {
 
@@ -18,89 +20,16 @@ namespace {
 
 using namespace ground;
 
-struct Lane {
-  const float* x;  // x + k: x_{t+1} element i at x[((t + 1) * nx + i) * s]
-  const float* v;  // v + k: u_t element j at v[(t * nu + j) * s]
-  long long s;
-  int nx, nu;
-  __device__ float X(int t, int i) const { return x[(static_cast<long long>(t + 1) * nx + i) * s]; }
-  __device__ float V(int t, int j) const { return v[(static_cast<long long>(t) * nu + j) * s]; }
-  __device__ float vel(const CriticParams& P, int a, int t) const {
-    return P.vsrc[a] == kFromState ? X(t, P.vidx[a]) : P.vsrc[a] == kFromControl ? V(t, P.vidx[a]) : 0.f;
-  }
-  __device__ float yaw(const CriticParams& P, int t) const { return P.iyaw >= 0 ? X(t, P.iyaw) : 0.f; }
-};
-
-// Block: kLanes rollouts (threadIdx.x) x kSlots time slots (threadIdx.y). The
-// per-step critics score kSlots steps of a rollout in parallel; a total that
-// cost_power > 1 needs is summed by slot 0 in step order (the CPU's order, so
-// the same float). path_follow (one terminal term) and path_align (a walk
-// along the path) run in slot 0 alone.
+// Block: kLanes rollouts (threadIdx.x) x kSlots time slots (threadIdx.y);
+// the body is critic_block() (ground_critics_device.cuh), which fused
+// kernels call too.
 constexpr int kLanes = 16, kSlots = 16;
 
 __global__ void __launch_bounds__(kLanes* kSlots)
     ground_critic_kernel(DeviceBatch b, const CriticParams* __restrict__ Pd, const float* __restrict__ x,
                          const float* __restrict__ v, double weight, double* __restrict__ out) {
-  __shared__ float part[kSlots][kLanes];
-  const int k = blockIdx.x * kLanes + threadIdx.x;
-  const CriticParams P = *Pd;
-  const int T = b.horizon;
-  if (T <= 0 || (P.gate == kGateHost && !P.active)) return;  // the same for the whole block
-  const bool live = k < b.rollouts;
-  const long long s = b.stride;
-  const Lane L{x + (live ? k : 0), v + (live ? k : 0), s, b.nx, b.nu};
-  const bool open = live && (P.gate != kGateLane || gate_open(P, L.X(0, P.ix), L.X(0, P.iy), L.yaw(P, 0)));
-  double* o = out + k;
-  if (P.kind == kPathFollow) {
-    if (open && threadIdx.y == 0)
-      o[static_cast<long long>(T - 1) * s] += weight * static_cast<double>(follow_terminal(P, L.X(T - 1, P.ix),
-                                                                                           L.X(T - 1, P.iy)));
-    return;
-  }
-  if (P.kind == kPathAlign) {
-    if (!open || threadIdx.y != 0) return;
-    const int n = P.path_size < b.iter->reference.path_size ? P.path_size : b.iter->reference.path_size;
-    const int samples = align_samples(P, T);
-    if (!b.path || n < 1 || P.path_start >= n || samples == 0) return;
-    const float inv_s = 1.f / static_cast<float>(samples);
-    float f = P.weight;
-    for (int pass = P.power > 1 ? 0 : 1; pass < 2; ++pass) {
-      AlignWalk w;
-      align_begin(P, b.path, n, L.X(0, P.ix), L.X(0, P.iy), &w);
-      float a = 0.f;
-      for (int i = 1; i <= samples; ++i) {
-        const int t = i * P.point_step;
-        const float c = align_sample(P, b.path, n, L.X(t, P.ix), L.X(t, P.iy), L.yaw(P, t), inv_s, &w);
-        if (pass == 0) a += c;
-        else o[static_cast<long long>(t) * s] += weight * static_cast<double>(c * f);
-      }
-      if (pass == 0) f = power_factor(P.weight, P.power, a);
-    }
-    return;
-  }
-  const float inv_T = 1.f / static_cast<float>(T);
-  auto term = [&](int t) {
-    return step_term(P, L.X(t, P.ix), L.X(t, P.iy), L.yaw(P, t), L.vel(P, 0, t), L.vel(P, 1, t), L.vel(P, 2, t),
-                     inv_T);
-  };
-  float f = P.weight;
-  if (P.power > 1) {  // every thread of the block takes this branch (P is the block's)
-    float total = 0.f;
-    for (int base = 0; base < T; base += kSlots) {
-      const int t = base + static_cast<int>(threadIdx.y);
-      part[threadIdx.y][threadIdx.x] = open && t < T ? term(t) : 0.f;
-      __syncthreads();
-      if (threadIdx.y == 0)
-        for (int j = 0; j < kSlots && base + j < T; ++j) total += part[j][threadIdx.x];
-      __syncthreads();
-    }
-    if (threadIdx.y == 0) part[0][threadIdx.x] = power_factor(P.weight, P.power, total);
-    __syncthreads();
-    f = part[0][threadIdx.x];
-  }
-  if (!open) return;
-  for (int t = static_cast<int>(threadIdx.y); t < T; t += kSlots)
-    o[static_cast<long long>(t) * s] += weight * static_cast<double>(term(t) * f);
+  __shared__ float part[kSlots * kLanes];
+  critic_block(b, Pd, x, v, weight, out, part);
 }
 
 }  // namespace
@@ -140,6 +69,14 @@ class GroundCriticCuda final : public CostCuda {
     const int blocks = (b.rollouts + kLanes - 1) / kLanes;
     ground_critic_kernel<<<blocks, dim3(kLanes, kSlots), 0, static_cast<cudaStream_t>(stream)>>>(b, params_d_, x, v,
                                                                                                weight, out);
+  }
+  // Fusable: a dynamics that compiled ground_critics_device.cuh in evaluates
+  // critic_block() in its rollout kernel, with the same parameters.
+  FusedCost fused() const override {
+    FusedCost f;
+    f.key = kGroundCriticsFusedKey;
+    f.params = params_d_;
+    return f;
   }
 
  private:

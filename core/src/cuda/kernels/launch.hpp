@@ -32,6 +32,13 @@ void launch_control_terms(dim3 grid, int block, cudaStream_t s, int K, int S, in
 void launch_totals(bool with_control_terms, int grid, int block, cudaStream_t s, int K, int S, int T,
                    const double* cost, const double* ctl, const double* term, double* total, const Partials& part);
 
+/// launch_totals() with the control terms computed from the clamped v
+/// (fused::control_term) as each step's cost is loaded, instead of read from
+/// a buffer: the same doubles, no control-terms kernel.
+void launch_totals_inline_control(int grid, int block, cudaStream_t s, int K, int S, int T, int nu,
+                                  const FusedControl& fc, const float* v, const double* cost, const double* term,
+                                  double* total, const Partials& part);
+
 /// Small K: the totals of kTile rollouts per block staged in `shmem` bytes of
 /// shared memory (with the control terms of v when `with_control_terms`);
 /// the last block computes the weights, W and the diagnostics.

@@ -31,17 +31,29 @@ __global__ void control_terms_kernel(int K, int S, int nu, FusedControl fc, cons
 // kChunk steps at a time, the next chunk in flight while the current one is
 // added. Grid-stride over k with a grid fixed by K; per-block partial
 // min/sum/count of finite S.
-// kCtl: add the control terms from ctl (separate kernels); without, the step
-// costs hold them already (fused rollout). Fewer registers per chunk leave
-// room for two blocks per multiprocessor.
-template <bool kCtl>
-__global__ void totals_kernel(int K, int S, int T, const double* __restrict__ cost, const double* __restrict__ ctl,
+// kMode kCostOnly: the step costs hold the control terms already (fused
+// rollout); kCtlBuffer: add the control terms from ctl (separate kernels);
+// kCtlInline: compute them from the clamped v (fused::control_term) as the
+// step's cost is loaded (fused costs: no control-terms kernel). Fewer
+// registers per chunk leave room for two blocks per multiprocessor.
+enum TotalsMode { kCostOnly = 0, kCtlBuffer = 1, kCtlInline = 2 };
+template <int kMode>
+__global__ void totals_kernel(int K, int S, int T, int nu, FusedControl fc, const float* __restrict__ v,
+                              const double* __restrict__ cost, const double* __restrict__ ctl,
                               const double* __restrict__ term, double* __restrict__ total, Partials part) {
   __shared__ double sh[kThreads];
   __shared__ int shi[kThreads];
   double mn = INFINITY, sm = 0.0;
   int nf = 0;
+  constexpr bool kCtl = kMode != kCostOnly;
   constexpr int kChunk = kCtl ? 8 : 16;
+  auto ctl_at = [&](int t, int k) {
+    if (kMode == kCtlInline) {
+      const float* vt = v + static_cast<long long>(t) * nu * S + k;
+      return fused::control_term(fc, t, nu, [&](int j) { return vt[static_cast<long long>(j) * S]; });
+    }
+    return ctl[static_cast<long long>(t) * S + k];
+  };
   for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < K; k += gridDim.x * blockDim.x) {
     double acc = term[k];
     double cc[kChunk], qc[kChunk];
@@ -49,7 +61,7 @@ __global__ void totals_kernel(int K, int S, int T, const double* __restrict__ co
     for (int c = 0; c < kChunk; ++c) {
       const int t = T - 1 - c;
       cc[c] = t >= 0 ? cost[static_cast<long long>(t) * S + k] : 0.0;
-      qc[c] = kCtl && t >= 0 ? ctl[static_cast<long long>(t) * S + k] : 0.0;
+      qc[c] = kCtl && t >= 0 ? ctl_at(t, k) : 0.0;
     }
     for (int t_hi = T - 1; t_hi >= 0; t_hi -= kChunk) {
       double cn[kChunk], qn[kChunk];
@@ -57,7 +69,7 @@ __global__ void totals_kernel(int K, int S, int T, const double* __restrict__ co
       for (int c = 0; c < kChunk; ++c) {
         const int t = t_hi - kChunk - c;
         cn[c] = t >= 0 ? cost[static_cast<long long>(t) * S + k] : 0.0;
-        qn[c] = kCtl && t >= 0 ? ctl[static_cast<long long>(t) * S + k] : 0.0;
+        qn[c] = kCtl && t >= 0 ? ctl_at(t, k) : 0.0;
       }
 #pragma unroll
       for (int c = 0; c < kChunk; ++c)
@@ -318,10 +330,17 @@ void launch_control_terms(dim3 grid, int block, cudaStream_t s, int K, int S, in
 
 void launch_totals(bool with_control_terms, int grid, int block, cudaStream_t s, int K, int S, int T,
                    const double* cost, const double* ctl, const double* term, double* total, const Partials& part) {
+  const FusedControl none{};
   if (with_control_terms)
-    totals_kernel<true><<<grid, block, 0, s>>>(K, S, T, cost, ctl, term, total, part);
+    totals_kernel<kCtlBuffer><<<grid, block, 0, s>>>(K, S, T, 0, none, nullptr, cost, ctl, term, total, part);
   else
-    totals_kernel<false><<<grid, block, 0, s>>>(K, S, T, cost, ctl, term, total, part);
+    totals_kernel<kCostOnly><<<grid, block, 0, s>>>(K, S, T, 0, none, nullptr, cost, ctl, term, total, part);
+}
+
+void launch_totals_inline_control(int grid, int block, cudaStream_t s, int K, int S, int T, int nu,
+                                  const FusedControl& fc, const float* v, const double* cost, const double* term,
+                                  double* total, const Partials& part) {
+  totals_kernel<kCtlInline><<<grid, block, 0, s>>>(K, S, T, nu, fc, v, cost, nullptr, term, total, part);
 }
 
 void launch_totals_staged(bool with_control_terms, int grid, int block, std::size_t shmem, cudaStream_t s, int K,
