@@ -504,8 +504,10 @@ TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
 // The public comparison task's pipeline (config/bench_diff_drive_task.yaml):
 // diff_drive_wheels, Gaussian noise, goal and goal_angle (the ground critics)
 // and obstacles on the three-square costmap; goal_angle with cost_power 2
-// here (its per-step costs need the rollout's total first).
-Pipeline diff_drive_task(int K, int T) {
+// here (its per-step costs need the rollout's total first). `path_critics`:
+// path_align (cost_power 2) and path_follow instead of goal_angle (they read
+// the reference path on the device).
+Pipeline diff_drive_task(int K, int T, bool path_critics = false) {
   Pipeline p;
   InitContext ctx;
   ctx.rollouts = K;
@@ -522,9 +524,14 @@ Pipeline diff_drive_task(int K, int T) {
   auto goal = make<Cost>("goal", PluginKind::kCost,
                          {{"cost_weight", 5.0}, {"cost_power", std::int64_t(1)}, {"threshold_to_consider", 1000.0}},
                          ctx, "costs.goal");
-  auto angle = make<Cost>("goal_angle", PluginKind::kCost,
-                          {{"cost_weight", 5.0}, {"cost_power", std::int64_t(2)}, {"threshold_to_consider", 1000.0}},
-                          ctx, "costs.goal_angle");
+  auto angle = path_critics
+                   ? make<Cost>("path_align", PluginKind::kCost,
+                                {{"cost_power", std::int64_t(2)}, {"offset_from_furthest", std::int64_t(4)}}, ctx,
+                                "costs.path_align")
+                   : make<Cost>("goal_angle", PluginKind::kCost,
+                                {{"cost_weight", 5.0}, {"cost_power", std::int64_t(2)},
+                                 {"threshold_to_consider", 1000.0}},
+                                ctx, "costs.goal_angle");
   auto obstacles = make<Cost>(
       "obstacles", PluginKind::kCost,
       {{"map_file", std::string(MPPI_TEST_SOURCE_DIR) + "/config/maps/comparison_costmap.yaml"},
@@ -540,8 +547,28 @@ Pipeline diff_drive_task(int K, int T) {
   }
   p.costs.push_back({goal, 1.0});
   p.costs.push_back({angle, 0.5});
+  if (path_critics) {
+    auto follow = make<Cost>("path_follow", PluginKind::kCost, {{"offset_from_furthest", std::int64_t(5)}}, ctx,
+                             "costs.path_follow");
+    if (!follow) {
+      p.dyn.reset();
+      return p;
+    }
+    p.costs.push_back({follow, 2.0});
+  }
   p.costs.push_back({obstacles, 1.0});
   return p;
+}
+
+// A straight path from the start (1, 1) to the goal, a pose every 5 cm.
+std::vector<mppi::Pose> diff_drive_path() {
+  std::vector<mppi::Pose> path;
+  const double yaw = std::atan2(9.0, 9.0);
+  for (int i = 0; i <= 254; ++i) {
+    const double d = 0.05 * i;
+    path.push_back(mppi::Pose::from_yaw({1.0 + d * std::cos(yaw), 1.0 + d * std::sin(yaw), 0.0}, yaw));
+  }
+  return path;
 }
 
 Reference diff_drive_goal() {
@@ -569,8 +596,12 @@ ControllerSettings diff_drive_settings(BackendChoice backend, int K, int T) {
 TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
   REQUIRE_DEVICE();
   const int T = 100;
-  for (int K : {2001, 9001, 16500}) {
-    Pipeline pa = diff_drive_task(K, T), pb = diff_drive_task(K, T);
+  const std::vector<mppi::Pose> path = diff_drive_path();
+  for (int K : {2001, 9001, 16500, -2001}) {
+    // -2001: K = 2001 with path_align and path_follow over a reference path.
+    const bool with_path = K < 0;
+    K = std::abs(K);
+    Pipeline pa = diff_drive_task(K, T, with_path), pb = diff_drive_task(K, T, with_path);
     ASSERT_TRUE(pa.dyn && pb.dyn);
     ControllerSettings sa = diff_drive_settings(BackendChoice::kCuda, K, T), sb = sa;
     sa.cuda_fuse_costs = false;
@@ -583,7 +614,12 @@ TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
     for (const auto& l : la.lines) separate &= l.find("rollout with every cost in one kernel on") == std::string::npos;
     EXPECT_TRUE(engaged) << "K=" << K << ": the fused rollout with costs was not used";
     EXPECT_TRUE(separate) << "K=" << K << ": cuda_fuse_costs false still fused";
-    const Reference ref = diff_drive_goal();
+    Reference ref = diff_drive_goal();
+    if (with_path) {
+      ref.path = path.data();
+      ref.path_size = static_cast<int>(path.size());
+      ref.path_version = 1;
+    }
     plain->set_reference(ref);
     fused->set_reference(ref);
     float x0[3] = {1.0f, 1.0f, 0.7f};
@@ -599,8 +635,8 @@ TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
         identical += sa_[k] == sb_[k];
         collided += sa_[k] > 1e5;
       }
-      std::printf("[ fused    ] diff drive K=%d step %d: %d/%d costs bit-identical, min cost %.6g\n", K, step,
-                  identical, K, plain->diagnostics().min_cost);
+      std::printf("[ fused    ] diff drive K=%d%s step %d: %d/%d costs bit-identical, min cost %.6g\n", K,
+                  with_path ? " (path critics)" : "", step, identical, K, plain->diagnostics().min_cost);
       EXPECT_EQ(identical, K) << "K=" << K << " step " << step;
       const float* ua = plain->nominal_controls();
       const float* ub = fused->nominal_controls();
