@@ -590,9 +590,10 @@ ControllerSettings diff_drive_settings(BackendChoice backend, int K, int T) {
 // controller.cuda_fuse_costs: the ground dynamics projecting, rolling out and
 // evaluating the two critics and obstacles in one kernel must give the
 // separate kernels' numbers bit for bit: K = 2001 (staged totals, K not a
-// multiple of the block), 9001 (totals with the control terms inline) and
-// 16500 (cuda_fusion auto: the sampler writes v itself; 64-rollout blocks),
-// the robot started towards the squares so that rollouts collide.
+// multiple of the block; once more with path_align and path_follow), 9001
+// (totals with the control terms inline; recorded rollouts) and 16500
+// (cuda_fusion auto: the sampler writes v itself; larger blocks), the robot
+// started towards the squares so that rollouts collide.
 TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
   REQUIRE_DEVICE();
   const int T = 100;
@@ -603,7 +604,9 @@ TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
     K = std::abs(K);
     Pipeline pa = diff_drive_task(K, T, with_path), pb = diff_drive_task(K, T, with_path);
     ASSERT_TRUE(pa.dyn && pb.dyn);
-    ControllerSettings sa = diff_drive_settings(BackendChoice::kCuda, K, T), sb = sa;
+    ControllerSettings sa = diff_drive_settings(BackendChoice::kCuda, K, T);
+    if (K == 9001) sa.visualize_rollouts = 7;  // the recorded states of the fused kernel
+    ControllerSettings sb = sa;
     sa.cuda_fuse_costs = false;
     CaptureLogger la, lb;
     auto plain = create(sa, pa, &la);
@@ -644,6 +647,15 @@ TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
       EXPECT_EQ(plain->diagnostics().min_cost, fused->diagnostics().min_cost);
       EXPECT_EQ(plain->diagnostics().effective_sample_size, fused->diagnostics().effective_sample_size);
       EXPECT_GT(plain->diagnostics().min_cost, 0.0) << "the costs score nothing";
+      if (sa.visualize_rollouts > 0) {
+        int na = 0, nb = 0;
+        const float* ra = plain->rollout_states(&na);
+        const float* rb = fused->rollout_states(&nb);
+        ASSERT_EQ(na, sa.visualize_rollouts);
+        ASSERT_EQ(nb, sa.visualize_rollouts);
+        ASSERT_TRUE(ra && rb);
+        for (int i = 0; i < na * (T + 1) * plain->nx(); ++i) ASSERT_EQ(ra[i], rb[i]) << "recorded state " << i;
+      }
       plain->shift();
       fused->shift();
       x0[0] += 0.01f;

@@ -219,12 +219,12 @@ class DynamicsCuda : public CudaPart {
   /// their keys) inline.
   virtual bool can_fuse_costs(const FusedCostList& costs) const { (void)costs; return false; }
   /// Captured, only after can_fuse_costs(costs): in one kernel, project v in
-  /// place, roll out x (T+1 x nx x stride, always written) from iter->x0 and
-  /// add every cost of the list, in list order, to step (T x stride) and
-  /// terminal (K), with weight costs.weight[c]: the same doubles as
-  /// enqueue_clamp(), enqueue_rollout() and each cost's enqueue_cost()
-  /// launched one after the other (the core zeroes step and terminal before,
-  /// and adds the control terms after).
+  /// place, roll out x (T+1 x nx x stride, always written) from iter->x0,
+  /// zero step (T x stride) and terminal (K) for k < rollouts and add every
+  /// cost of the list into them, in list order, with weight costs.weight[c]:
+  /// the same doubles as enqueue_clamp(), enqueue_rollout() and each cost's
+  /// enqueue_cost() launched one after the other on zeroed buffers (the core
+  /// adds the control terms after).
   virtual void enqueue_rollout_costs(const DeviceBatch& b, float* v, const FusedCostList& costs, float* x,
                                      double* step, double* terminal, CudaStream stream) {
     (void)b; (void)v; (void)costs; (void)x; (void)step; (void)terminal; (void)stream;

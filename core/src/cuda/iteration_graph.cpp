@@ -109,7 +109,7 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
     if (plan.fused_sample) {
       // The control constants (and the zeroing) first: they need no noise,
       // and the sampler reads the refresh block this kernel copies.
-      if (plan.fused_rollout)  // only the control constants are left
+      if (plan.fused_rollout || plan.fused_costs)  // only the control constants are left
         launch_perturb(dim3(1, T), 32, s, K, S, nu, ps.nominal_rollout, false, false, nullptr, b.u.get(), b.v.get(),
                        b.cost.get(), b.term.get(), b.ct.get(), b.Ru.get(), b.c0.get(), rsrc, rdst, rn);
       else
@@ -125,9 +125,9 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
         p.sampler->cuda()->enqueue_sample(batch, plan.presample ? b.eps.get() : b.v.get(), vs);
         if (!stage_ok("sample (" + p.sampler->instance_name() + ")")) return false;
       }
-      launch_perturb(grid_kt, kThreads, s, K, S, nu, ps.nominal_rollout, true, !plan.fused_rollout,
-                     plan.presample ? b.eps.get() : nullptr, b.u.get(), b.v.get(), b.cost.get(), b.term.get(),
-                     b.ct.get(), b.Ru.get(), b.c0.get(), rsrc, rdst, rn);
+      launch_perturb(grid_kt, kThreads, s, K, S, nu, ps.nominal_rollout, true,
+                     !plan.fused_rollout && !plan.fused_costs, plan.presample ? b.eps.get() : nullptr, b.u.get(),
+                     b.v.get(), b.cost.get(), b.term.get(), b.ct.get(), b.Ru.get(), b.c0.get(), rsrc, rdst, rn);
       if (!stage_ok("perturb")) return false;
     }
     events.record(1 + 4 * it, s);
@@ -143,7 +143,8 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
       if (!stage_ok("totals")) return false;
     } else if (plan.fused_costs) {
       // Projection, rollout and every cost in the dynamics' kernel (states
-      // stored); the totals add the control terms of the projected v.
+      // stored, step and terminal costs zeroed there); the totals add the
+      // control terms of the projected v.
       p.dynamics->cuda()->enqueue_rollout_costs(batch, b.v.get(), in.fcosts, b.x.get(), b.cost.get(), b.term.get(),
                                                 vs);
       if (!stage_ok("rollout with every cost (fused: " + p.dynamics->instance_name() + ")")) return false;

@@ -3,7 +3,8 @@ mppi_add_plugin(mppi_dynamics_ground SOURCES ground_dynamics.cpp EXPORT_SOURCES 
                 CUDA_SOURCES ground_cuda.cu LIBRARIES mppi_ground_model fmt::fmt)
 # The fused rollout with costs compiles the device sides of the ground
 # critics and of the obstacles cost in (header-only).
-target_link_libraries(mppi_dynamics_ground_objs PRIVATE mppi::ground_critics_device mppi::costmap_obstacles_device)
+target_link_libraries(mppi_dynamics_ground_objs PRIVATE mppi::ground_critics_device
+                      mppi::costmap_obstacles_device)
 # CPU and GPU evaluate mppi/ground/models.hpp with the same rounding: no
 # contraction into FMA on either side (ISO C++ already means
 # -ffp-contract=off for GCC; nvcc contracts unless told not to).

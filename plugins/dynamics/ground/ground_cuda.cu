@@ -152,14 +152,21 @@ constexpr int kFusedThreads = 256;  // block of the fused rollout: lanes x slots
 template <int M, bool VS>
 __global__ void __launch_bounds__(kFusedThreads, 2)
     ground_rollout_costs(DeviceBatch b, ground::ModelParams P, ground::StepConstants C,
-                         const float* __restrict__ in_flight, float* v, float* x, FusedTerms terms, double* step) {
+                         const float* __restrict__ in_flight, float* v, float* x, FusedTerms terms, double* step,
+                         double* terminal) {
   __shared__ float part[kFusedThreads];
   __shared__ float table[2 * 2 * 256];
   __shared__ int first_hit[kFusedThreads];
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (threadIdx.y == 0 && k < b.rollouts) rollout_lane<M, VS, true>(b, P, C, in_flight, v, x, k);
+  if (k < b.rollouts) {
+    // The costs add into zeroed step and terminal costs.
+    for (int t = threadIdx.y; t < b.horizon; t += blockDim.y)
+      step[static_cast<long long>(t) * b.stride + k] = 0.0;
+    if (threadIdx.y == 0) terminal[k] = 0.0;
+    if (threadIdx.y == 0) rollout_lane<M, VS, true>(b, P, C, in_flight, v, x, k);
+  }
   for (int c = 0; c < terms.count; ++c) {
-    __syncthreads();  // the states (first), or the previous cost's shared memory
+    __syncthreads();  // the zeroing and the states (first), or the previous cost's shared memory
     const FusedTerm& f = terms.term[c];
     if (f.kind == kFusedObstacles)
       obstacles::obstacles_block(b, f.map, static_cast<const obstacles::ObstacleParams*>(f.params), x, f.weight,
@@ -208,13 +215,13 @@ int fused_lanes(int rollouts, int capacity) {
 template <int M>
 void launch_rollout_costs(const DeviceBatch& b, const ground::ModelParams& P, const ground::StepConstants& C,
                           const float* in_flight, float* v, float* x, const FusedTerms& terms, double* step,
-                          int lanes, cudaStream_t stream) {
+                          double* terminal, int lanes, cudaStream_t stream) {
   const dim3 block(lanes, kFusedThreads / lanes);
   const int blocks = (b.rollouts + lanes - 1) / lanes;
   if (P.velocity_states)
-    ground_rollout_costs<M, true><<<blocks, block, 0, stream>>>(b, P, C, in_flight, v, x, terms, step);
+    ground_rollout_costs<M, true><<<blocks, block, 0, stream>>>(b, P, C, in_flight, v, x, terms, step, terminal);
   else
-    ground_rollout_costs<M, false><<<blocks, block, 0, stream>>>(b, P, C, in_flight, v, x, terms, step);
+    ground_rollout_costs<M, false><<<blocks, block, 0, stream>>>(b, P, C, in_flight, v, x, terms, step, terminal);
 }
 
 }  // namespace
@@ -294,7 +301,6 @@ class GroundCuda final : public DynamicsCuda {
   }
   void enqueue_rollout_costs(const DeviceBatch& b, float* v, const FusedCostList& costs, float* x, double* step,
                              double* terminal, CudaStream stream) override {
-    (void)terminal;  // neither cost has a terminal term
     FusedTerms terms{};
     terms.count = costs.count;
     for (int c = 0; c < costs.count; ++c) {
@@ -310,14 +316,18 @@ class GroundCuda final : public DynamicsCuda {
     const auto st = static_cast<cudaStream_t>(stream);
     const int lanes = fused_lanes(b.rollouts, fused_capacity_);
     switch (P.model) {
-      case ground::kOmni: launch_rollout_costs<ground::kOmni>(b, P, C, device_, v, x, terms, step, lanes, st); break;
+      case ground::kOmni:
+        launch_rollout_costs<ground::kOmni>(b, P, C, device_, v, x, terms, step, terminal, lanes, st);
+        break;
       case ground::kAckermann:
-        launch_rollout_costs<ground::kAckermann>(b, P, C, device_, v, x, terms, step, lanes, st);
+        launch_rollout_costs<ground::kAckermann>(b, P, C, device_, v, x, terms, step, terminal, lanes, st);
         break;
       case ground::kWheels:
-        launch_rollout_costs<ground::kWheels>(b, P, C, device_, v, x, terms, step, lanes, st);
+        launch_rollout_costs<ground::kWheels>(b, P, C, device_, v, x, terms, step, terminal, lanes, st);
         break;
-      default: launch_rollout_costs<ground::kDiffDrive>(b, P, C, device_, v, x, terms, step, lanes, st); break;
+      default:
+        launch_rollout_costs<ground::kDiffDrive>(b, P, C, device_, v, x, terms, step, terminal, lanes, st);
+        break;
     }
   }
 
