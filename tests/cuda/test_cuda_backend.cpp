@@ -503,8 +503,9 @@ TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
 
 // The public comparison task's pipeline (config/bench_diff_drive_task.yaml):
 // diff_drive_wheels, Gaussian noise, goal and goal_angle (the ground critics)
-// and obstacles on the three-square costmap; goal_angle with cost_power 2
-// here (its per-step costs need the rollout's total first). `path_critics`:
+// and obstacles on the three-square costmap; here goal_angle with cost_power 2
+// (its per-step costs need the rollout's total first) and the squares
+// lethal (so that rollouts collide). `path_critics`:
 // path_align (cost_power 2) and path_follow instead of goal_angle (they read
 // the reference path on the device).
 Pipeline diff_drive_task(int K, int T, bool path_critics = false) {
@@ -539,7 +540,7 @@ Pipeline diff_drive_task(int K, int T, bool path_critics = false) {
        {"inflation_radius", 0.1}, {"cost_scaling_factor", 1.0}, {"repulsion_weight", 0.0},
        {"critical_weight", 20.0}, {"collision_margin_distance", 0.0}, {"near_goal_distance", 0.5},
        {"consider_footprint", false}, {"inscribed_radius", 0.0}, {"circumscribed_radius", 0.226274},
-       {"lethal_threshold", std::int64_t(254)}},
+       {"lethal_threshold", std::int64_t(250)}},  // the task's 254: its squares (250) never collide
       ctx, "costs.obstacles");
   if (!goal || !angle || !obstacles) {
     p.dyn.reset();
@@ -560,7 +561,12 @@ Pipeline diff_drive_task(int K, int T, bool path_critics = false) {
   return p;
 }
 
-// A straight path from the start (1, 1) to the goal, a pose every 5 cm.
+// The start of cycle `step`: heading +x, 1.5 cm short of the square at
+// (6.0 .. 6.3, 5.0 .. 5.3) (the rollouts move a few centimetres from a
+// standstill: about half of them collide).
+float diff_drive_start_x(int step) { return 5.985f + 0.002f * static_cast<float>(step); }
+
+// A straight path from (1, 1) to the goal, a pose every 5 cm.
 std::vector<mppi::Pose> diff_drive_path() {
   std::vector<mppi::Pose> path;
   const double yaw = std::atan2(9.0, 9.0);
@@ -593,7 +599,7 @@ ControllerSettings diff_drive_settings(BackendChoice backend, int K, int T) {
 // multiple of the block; once more with path_align and path_follow), 9001
 // (totals with the control terms inline; recorded rollouts) and 16500
 // (cuda_fusion auto: the sampler writes v itself; larger blocks), the robot
-// started towards the squares so that rollouts collide.
+// started next to a square so that rollouts collide.
 TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
   REQUIRE_DEVICE();
   const int T = 100;
@@ -625,9 +631,9 @@ TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
     }
     plain->set_reference(ref);
     fused->set_reference(ref);
-    float x0[3] = {1.0f, 1.0f, 0.7f};
     int collided = 0;
     for (int step = 0; step < 4; ++step) {
+      const float x0[3] = {diff_drive_start_x(step), 5.15f, 0.0f};
       const float* ca = plain->iterate(x0);
       const float* cb = fused->iterate(x0);
       ASSERT_EQ(ca[0], cb[0]) << "K=" << K << " step " << step;
@@ -658,10 +664,9 @@ TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
       }
       plain->shift();
       fused->shift();
-      x0[0] += 0.01f;
-      x0[1] += 0.01f;
     }
     std::printf("[ fused    ] diff drive K=%d: %d colliding rollouts over the 4 steps\n", K, collided);
+    EXPECT_GT(collided, 0) << "K=" << K << ": no rollout collided (the collision path is not exercised)";
   }
 }
 
@@ -682,8 +687,8 @@ TEST(CudaBackend, FusedCostsAgreeWithTheCpuBackend) {
   const Reference ref = diff_drive_goal();
   cpu->set_reference(ref);
   gpu->set_reference(ref);
-  float x0[3] = {1.0f, 1.0f, 0.7f};
   for (int step = 0; step < 3; ++step) {
+    const float x0[3] = {diff_drive_start_x(step), 5.15f, 0.0f};
     cpu->iterate(x0);
     gpu->iterate(x0);
     const std::vector<double> sc = cpu->costs(), sg = gpu->costs();
@@ -707,7 +712,6 @@ TEST(CudaBackend, FusedCostsAgreeWithTheCpuBackend) {
     EXPECT_LT(du, 1e-3) << "step " << step;
     cpu->shift();
     gpu->shift();
-    x0[0] += 0.01f;
   }
 }
 
