@@ -24,6 +24,7 @@ if(MPPI_BUILD_TESTS)
                 LIBRARIES mppi_dynamics_ground_objs LABELS ground unit)
   if(MPPI_WITH_CUDA)
     mppi_add_test(test_ground_cuda SOURCES tests/test_ground_cuda.cpp
-                  LIBRARIES mppi_dynamics_ground_objs CUDA::cudart LABELS ground cuda gpu)
+                  LIBRARIES mppi_dynamics_ground_objs mppi::costmap_obstacles_device CUDA::cudart
+                  LABELS ground cuda gpu)
   endif()
 endif()

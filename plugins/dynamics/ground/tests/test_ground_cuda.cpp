@@ -1,8 +1,9 @@
 // CPU vs CUDA parity of the ground dynamics: the projection and the rollout
 // of every model (plain, with acceleration limits and lag, with a command
 // delay whose commands in flight reach the kernel through the refresh
-// slice) give bit-identical floats on both backends. The tests that need a
-// device skip with "no CUDA device: <reason>" where there is none.
+// slice) give bit-identical floats on both backends; the costs the fused
+// rollout accepts. The tests that need a device skip with "no CUDA device:
+// <reason>" where there is none.
 #include <cuda_runtime.h>
 #include <gtest/gtest.h>
 
@@ -19,6 +20,8 @@
 #include "common/cuda_device.hpp"
 #include "cuda/cuda_test_util.hpp"
 #include "ground_dynamics.hpp"
+#include "mppi/costmap2d/device_costmap.hpp"
+#include "mppi/cuda.hpp"
 
 using namespace mppi;
 using mppi::plugins::AckermannDynamics;
@@ -216,4 +219,54 @@ TEST(GroundCuda, ProjectionAndRolloutAreBitIdenticalToTheCpu) {
     cudaFree(d_v);
     cudaFree(d_x);
   }
+}
+
+// The fused rollout with costs takes the ground critics and the obstacles
+// cost (known by their keys, with their parameters, and for obstacles the
+// costmap view), any mix of them up to kMaxFusedCosts, and nothing else. Host
+// side only: runs without a device.
+TEST(GroundCuda, FusedCostsAcceptOnlyTheCostsWhoseDeviceFunctionsItHas) {
+  auto d = make<DiffDriveWheelsDynamics>({}, 0.02);
+  DynamicsCuda* g = d->cuda();
+  ASSERT_NE(g, nullptr);
+  static const int params = 0;  // any non-null device pointer: only checked, never read here
+  costmap2d::DeviceCostmapView view{};
+  FusedCost critic;
+  critic.key = "mppi.ground_critics/1";
+  critic.params = &params;
+  FusedCost obstacles;
+  obstacles.key = "mppi.costmap_obstacles/1";
+  obstacles.params = &params;
+  obstacles.statics = &view;
+  obstacles.statics_bytes = sizeof(view);
+  auto list = [](std::vector<FusedCost> costs) {
+    FusedCostList l;
+    for (const FusedCost& c : costs) {
+      l.cost[l.count] = c;
+      l.weight[l.count] = 1.0;
+      ++l.count;
+    }
+    return l;
+  };
+  EXPECT_TRUE(g->can_fuse_costs(list({critic, critic, obstacles})));
+  EXPECT_TRUE(g->can_fuse_costs(list({obstacles})));
+  EXPECT_FALSE(g->can_fuse_costs(FusedCostList{}));  // no cost
+  FusedCost other = critic;
+  other.key = "mppi.quadrotor_navigation/1";
+  EXPECT_FALSE(g->can_fuse_costs(list({critic, other})));
+  FusedCost unfusable;  // key null: the cost has no device function to offer
+  EXPECT_FALSE(g->can_fuse_costs(list({critic, unfusable})));
+  FusedCost no_params = critic;
+  no_params.params = nullptr;
+  EXPECT_FALSE(g->can_fuse_costs(list({no_params})));
+  FusedCost no_map = obstacles;
+  no_map.statics = nullptr;
+  EXPECT_FALSE(g->can_fuse_costs(list({critic, no_map})));
+  FusedCost wrong_map = obstacles;
+  wrong_map.statics_bytes = sizeof(view) - 1;
+  EXPECT_FALSE(g->can_fuse_costs(list({wrong_map})));
+  FusedCostList full = list(std::vector<FusedCost>(kMaxFusedCosts, critic));
+  EXPECT_TRUE(g->can_fuse_costs(full));
+  full.count = kMaxFusedCosts + 1;
+  EXPECT_FALSE(g->can_fuse_costs(full));
 }
