@@ -501,6 +501,220 @@ TEST(CudaBackend, FusedKernelsGiveTheSeparateKernelsResults) {
   }
 }
 
+// The public comparison task's pipeline (config/bench_diff_drive_task.yaml):
+// diff_drive_wheels, Gaussian noise, goal and goal_angle (the ground critics)
+// and obstacles on the three-square costmap; here goal_angle with cost_power 2
+// (its per-step costs need the rollout's total first) and the squares
+// lethal (so that rollouts collide). `path_critics`:
+// path_align (cost_power 2) and path_follow instead of goal_angle (they read
+// the reference path on the device).
+Pipeline diff_drive_task(int K, int T, bool path_critics = false) {
+  Pipeline p;
+  InitContext ctx;
+  ctx.rollouts = K;
+  ctx.horizon = T;
+  ctx.dt = 0.02;
+  p.dyn = make<Dynamics>("diff_drive_wheels", PluginKind::kDynamics,
+                         {{"wheel_radius", 1.0}, {"track_width", 1.0}, {"wheel_speed_min", -0.35},
+                          {"wheel_speed_max", 0.5}},
+                         ctx, "dynamics");
+  if (!p.dyn) return p;
+  ctx.dynamics = p.dyn.get();
+  p.sampler = make<Sampler>("gaussian", PluginKind::kSampler, {{"sigma", std::vector<double>{0.2, 0.2}}}, ctx,
+                            "sampler");
+  auto goal = make<Cost>("goal", PluginKind::kCost,
+                         {{"cost_weight", 5.0}, {"cost_power", std::int64_t(1)}, {"threshold_to_consider", 1000.0}},
+                         ctx, "costs.goal");
+  auto angle = path_critics
+                   ? make<Cost>("path_align", PluginKind::kCost,
+                                {{"cost_power", std::int64_t(2)}, {"offset_from_furthest", std::int64_t(4)}}, ctx,
+                                "costs.path_align")
+                   : make<Cost>("goal_angle", PluginKind::kCost,
+                                {{"cost_weight", 5.0}, {"cost_power", std::int64_t(2)},
+                                 {"threshold_to_consider", 1000.0}},
+                                ctx, "costs.goal_angle");
+  auto obstacles = make<Cost>(
+      "obstacles", PluginKind::kCost,
+      {{"map_file", std::string(MPPI_TEST_SOURCE_DIR) + "/config/maps/comparison_costmap.yaml"},
+       {"map_values", std::string("cost")}, {"use_map", false}, {"trajectory_weight", 20.0},
+       {"inflation_radius", 0.1}, {"cost_scaling_factor", 1.0}, {"repulsion_weight", 0.0},
+       {"critical_weight", 20.0}, {"collision_margin_distance", 0.0}, {"near_goal_distance", 0.5},
+       {"consider_footprint", false}, {"inscribed_radius", 0.0}, {"circumscribed_radius", 0.226274},
+       {"lethal_threshold", std::int64_t(250)}},  // the task's 254: its squares (250) never collide
+      ctx, "costs.obstacles");
+  if (!goal || !angle || !obstacles) {
+    p.dyn.reset();
+    return p;
+  }
+  p.costs.push_back({goal, 1.0});
+  p.costs.push_back({angle, 0.5});
+  if (path_critics) {
+    auto follow = make<Cost>("path_follow", PluginKind::kCost, {{"offset_from_furthest", std::int64_t(5)}}, ctx,
+                             "costs.path_follow");
+    if (!follow) {
+      p.dyn.reset();
+      return p;
+    }
+    p.costs.push_back({follow, 2.0});
+  }
+  p.costs.push_back({obstacles, 1.0});
+  return p;
+}
+
+// The start of cycle `step`: heading +x, 1.5 cm short of the square at
+// (6.0 .. 6.3, 5.0 .. 5.3) (the rollouts move a few centimetres from a
+// standstill: about half of them collide).
+float diff_drive_start_x(int step) { return 5.985f + 0.002f * static_cast<float>(step); }
+
+// A straight path from (1, 1) to the goal, a pose every 5 cm.
+std::vector<mppi::Pose> diff_drive_path() {
+  std::vector<mppi::Pose> path;
+  const double yaw = std::atan2(9.0, 9.0);
+  for (int i = 0; i <= 254; ++i) {
+    const double d = 0.05 * i;
+    path.push_back(mppi::Pose::from_yaw({1.0 + d * std::cos(yaw), 1.0 + d * std::sin(yaw), 0.0}, yaw));
+  }
+  return path;
+}
+
+Reference diff_drive_goal() {
+  Reference r;
+  r.goal.position = {10.0, 10.0, 0.0};
+  r.goal.orientation = mppi::Pose::from_yaw({10, 10, 0}, 0.0).orientation;
+  r.goal_orientation = true;
+  r.speed_limit = 0.5;
+  return r;
+}
+
+ControllerSettings diff_drive_settings(BackendChoice backend, int K, int T) {
+  ControllerSettings s = settings(backend, K, T, 1.0);
+  s.nu = 1.0;
+  s.control_cost_scale = 1.0;  // the control terms are part of the totals (inline in the fused path)
+  return s;
+}
+
+// controller.cuda_fuse_costs: the ground dynamics projecting, rolling out and
+// evaluating the two critics and obstacles in one kernel must give the
+// separate kernels' numbers bit for bit: K = 2001 (staged totals, K not a
+// multiple of the block; once more with path_align and path_follow), 9001
+// (totals with the control terms inline; recorded rollouts) and 16500
+// (cuda_fusion auto: the sampler writes v itself; larger blocks), the robot
+// started next to a square so that rollouts collide.
+TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
+  REQUIRE_DEVICE();
+  const int T = 100;
+  const std::vector<mppi::Pose> path = diff_drive_path();
+  for (int K : {2001, 9001, 16500, -2001}) {
+    // -2001: K = 2001 with path_align and path_follow over a reference path.
+    const bool with_path = K < 0;
+    K = std::abs(K);
+    Pipeline pa = diff_drive_task(K, T, with_path), pb = diff_drive_task(K, T, with_path);
+    ASSERT_TRUE(pa.dyn && pb.dyn);
+    ControllerSettings sa = diff_drive_settings(BackendChoice::kCuda, K, T);
+    if (K == 9001) sa.visualize_rollouts = 7;  // the recorded states of the fused kernel
+    ControllerSettings sb = sa;
+    sa.cuda_fuse_costs = false;
+    CaptureLogger la, lb;
+    auto plain = create(sa, pa, &la);
+    auto fused = create(sb, pb, &lb);
+    ASSERT_TRUE(plain && fused);
+    bool engaged = false, separate = true;
+    for (const auto& l : lb.lines) engaged |= l.find("rollout with every cost in one kernel on") != std::string::npos;
+    for (const auto& l : la.lines) separate &= l.find("rollout with every cost in one kernel on") == std::string::npos;
+    EXPECT_TRUE(engaged) << "K=" << K << ": the fused rollout with costs was not used";
+    EXPECT_TRUE(separate) << "K=" << K << ": cuda_fuse_costs false still fused";
+    Reference ref = diff_drive_goal();
+    if (with_path) {
+      ref.path = path.data();
+      ref.path_size = static_cast<int>(path.size());
+      ref.path_version = 1;
+    }
+    plain->set_reference(ref);
+    fused->set_reference(ref);
+    int collided = 0;
+    for (int step = 0; step < 4; ++step) {
+      const float x0[3] = {diff_drive_start_x(step), 5.15f, 0.0f};
+      const float* ca = plain->iterate(x0);
+      const float* cb = fused->iterate(x0);
+      ASSERT_EQ(ca[0], cb[0]) << "K=" << K << " step " << step;
+      ASSERT_EQ(ca[1], cb[1]) << "K=" << K << " step " << step;
+      const std::vector<double> sa_ = plain->costs(), sb_ = fused->costs();
+      int identical = 0;
+      for (int k = 0; k < K; ++k) {
+        identical += sa_[k] == sb_[k];
+        collided += sa_[k] > 1e5;
+      }
+      std::printf("[ fused    ] diff drive K=%d%s step %d: %d/%d costs bit-identical, min cost %.6g\n", K,
+                  with_path ? " (path critics)" : "", step, identical, K, plain->diagnostics().min_cost);
+      EXPECT_EQ(identical, K) << "K=" << K << " step " << step;
+      const float* ua = plain->nominal_controls();
+      const float* ub = fused->nominal_controls();
+      for (int i = 0; i < T * 2; ++i) ASSERT_EQ(ua[i], ub[i]) << "K=" << K << " step " << step << " element " << i;
+      EXPECT_EQ(plain->diagnostics().min_cost, fused->diagnostics().min_cost);
+      EXPECT_EQ(plain->diagnostics().effective_sample_size, fused->diagnostics().effective_sample_size);
+      EXPECT_GT(plain->diagnostics().min_cost, 0.0) << "the costs score nothing";
+      if (sa.visualize_rollouts > 0) {
+        int na = 0, nb = 0;
+        const float* ra = plain->rollout_states(&na);
+        const float* rb = fused->rollout_states(&nb);
+        ASSERT_EQ(na, sa.visualize_rollouts);
+        ASSERT_EQ(nb, sa.visualize_rollouts);
+        ASSERT_TRUE(ra && rb);
+        for (int i = 0; i < na * (T + 1) * plain->nx(); ++i) ASSERT_EQ(ra[i], rb[i]) << "recorded state " << i;
+      }
+      plain->shift();
+      fused->shift();
+    }
+    std::printf("[ fused    ] diff drive K=%d: %d colliding rollouts over the 4 steps\n", K, collided);
+    EXPECT_GT(collided, 0) << "K=" << K << ": no rollout collided (the collision path is not exercised)";
+  }
+}
+
+// The fused rollout with costs against the CPU backend (the comparison
+// task's pipeline, K = 2048).
+TEST(CudaBackend, FusedCostsAgreeWithTheCpuBackend) {
+  REQUIRE_DEVICE();
+  const int K = 2048, T = 100;
+  Pipeline pc = diff_drive_task(K, T), pg = diff_drive_task(K, T);
+  ASSERT_TRUE(pc.dyn && pg.dyn);
+  auto cpu = create(diff_drive_settings(BackendChoice::kCpu, K, T), pc);
+  CaptureLogger log;
+  auto gpu = create(diff_drive_settings(BackendChoice::kCuda, K, T), pg, &log);
+  ASSERT_TRUE(cpu && gpu);
+  bool engaged = false;
+  for (const auto& l : log.lines) engaged |= l.find("rollout with every cost in one kernel on") != std::string::npos;
+  EXPECT_TRUE(engaged) << "the fused rollout with costs was not used";
+  const Reference ref = diff_drive_goal();
+  cpu->set_reference(ref);
+  gpu->set_reference(ref);
+  for (int step = 0; step < 3; ++step) {
+    const float x0[3] = {diff_drive_start_x(step), 5.15f, 0.0f};
+    cpu->iterate(x0);
+    gpu->iterate(x0);
+    const std::vector<double> sc = cpu->costs(), sg = gpu->costs();
+    std::vector<double> rel(K);
+    double worst = 0;
+    int collide_c = 0, collide_g = 0;
+    for (int k = 0; k < K; ++k) {
+      rel[k] = std::abs(sc[k] - sg[k]) / (1.0 + std::abs(sc[k]));
+      if (sc[k] < 1e5) worst = std::max(worst, rel[k]);
+      collide_c += sc[k] >= 1e5;
+      collide_g += sg[k] >= 1e5;
+    }
+    std::nth_element(rel.begin(), rel.begin() + K / 2, rel.end());
+    const double du = max_scaled_diff(cpu->nominal_controls(), gpu->nominal_controls(), T, 2, {0.2, 0.2});
+    std::printf("[ fused    ] diff drive K=%d step %d vs cpu: |dS|/S %.3g (median %.3g), |du|/sigma %.3g, "
+                "colliding %d/%d\n",
+                K, step, worst, rel[K / 2], du, collide_c, collide_g);
+    EXPECT_LT(rel[K / 2], 1e-6) << "step " << step;
+    EXPECT_LT(worst, 1e-4) << "step " << step;
+    EXPECT_LE(std::abs(collide_c - collide_g), K / 100) << "step " << step;
+    EXPECT_LT(du, 1e-3) << "step " << step;
+    cpu->shift();
+    gpu->shift();
+  }
+}
+
 // The separate-kernel path (K < 16384) draws the next replay's noise on a
 // side branch of the graph; drawing it in the chain (controller.cuda_presample
 // false) must

@@ -73,6 +73,9 @@ void IterationGraph::enqueue_totals(const IterationInputs& in, int it) const {
                         in.out->device_diag()};
     launch_totals_staged(kCtl, plan.staged_blocks, kStagedThreads, plan.staged_shmem, stream_, K, plan.S, T, ps.nu,
                          in.fctl, b.v.get(), b.cost.get(), b.term.get(), b.total.get(), b.partials(), wa);
+  } else if (kCtl && plan.fused_costs) {
+    launch_totals_inline_control(plan.nred, kThreads, stream_, K, plan.S, T, ps.nu, in.fctl, b.v.get(),
+                                 b.cost.get(), b.term.get(), b.total.get(), b.partials());
   } else {
     launch_totals(kCtl, plan.nred, kThreads, stream_, K, plan.S, T, b.cost.get(), b.ctl.get(), b.term.get(),
                   b.total.get(), b.partials());
@@ -106,7 +109,7 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
     if (plan.fused_sample) {
       // The control constants (and the zeroing) first: they need no noise,
       // and the sampler reads the refresh block this kernel copies.
-      if (plan.fused_rollout)  // only the control constants are left
+      if (plan.fused_rollout || plan.fused_costs)  // only the control constants are left
         launch_perturb(dim3(1, T), 32, s, K, S, nu, ps.nominal_rollout, false, false, nullptr, b.u.get(), b.v.get(),
                        b.cost.get(), b.term.get(), b.ct.get(), b.Ru.get(), b.c0.get(), rsrc, rdst, rn);
       else
@@ -122,9 +125,9 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
         p.sampler->cuda()->enqueue_sample(batch, plan.presample ? b.eps.get() : b.v.get(), vs);
         if (!stage_ok("sample (" + p.sampler->instance_name() + ")")) return false;
       }
-      launch_perturb(grid_kt, kThreads, s, K, S, nu, ps.nominal_rollout, true, !plan.fused_rollout,
-                     plan.presample ? b.eps.get() : nullptr, b.u.get(), b.v.get(), b.cost.get(), b.term.get(),
-                     b.ct.get(), b.Ru.get(), b.c0.get(), rsrc, rdst, rn);
+      launch_perturb(grid_kt, kThreads, s, K, S, nu, ps.nominal_rollout, true,
+                     !plan.fused_rollout && !plan.fused_costs, plan.presample ? b.eps.get() : nullptr, b.u.get(),
+                     b.v.get(), b.cost.get(), b.term.get(), b.ct.get(), b.Ru.get(), b.c0.get(), rsrc, rdst, rn);
       if (!stage_ok("perturb")) return false;
     }
     events.record(1 + 4 * it, s);
@@ -138,6 +141,16 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
       events.record(2 + 4 * it, s);
       enqueue_totals<false>(in, it);
       if (!stage_ok("totals")) return false;
+    } else if (plan.fused_costs) {
+      // Projection, rollout and every cost in the dynamics' kernel (states
+      // stored, step and terminal costs zeroed there); the totals add the
+      // control terms of the projected v.
+      p.dynamics->cuda()->enqueue_rollout_costs(batch, b.v.get(), in.fcosts, b.x.get(), b.cost.get(), b.term.get(),
+                                                vs);
+      if (!stage_ok("rollout with every cost (fused: " + p.dynamics->instance_name() + ")")) return false;
+      events.record(2 + 4 * it, s);
+      enqueue_totals<true>(in, it);
+      if (!stage_ok(plan.staged ? "totals and weights" : "totals")) return false;
     } else {
       p.dynamics->cuda()->enqueue_clamp(batch, b.v.get(), vs);
       if (!stage_ok("clamp (" + p.dynamics->instance_name() + ")")) return false;
