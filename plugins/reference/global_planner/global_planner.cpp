@@ -22,8 +22,11 @@ double wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 void GlobalPlanner::on_declare_parameters(ParameterDeclarer& p) {
   p.add("algorithm", &algorithm_, std::string("astar"))
-      .choices({"astar", "theta_star"})
-      .describe("A* on the 8-connected grid, or Theta* (any-angle)");
+      .choices({"astar", "theta_star", "hybrid_astar"})
+      .describe(
+          "A* on the 8-connected grid, Theta* (any-angle), or Hybrid-A* (a car-like robot: arcs of "
+          "min_turning_radius forwards and, with allow_reverse, backwards; the path's poses carry the "
+          "robot's heading)");
   p.add("cost_penalty", &cost_penalty_, 3.0)
       .at_least(0.0)
       .describe("weight of the cells' costs in a move's cost (0: shortest path)");
@@ -74,6 +77,43 @@ void GlobalPlanner::on_declare_parameters(ParameterDeclarer& p) {
       .at_least(0.0)
       .unit("m")
       .describe("distance that counts a goal as reached; 0: mission.goal_tolerance");
+  p.add("min_turning_radius", &min_turning_radius_, 0.4)
+      .at_least(0.01)
+      .unit("m")
+      .describe("hybrid_astar: the radius of the arcs (the robot's minimum turning radius, Nav2 Smac)");
+  p.add("allow_reverse", &allow_reverse_, true)
+      .describe("hybrid_astar: backwards moves too (Reeds-Shepp-like search; false: forwards only, Dubins-like)");
+  p.add("heading_bins", &heading_bins_, 72).range(8, 1024).describe("hybrid_astar: heading bins of the search");
+  p.add("reverse_penalty", &reverse_penalty_, 2.0)
+      .at_least(1.0)
+      .describe("hybrid_astar: multiplies the cost of a backwards move (Nav2 Smac reverse_penalty)");
+  p.add("change_penalty", &change_penalty_, 1.0)
+      .at_least(0.0)
+      .unit("m")
+      .describe("hybrid_astar: cost added where the direction of travel flips (a cusp)");
+  p.add("non_straight_penalty", &non_straight_penalty_, 1.05)
+      .at_least(1.0)
+      .describe("hybrid_astar: multiplies the cost of an arc (Nav2 Smac non_straight_penalty)");
+  p.add("search_xy_tolerance", &search_xy_tolerance_, 0.15)
+      .at_least(0.0)
+      .unit("m")
+      .describe("hybrid_astar: a search pose this close to the goal ends the search (the path's last pose is the goal)");
+  p.add("search_yaw_tolerance", &search_yaw_tolerance_, 0.15)
+      .range(0.0, M_PI)
+      .unit("rad")
+      .describe("hybrid_astar: a search pose this close to a goal's heading ends the search");
+  p.add("enforce_path_inversion", &enforce_path_inversion_, false)
+      .describe(
+          "publish the path only up to its next cusp (where the direction of travel flips), and the rest "
+          "once the vehicle is within the inversion tolerances of that cusp (Nav2 enforce_path_inversion)");
+  p.add("inversion_xy_tolerance", &inversion_xy_tolerance_, 0.2)
+      .at_least(0.0)
+      .unit("m")
+      .describe("distance to a cusp that counts it as reached (enforce_path_inversion)");
+  p.add("inversion_yaw_tolerance", &inversion_yaw_tolerance_, 0.4)
+      .range(0.0, M_PI)
+      .unit("rad")
+      .describe("heading error at a cusp that counts it as reached (enforce_path_inversion)");
 }
 
 bool GlobalPlanner::on_validate(std::string* error) const {
@@ -122,6 +162,21 @@ void GlobalPlanner::setup_from_map() {
   std::string why;
   if (!pp.validate(&why)) throw PluginError("global_planner: " + why);
   planner_.set_params(pp);
+  HybridParams hp;
+  hp.min_turning_radius = min_turning_radius_;
+  hp.allow_reverse = allow_reverse_;
+  hp.heading_bins = heading_bins_;
+  hp.reverse_penalty = reverse_penalty_;
+  hp.change_penalty = change_penalty_;
+  hp.non_straight_penalty = non_straight_penalty_;
+  hp.cost_penalty = cost_penalty_;
+  hp.lethal_cost = lethal_cost_;
+  hp.unknown_blocks = unknown_space_ == "forbidden";
+  hp.goal_xy_tolerance = search_xy_tolerance_;
+  hp.goal_yaw_tolerance = search_yaw_tolerance_;
+  hp.max_expansions = static_cast<std::size_t>(max_expansions_);
+  hp.escape_radius = start_search_radius_;
+  hybrid_.set_params(hp);
 
   CostmapGeometry g;
   g.nx = gg.size[0];
@@ -147,6 +202,8 @@ void GlobalPlanner::setup_from_map() {
   goals_.reserve(std::max<std::size_t>(mission_.goals.size(), 1));
   raw_.reserve(base_.cell_count() + 2);
   path_.reserve(static_cast<std::size_t>(path_capacity_));
+  direction_.reserve(static_cast<std::size_t>(path_capacity_));
+  segment_end_.reserve(static_cast<std::size_t>(path_capacity_));
   why_.reserve(1024);
   status_.reserve(1024);
   ref_.speed_limit = mission_.max_speed;
@@ -154,8 +211,12 @@ void GlobalPlanner::setup_from_map() {
   // Size the planner's buffers now (a plan from the start to the first goal).
   if (!goals_.empty()) {
     const Pose s = mission_.start_pose();
-    planner_.plan(inflated_, s.position[0], s.position[1], goals_[0].pose.position[0], goals_[0].pose.position[1],
-                  &raw_, &why_);
+    if (algorithm_ == "hybrid_astar")
+      hybrid_.plan(inflated_, s.position[0], s.position[1], s.yaw(), goals_[0].pose.position[0],
+                   goals_[0].pose.position[1], goals_[0].pose.yaw(), goals_[0].has_yaw, &hybrid_path_, &why_);
+    else
+      planner_.plan(inflated_, s.position[0], s.position[1], goals_[0].pose.position[0], goals_[0].pose.position[1],
+                    &raw_, &why_);
   }
 }
 
@@ -168,6 +229,9 @@ void GlobalPlanner::reset() {
   best_distance_ = std::numeric_limits<double>::infinity();
   best_time_ = last_plan_time_ = 0.0;
   path_.clear();
+  direction_.clear();
+  segment_end_.clear();
+  segment_ = 0;
   ref_.path = nullptr;
   ref_.path_size = 0;
   ++ref_.path_version;
@@ -211,6 +275,9 @@ void GlobalPlanner::publish_goal() {
 void GlobalPlanner::hold(double x, double y, double yaw) {
   path_.clear();
   path_.push_back(Pose::from_yaw({x, y, 0.0}, yaw));
+  direction_.assign(1, 1);
+  segment_end_.assign(1, 0);
+  segment_ = 0;
   ref_.goal = path_[0];
   ref_.goal_orientation = true;
   ref_.path = path_.data();
@@ -277,30 +344,39 @@ bool GlobalPlanner::plan_from(double x, double y, double yaw) {
     }
   }
   why_.clear();
-  const bool ok = planner_.plan(inflated_, sx, sy, gx, gy, &raw_, &why_);
+  const bool hybrid = algorithm_ == "hybrid_astar";
+  const bool ok = hybrid ? plan_hybrid(x, y, yaw, g) : planner_.plan(inflated_, sx, sy, gx, gy, &raw_, &why_);
   ++plans_;
   if (ok) {
-    path_.clear();
-    const std::size_t cap = static_cast<std::size_t>(path_capacity_) - (moved ? 1 : 0);
-    if (moved) path_.push_back(Pose::from_yaw({x, y, 0.0}, std::atan2(sy - y, sx - x)));
-    const std::size_t n = raw_.size();
-    const std::size_t m = std::min(n, cap);
-    for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t i =
-          m == n ? k
-                 : (m > 1 ? static_cast<std::size_t>(std::llround(static_cast<double>(k) * (n - 1) / (m - 1))) : n - 1);
-      path_.push_back(Pose::from_yaw({raw_[i].x, raw_[i].y, 0.0}, raw_[i].yaw));
+    if (!hybrid) {
+      path_.clear();
+      const std::size_t cap = static_cast<std::size_t>(path_capacity_) - (moved ? 1 : 0);
+      if (moved) path_.push_back(Pose::from_yaw({x, y, 0.0}, std::atan2(sy - y, sx - x)));
+      const std::size_t n = raw_.size();
+      const std::size_t m = std::min(n, cap);
+      for (std::size_t k = 0; k < m; ++k) {
+        const std::size_t i =
+            m == n ? k
+                   : (m > 1 ? static_cast<std::size_t>(std::llround(static_cast<double>(k) * (n - 1) / (m - 1)))
+                            : n - 1);
+        path_.push_back(Pose::from_yaw({raw_[i].x, raw_[i].y, 0.0}, raw_[i].yaw));
+      }
+      if (g.has_yaw && !path_.empty()) path_.back() = g.pose;
+      direction_.assign(path_.size(), 1);
     }
-    if (g.has_yaw && !path_.empty()) path_.back() = g.pose;
+    // Segments: split at every cusp (a pose whose next move runs the other way).
+    segment_end_.clear();
+    for (std::size_t i = 1; i + 1 < path_.size(); ++i)
+      if (direction_[i + 1] != direction_[i]) segment_end_.push_back(static_cast<int>(i));
+    segment_end_.push_back(static_cast<int>(path_.size()) - 1);
     publish_goal();
-    ref_.path = path_.data();
-    ref_.path_size = static_cast<int>(path_.size());
-    ++ref_.path_version;
     have_path_ = true;
+    publish_segment(0);
     set_status_following();
     return true;
   }
-  const bool budget = planner_.last_expansions() >= static_cast<std::size_t>(max_expansions_);
+  const bool budget =
+      (hybrid ? hybrid_.last_expansions() : planner_.last_expansions()) >= static_cast<std::size_t>(max_expansions_);
   if (budget) {
     // Not an answer yet: keep the previous path, or hold the pose until a plan succeeds.
     if (!have_path_) hold(x, y, yaw);
@@ -316,6 +392,35 @@ bool GlobalPlanner::plan_from(double x, double y, double yaw) {
   hold(x, y, yaw);
   if (logger()) logger()->error(status_);
   return false;
+}
+
+bool GlobalPlanner::plan_hybrid(double x, double y, double yaw, const Goal& g) {
+  if (!hybrid_.plan(inflated_, x, y, yaw, g.pose.position[0], g.pose.position[1], g.pose.yaw(), g.has_yaw,
+                    &hybrid_path_, &why_))
+    return false;
+  path_.clear();
+  direction_.clear();
+  const std::size_t n = hybrid_path_.size();
+  const std::size_t m = std::min(n, static_cast<std::size_t>(path_capacity_));
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t i =
+        m == n ? k : (m > 1 ? static_cast<std::size_t>(std::llround(static_cast<double>(k) * (n - 1) / (m - 1))) : n - 1);
+    const HybridPose& q = hybrid_path_[i];
+    path_.push_back(Pose::from_yaw({q.x, q.y, 0.0}, q.yaw));
+    direction_.push_back(q.direction);
+  }
+  if (g.has_yaw) path_.back() = g.pose;
+  return true;
+}
+
+void GlobalPlanner::publish_segment(int s) {
+  segment_ = enforce_path_inversion_ ? s : static_cast<int>(segment_end_.size()) - 1;
+  const int begin = enforce_path_inversion_ && segment_ > 0 ? segment_end_[static_cast<std::size_t>(segment_ - 1)] : 0;
+  const int end = segment_end_[static_cast<std::size_t>(segment_)];
+  ref_.path = path_.data() + begin;
+  ref_.path_size = end - begin + 1;
+  ++ref_.path_version;
+  best_distance_ = std::numeric_limits<double>::infinity();
 }
 
 const Reference& GlobalPlanner::update(const ReferenceInput& in) {
@@ -341,6 +446,20 @@ const Reference& GlobalPlanner::update(const ReferenceInput& in) {
     g = &goals_[static_cast<std::size_t>(goal_)];
     d = std::hypot(x - g->pose.position[0], y - g->pose.position[1]);
   }
+  if (have_path_ && segment_ + 1 < static_cast<int>(segment_end_.size())) {
+    // enforce_path_inversion: the next segment once the cusp is reached.
+    const Pose& c = path_[static_cast<std::size_t>(segment_end_[static_cast<std::size_t>(segment_)])];
+    if (std::hypot(x - c.position[0], y - c.position[1]) < inversion_xy_tolerance_ &&
+        std::abs(wrap(yaw - c.yaw())) < inversion_yaw_tolerance_) {
+      publish_segment(segment_ + 1);
+      best_time_ = in.time;
+    }
+  }
+  if (have_path_ && segment_ + 1 < static_cast<int>(segment_end_.size())) {
+    // Progress counts towards the cusp ahead.
+    const Pose& c = path_[static_cast<std::size_t>(segment_end_[static_cast<std::size_t>(segment_)])];
+    d = std::hypot(x - c.position[0], y - c.position[1]);
+  }
   if (d < best_distance_ - stall_distance_ || !std::isfinite(best_distance_)) {
     best_distance_ = d;
     best_time_ = in.time;
@@ -359,8 +478,8 @@ const Reference& GlobalPlanner::update(const ReferenceInput& in) {
   int best = 0;
   double bd = std::numeric_limits<double>::infinity();
   for (int i = 0; i < ref_.path_size; ++i) {
-    const double dx = path_[static_cast<std::size_t>(i)].position[0] - x;
-    const double dy = path_[static_cast<std::size_t>(i)].position[1] - y;
+    const double dx = ref_.path[i].position[0] - x;
+    const double dy = ref_.path[i].position[1] - y;
     const double e = dx * dx + dy * dy;
     if (e < bd) {
       bd = e;

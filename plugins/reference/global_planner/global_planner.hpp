@@ -44,6 +44,7 @@
 #include "mppi/costmap2d/planner.hpp"
 #include "mppi/mission.hpp"
 #include "mppi/reference.hpp"
+#include "hybrid_astar.hpp"
 
 namespace mppi::plugins {
 
@@ -72,6 +73,12 @@ class GlobalPlanner final : public ReferenceProvider {
   const std::string& status() const { return status_; }
   /// Plans made so far (each new path, replans included).
   int plans() const { return plans_; }
+  /// The whole last path (every segment), and the direction of travel of each pose (+1, -1).
+  const std::vector<Pose>& full_path() const { return path_; }
+  const std::vector<int>& directions() const { return direction_; }
+  /// Segments of the last path (split at its cusps) and the one published now.
+  int segment_count() const { return static_cast<int>(segment_end_.size()); }
+  int segment() const { return segment_; }
   const costmap2d::Costmap2D& costmap() const { return inflated_; }
   const costmap2d::GridPlanner& planner() const { return planner_; }
 
@@ -92,6 +99,8 @@ class GlobalPlanner final : public ReferenceProvider {
   void publish_goal();
   bool find_start(int* ix, int* iy) const;
   void set_status_following();
+  void publish_segment(int s);
+  bool plan_hybrid(double sx, double sy, double yaw, const Goal& g);
 
   // parameters
   std::string algorithm_ = "astar";
@@ -110,6 +119,17 @@ class GlobalPlanner final : public ReferenceProvider {
   int path_capacity_ = 1024;
   double start_search_radius_ = 0.5;
   double goal_tolerance_ = 0.0;
+  double min_turning_radius_ = 0.4;
+  bool allow_reverse_ = true;
+  int heading_bins_ = 72;
+  double reverse_penalty_ = 2.0;
+  double change_penalty_ = 1.0;
+  double non_straight_penalty_ = 1.05;
+  double search_xy_tolerance_ = 0.15;
+  double search_yaw_tolerance_ = 0.15;
+  bool enforce_path_inversion_ = false;
+  double inversion_xy_tolerance_ = 0.2;
+  double inversion_yaw_tolerance_ = 0.4;
 
   // run state
   MissionSpec mission_;
@@ -121,6 +141,11 @@ class GlobalPlanner final : public ReferenceProvider {
   costmap2d::Costmap2D base_, inflated_;
   costmap2d::InflationLayer inflation_;
   costmap2d::GridPlanner planner_;
+  HybridAStar hybrid_;
+  std::vector<HybridPose> hybrid_path_;  ///< the hybrid planner's path
+  std::vector<int> direction_;           ///< per pose of path_: +1 forwards, -1 backwards
+  std::vector<int> segment_end_;         ///< last pose of each segment of path_ (a cusp, or the goal)
+  int segment_ = 0;                      ///< the segment published (enforce_path_inversion)
   std::vector<costmap2d::Pose2> raw_;  ///< the planner's path (capacity: every cell)
   std::vector<Pose> path_;             ///< what the Reference points to (capacity path_capacity)
   Reference ref_;

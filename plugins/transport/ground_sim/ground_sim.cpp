@@ -377,6 +377,11 @@ void GroundSim::apply_due() {
   }
 }
 
+namespace {
+/// Body speed below which a backwards motion does not count as reversing (reverse_time_share) [m/s].
+constexpr double kReverseSpeed = 0.02;
+}  // namespace
+
 void GroundSim::physics_step() {
   const double dt = physics_dt_;
   apply_due();
@@ -395,7 +400,10 @@ void GroundSim::physics_step() {
     end_time_ = t_;
     return;
   }
-  distance_ += std::hypot(s.x - prev_x_, s.y - prev_y_);
+  const double moved = std::hypot(s.x - prev_x_, s.y - prev_y_);
+  distance_ += moved;
+  if (s.vx < 0.0) reverse_distance_ += moved;
+  if (s.vx < -kReverseSpeed) reverse_time_ += dt;
   prev_x_ = s.x;
   prev_y_ = s.y;
   const double speed = std::hypot(s.vx, s.vy);
@@ -448,6 +456,13 @@ void GroundSim::advance_to(double t) {
     prev_v_[0] = v[0]; prev_v_[1] = v[1];
     prev_a_[0] = a[0]; prev_a_[1] = a[1];
     ++jerk_samples_;
+    if (wz_samples_ >= 1) {
+      const double dw = (s.wz - prev_wz_) / h;
+      yaw_acc_sq_ += dw * dw * h;
+      yaw_acc_time_ += h;
+    }
+    prev_wz_ = s.wz;
+    ++wz_samples_;
     prev_report_t_ = end;
   }
   update_outputs();
@@ -499,8 +514,23 @@ void GroundSim::send_command(const CommandOut& cmd) {
 }
 
 void GroundSim::report(const IterationReport& r) {
-  if (!file_) return;
   const PlantState& s = plant_.state();
+  if (!done_ && r.reference && r.reference->path && r.reference->path_size >= 2) {
+    // The true position's distance to the reference path (its polyline).
+    const Pose* q = r.reference->path;
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i + 1 < r.reference->path_size; ++i) {
+      const double ax = q[i].position[0], ay = q[i].position[1];
+      const double bx = q[i + 1].position[0] - ax, by = q[i + 1].position[1] - ay;
+      const double l2 = bx * bx + by * by;
+      const double f = l2 > 0.0 ? std::clamp(((s.x - ax) * bx + (s.y - ay) * by) / l2, 0.0, 1.0) : 0.0;
+      best = std::min(best, std::hypot(s.x - ax - f * bx, s.y - ay - f * by));
+    }
+    path_err_sq_ += best * best;
+    path_err_max_ = std::max(path_err_max_, best);
+    ++path_err_n_;
+  }
+  if (!file_) return;
   std::fprintf(file_, "%.6f", t_);
   for (float v : x_true_) std::fprintf(file_, ",%.9g", static_cast<double>(v));
   for (float v : x_est_) std::fprintf(file_, ",%.9g", static_cast<double>(v));
@@ -559,7 +589,12 @@ std::vector<Metric> GroundSim::metrics() const {
           {"completion_percent", progress_.percent()},
           {"estimate_error_rms_m", est_err_n_ > 0 ? std::sqrt(est_err_sq_ / static_cast<double>(est_err_n_)) : 0.0},
           {"rejected_sim_states", static_cast<double>(rejected_states_)},
-          {"rollout_snapshots", static_cast<double>(rollout_snapshots_)}};
+          {"rollout_snapshots", static_cast<double>(rollout_snapshots_)},
+          {"reverse_distance_m", reverse_distance_},
+          {"reverse_time_share", T > 0.0 ? reverse_time_ / T : 0.0},
+          {"yaw_accel_rms_radps2", yaw_acc_time_ > 0.0 ? std::sqrt(yaw_acc_sq_ / yaw_acc_time_) : 0.0},
+          {"path_error_rms_m", path_err_n_ > 0 ? std::sqrt(path_err_sq_ / static_cast<double>(path_err_n_)) : 0.0},
+          {"path_error_max_m", path_err_max_}};
 }
 
 }  // namespace gsim

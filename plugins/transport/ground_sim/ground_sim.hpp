@@ -165,6 +165,13 @@ class GroundSim final : public Transport {
   int jerk_samples_ = 0;
   double jerk_sq_ = 0.0, jerk_time_ = 0.0, est_err_sq_ = 0.0;
   std::int64_t est_err_n_ = 0;
+  double reverse_distance_ = 0.0, reverse_time_ = 0.0;  ///< while the true forward speed is negative
+  // yaw oscillation: finite differences of the true yaw rate at the control rate
+  double prev_wz_ = 0.0, yaw_acc_sq_ = 0.0, yaw_acc_time_ = 0.0;
+  int wz_samples_ = 0;
+  // tracking: the true position's distance to the reference path, at every report
+  double path_err_sq_ = 0.0, path_err_max_ = 0.0;
+  std::int64_t path_err_n_ = 0;
 
   // ---- outputs ----
   std::FILE* file_ = nullptr;

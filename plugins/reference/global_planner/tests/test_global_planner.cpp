@@ -233,4 +233,147 @@ TEST(GlobalPlanner, ReachedGoalsAdvanceThenCompleteAndAnExternalGoalReplaces) {
   expect_clear_path(*p, r);
 }
 
+
+
+// ---- hybrid_astar -------------------------------------------------------------
+
+// A 12 m x 8 m yard-and-bay world as config/maps/parking_bay.yaml (0.1 m cells): the
+// bay (y 3.0 .. 4.6, x 6 .. 11) is narrower than the car's turning circle.
+struct Bay {
+  VoxelGrid map;
+  MissionSpec mission;
+  Lines log;
+  InitContext ctx;
+  Bay(double sx, double sy, double syaw, double gx, double gy, double gyaw) {
+    GridGeometry g;
+    g.size = {120, 80, 1};
+    g.resolution = {0.1, 0.1, 1.0};
+    map.reset(g, Cell::kFree);
+    for (int iy = 0; iy < 80; ++iy)
+      for (int ix = 0; ix < 120; ++ix) {
+        const double x = (ix + 0.5) * 0.1, y = (iy + 0.5) * 0.1;
+        const bool wall = x < 0.2 || y < 0.2 || x > 11.8 || y > 7.8;
+        const bool solid = x >= 6.0 && !(y >= 3.0 && y <= 4.6 && x <= 11.0);
+        if (wall || solid) map.set(ix, iy, 0, Cell::kOccupied);
+      }
+    mission.start_position = {sx, sy, 0.0};
+    mission.start_yaw = syaw;
+    mission.goals = {MissionGoal{{gx, gy, 0.0}, true, gyaw}};
+    mission.goal_tolerance = 0.3;
+    mission.yaw_tolerance = 0.3;
+    mission.max_speed = 0.8;
+    ctx.map = &map;
+    ctx.mission = &mission;
+    ctx.logger = &log;
+    ctx.instance = "reference";
+  }
+  std::unique_ptr<GlobalPlanner> make(const Params& params, std::string* error) {
+    World w;  // the parameter plumbing of World::make on this map
+    w.ctx = ctx;
+    return w.make(params, error);
+  }
+};
+
+const Params kHybrid = {{"algorithm", std::string("hybrid_astar")}, {"min_turning_radius", 0.9},
+                        {"inflation_radius", 0.6}, {"cost_scaling_factor", 5.0}, {"inscribed_radius", 0.25},
+                        {"max_expansions", 300000}};
+
+// The path of a car: every pose off the inscribed zone, consecutive poses of one
+// direction no more curved than the turning radius, the heading along (forwards)
+// or against (backwards) the direction of travel.
+void expect_drivable(const GlobalPlanner& p, double radius) {
+  const std::vector<Pose>& path = p.full_path();
+  const std::vector<int>& dir = p.directions();
+  ASSERT_EQ(path.size(), dir.size());
+  for (std::size_t i = 0; i < path.size(); ++i)
+    EXPECT_LT(p.costmap().at_world(path[i].position[0], path[i].position[1]),
+              costmap2d::INSCRIBED_INFLATED_OBSTACLE)
+        << "pose " << i;
+  for (std::size_t i = 1; i + 1 < path.size(); ++i) {
+    const double dx = path[i].position[0] - path[i - 1].position[0];
+    const double dy = path[i].position[1] - path[i - 1].position[1];
+    const double ds = std::hypot(dx, dy);
+    ASSERT_GT(ds, 1e-6) << "pose " << i;
+    const double travel = std::atan2(dy, dx) + (dir[i] < 0 ? M_PI : 0.0);
+    EXPECT_LT(std::abs(std::remainder(travel - path[i].yaw(), 2 * M_PI)), 0.2) << "pose " << i;
+    const double dth = std::abs(std::remainder(path[i].yaw() - path[i - 1].yaw(), 2 * M_PI));
+    EXPECT_LE(dth, 1.01 * ds / radius) << "pose " << i;
+  }
+}
+
+double reverse_length(const GlobalPlanner& p) {
+  const std::vector<Pose>& path = p.full_path();
+  double s = 0.0;
+  for (std::size_t i = 1; i < path.size(); ++i)
+    if (p.directions()[i] < 0)
+      s += std::hypot(path[i].position[0] - path[i - 1].position[0], path[i].position[1] - path[i - 1].position[1]);
+  return s;
+}
+
+TEST(GlobalPlannerHybrid, ParkingFacingOutOfANarrowBayNeedsAReverseSegment) {
+  // Started facing into the bay, the goal at its end facing out.
+  Bay s(3.0, 3.8, 0.0, 10.0, 3.8, M_PI);
+  std::string err;
+  auto p = s.make(kHybrid, &err);
+  ASSERT_TRUE(p) << err;
+  const Reference& r = p->update(at(3.0, 3.8, 0.0, 0.0));
+  ASSERT_FALSE(p->failed()) << p->status();
+  expect_drivable(*p, 0.9);
+  const std::vector<Pose>& path = p->full_path();
+  EXPECT_GE(p->segment_count(), 2);
+  // Inside the bay (x > 6.5) the car moves backwards only.
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    if (path[i].position[0] > 6.5) EXPECT_EQ(p->directions()[i], -1) << "pose " << i;
+  }
+  EXPECT_GT(reverse_length(*p), 3.5);
+  EXPECT_NEAR(path.back().position[0], 10.0, 1e-9);
+  EXPECT_NEAR(std::abs(path.back().yaw()), M_PI, 1e-6);
+  // Without inversion enforcement the whole path is published.
+  EXPECT_EQ(r.path_size, static_cast<int>(path.size()));
+}
+
+TEST(GlobalPlannerHybrid, ForwardOnlyCannotParkFacingOutAndSaysSo) {
+  Bay s(3.0, 3.8, 0.0, 10.0, 3.8, M_PI);
+  Params params = kHybrid;
+  params["allow_reverse"] = false;
+  std::string err;
+  auto p = s.make(params, &err);
+  ASSERT_TRUE(p) << err;
+  p->update(at(3.0, 3.8, 0.0, 0.0));
+  EXPECT_TRUE(p->failed());
+  EXPECT_NE(p->status().find("hybrid A* searched every pose"), std::string::npos) << p->status();
+  ASSERT_EQ(s.log.errors.size(), 1u);
+}
+
+TEST(GlobalPlannerHybrid, EnforcedInversionPublishesOneSegmentAtATime) {
+  Bay s(3.0, 3.8, 0.0, 10.0, 3.8, M_PI);
+  Params params = kHybrid;
+  params["enforce_path_inversion"] = true;
+  std::string err;
+  auto p = s.make(params, &err);
+  ASSERT_TRUE(p) << err;
+  const Reference& r = p->update(at(3.0, 3.8, 0.0, 0.0));
+  ASSERT_GE(p->segment_count(), 2);
+  const std::vector<Pose>& path = p->full_path();
+  EXPECT_EQ(p->segment(), 0);
+  ASSERT_LT(r.path_size, static_cast<int>(path.size()));
+  // The published segment runs in one direction and ends at the cusp.
+  const Pose cusp = r.path[r.path_size - 1];
+  const int d0 = p->directions()[1];
+  for (int i = 1; i < r.path_size; ++i) EXPECT_EQ(p->directions()[static_cast<std::size_t>(i)], d0);
+  EXPECT_NE(p->directions()[static_cast<std::size_t>(r.path_size)], d0);
+  const std::uint64_t v = r.path_version;
+  // Near the cusp but facing 90 degrees off: still the first segment.
+  p->update(at(cusp.position[0] + 0.05, cusp.position[1], 1.0, cusp.yaw() + M_PI / 2));
+  EXPECT_EQ(p->segment(), 0);
+  EXPECT_EQ(r.path_version, v);
+  // At the cusp: the next segment, which starts there.
+  p->update(at(cusp.position[0] + 0.05, cusp.position[1], 2.0, cusp.yaw() + 0.1));
+  EXPECT_EQ(p->segment(), 1);
+  EXPECT_GT(r.path_version, v);
+  EXPECT_NEAR(r.path[0].position[0], cusp.position[0], 1e-12);
+  EXPECT_NEAR(r.path[0].position[1], cusp.position[1], 1e-12);
+  EXPECT_EQ(p->plans(), 1);
+}
+
 }  // namespace
