@@ -227,6 +227,7 @@ void GroundCritic::on_init(const InitContext& ctx) {
                                     kVel[a]));
     }
   }
+  P_.walk_from_path = find_element(dyn->state_spec(), "delay_pending") >= 0 ? 1 : 0;
   horizon_ = ctx.horizon;
   dt_ = ctx.dt;
   P_.dt = static_cast<float>(ctx.dt);

@@ -91,6 +91,10 @@ struct CriticParams {
   std::int32_t path_size = 0;    ///< poses in the critic's copy of the path
   std::int32_t point_step = 1;   ///< trajectory_point_step
   std::int32_t use_orientations = 0;
+  /// 1: the model predicts through a command delay (a `delay_pending` state element), so the
+  /// first predicted state lies the delay's travel ahead of the vehicle: the path_align walk
+  /// then starts at the vehicle's path pose (path_start), not at the first predicted state.
+  std::int32_t walk_from_path = 0;
 };
 
 constexpr float kPi = 3.14159265358979323846f;
@@ -223,6 +227,10 @@ MPPI_GC_HD float path_seg(const float* path, int j) {
 }
 
 MPPI_GC_HD void align_begin(const CriticParams& P, const float* path, int n, float x, float y, AlignWalk* w) {
+  if (P.walk_from_path && P.path_start < n) {
+    x = path[4 * P.path_start];
+    y = path[4 * P.path_start + 1];
+  }
   w->px = x;
   w->py = y;
   w->travelled = 0.f;

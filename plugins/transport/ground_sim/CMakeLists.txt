@@ -22,3 +22,13 @@ if(MPPI_BUILD_TESTS)
     set_tests_properties(plot_run_ground_figures PROPERTIES LABELS "simulator;plots")
   endif()
 endif()
+
+if(MPPI_BUILD_TESTS)
+  # Command-delay compensation in closed loop (a slalom path, three short runs through the plugins
+  # this build made).
+  mppi_add_test(test_ground_sim_delay_loop SOURCES tests/test_ground_sim_delay_loop.cpp
+                LABELS simulator integration)
+  add_dependencies(test_ground_sim_delay_loop mppi_transport_ground_sim mppi_map_source_ground mppi_map_source_basic
+                   mppi_dynamics_ground mppi_cost_ground_critics mppi_reference_path mppi_sampler_gaussian
+                   mppi_smoother_savitzky_golay)
+endif()
