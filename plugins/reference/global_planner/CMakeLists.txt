@@ -16,5 +16,6 @@ if(MPPI_BUILD_TESTS)
                 LABELS reference integration)
   add_dependencies(test_global_planner_pipeline mppi_reference_global_planner mppi_map_source_ground
                    mppi_dynamics_ground mppi_cost_ground_critics mppi_cost_costmap_obstacles
-                   mppi_transport_ground_sim mppi_sampler_gaussian mppi_map_source_basic)
+                   mppi_transport_ground_sim mppi_sampler_gaussian mppi_map_source_basic
+                   mppi_smoother_savitzky_golay)
 endif()

@@ -4,6 +4,8 @@
 // pipeline builds (the planner initialises on the pipeline's map through
 // on_maps_ready()), the path planned on that world's grid goes around the wall,
 // and a short closed-loop run follows it to the goal without a collision.
+// The shipped Ackermann dead-end scenario (hybrid_astar, enforce_path_inversion)
+// runs closed loop to its goal, backing out of the corridor.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -194,6 +196,36 @@ TEST(GlobalPlannerPipeline, ClosedLoopReachesTheGoalRoundTheWall) {
   EXPECT_GT(top, kWallTop) << "the robot passed x = 3 below the wall's top end";
   EXPECT_NEAR(xs.back(), 5.0, 0.3);
   EXPECT_NEAR(ys.back(), -1.5, 0.3);
+}
+
+// config/ground_ackermann_dead_end.yaml as shipped: the car starts in a corridor narrower than
+// its turning circle facing the dead end, and reaches the goal facing the other way only by
+// reversing out (hybrid_astar's cusps, one path segment at a time).
+TEST(GlobalPlannerPipeline, AckermannBacksOutOfTheDeadEndToAGoalFacingTheOtherWay) {
+  const std::string config = std::string(MPPI_TEST_SOURCE_DIR) + "/config/ground_ackermann_dead_end.yaml";
+  mppi::PipelineConfig cfg = mppi::load_pipeline(config, {"run.plots=false"});
+  const fs::path out = fs::path(MPPI_TEST_BINARY_DIR) / "tests" / "global_planner_dead_end";
+  fs::remove_all(out);
+  mppi::ExecutiveOptions eo;
+  eo.output_dir = out.string();
+  eo.seed = 1;
+  eo.quiet = true;
+  eo.handle_signals = false;
+  std::string error;
+  auto exec = mppi::Executive::create(cfg, eo, &error);
+  ASSERT_TRUE(exec) << error;
+  const mppi::RunResult r = exec->run();
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.stop_reason, "ground_sim: mission complete");
+  EXPECT_EQ(mppi_test::metric(r, "success"), 1.0);
+  EXPECT_EQ(mppi_test::metric(r, "n_collisions"), 0.0);
+  // Out of the 2.5 m of corridor behind the start, backwards, then forwards round to the goal.
+  EXPECT_GT(mppi_test::metric(r, "reverse_distance_m"), 2.5);
+  EXPECT_GT(mppi_test::metric(r, "reverse_time_share"), 0.2);
+  EXPECT_LT(mppi_test::metric(r, "reverse_time_share"), 0.8);
+  const std::vector<double> ths = csv_column((out / "trajectory.csv").string(), "true_theta");
+  ASSERT_GT(ths.size(), 10u);
+  EXPECT_NEAR(std::abs(std::remainder(ths.back() + M_PI / 2, 2 * M_PI)), 0.0, 0.35);  // facing south
 }
 
 }  // namespace
