@@ -22,7 +22,8 @@ using Params = std::map<std::string, mppi::ParamValue>;
 /// [vy,] wz) and the controls are named ax, [ay,] aw; `heading` false drops theta.
 class PlanarTestModel final : public mppi::Dynamics {
  public:
-  explicit PlanarTestModel(bool omni = false, bool velocity_states = false, bool heading = true) {
+  /// `delay`: the state ends with a `delay_pending` element (a model with a command delay).
+  explicit PlanarTestModel(bool omni = false, bool velocity_states = false, bool heading = true, bool delay = false) {
     state_.elements = {{"x", "m", "world"}, {"y", "m", "world"}};
     if (heading) state_.elements.push_back({"theta", "rad", "world yaw"});
     std::vector<std::string> vel = omni ? std::vector<std::string>{"vx", "vy", "wz"}
@@ -33,6 +34,7 @@ class PlanarTestModel final : public mppi::Dynamics {
     } else {
       for (const auto& v : vel) control_.elements.push_back({v, "", "body"});
     }
+    if (delay) state_.elements.push_back({"delay_pending", "", "flag"});
   }
   const mppi::VectorSpec& state_spec() const override { return state_; }
   const mppi::VectorSpec& control_spec() const override { return control_; }

@@ -362,6 +362,24 @@ TEST(GroundCritics, PathAlignOnAnLShapedPathMatchesArcLengths) {
   EXPECT_NEAR(sum[1], 0.0, 1e-5);
 }
 
+// A model with a command delay predicts x_1 the delay's travel ahead of the vehicle: the walk
+// along the path then starts at the vehicle's path pose, so a trajectory on the path costs nothing.
+TEST(GroundCritics, PathAlignWithACommandDelayModelCountsTheArcFromTheVehicle) {
+  const int T = 9;  // samples at steps 4 and 8
+  PathRef straight(ground_test::polyline({{0, 0}, {5, 0}}, 0.1), 0.0, 0.0, 0.0);
+  for (const bool delay : {false, true}) {
+    SCOPED_TRACE(delay ? "delay_pending" : "no delay");
+    PlanarTestModel model(false, false, true, delay);
+    auto c = make<PathAlignCritic>({{"offset_from_furthest", std::int64_t(2)}}, context(model, T, 0.1));
+    EXPECT_EQ(c->params().walk_from_path, delay ? 1 : 0);
+    c->set_reference(straight.ref);
+    Batch b(T, delay ? 4 : 3, 2, 1);
+    for (int t = 0; t < T; ++t) b.pose(t, 0, 0.5f + 0.1f * t, 0.f, 0.f);  // on the path, x_1 0.5 m ahead
+    // Without the delay element each point is matched with the pose 0.5 m behind it.
+    EXPECT_NEAR(lane_sums(*c, b)[0], delay ? 0.0 : 10.0 * 0.5, 1e-4);
+  }
+}
+
 TEST(GroundCritics, PathAngleScoresTheBearingToThePoseAheadWhenFarOff) {
   PlanarTestModel diff;
   const int T = 2;
