@@ -420,7 +420,8 @@ void GlobalPlanner::publish_segment(int s) {
   ref_.path = path_.data() + begin;
   ref_.path_size = end - begin + 1;
   ++ref_.path_version;
-  best_distance_ = std::numeric_limits<double>::infinity();
+  // A path with cusps measures progress towards its next cusp: that distance starts afresh.
+  if (segment_end_.size() > 1) best_distance_ = std::numeric_limits<double>::infinity();
 }
 
 const Reference& GlobalPlanner::update(const ReferenceInput& in) {

@@ -9,9 +9,14 @@
 // LETHAL_OBSTACLE, unknown -> NO_INFORMATION) inflated with inflation_radius,
 // cost_scaling_factor and inscribed_radius (libs/costmap2d). Planning: A* or
 // Theta* (libs/costmap2d's GridPlanner: `algorithm`, `cost_penalty`,
-// `lethal_cost`, `unknown_space`, `unknown_cost`), synchronously inside
-// update(), at most `max_expansions` node expansions per plan (deterministic:
-// no threads). A plan is made for a new goal, when the map changed
+// `lethal_cost`, `unknown_space`, `unknown_cost`), or, for a car-like robot,
+// Hybrid-A* (`hybrid_astar`, hybrid_astar.hpp: arcs of `min_turning_radius`,
+// backwards too with `allow_reverse`; the path's poses carry the heading and
+// the direction of travel), synchronously inside update(), at most
+// `max_expansions` node expansions per plan (deterministic: no threads). With
+// `enforce_path_inversion` the Reference holds the path only up to its next
+// cusp, and the rest once the vehicle is within `inversion_xy_tolerance` and
+// `inversion_yaw_tolerance` of that cusp (Nav2's path handler). A plan is made for a new goal, when the map changed
 // (VoxelGrid::version(); the changed rows are found against this provider's
 // copy and re-inflated incrementally), when the vehicle has not come
 // `stall_distance` closer to the goal for `stall_time`, and every
