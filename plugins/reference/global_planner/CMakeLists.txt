@@ -1,6 +1,6 @@
 # `global_planner` reference provider: A* / Theta* paths on the inflated costmap
 # of the pipeline's map (libs/costmap2d), replanned on map changes and stalls.
-mppi_add_plugin(mppi_reference_global_planner SOURCES global_planner.cpp EXPORT_SOURCES plugin.cpp
+mppi_add_plugin(mppi_reference_global_planner SOURCES global_planner.cpp hybrid_astar.cpp EXPORT_SOURCES plugin.cpp
                 LIBRARIES mppi::costmap2d fmt::fmt)
 
 if(MPPI_BUILD_TESTS)
@@ -16,5 +16,6 @@ if(MPPI_BUILD_TESTS)
                 LABELS reference integration)
   add_dependencies(test_global_planner_pipeline mppi_reference_global_planner mppi_map_source_ground
                    mppi_dynamics_ground mppi_cost_ground_critics mppi_cost_costmap_obstacles
-                   mppi_transport_ground_sim mppi_sampler_gaussian mppi_map_source_basic)
+                   mppi_transport_ground_sim mppi_sampler_gaussian mppi_map_source_basic
+                   mppi_smoother_savitzky_golay)
 endif()
