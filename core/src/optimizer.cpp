@@ -351,7 +351,8 @@ std::unique_ptr<Optimizer> Optimizer::create(const ControllerSettings& settings,
     if (!plugins.dynamics->has_cuda()) missing = name_of(*plugins.dynamics, "dynamics");
     else if (!plugins.sampler->has_cuda()) missing = name_of(*plugins.sampler, "sampler");
     else if (plugins.smoother && !plugins.smoother->has_cuda()) missing = name_of(*plugins.smoother, "smoother");
-    else if (setup.parameterized) missing = name_of(*plugins.parameterization, "parameterization");
+    else if (setup.parameterized && !plugins.parameterization->has_cuda())
+      missing = name_of(*plugins.parameterization, "parameterization");
     else
       for (const auto& c : plugins.costs)
         if (!c.cost->has_cuda()) { missing = name_of(*c.cost, "cost"); break; }

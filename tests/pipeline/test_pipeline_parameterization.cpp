@@ -91,11 +91,31 @@ TEST(PipelineParameterization, BadInputIsOneLineAtItsPosition) {
   e = build_error({"parameterization.plugin=splin"});
   EXPECT_NE(e.find("splin"), std::string::npos) << e;
   EXPECT_NE(e.find("spline"), std::string::npos) << e;  // the nearest name
-  e = build_error({"parameterization.plugin=smooth", "controller.backend=cuda"}, "  params: {smoothness: [1]}");
-  // A build without CUDA refuses the backend itself before it looks at the parts.
-  EXPECT_TRUE(e.find("'parameterization' has no CUDA implementation") != std::string::npos ||
-              e.find("this build has no CUDA support") != std::string::npos)
-      << e;
+}
+
+// backend: cuda with each parameterisation: built where there is a device,
+// else one line saying why (never for want of the parameterisation's device half).
+TEST(PipelineParameterization, CudaBackendServesEveryParameterization) {
+  for (const char* plugin : {"direct", "smooth", "spline"}) {
+    Registry reg(mppi_test::build_tree_only());
+    const std::string params = std::string(plugin) == "smooth" ? "  params: {smoothness: [1]}"
+                               : std::string(plugin) == "spline" ? "" : "  params: {}";
+    PipelineConfig cfg = parse_pipeline(yaml_with(params), "test.yaml",
+                                        {std::string("parameterization.plugin=") + plugin, "controller.backend=cuda"});
+    BuildOptions bo;
+    bo.with_transport = false;
+    std::string err;
+    auto p = build_pipeline(cfg, reg, bo, nullptr, &err);
+    if (p) {
+      EXPECT_EQ(p->optimizer->backend(), Backend::kCuda) << plugin;
+      continue;
+    }
+    EXPECT_TRUE(err.find("no CUDA device") != std::string::npos ||
+                err.find("this build has no CUDA support") != std::string::npos)
+        << plugin << ": " << err;
+    EXPECT_EQ(err.find("no CUDA implementation"), std::string::npos) << plugin << ": " << err;
+    EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  }
 }
 
 }  // namespace

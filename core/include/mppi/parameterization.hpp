@@ -16,9 +16,10 @@
 // `direct` (theta = u, identity() true) is the optimizer's own path: the
 // results are those of a pipeline without a parameterisation, bit for bit.
 // A pipeline without a `parameterization:` section uses that path too.
-// Other parameterisations run on the CPU backend (cuda() is null: `backend:
-// cuda` is refused, `auto` falls back to the CPU); weighting: cost_to_go
-// needs `direct` (per-step weights have no meaning for knots).
+// Other parameterisations run on the CPU backend, and on the CUDA backend
+// when cuda() gives their device half (ParameterizationCuda below; null:
+// `backend: cuda` is refused, `auto` falls back to the CPU); weighting:
+// cost_to_go needs `direct` (per-step weights have no meaning for knots).
 #pragma once
 
 #include <string>
@@ -28,6 +29,35 @@
 #include "mppi/types.hpp"
 
 namespace mppi {
+
+/// The device half of a parameterisation (the CUDA backend's hook; the rules
+/// of CudaPart and its enqueue_*() calls in mppi/cuda.hpp hold). The CUDA
+/// optimizer keeps theta on the device and, per update: the sampler draws
+/// steps() x nu values per rollout into theta_k (a DeviceBatch whose horizon
+/// is steps()), theta_k = theta + eps_k, then enqueue_to_controls() gives v_k
+/// (T x nu x stride), which is projected and rolled out; the control terms
+/// are taken on theta_k, enqueue_control_cost() adds to them; the update is
+/// in theta space and enqueue_to_controls() on one lane maps the nominal.
+/// Every call gives the floats of the CPU calls of the same name (the parity
+/// tests compare them). prepare() gets the optimizer's batch (horizon T).
+class ParameterizationCuda : public CudaPart {
+ public:
+  /// Captured: u(t, j, k) for t < b.horizon (T) from theta(p, j, k) for
+  /// p < steps(), every lane k < b.stride (both SoA with stride b.stride);
+  /// `anchor`: nu floats in device memory, read at replay time.
+  virtual void enqueue_to_controls(const DeviceBatch& b, const float* theta, const float* anchor, float* u,
+                                   CudaStream stream) = 0;
+  /// Captured: adds control_cost() of the projected u (T x nu x stride) to
+  /// step(t, k) = step[t * b.stride + k] (double, k < b.stride). Default: nothing.
+  virtual void enqueue_control_cost(const DeviceBatch& b, const float* u, const float* anchor, double* step,
+                                    CudaStream stream) {
+    (void)b; (void)u; (void)anchor; (void)step; (void)stream;
+  }
+  /// Not captured: launched by Optimizer::shift() on the optimizer's stream
+  /// (not waited for; no allocation, no synchronisation): shift() of theta
+  /// (steps() x nu, device) in place, `tail` nu floats in device memory.
+  virtual void enqueue_shift(float* theta, const float* tail, CudaStream stream) = 0;
+};
 
 class Parameterization : public Plugin {
  public:
@@ -72,6 +102,11 @@ class Parameterization : public Plugin {
   /// parameterisation can, relative to `anchor` (reset, warm start). Must not
   /// allocate.
   virtual void from_controls(const float* u, const float* anchor, float* theta) const = 0;
+
+  /// The device half (valid after bind()), null without one. from_controls()
+  /// stays on the host: the CUDA optimizer uploads its result on reset().
+  virtual ParameterizationCuda* cuda() { return nullptr; }
+  bool has_cuda() const override { return const_cast<Parameterization*>(this)->cuda() != nullptr; }
 };
 
 }  // namespace mppi

@@ -98,6 +98,10 @@ bool IterationGraph::enqueue(const IterationInputs& in, bool validate, std::stri
   const dim3 grid_kt((S + kThreads - 1) / kThreads, T);
   const int refresh_words = static_cast<int>(refresh.bytes() / sizeof(uint4));
   for (int it = 0; it < I; ++it) {
+    if (in.par) {  // a parameterisation: the update in theta space (param_path.cpp)
+      if (!enqueue_parameterized_update(in, it, validate, error)) return false;
+      continue;
+    }
     const DeviceBatch& batch = (*in.batches)[it];
     const bool copy_here = plan.refresh_in_kernel && it == 0;
     const uint4* rsrc = copy_here ? static_cast<const uint4*>(refresh.mapped()) : nullptr;

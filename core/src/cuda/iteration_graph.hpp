@@ -14,6 +14,7 @@
 //     costs[c]->enqueue_cost           per-step state costs (double, no atomics)
 //   (controller.cuda_fusion: the sampler writes v itself, and one dynamics
 //   kernel clamps, rolls out, costs and adds the control terms)
+//   (a parameterisation: each update in theta space instead, cuda/param_path.hpp)
 //     totals                           S_k = terminal + sum_t (cost + control terms), backwards;
 //                                      K <= 8192: staged in shared memory with the control
 //                                      terms, and its last block computes the weights (no
@@ -49,6 +50,8 @@
 
 namespace mppi::cuda_backend {
 
+struct ParamBuffers;  // cuda/param_path.hpp
+
 /// Everything the work of one iteration reads (owned by the optimizer).
 struct IterationInputs {
   const PipelinePlugins* plugins = nullptr;
@@ -63,6 +66,7 @@ struct IterationInputs {
   DeviceBatch next_batch;  ///< the next replay's first update (noise drawn ahead)
   FusedCost fcost;         ///< the fused rollout's cost (plan->fused_rollout)
   FusedControl fctl;       ///< the control terms a fused rollout adds
+  const ParamBuffers* par = nullptr;  ///< a parameterisation's theta path (param_path.hpp); null: u is sampled
 };
 
 class IterationGraph {
@@ -98,6 +102,8 @@ class IterationGraph {
  private:
   template <bool kCtl>
   void enqueue_totals(const IterationInputs& in, int it) const;
+  /// One update `it` in theta space (in.par; param_path.cpp), in place of the loop body of enqueue().
+  bool enqueue_parameterized_update(const IterationInputs& in, int it, bool validate, std::string* error) const;
 
   CudaCheck check_;
   cudaStream_t stream_ = nullptr;

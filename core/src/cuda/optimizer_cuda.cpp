@@ -29,6 +29,7 @@
 #include "cuda/kernels/launch.hpp"
 #include "cuda/launch_plan.hpp"
 #include "cuda/map_upload.hpp"
+#include "cuda/param_path.hpp"
 #include "cuda/reference_path.hpp"
 #include "cuda/stage_events.hpp"
 #include "cuda/update_buffers.hpp"
@@ -74,6 +75,7 @@ class CudaOptimizer final : public Optimizer {
     }
     if (!graph_.create(check_, error)) return false;
     plan_ = LaunchPlan::for_problem(ps_);
+    if (ps_.parameterized) plan_.staged = false;  // the theta path's control terms have their own kernel
     // The device halves, checked before anything is allocated.
     struct Named { CudaPart* part; std::string name; };
     std::vector<Named> parts;
@@ -81,6 +83,7 @@ class CudaOptimizer final : public Optimizer {
     parts.push_back({p_.sampler->cuda(), p_.sampler->instance_name()});
     if (p_.smoother) parts.push_back({p_.smoother->cuda(), p_.smoother->instance_name()});
     for (auto& c : p_.costs) parts.push_back({c.cost->cuda(), c.cost->instance_name()});
+    if (ps_.parameterized) parts.push_back({p_.parameterization->cuda(), p_.parameterization->instance_name()});
     for (auto& n : parts) {
       if (!n.part) {
         *error = fmt::format("backend 'cuda': plugin instance '{}' has no CUDA implementation", n.name);
@@ -144,7 +147,10 @@ class CudaOptimizer final : public Optimizer {
     // perturbed controls itself; a dynamics that evaluates the (single) cost
     // in its rollout, so that the states need not be stored.
     in_.fctl = buf_.fused_control();
-    if (ps_.cuda_fusion) {
+    if (ps_.cuda_fusion && ps_.parameterized && logger_)
+      logger_->info(fmt::format("cuda optimizer: fused kernels off: parameterization '{}' samples theta, not u",
+                                p_.parameterization->instance_name()));
+    if (ps_.cuda_fusion && !ps_.parameterized) {
       plan_.fused_sample = p_.sampler->cuda()->can_sample_perturbed();
       if (p_.costs.size() == 1) {
         in_.fcost = p_.costs[0].cost->cuda()->fused();
@@ -160,8 +166,15 @@ class CudaOptimizer final : public Optimizer {
     // Noise drawn ahead: a counter-based sampler's next draws on a side branch
     // of this replay (the separate-kernel path; the fused sampler has no noise
     // buffer). controller.cuda_presample false: draw in the chain.
-    plan_.presample = !plan_.fused_sample && p_.sampler->cuda()->counter_based() && ps_.cuda_presample;
+    plan_.presample =
+        !plan_.fused_sample && !ps_.parameterized && p_.sampler->cuda()->counter_based() && ps_.cuda_presample;
     if (!buf_.allocate_planned(ps_, plan_, sizes, error)) return false;
+    if (ps_.parameterized) {
+      par_.cuda = p_.parameterization->cuda();
+      if (!par_.allocate(ps_, plan_, sizes, error)) return false;
+      theta_host_.assign(static_cast<std::size_t>(par_.P) * nu, 0.f);
+      in_.par = &par_;
+    }
     // The refresh block read by the first kernel (mapped memory) when no
     // kernel before it reads the block: the sampler comes after it.
     plan_.refresh_in_kernel = refresh_.mapped() != nullptr && (plan_.presample || plan_.fused_sample);
@@ -192,9 +205,24 @@ class CudaOptimizer final : public Optimizer {
   void reset(const float* u_init) override {
     const std::size_t bytes = sizeof(float) * ps_.T * ps_.nu;
     seq_.reset(u_init);
+    cudaStream_t s = graph_.stream();
+    if (in_.par) {
+      // As the CPU backend: theta fitted to the sequence relative to its u_0
+      // (on the host), u as theta gives it; both and the anchor go up.
+      const int nu = ps_.nu;
+      float* u = seq_.controls();
+      float anchor[kMaxControlDim];
+      std::memcpy(anchor, u, sizeof(float) * nu);
+      p_.parameterization->from_controls(u, anchor, theta_host_.data());
+      p_.parameterization->to_controls(BatchView<const float>{theta_host_.data(), par_.P, nu, 1, 1}, anchor,
+                                       BatchView<float>{u, ps_.T, nu, 1, 1});
+      cudaMemcpyAsync(par_.theta.get(), theta_host_.data(), sizeof(float) * theta_host_.size(),
+                      cudaMemcpyHostToDevice, s);
+      cudaMemcpyAsync(par_.anchor.get(), anchor, sizeof(float) * nu, cudaMemcpyHostToDevice, s);
+      cudaStreamSynchronize(s);  // `anchor` is on this stack
+    }
     std::memcpy(out_.host_u(), seq_.controls(), bytes);
     const int zero = 0;
-    cudaStream_t s = graph_.stream();
     cudaMemcpyAsync(buf_.u.get(), seq_.controls(), bytes, cudaMemcpyHostToDevice, s);
     cudaMemcpyAsync(out_.device_u(), seq_.controls(), bytes, cudaMemcpyHostToDevice, s);
     cudaMemcpyAsync(buf_.hist_len.get(), &zero, sizeof(int), cudaMemcpyHostToDevice, s);
@@ -269,9 +297,21 @@ class CudaOptimizer final : public Optimizer {
   void shift() override {
     // Device: the executed u_0 is the head of the output block's copy of u
     // (the command of the last replay or reset); not waited for.
+    // With a parameterisation: tail and anchor first (from u_{T-1} and the
+    // command, before u moves), theta shifted and mapped after.
+    if (in_.par)
+      launch_param_tail(graph_.stream(), ps_.T, ps_.nu, static_cast<int>(ps_.tail), buf_.nominal.get(), buf_.u.get(),
+                        out_.device_u(), par_.tail.get(), par_.anchor.get());
     launch_shift(kThreads, graph_.stream(), ps_.T, ps_.nu, ps_.history_length, static_cast<int>(ps_.tail),
                  buf_.nominal.get(), out_.device_u(), buf_.u.get(), buf_.hist.get(), buf_.hist_len.get());
-    seq_.shift();  // the host mirror, by the same rules
+    if (in_.par) {
+      void* s = static_cast<void*>(graph_.stream());
+      par_.cuda->enqueue_shift(par_.theta.get(), par_.tail.get(), s);
+      par_.cuda->enqueue_to_controls(in_.seq_batch, par_.theta.get(), par_.anchor.get(), buf_.u.get(), s);
+    }
+    // The host mirror, by the same rules (with a parameterisation the
+    // device's u is theta's map; the next iterate() brings it back).
+    seq_.shift();
   }
 
   const float* nominal_controls() const override { return seq_.controls(); }
@@ -344,7 +384,9 @@ class CudaOptimizer final : public Optimizer {
   DeviceMapCopy map_;
   DevicePath path_;
   StageEvents events_;
-  std::vector<CudaPart*> parts_;  // dynamics, sampler, smoother, costs: the refresh block's order
+  std::vector<CudaPart*> parts_;  // dynamics, sampler, smoother, costs, parameterization: the refresh block's order
+  ParamBuffers par_;              // the theta path (a parameterisation other than direct)
+  std::vector<float> theta_host_; // reset()'s theta (P x nu)
   std::vector<DeviceBatch> batches_;
   IterationInputs in_;
   NominalSequence seq_;           // host mirror of the device sequence; the command

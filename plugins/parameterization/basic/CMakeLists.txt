@@ -1,6 +1,10 @@
-# `direct`, `smooth` and `spline` control parameterisations (CPU).
+# `direct`, `smooth` and `spline` control parameterisations (CPU and CUDA).
 mppi_add_plugin(mppi_parameterization_basic SOURCES parameterizations.cpp EXPORT_SOURCES plugin.cpp
-                LIBRARIES fmt::fmt)
+                CUDA_SOURCES parameterizations_cuda.cu LIBRARIES fmt::fmt)
+if(MPPI_WITH_CUDA)
+  # No FMA contraction: the device evaluates the maps, costs and shifts in the host's operations.
+  target_compile_options(mppi_parameterization_basic_objs PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
+endif()
 
 if(MPPI_BUILD_TESTS)
   mppi_add_test(test_parameterizations SOURCES tests/test_parameterizations.cpp

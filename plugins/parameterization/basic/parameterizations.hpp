@@ -8,8 +8,10 @@
 //           tau_i = i (T - 1) / (knots - 1); u_t interpolates them, linearly or by a
 //           cubic Catmull-Rom spline (ends extrapolated linearly, so straight lines
 //           are reproduced exactly).
+// Each has a device half (parameterizations_cuda.cu) with the same floats.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -25,9 +27,14 @@ class DirectParameterization : public Parameterization {
   void to_controls(const BatchView<const float>& theta, const float* anchor, const BatchView<float>& u) const override;
   void shift(float* theta, const float* tail) const override;
   void from_controls(const float* u, const float* anchor, float* theta) const override;
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  ParameterizationCuda* cuda() override;  // parameterizations_cuda.cu
+#endif
 
  private:
   int T_ = 0, nu_ = 0;
+  friend class DirectParameterizationCuda;
+  std::unique_ptr<ParameterizationCuda> cuda_;
 };
 
 class SmoothParameterization : public Parameterization {
@@ -42,6 +49,9 @@ class SmoothParameterization : public Parameterization {
 
   /// Direct configuration (tests): the smoothness weights as the YAML gives them.
   void configure(std::vector<double> smoothness) { smoothness_ = std::move(smoothness); }
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  ParameterizationCuda* cuda() override;  // parameterizations_cuda.cu
+#endif
 
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
@@ -51,6 +61,8 @@ class SmoothParameterization : public Parameterization {
   std::vector<double> w_;  // per channel, after bind()
   int T_ = 0, nu_ = 0;
   float dt_ = 0.f;
+  friend class SmoothParameterizationCuda;
+  std::unique_ptr<ParameterizationCuda> cuda_;
 };
 
 class SplineParameterization : public Parameterization {
@@ -70,6 +82,9 @@ class SplineParameterization : public Parameterization {
   }
   /// The knot weights of the curve at step position s in [0, T - 1]: u(s) = sum_m w[m] theta[idx[m]].
   void weights_at(double s, int* idx, float* w) const;
+#ifdef MPPI_PLUGIN_HAS_CUDA
+  ParameterizationCuda* cuda() override;  // parameterizations_cuda.cu
+#endif
 
  protected:
   void on_declare_parameters(ParameterDeclarer& p) override;
@@ -82,6 +97,8 @@ class SplineParameterization : public Parameterization {
   std::vector<int> idx_;            // T x 4 knot indices
   std::vector<float> w_;            // T x 4 weights
   mutable std::vector<float> old_;  // P x nu, shift()'s copy
+  friend class SplineParameterizationCuda;
+  std::unique_ptr<ParameterizationCuda> cuda_;
 };
 
 }  // namespace mppi::plugins

@@ -296,14 +296,22 @@ TEST(Parameterization, OptimizerRefusesWhatItCannotServe) {
   s.weighting = Weighting::kCostToGo;
   EXPECT_FALSE(Optimizer::create(s, di_pipeline(smooth), &err));
   EXPECT_NE(err.find("'cost_to_go' needs the direct parameterization"), std::string::npos) << err;
+  // backend cuda: served where there is a device (the parity tests in
+  // tests/cuda compare it with the CPU); refused with one line elsewhere,
+  // never for want of a device half.
   s = settings(64, 30);
   s.backend = BackendChoice::kCuda;
-  EXPECT_FALSE(Optimizer::create(s, di_pipeline(smooth), &err));
-  // A build without CUDA refuses the backend itself before it looks at the parts.
-  EXPECT_TRUE(err.find("'parameterization' has no CUDA implementation") != std::string::npos ||
-              err.find("this build has no CUDA support") != std::string::npos)
-      << err;
-  EXPECT_EQ(err.find('\n'), std::string::npos);
+  err.clear();
+  auto on_cuda = Optimizer::create(s, di_pipeline(smooth), &err);
+  if (on_cuda) {
+    EXPECT_EQ(on_cuda->backend(), Backend::kCuda);
+  } else {
+    EXPECT_TRUE(err.find("no CUDA device") != std::string::npos ||
+                err.find("this build has no CUDA support") != std::string::npos)
+        << err;
+    EXPECT_EQ(err.find("no CUDA implementation"), std::string::npos) << err;
+    EXPECT_EQ(err.find('\n'), std::string::npos);
+  }
 }
 
 }  // namespace
