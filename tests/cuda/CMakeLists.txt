@@ -12,6 +12,16 @@ foreach(t ${_cuda_test_plugins})
   endif()
 endforeach()
 
+# The parameterisations' device halves and the CUDA optimizer's theta path
+# against the CPU (map, control cost, shift; full iterations).
+mppi_add_test(test_parameterization_cuda SOURCES test_parameterization_cuda.cpp LIBRARIES CUDA::cudart
+              LABELS cuda gpu parameterization)
+foreach(t ${_cuda_test_plugins} mppi_parameterization_basic)
+  if(TARGET ${t})
+    add_dependencies(test_parameterization_cuda ${t})
+  endif()
+endforeach()
+
 # GPU timing sweep (not a test; run by scripts/gpu/run_device.sh).
 add_executable(cuda_bench cuda_bench.cpp)
 target_link_libraries(cuda_bench PRIVATE mppi_core CUDA::cudart)
