@@ -2,6 +2,13 @@
 //
 //   mppi_bench CONFIG.yaml [--backend cpu|cuda|auto] [--rollouts K] [--horizon T]
 //              [--threads N] [--iterations N] [--warmup N] [--json FILE] [--set k=v]...
+//              [--sampler gaussian|colored|nln|mixture]
+//              [--parameterization none|direct|smooth|spline-linear|spline-cubic] [--knots N]
+//
+// --sampler and --parameterization replace the config's sampler and
+// parameterisation by a preset (variant_overrides() below: the settings are
+// derived from the config's sampler sigma, so that every variant runs on the
+// same problem); --set values given as well are applied after them.
 //
 // Builds the pipeline without its transport (mppi::build_pipeline), sets the
 // reference to the mission's first goal, and starts from the mission's start
@@ -14,6 +21,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -76,6 +84,69 @@ Stats stats(std::vector<double> v) {
   return s;
 }
 
+// The config's per-control noise standard deviations (sqrt of the sampler's
+// covariance diagonal) and the control count, from a pipeline built without
+// its optimizer or transport.
+bool probe_sigma(const std::string& path, const std::vector<std::string>& overrides, std::vector<double>* sigma,
+                 std::string* error) {
+  mppi::PipelineConfig cfg = mppi::load_pipeline(path, overrides);
+  mppi::RegistryOptions ro;
+  ro.plugin_paths = cfg.plugin_paths;
+  mppi::Registry registry(ro);
+  mppi::BuildOptions bo;
+  bo.with_transport = false;
+  bo.with_optimizer = false;
+  auto p = mppi::build_pipeline(cfg, registry, bo, nullptr, error);
+  if (!p || !p->sampler || !p->dynamics) return false;
+  const std::vector<double> cov = p->sampler->covariance();
+  const int n = p->dynamics->nu();
+  sigma->assign(n, 0.0);
+  for (int j = 0; j < n && static_cast<std::size_t>(j * n + j) < cov.size(); ++j)
+    (*sigma)[j] = std::sqrt(cov[static_cast<std::size_t>(j) * n + j]);
+  return true;
+}
+
+std::string list(const std::vector<double>& v, double scale = 1.0) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += fmt::format("{}{:.6g}", i ? "," : "", v[i] * scale);
+  return s + "]";
+}
+
+// --set overrides of the sampler and parameterisation presets. `sigma`: the
+// config's noise standard deviations (one per control).
+//   gaussian       the config's sigma (diagonal)
+//   colored        the same sigma, exponent 1 (pink) on every control: the filter on all of them
+//   nln            sigma / 3.2 (the log-normal factor's rms with log_variance 0.1), as bench_samplers.sh
+//   mixture        5 % of the rollouts in a second component around the nominal at half the noise
+//   direct         the parameterization section with `direct` (the optimizer's own path)
+//   smooth         SMPPI, smoothness 1 on every control (the sampler's sigma is then a rate, per second)
+//   spline-linear, spline-cubic   `knots` knots
+std::vector<std::string> variant_overrides(const std::string& sampler, const std::string& par, int knots,
+                                           const std::vector<double>& sigma) {
+  std::vector<std::string> o;
+  const std::vector<double> ones(sigma.size(), 1.0), zeros(sigma.size(), 0.0);
+  if (sampler == "gaussian") {
+    o = {"sampler.plugin=gaussian", "sampler.params={sigma: " + list(sigma) + "}"};
+  } else if (sampler == "colored") {
+    o = {"sampler.plugin=colored", "sampler.params={sigma: " + list(sigma) + ", exponents: " + list(ones) + "}"};
+  } else if (sampler == "nln") {
+    o = {"sampler.plugin=nln", "sampler.params={sigma: " + list(sigma, 1.0 / 3.2) + "}"};
+  } else if (sampler == "mixture") {
+    o = {"sampler.plugin=mixture", "sampler.params={sigma: " + list(sigma) +
+                                       ", shares: [0.05], modes: [nominal], means: [" + list(zeros) +
+                                       "], sigma_scales: [0.5]}"};
+  }
+  if (par == "direct") {
+    o.push_back("parameterization={plugin: direct}");
+  } else if (par == "smooth") {
+    o.push_back("parameterization={plugin: smooth, params: {smoothness: [1.0]}}");
+  } else if (par == "spline-linear" || par == "spline-cubic") {
+    o.push_back(fmt::format("parameterization={{plugin: spline, params: {{knots: {}, interpolation: {}}}}}", knots,
+                            par == "spline-cubic" ? "cubic" : "linear"));
+  }
+  return o;
+}
+
 std::string cpu_model() {
   std::ifstream in("/proc/cpuinfo");
   std::string line;
@@ -94,6 +165,8 @@ int main(int argc, char** argv) {
   std::string config_path, backend, json_path;
   int rollouts = 0, horizon = 0, threads = -1, iterations = 200, warmup = 20;
   std::vector<std::string> sets;
+  std::string sampler, parameterization;
+  int knots = 8;
   bool stage_events = false;
   app.add_option("config", config_path, "pipeline YAML")->required();
   app.add_option("--backend", backend, "cpu, cuda or auto (overrides controller.backend)")
@@ -110,9 +183,34 @@ int main(int argc, char** argv) {
                "backend cuda: shortcut for --set controller.cuda_stage_events=true (CUDA events between the "
                "stages inside the graph, so that the stage rows are filled; each event adds about a microsecond "
                "to the full iteration, time it without)");
+  app.add_option("--sampler", sampler,
+                 "replace the config's sampler by a preset on its sigma: gaussian, colored (exponent 1 on every "
+                 "control), nln (sigma / 3.2), mixture (5 % around the nominal at half the noise)")
+      ->check(CLI::IsMember({"gaussian", "colored", "nln", "mixture"}));
+  app.add_option("--parameterization", parameterization,
+                 "what the optimizer samples: none (the config's), direct, smooth (smoothness 1), spline-linear, "
+                 "spline-cubic (--knots knots)")
+      ->check(CLI::IsMember({"none", "direct", "smooth", "spline-linear", "spline-cubic"}));
+  app.add_option("--knots", knots, "knots of the spline presets (2 .. horizon)")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
 
-  std::vector<std::string> overrides = sets;
+  std::vector<std::string> overrides;
+  if (!sampler.empty() || (!parameterization.empty() && parameterization != "none")) {
+    std::vector<double> sigma;
+    std::string why;
+    try {
+      if (!sampler.empty() && !probe_sigma(config_path, sets, &sigma, &why)) {
+        std::fprintf(stderr, "mppi_bench: --sampler %s: cannot read the config's sampler sigma: %s\n",
+                     sampler.c_str(), why.c_str());
+        return 2;
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return 2;
+    }
+    overrides = variant_overrides(sampler, parameterization, knots, sigma);
+  }
+  overrides.insert(overrides.end(), sets.begin(), sets.end());
   if (stage_events) overrides.push_back("controller.cuda_stage_events=true");
   if (!backend.empty()) overrides.push_back("controller.backend=" + backend);
   if (rollouts > 0) overrides.push_back(fmt::format("controller.rollouts={}", rollouts));
@@ -202,8 +300,10 @@ int main(int argc, char** argv) {
   const int used_threads = cfg.controller.threads > 0 ? cfg.controller.threads
                                                       : static_cast<int>(std::thread::hardware_concurrency());
   std::printf("mppi_bench %s\n", cfg.file.c_str());
-  std::printf("  dynamics %s, %d cost(s), sampler %s, smoother %s\n", cfg.dynamics.plugin.c_str(),
-              static_cast<int>(p->costs.size()), cfg.sampler.plugin.c_str(), cfg.smoother.plugin.c_str());
+  const std::string par_name = p->parameterization ? cfg.parameterization.plugin : std::string("none");
+  std::printf("  dynamics %s, %d cost(s), sampler %s, smoother %s, parameterization %s\n",
+              cfg.dynamics.plugin.c_str(), static_cast<int>(p->costs.size()), cfg.sampler.plugin.c_str(),
+              cfg.smoother.plugin.c_str(), par_name.c_str());
   std::printf("  backend %s, K=%d, T=%d, nx=%d, nu=%d, threads=%d, iterations=%zu (warmup %d)%s\n",
               backend_name.c_str(), opt.rollouts(), opt.horizon(), nx, opt.nu(), used_threads, wall.size(),
               warmup, interrupted ? ", interrupted" : "");
@@ -238,6 +338,8 @@ int main(int argc, char** argv) {
     j["warmup"] = warmup;
     j["interrupted"] = interrupted;
     j["dynamics"] = cfg.dynamics.plugin;
+    j["sampler"] = cfg.sampler.plugin;
+    j["parameterization"] = par_name;
     j["machine"] = {{"cpu", cpu_model()},
                     {"hardware_threads", std::thread::hardware_concurrency()},
                     {"compiler", std::string(MPPI_DETAIL_COMPILER)},
