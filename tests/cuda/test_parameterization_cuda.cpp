@@ -49,11 +49,14 @@ struct Variant {
   Params params;
 };
 
-// Every parameterisation the basic library offers, with non-trivial settings.
-std::vector<Variant> variants() {
+// Every parameterisation the basic library offers, with non-trivial settings
+// for nu controls (smooth: one weight per channel, the third one 0).
+std::vector<Variant> variants(int nu) {
+  std::vector<double> w = {0.5, 2.0, 0.0, 1.0};
+  w.resize(static_cast<std::size_t>(nu), 1.0);
   return {
       {"direct", "direct", {}},
-      {"smooth", "smooth", {{"smoothness", std::vector<double>{0.5, 2.0}}}},
+      {"smooth", "smooth", {{"smoothness", w}}},
       {"spline linear", "spline", {{"knots", std::int64_t(7)}, {"interpolation", std::string("linear")}}},
       {"spline cubic", "spline", {{"knots", std::int64_t(7)}, {"interpolation", std::string("cubic")}}},
   };
@@ -106,7 +109,7 @@ TEST(ParameterizationCuda, MapControlCostAndShiftMatchTheCpu) {
   REQUIRE_DEVICE();
   const int K = 1000, S = 1024, T = 37, nu = 3;
   const float dt = 0.02f;
-  for (const Variant& v : variants()) {
+  for (const Variant& v : variants(nu)) {
     auto par = make_par(v, T, nu, dt);
     ASSERT_TRUE(par && par->cuda()) << v.tag;
     ParameterizationCuda* dev = par->cuda();
@@ -223,15 +226,16 @@ struct Case {
 
 // Full optimizer iterations on both backends with each parameterisation: 4
 // control cycles (iterate, then shift), at odd sizes, with one and two
-// updates per cycle and each tail_init rule; the same tolerances as the
-// direct path's parity tests (test_cuda_backend.cpp).
+// updates per cycle and each tail_init rule; the tolerances of the direct
+// path's parity tests (test_cuda_backend.cpp: IterationParity...AtOddSizes
+// for the first update, ...WithSeveralUpdatesPerStep for the sequence).
 TEST(ParameterizationCuda, OptimizerIterationParityWithEachParameterization) {
   REQUIRE_DEVICE();
   const std::vector<Case> cases = {{257, 7, 1, TailInit::kNominal},
                                    {1000, 50, 2, TailInit::kRepeat},
                                    {2700, 150, 1, TailInit::kZero}};
   const std::vector<double> sigma = {1.0, 0.5};
-  for (const Variant& v : variants()) {
+  for (const Variant& v : variants(2)) {
     for (const Case& c : cases) {
       Pipeline pc = double_integrator(c.K, c.T), pg = double_integrator(c.K, c.T);
       PipelinePlugins ppc = pc.plugins(), ppg = pg.plugins();
@@ -270,8 +274,13 @@ TEST(ParameterizationCuda, OptimizerIterationParityWithEachParameterization) {
           for (int j = 0; j < 2; ++j) du = std::max(du, std::abs(double(nc[t * 2 + j]) - ng[t * 2 + j]) / sigma[j]);
         std::printf("[ par iter ] %-13s K=%d T=%d I=%d cycle %d: |dS|/S %.3g, |dw| %.3g, |du|/sigma %.3g\n", v.tag,
                     c.K, c.T, c.iterations, cycle, worst_s, worst_w, du);
-        EXPECT_LT(worst_s, 1e-6) << v.tag << " K=" << c.K << " T=" << c.T << " cycle " << cycle;
-        EXPECT_LT(worst_w, 1e-6) << v.tag << " K=" << c.K << " T=" << c.T << " cycle " << cycle;
+        // The first update starts from the same nominal and noise: the costs and
+        // weights agree as closely as the direct path's (test_cuda_backend.cpp).
+        // Later ones start from nominals that differ by the update's rounding
+        // (its sums run in another order), which the weights amplify by S / lambda.
+        const bool first = cycle == 0 && c.iterations == 1;
+        EXPECT_LT(worst_s, first ? 1e-6 : 1e-4) << v.tag << " K=" << c.K << " T=" << c.T << " cycle " << cycle;
+        EXPECT_LT(worst_w, first ? 1e-6 : 1e-3) << v.tag << " K=" << c.K << " T=" << c.T << " cycle " << cycle;
         EXPECT_LT(du, 1e-3) << v.tag << " K=" << c.K << " T=" << c.T << " cycle " << cycle;
         EXPECT_NEAR(ug[0], cmd_c[0], 1e-3) << v.tag << " cycle " << cycle;
         EXPECT_NEAR(ug[1], cmd_c[1], 1e-3) << v.tag << " cycle " << cycle;
@@ -363,7 +372,7 @@ TEST(ParameterizationCuda, QuadrotorIterationParity) {
 TEST(ParameterizationCuda, GraphReplayMatchesUngraphedPath) {
   REQUIRE_DEVICE();
   const int K = 1000, T = 40;
-  for (const Variant& v : variants()) {
+  for (const Variant& v : variants(2)) {
     Pipeline pa = double_integrator(K, T), pb = double_integrator(K, T);
     PipelinePlugins a = pa.plugins(), b = pb.plugins();
     a.parameterization = make_par(v, T, 2, 0.02f);
