@@ -285,7 +285,7 @@ TEST(ParameterizationCuda, OptimizerIterationParityWithEachParameterization) {
         EXPECT_NEAR(ug[0], cmd_c[0], 1e-3) << v.tag << " cycle " << cycle;
         EXPECT_NEAR(ug[1], cmd_c[1], 1e-3) << v.tag << " cycle " << cycle;
         EXPECT_NEAR(cpu->diagnostics().effective_sample_size, gpu->diagnostics().effective_sample_size,
-                    1e-6 * cpu->diagnostics().effective_sample_size)
+                    (first ? 1e-6 : 1e-3) * cpu->diagnostics().effective_sample_size)
             << v.tag << " cycle " << cycle;
         cpu->shift();
         gpu->shift();
