@@ -198,8 +198,11 @@ int main(int argc, char** argv) {
   if (!sampler.empty() || (!parameterization.empty() && parameterization != "none")) {
     std::vector<double> sigma;
     std::string why;
+    // The probe sees the parameterisation preset and --set as the run will.
+    std::vector<std::string> probe = variant_overrides("", parameterization, knots, sigma);
+    probe.insert(probe.end(), sets.begin(), sets.end());
     try {
-      if (!sampler.empty() && !probe_sigma(config_path, sets, &sigma, &why)) {
+      if (!sampler.empty() && !probe_sigma(config_path, probe, &sigma, &why)) {
         std::fprintf(stderr, "mppi_bench: --sampler %s: cannot read the config's sampler sigma: %s\n",
                      sampler.c_str(), why.c_str());
         return 2;

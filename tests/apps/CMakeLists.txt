@@ -14,3 +14,12 @@ if(TARGET mppi_run)
   add_dependencies(test_mppi_run mppi_run test_crash_cost mppi_dynamics_toys mppi_sampler_gaussian
                    mppi_smoother_savitzky_golay mppi_cost_toys mppi_transport_model_sim mppi_reference_goal_sequence)
 endif()
+
+# mppi_bench's sampler and parameterisation presets, run as a child process.
+if(TARGET mppi_bench)
+  mppi_add_test(test_mppi_bench SOURCES test_mppi_bench.cpp LIBRARIES nlohmann_json::nlohmann_json LABELS apps)
+  target_compile_definitions(test_mppi_bench PRIVATE MPPI_BENCH_EXE="$<TARGET_FILE:mppi_bench>")
+  add_dependencies(test_mppi_bench mppi_bench mppi_dynamics_toys mppi_sampler_gaussian mppi_sampler_colored
+                   mppi_sampler_nln mppi_sampler_mixture mppi_smoother_savitzky_golay mppi_cost_toys
+                   mppi_reference_goal_sequence mppi_parameterization_basic)
+endif()
