@@ -120,6 +120,10 @@ class CpuOptimizer final : public Optimizer {
   }
 
   void set_reference(const Reference& ref) override {
+    {
+      crash::CallScope in(p_.dynamics->instance_name(), "Dynamics::set_reference");
+      p_.dynamics->set_reference(ref);
+    }
     for (auto& c : p_.costs) {
       crash::CallScope in(c.cost->instance_name(), "Cost::set_reference");
       c.cost->set_reference(ref);

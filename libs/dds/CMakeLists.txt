@@ -16,6 +16,6 @@ add_library(mppi_dds SHARED
   src/twist.cpp)
 add_library(mppi::dds ALIAS mppi_dds)
 target_include_directories(mppi_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mppi_dds PUBLIC mppi_ros2_msgs mppi_core PRIVATE fmt::fmt)
+target_link_libraries(mppi_dds PUBLIC mppi_ros2_msgs mppi_core mppi_tf_buffer PRIVATE fmt::fmt)
 set_target_properties(mppi_dds PROPERTIES OUTPUT_NAME mppi_dds)
 install(TARGETS mppi_dds LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

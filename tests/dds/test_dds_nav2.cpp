@@ -174,9 +174,26 @@ TEST(DdsNav2, PathChecksAndTransform) {
   auto back = path_msg("map", {pose_msg(0, 0, 0, "map", 5.0), pose_msg(1, 0, 0, "map", 4.0)});
   EXPECT_FALSE(mppi::dds::path_in_frame(back, &tf, "odom", 100, &out, &why));
   EXPECT_NE(why.find("pose stamps go back at pose 1"), std::string::npos) << why;
-  auto mixed = path_msg("map", {pose_msg(0, 0, 0, "map"), pose_msg(1, 0, 0, "odom")});
-  EXPECT_FALSE(mppi::dds::path_in_frame(mixed, &tf, "odom", 100, &out, &why));
-  EXPECT_NE(why.find("pose 1 is in frame 'odom'"), std::string::npos) << why;
+  // A pose in its own frame comes from there: pose 0 (map) is moved, pose 1 (odom) is not.
+  auto mixed = path_msg("map", {pose_msg(1, 3, 0, "map"), pose_msg(4, 5, 0, "odom")});
+  ASSERT_TRUE(mppi::dds::path_in_frame(mixed, &tf, "odom", 100, &out, &why)) << why;
+  EXPECT_NEAR(out[0].position[0], 1.0, 1e-9);
+  EXPECT_NEAR(out[0].position[1], 0.0, 1e-9);
+  EXPECT_NEAR(out[0].yaw(), -kPi / 2, 1e-9);
+  EXPECT_NEAR(out[1].position[0], 4.0, 1e-12);
+  EXPECT_NEAR(out[1].position[1], 5.0, 1e-12);
+  auto lost = path_msg("map", {pose_msg(0, 0, 0, "map"), pose_msg(1, 0, 0, "camera")});
+  EXPECT_FALSE(mppi::dds::path_in_frame(lost, &tf, "odom", 100, &out, &why));
+  EXPECT_NE(why.find("frame 'camera' cannot be brought into 'odom' (pose 1"), std::string::npos) << why;
+  // A dynamic transform at the path's stamp, within transform_tolerance of its newest sample.
+  ASSERT_TRUE(tf.set_transform("odom", "base_link", 20.0, mppi::tf::Transform::planar(0.5, 0, 0), false, nullptr));
+  auto body = path_msg("base_link", {pose_msg(1, 0, 0)});
+  mppi::dds::to_wire(mppi::Stamp::from_seconds(20.05), &body.header().stamp());
+  ASSERT_TRUE(mppi::dds::path_in_frame(body, &tf, "odom", 100, &out, &why)) << why;
+  EXPECT_NEAR(out[0].position[0], 1.5, 1e-12);
+  mppi::dds::to_wire(mppi::Stamp::from_seconds(21.0), &body.header().stamp());
+  EXPECT_FALSE(mppi::dds::path_in_frame(body, &tf, "odom", 100, &out, &why));
+  EXPECT_NE(why.find("is stale"), std::string::npos) << why;
   EXPECT_FALSE(mppi::dds::path_in_frame(ok, &tf, "odom", 1, &out, &why));
   EXPECT_NE(why.find("more than max_path_poses 1"), std::string::npos) << why;
   // A zero quaternion is no rotation; the path's own frame needs no TF.
@@ -398,6 +415,28 @@ TEST(DdsNav2, PoseThroughTfSpeedLimitAndPathsOverDds) {
   EXPECT_NEAR(cmd.get().linear().x(), 0.5, 1e-6);
   EXPECT_NEAR(cmd.get().angular().z(), -1.0, 1e-6);
   EXPECT_EQ(metric(*t, "nav2_commands_limited"), 1.0);
+  // The optimizer gets the limit in m/s (Transport::speed_limit(), the Reference's speed limit).
+  EXPECT_DOUBLE_EQ(t->speed_limit(), 0.5);
+  EXPECT_EQ(metric(*t, "nav2_speed_limit"), 0.5);
+  // Absolute: 0.3 m/s of the 1 m/s bound; the command is clamped to it (and wz to 0.3 of its bound).
+  lim.percentage(false);
+  lim.speed_limit(0.3);
+  limit_w->write(&lim);
+  ASSERT_TRUE(wait_until([&] { return std::fabs(metric(*t, "nav2_speed_limit_ratio") - 0.3) < 1e-12; }));
+  EXPECT_NEAR(t->speed_limit(), 0.3, 1e-12);
+  t->send_command(c);
+  ASSERT_TRUE(wait_until([&] { return cmd.count.load() >= 3; }));
+  EXPECT_NEAR(cmd.get().linear().x(), 0.3, 1e-6);
+  EXPECT_NEAR(cmd.get().angular().z(), -0.6, 1e-6);
+  // 100 % (or more) is no limit: nothing lowers the Reference.
+  lim.percentage(true);
+  lim.speed_limit(100.0);
+  limit_w->write(&lim);
+  ASSERT_TRUE(wait_until([&] { return metric(*t, "nav2_speed_limit_ratio") == 1.0; }));
+  EXPECT_EQ(t->speed_limit(), 0.0);
+  lim.speed_limit(50.0);
+  limit_w->write(&lim);
+  ASSERT_TRUE(wait_until([&] { return metric(*t, "nav2_speed_limit_ratio") == 0.5; }));
   // Bad limits are refused and change nothing; 0 means no limit (Nav2).
   lim.speed_limit(std::numeric_limits<double>::quiet_NaN());
   limit_w->write(&lim);
@@ -409,6 +448,7 @@ TEST(DdsNav2, PoseThroughTfSpeedLimitAndPathsOverDds) {
   lim.speed_limit(0.0);
   limit_w->write(&lim);
   ASSERT_TRUE(wait_until([&] { return metric(*t, "nav2_speed_limit_ratio") == 1.0; }));
+  EXPECT_EQ(t->speed_limit(), 0.0);
 
   // 5. Paths: bad ones refused with counters, a good one handed to the executive in map and
   // published back as the transformed plan.

@@ -5,8 +5,11 @@
 // paths (empty, NaN, decreasing stamps, another frame) ending with Nav2's
 // error codes, a goal that succeeds with get_result answered when it ends,
 // feedback, preemption by a new goal, cancel (and cancel of unknown and ended
-// goals), and a robot that makes no progress. Domains 146, 148, 149 (one per test:
-// ctest runs the tests of this file as parallel processes).
+// goals), a robot that makes no progress, and paths in other frames brought
+// into the controller's through the TF buffer (rotated and moving frames, a
+// pose's own frame, a missing or stale transform: TF_ERROR). Domains 146, 148,
+// 149, 160 (one per test: ctest runs the tests of this file as parallel
+// processes).
 #include <cmath>
 
 #include "action_msgs/msg/GoalStatusArrayPubSubTypes.h"
@@ -37,6 +40,13 @@ nav_msgs::msg::dds_::Path_ path(std::vector<std::array<double, 2>> xy, const std
     p.poses().push_back(ps);
   }
   return p;
+}
+
+void stamp(geometry_msgs::msg::dds_::PoseStamped_* ps, double t) { to_wire(mppi::Stamp::from_seconds(t), &ps->header().stamp()); }
+void stamp(nav_msgs::msg::dds_::Path_* p, double t) { to_wire(mppi::Stamp::from_seconds(t), &p->header().stamp()); }
+void set_yaw(geometry_msgs::msg::dds_::PoseStamped_* ps, double yaw) {
+  ps->pose().orientation().z(std::sin(yaw / 2));
+  ps->pose().orientation().w(std::cos(yaw / 2));
 }
 
 nav2::FollowPath_SendGoal_Request_ goal(std::uint8_t id, const nav_msgs::msg::dds_::Path_& p) {
@@ -288,4 +298,137 @@ TEST(Ros2FollowPath, NoProgressAborts) {
   EXPECT_EQ(r.status(), kGoalAborted);
   EXPECT_EQ(r.result().error_code(), kFollowPathNoProgress);
   EXPECT_NE(r.result().error_msg().find("moved less than 0.5 m"), std::string::npos) << r.result().error_msg();
+}
+
+// The transform of a path into the controller's frame, against hand-computed
+// numbers: odom sits at map (2, 1) turned by 90 degrees (static), and a moving
+// frame `base` under map (dynamic samples at 10 s and 11 s).
+TEST(Ros2FollowPath, PathsInOtherFramesComeThroughTf) {
+  mppi::tf::TfBufferOptions to;
+  to.tolerance = 0.1;
+  mppi::tf::TfBuffer tf(to);
+  ASSERT_TRUE(tf.set_transform("map", "odom", 0.0, mppi::tf::Transform::planar(2, 1, M_PI / 2), true, nullptr));
+  ASSERT_TRUE(tf.set_transform("map", "base", 10.0, mppi::tf::Transform::planar(0, 0, 0), false, nullptr));
+  ASSERT_TRUE(tf.set_transform("map", "base", 11.0, mppi::tf::Transform::planar(1, 0, 0), false, nullptr));
+  std::vector<mppi::Pose> out;
+  std::uint16_t code = 0;
+  std::string why;
+  // odom (1, 0) heading 0.3 is map (2, 2) heading 0.3 + 90 deg; odom (0, 2) is map (0, 1).
+  auto p = path({{1, 0}, {0, 2}}, "odom");
+  set_yaw(&p.poses()[0], 0.3);
+  ASSERT_TRUE(follow_path_check(p, "map", &out, &code, &why, &tf)) << why;
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_NEAR(out[0].position[0], 2.0, 1e-12);
+  EXPECT_NEAR(out[0].position[1], 2.0, 1e-12);
+  EXPECT_NEAR(out[0].yaw(), 0.3 + M_PI / 2, 1e-12);
+  EXPECT_NEAR(out[1].position[0], 0.0, 1e-12);
+  EXPECT_NEAR(out[1].position[1], 1.0, 1e-12);
+  EXPECT_NEAR(out[1].yaw(), M_PI / 2, 1e-12);
+  // And back: map (2, 2) is odom (1, 0).
+  auto back = path({{2, 2}}, "map");
+  ASSERT_TRUE(follow_path_check(back, "odom", &out, &code, &why, &tf)) << why;
+  EXPECT_NEAR(out[0].position[0], 1.0, 1e-12);
+  EXPECT_NEAR(out[0].position[1], 0.0, 1e-12);
+  EXPECT_NEAR(out[0].yaw(), -M_PI / 2, 1e-12);
+  // A pose's own frame wins over the path's: pose 1 in odom, the rest in map.
+  auto mixed = path({{5, 5}, {1, 0}}, "map");
+  mixed.poses()[1].header().frame_id("odom");
+  ASSERT_TRUE(follow_path_check(mixed, "map", &out, &code, &why, &tf)) << why;
+  EXPECT_NEAR(out[0].position[0], 5.0, 1e-12);
+  EXPECT_NEAR(out[1].position[0], 2.0, 1e-12);
+  EXPECT_NEAR(out[1].position[1], 2.0, 1e-12);
+  // A moving frame at the path's stamp: halfway between its samples (x 0.5), at each pose's own
+  // stamp when it has one (11 s: x 1), at the latest time when nothing is stamped (x 1).
+  auto moving = path({{0, 1}, {0, 2}}, "base");
+  stamp(&moving, 10.5);
+  ASSERT_TRUE(follow_path_check(moving, "map", &out, &code, &why, &tf)) << why;
+  EXPECT_NEAR(out[0].position[0], 0.5, 1e-12);
+  EXPECT_NEAR(out[0].position[1], 1.0, 1e-12);
+  stamp(&moving.poses()[1], 11.0);
+  ASSERT_TRUE(follow_path_check(moving, "map", &out, &code, &why, &tf)) << why;
+  EXPECT_NEAR(out[0].position[0], 0.5, 1e-12);
+  EXPECT_NEAR(out[1].position[0], 1.0, 1e-12);
+  auto unstamped = path({{0, 1}}, "base");
+  ASSERT_TRUE(follow_path_check(unstamped, "map", &out, &code, &why, &tf)) << why;
+  EXPECT_NEAR(out[0].position[0], 1.0, 1e-12);
+  // Within the tolerance (0.1 s) after the newest sample: that sample; beyond it: stale, TF_ERROR.
+  stamp(&unstamped, 11.1);
+  ASSERT_TRUE(follow_path_check(unstamped, "map", &out, &code, &why, &tf)) << why;
+  EXPECT_NEAR(out[0].position[0], 1.0, 1e-12);
+  stamp(&unstamped, 11.5);
+  EXPECT_FALSE(follow_path_check(unstamped, "map", &out, &code, &why, &tf));
+  EXPECT_EQ(code, kFollowPathTfError);
+  EXPECT_NE(why.find("frame 'base' cannot be brought into 'map'"), std::string::npos) << why;
+  EXPECT_NE(why.find("stale"), std::string::npos) << why;
+  EXPECT_EQ(why.find('\n'), std::string::npos) << "one line";
+  EXPECT_TRUE(out.empty()) << "nothing handed on";
+  // Before the buffer's oldest sample: refused too.
+  stamp(&unstamped, 5.0);
+  EXPECT_FALSE(follow_path_check(unstamped, "map", &out, &code, &why, &tf));
+  EXPECT_EQ(code, kFollowPathTfError);
+  // No transform at all: an unknown frame, a frame not connected, no buffer.
+  EXPECT_FALSE(follow_path_check(path({{1, 0}}, "camera"), "map", &out, &code, &why, &tf));
+  EXPECT_EQ(code, kFollowPathTfError);
+  EXPECT_NE(why.find("'camera' cannot be brought into 'map'"), std::string::npos) << why;
+  EXPECT_NE(why.find("unknown"), std::string::npos) << why;
+  ASSERT_TRUE(tf.set_transform("earth", "moon", 0.0, mppi::tf::Transform::identity(), true, nullptr));
+  EXPECT_FALSE(follow_path_check(path({{1, 0}}, "moon"), "map", &out, &code, &why, &tf));
+  EXPECT_EQ(code, kFollowPathTfError);
+  EXPECT_NE(why.find("not connected"), std::string::npos) << why;
+  EXPECT_FALSE(follow_path_check(p, "map", &out, &code, &why, nullptr));
+  EXPECT_EQ(code, kFollowPathTfError);
+  EXPECT_NE(why.find("tf is off"), std::string::npos) << why;
+  // The path's checks come first: a NaN pose in another frame is INVALID_PATH.
+  auto nan = p;
+  nan.poses()[1].pose().position().x(std::nan(""));
+  EXPECT_FALSE(follow_path_check(nan, "map", &out, &code, &why, &tf));
+  EXPECT_EQ(code, kFollowPathInvalidPath);
+}
+
+// Over DDS: the server with the node's TF buffer takes a path in odom and
+// hands it on in map; a path in a frame TF does not know and a stale one end
+// with TF_ERROR naming both frames, and reach nothing.
+TEST(Ros2FollowPath, ServerTransformsGoalPathsThroughTheBuffer) {
+  mppi::tf::TfBufferOptions to;
+  to.tolerance = 0.1;
+  mppi::tf::TfBuffer tf(to);
+  ASSERT_TRUE(tf.set_transform("map", "odom", 0.0, mppi::tf::Transform::planar(2, 1, M_PI / 2), true, nullptr));
+  ASSERT_TRUE(tf.set_transform("odom", "base_link", 50.0, mppi::tf::Transform::planar(0, 0, 0), false, nullptr));
+  auto o = options();
+  o.tf = &tf;
+  Fixture f(160, o);
+  f.may_command = true;
+  f.fp->update_pose(1.0, {0, 0, 0});
+  ASSERT_TRUE(f.send_goal(1, path({{1, 0}, {3, 0}}, "odom")));
+  ASSERT_TRUE(wait_until([&] { return f.fp->executing(); }));
+  {
+    std::lock_guard<std::mutex> lk(f.mu);
+    ASSERT_EQ(f.handed.size(), 1u);
+    ASSERT_EQ(f.handed[0].size(), 2u);
+    EXPECT_NEAR(f.handed[0][0].position[0], 2.0, 1e-12);
+    EXPECT_NEAR(f.handed[0][0].position[1], 2.0, 1e-12);
+    EXPECT_NEAR(f.handed[0][1].position[0], 2.0, 1e-12);
+    EXPECT_NEAR(f.handed[0][1].position[1], 4.0, 1e-12);
+    EXPECT_NEAR(f.handed[0][1].yaw(), M_PI / 2, 1e-12);
+  }
+  // Feedback measures to the path's end in map: the robot at map (0, 0) is sqrt(20) m from (2, 4).
+  ASSERT_TRUE(wait_until([&] {
+    return f.feedback.count.load() > 0 &&
+           std::fabs(f.feedback.get().feedback().distance_to_goal() - static_cast<float>(std::sqrt(20.0))) < 1e-5f;
+  }));
+  ASSERT_TRUE(f.send_goal(2, path({{1, 0}}, "camera")));
+  auto r = f.result_of(2);
+  EXPECT_EQ(r.status(), kGoalAborted);
+  EXPECT_EQ(r.result().error_code(), kFollowPathTfError);
+  EXPECT_NE(r.result().error_msg().find("'camera' cannot be brought into 'map'"), std::string::npos)
+      << r.result().error_msg();
+  auto stale = path({{1, 0}}, "base_link");
+  stamp(&stale, 51.0);  // base_link's newest sample is 1 s older
+  ASSERT_TRUE(f.send_goal(3, stale));
+  r = f.result_of(3);
+  EXPECT_EQ(r.result().error_code(), kFollowPathTfError);
+  EXPECT_NE(r.result().error_msg().find("stale"), std::string::npos) << r.result().error_msg();
+  EXPECT_EQ(f.fp->goals_invalid(), 2u);
+  std::lock_guard<std::mutex> lk(f.mu);
+  EXPECT_EQ(f.handed.size(), 1u) << "no path without its transform reaches the controller";
 }

@@ -20,6 +20,7 @@
 #include "mppi/interruptible_sleep.hpp"
 #include "common/run_metrics.hpp"
 #include "loop_records.hpp"
+#include "executive/reference_stage.hpp"
 #include "map_watch.hpp"
 
 namespace fs = std::filesystem;
@@ -455,4 +456,83 @@ TEST(InterruptibleSleep, AStopEndsTheWait) {
   stopper.join();
   stop.store(false);
   EXPECT_TRUE(mppi::sleep_until_or_stop(std::chrono::steady_clock::now(), stop));
+}
+
+namespace {
+
+// A planar state (x, y, theta) and one control, for the reference stage.
+class PlanarModel : public mppi::Dynamics {
+ public:
+  PlanarModel() {
+    x_.elements = {{"x", "m", "world"}, {"y", "m", "world"}, {"theta", "rad", "world"}};
+    u_.elements = {{"v", "m/s", "body"}};
+  }
+  const mppi::VectorSpec& state_spec() const override { return x_; }
+  const mppi::VectorSpec& control_spec() const override { return u_; }
+  void step(const mppi::BatchView<const float>&, const mppi::BatchView<const float>&, float,
+            const mppi::BatchView<float>&) const override {}
+
+ private:
+  mppi::VectorSpec x_, u_;
+};
+
+// A provider whose reference says 1.2 m/s.
+class FixedProvider : public mppi::ReferenceProvider {
+ public:
+  FixedProvider() { ref_.speed_limit = 1.2; }
+  const mppi::Reference& update(const mppi::ReferenceInput&) override { return ref_; }
+  const mppi::Reference& current() const override { return ref_; }
+
+ private:
+  mppi::Reference ref_;
+};
+
+// A transport that only reports a speed limit from outside.
+class LimitTransport : public mppi::Transport {
+ public:
+  mppi::ClockMode clock_mode() const override { return mppi::ClockMode::kWall; }
+  double now() const override { return 0.0; }
+  mppi::StateSample latest_state() override { return {}; }
+  void send_command(const mppi::CommandOut&) override {}
+  double speed_limit() const override { return limit; }
+  double limit = 0.0;
+};
+
+}  // namespace
+
+// The transport's speed limit (e.g. Nav2's speed_limit) lowers the cycle's
+// Reference::speed_limit below the provider's, and only lowers it; 0 is none.
+TEST(ReferenceStage, TransportSpeedLimitLowersTheReference) {
+  PlanarModel dyn;
+  FixedProvider provider;
+  mppi::TimingRing ring(16);
+  mppi::ReferenceStage stage(&provider, dyn, nullptr, ring);
+  LimitTransport tr;
+  mppi::OdometryData odom;
+  const float x[3] = {0.f, 0.f, 0.f};
+  EXPECT_EQ(stage.update(tr, 0.0, x, odom).speed_limit, 1.2);
+  tr.limit = 0.3;
+  EXPECT_EQ(stage.update(tr, 0.1, x, odom).speed_limit, 0.3);
+  EXPECT_EQ(stage.current().speed_limit, 0.3);
+  EXPECT_EQ(provider.current().speed_limit, 1.2) << "the provider's own reference is left alone";
+  tr.limit = 2.0;  // above the provider's: the provider's stays
+  EXPECT_EQ(stage.update(tr, 0.2, x, odom).speed_limit, 1.2);
+  tr.limit = 0.0;
+  EXPECT_EQ(stage.update(tr, 0.3, x, odom).speed_limit, 1.2);
+  // Without a provider the static reference is lowered alike.
+  mppi::ReferenceStage bare(nullptr, dyn, nullptr, ring);
+  tr.limit = 0.25;
+  EXPECT_EQ(bare.update(tr, 0.0, x, odom).speed_limit, 0.25);
+  tr.limit = 0.0;
+  EXPECT_EQ(bare.update(tr, 0.1, x, odom).speed_limit, mppi::Reference{}.speed_limit);
+}
+
+// A decorator passes the inner transport's limit on.
+TEST(ReferenceStage, DecoratorForwardsTheSpeedLimit) {
+  auto inner = std::make_shared<LimitTransport>();
+  inner->limit = 0.4;
+  struct Pass : mppi::TransportDecorator {};
+  Pass d;
+  d.set_inner(inner);
+  EXPECT_EQ(d.speed_limit(), 0.4);
 }

@@ -18,7 +18,7 @@
 namespace mppi {
 
 /// Bumped whenever any interface in core/include/mppi changes incompatibly.
-inline constexpr std::uint32_t kAbiVersion = 7;
+inline constexpr std::uint32_t kAbiVersion = 8;
 /// "MPPIMAN1" little-endian.
 inline constexpr std::uint64_t kManifestMagic = 0x314e414d4950504dULL;
 

@@ -68,6 +68,13 @@ class Dynamics : public Plugin {
   virtual void observe(const float* x, double time, const float* u_prev) {
     (void)x; (void)time; (void)u_prev;
   }
+  /// Once per control cycle, before the optimizer runs (with the costs'
+  /// Cost::set_reference()): the cycle's Reference. A model may take its
+  /// speed_limit into its projection (project_controls(); on the GPU its
+  /// enqueue_clamp() reads the same value from DeviceBatch::iter->reference).
+  /// Control thread, not concurrent with step(); must not allocate, lock or
+  /// log. Default: nothing.
+  virtual void set_reference(const Reference& ref) { (void)ref; }
   /// Forget whatever observe() has estimated (the executive calls it when
   /// the state stream returns after a failsafe). Default: nothing.
   virtual void reset_observer() {}

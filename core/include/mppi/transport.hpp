@@ -73,6 +73,11 @@ class Transport : public Plugin {
   /// A new path received from outside, if any (handed to the reference provider);
   /// *path keeps its capacity between calls.
   virtual bool poll_path(std::vector<Pose>* path) { (void)path; return false; }
+  /// A speed limit received from outside (e.g. Nav2's speed_limit topic)
+  /// [m/s], 0: none. Read once per cycle on the control thread (must not
+  /// lock or allocate): the cycle's Reference::speed_limit is the lower of it
+  /// and the reference provider's.
+  virtual double speed_limit() const { return 0.0; }
   /// Deliver the command (a simulator applies it after computation_time).
   virtual void send_command(const CommandOut& cmd) = 0;
   /// Lock-step only: run the world until time t.
@@ -113,6 +118,7 @@ class TransportDecorator : public Transport {
   StateSample latest_state() override { return inner_->latest_state(); }
   bool poll_goal(Pose* goal) override { return inner_->poll_goal(goal); }
   bool poll_path(std::vector<Pose>* path) override { return inner_->poll_path(path); }
+  double speed_limit() const override { return inner_->speed_limit(); }
   void send_command(const CommandOut& cmd) override { inner_->send_command(cmd); }
   void advance_to(double t) override { inner_->advance_to(t); }
   void report(const IterationReport& r) override { inner_->report(r); }

@@ -202,6 +202,7 @@ class CudaOptimizer final : public Optimizer {
   }
 
   void set_reference(const Reference& ref) override {
+    p_.dynamics->set_reference(ref);  // its clamp kernel reads the device copy (iter->reference)
     for (auto& c : p_.costs) c.cost->set_reference(ref);
     ref_ = make_device_reference(ref);
     ref_.path_size = path_.stage(ref);  // uploaded before the next replay

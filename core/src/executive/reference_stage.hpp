@@ -4,7 +4,9 @@
 //
 // A goal from the transport outside the controller's map is refused (an
 // event); any other goes to the provider, which may refuse it too. Paths go
-// to the provider as they are. Internal to mppi_core.
+// to the provider as they are. A speed limit from the transport
+// (Transport::speed_limit()) lowers the cycle's Reference::speed_limit when
+// it is below the provider's. Internal to mppi_core.
 #pragma once
 
 #include <cstdint>
@@ -35,7 +37,7 @@ class ReferenceStage {
       std::string why;
       if (!provider_->set_path(path_, &why)) ++refused_goals_;
     }
-    if (!provider_) return static_ref_;
+    if (!provider_) return limited(tr, static_ref_);
     ReferenceInput in;
     in.time = elapsed;
     in.state = x;
@@ -43,14 +45,25 @@ class ReferenceStage {
     // speed for rules such as "landed and slow": |v| does not depend on the frame
     in.has_velocity = dyn_.odometry_from_state(x, &odom, nullptr);
     if (in.has_velocity) in.velocity = odom.linear_velocity;
-    ref_ = &provider_->update(in);
-    return *ref_;
+    return limited(tr, provider_->update(in));
   }
 
-  const Reference& current() const { return provider_ ? *ref_ : static_ref_; }
+  const Reference& current() const { return *ref_; }
   std::uint64_t refused_goals() const { return refused_goals_; }
 
  private:
+  // The provider's reference, or a copy of it under the transport's lower speed limit.
+  const Reference& limited(const Transport& tr, const Reference& r) {
+    const double limit = tr.speed_limit();
+    if (limit > 0.0 && limit < r.speed_limit) {
+      limited_ = r;
+      limited_.speed_limit = limit;
+      ref_ = &limited_;
+    } else {
+      ref_ = &r;
+    }
+    return *ref_;
+  }
   void accept_goal(const Pose& g) {
     const auto& p = g.position;
     std::string why;
@@ -65,7 +78,7 @@ class ReferenceStage {
   const Dynamics& dyn_;
   const VoxelGrid* map_;
   TimingRing& ring_;
-  Reference static_ref_;
+  Reference static_ref_, limited_;
   const Reference* ref_ = &static_ref_;
   std::vector<Pose> path_;
   std::uint64_t refused_goals_ = 0;

@@ -20,31 +20,83 @@ double dist_xy(const std::array<double, 3>& a, const std::array<double, 3>& b) {
   return std::hypot(a[0] - b[0], a[1] - b[1]);
 }
 
+// A leading '/' of a frame name is dropped (tf2 does).
+std::string strip_slash(const std::string& f) { return !f.empty() && f[0] == '/' ? f.substr(1) : f; }
+
 }  // namespace
 
+bool poses_in_frame(const nav_msgs::msg::dds_::Path_& path, const std::string& target, const tf::TfBuffer* tf,
+                    std::vector<Pose>* out, std::string* why) {
+  out->clear();
+  out->reserve(path.poses().size());
+  const std::string to = strip_slash(target);
+  const double path_t = stamp_valid(path.header().stamp()) ? from_wire(path.header().stamp()).seconds() : 0.0;
+  // Consecutive poses share frame and time as a rule: one lookup for each run of them.
+  std::string last_frame;
+  double last_t = -1.0;
+  tf::Transform T;
+  for (std::size_t i = 0; i < path.poses().size(); ++i) {
+    const auto& ps = path.poses()[i];
+    const std::string from =
+        strip_slash(ps.header().frame_id().empty() ? path.header().frame_id() : ps.header().frame_id());
+    const double pose_t = stamp_valid(ps.header().stamp()) ? from_wire(ps.header().stamp()).seconds() : 0.0;
+    const double t = pose_t != 0.0 ? pose_t : path_t;
+    if (i == 0 || from != last_frame || t != last_t) {
+      if (from == to) {
+        T = tf::Transform::identity();
+      } else {
+        const std::string at = t == 0.0 ? std::string("the latest time") : fmt::format("{:.3f} s", t);
+        if (from.empty()) {
+          *why = fmt::format("pose {} has no frame (neither its header nor the path's names one); the controller "
+                             "works in '{}'", i, to);
+          return false;
+        }
+        if (!tf) {
+          *why = fmt::format("frame '{}' cannot be brought into '{}' (pose {}): tf is off (set tf: true or send "
+                             "paths in '{}')", log_text(from), to, i, to);
+          return false;
+        }
+        std::string tf_why;
+        if (!tf->lookup(to, from, t, &T, &tf_why)) {
+          *why = fmt::format("frame '{}' cannot be brought into '{}' (pose {} at {}): {}", log_text(from), to, i, at,
+                             log_text(tf_why, 240));
+          return false;
+        }
+      }
+      last_frame = from;
+      last_t = t;
+    }
+    const auto& p = ps.pose().position();
+    const auto& q = ps.pose().orientation();
+    tf::Transform P;
+    P.translation = {p.x(), p.y(), p.z()};
+    P.rotation = unit_quaternion(q.x(), q.y(), q.z(), q.w());
+    const tf::Transform G = T * P;
+    Pose pose;
+    pose.position = G.translation;
+    pose.orientation = G.rotation;
+    out->push_back(pose);
+  }
+  return true;
+}
+
 bool follow_path_check(const nav_msgs::msg::dds_::Path_& path, const std::string& frame_id, std::vector<Pose>* out,
-                       std::uint16_t* code, std::string* why) {
+                       std::uint16_t* code, std::string* why, const tf::TfBuffer* tf) {
   out->clear();
   if (path.poses().empty()) {
     *code = kFollowPathInvalidPath;
     *why = "the path is empty";
     return false;
   }
-  const std::string& frame = path.header().frame_id();
-  if (!frame_id.empty() && frame != frame_id) {
-    *code = kFollowPathTfError;
-    *why = fmt::format("path frame '{}' is not the controller's frame '{}' (no transform between them)",
-                       log_text(frame), frame_id);
+  if (!stamp_valid(path.header().stamp())) {
+    *code = kFollowPathInvalidPath;
+    *why = fmt::format("the path's header has an invalid stamp (nanosec {} is not below 1e9)",
+                       path.header().stamp().nanosec());
     return false;
   }
   double last_stamp = -1.0;
   for (std::size_t i = 0; i < path.poses().size(); ++i) {
     const auto& ps = path.poses()[i];
-    if (!frame_id.empty() && !ps.header().frame_id().empty() && ps.header().frame_id() != frame_id) {
-      *code = kFollowPathTfError;
-      *why = fmt::format("pose {} is in frame '{}', not '{}'", i, log_text(ps.header().frame_id()), frame_id);
-      return false;
-    }
     const auto& p = ps.pose().position();
     const auto& q = ps.pose().orientation();
     for (double v : {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()})
@@ -69,10 +121,22 @@ bool follow_path_check(const nav_msgs::msg::dds_::Path_& path, const std::string
       }
       last_stamp = t;
     }
-    Pose pose;
-    pose.position = {p.x(), p.y(), p.z()};
-    pose.orientation = unit_quaternion(q.x(), q.y(), q.z(), q.w());
-    out->push_back(pose);
+  }
+  if (frame_id.empty()) {  // any frame: the poses as they are
+    for (const auto& ps : path.poses()) {
+      const auto& p = ps.pose().position();
+      const auto& q = ps.pose().orientation();
+      Pose pose;
+      pose.position = {p.x(), p.y(), p.z()};
+      pose.orientation = unit_quaternion(q.x(), q.y(), q.z(), q.w());
+      out->push_back(pose);
+    }
+    return true;
+  }
+  if (!poses_in_frame(path, frame_id, tf, out, why)) {
+    out->clear();
+    *code = kFollowPathTfError;
+    return false;
   }
   return true;
 }
@@ -131,7 +195,7 @@ void FollowPathServer::accepted(const GoalId& id, const Server::Goal& goal) {
   std::uint16_t code = kFollowPathNone;
   std::string why;
   std::vector<Pose> path;
-  if (!follow_path_check(goal.path(), o_.frame_id, &path, &code, &why)) {
+  if (!follow_path_check(goal.path(), o_.frame_id, &path, &code, &why, o_.tf)) {
     invalid_.fetch_add(1);
     Server::Result r;
     r.error_code(code);

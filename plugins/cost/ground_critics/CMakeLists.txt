@@ -17,7 +17,16 @@ if(MPPI_BUILD_TESTS)
   # The critics in the core's CPU optimizer, following a path (the Gaussian sampler's classes).
   mppi_add_test(test_ground_critics_loop SOURCES tests/test_ground_critics_loop.cpp
                 LIBRARIES mppi_cost_ground_critics_objs mppi_sampler_gaussian_objs LABELS cost integration)
+  # The reference's speed limit with the diff_drive dynamics and the constraint critic.
+  mppi_add_test(test_ground_speed_limit SOURCES tests/test_ground_speed_limit.cpp
+                LIBRARIES mppi_cost_ground_critics_objs mppi_dynamics_ground_objs mppi_sampler_gaussian_objs
+                LABELS cost integration)
   if(MPPI_WITH_CUDA)
+    # The same with the CPU/GPU parity case under the limit; skips it without a device.
+    mppi_add_test(test_ground_speed_limit_cuda SOURCES tests/test_ground_speed_limit.cpp
+                  LIBRARIES mppi_cost_ground_critics_objs mppi_dynamics_ground_objs mppi_sampler_gaussian_objs
+                  CUDA::cudart LABELS cost cuda gpu)
+    target_compile_definitions(test_ground_speed_limit_cuda PRIVATE MPPI_TEST_WITH_CUDA)
     # CPU/GPU parity of every critic, alone and through the core's optimizers; skips without a device.
     mppi_add_test(test_ground_critics_cuda SOURCES tests/test_ground_critics_cuda.cpp
                   LIBRARIES mppi_cost_ground_critics_objs mppi_dynamics_toys_objs mppi_sampler_gaussian_objs CUDA::cudart

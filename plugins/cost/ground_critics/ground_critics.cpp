@@ -314,10 +314,12 @@ void GroundCritic::rebuild() {
   P.weight = static_cast<float>(cost_weight_);
   P.power = cost_power_;
   P.threshold = static_cast<float>(threshold_);
-  P.vx_max = static_cast<float>(vx_max_);
-  P.vx_min = static_cast<float>(vx_min_);
-  P.vy_max = static_cast<float>(vy_max_);
-  P.wz_max = static_cast<float>(wz_max_);
+  // The reference's speed limit below vx_max scales every velocity limit alike (Nav2's speed limit).
+  const double f = (r.speed_limit > 0.0 && vx_max_ > 0.0 && r.speed_limit < vx_max_) ? r.speed_limit / vx_max_ : 1.0;
+  P.vx_max = static_cast<float>(vx_max_ * f);
+  P.vx_min = static_cast<float>(vx_min_ * f);
+  P.vy_max = static_cast<float>(vy_max_ * f);
+  P.wz_max = static_cast<float>(wz_max_ * f);
   for (int a = 0; a < 3; ++a) P.deadband[a] = deadband_.size() == 3 ? static_cast<float>(deadband_[a]) : 0.f;
   P.symmetric = symmetric_yaw_tolerance_ ? 1 : 0;
   P.mode = mode_;

@@ -108,6 +108,9 @@ class GroundCritic : public Cost {
   std::unique_ptr<CostCuda> cuda_;  // GPU half (ground_critics_cuda.cu), made on first use
 };
 
+/// Velocities beyond vx_max, vx_min, vy_max and wz_max; a Reference::speed_limit
+/// below vx_max scales the four limits by speed_limit / vx_max (Nav2's speed
+/// limit), so rollouts are scored under it on both backends (CriticParams).
 class ConstraintCritic final : public GroundCritic {
  public:
   ConstraintCritic() : GroundCritic(ground::kConstraint) {}

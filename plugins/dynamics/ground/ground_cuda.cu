@@ -5,7 +5,8 @@
 // with the same constants (ground::make_step_constants, on the host); this
 // file is compiled with --fmad=false, so the results are bit-identical to the
 // CPU's. The commands in flight (command_delay) reach the kernel through this
-// part's refresh slice, rewritten before every replay.
+// part's refresh slice, rewritten before every replay; the speed limit comes
+// with the reference in the core's iteration block.
 #include <cuda_runtime.h>
 
 #include <cstring>
@@ -17,13 +18,20 @@ namespace mppi::plugins {
 
 namespace {
 
+// The reference's speed limit (read at replay time from the iteration block)
+// scales the velocity bounds as GroundDynamics::project_controls() does.
 __global__ void ground_clamp(DeviceBatch b, ground::ModelParams P, float* __restrict__ v) {
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
   const int t = blockIdx.y;
   if (k >= b.rollouts) return;
+  const float f = ground::speed_factor(P, b.iter->reference.speed_limit);
   const long long s = b.stride;
   float* vt = v + static_cast<long long>(t) * P.channels * s + k;
-  for (int j = 0; j < P.channels; ++j) vt[j * s] = ground::clampf(vt[j * s], P.lo[j], P.hi[j]);
+  for (int j = 0; j < P.channels; ++j) {
+    float lo, hi;
+    ground::limited_bounds(P, j, f, &lo, &hi);
+    vt[j * s] = ground::clampf(vt[j * s], lo, hi);
+  }
 }
 
 // One thread per rollout, the state in registers: the model and whether the

@@ -299,13 +299,19 @@ void GroundDynamics::step(const BatchView<const float>& x, const BatchView<const
   lane_function(params_)(params_, C, in_flight_.data(), x, u, x_next);
 }
 
+void GroundDynamics::set_reference(const Reference& ref) {
+  // In float from the float the device reads (DeviceReference::speed_limit): the same factor.
+  speed_factor_ = ground::speed_factor(params_, static_cast<float>(ref.speed_limit));
+}
+
 void GroundDynamics::project_controls(const BatchView<float>& u) const {
   // Comparisons, not std::fmin/fmax (NaN-aware library calls stay scalar):
   // the same clamp as ground::clampf on the device.
   for (int t = 0; t < u.steps; ++t)
     for (int j = 0; j < u.dim; ++j) {
       float* p = u.at(t, j);
-      const float lo = params_.lo[j], hi = params_.hi[j];
+      float lo, hi;
+      ground::limited_bounds(params_, j, speed_factor_, &lo, &hi);
       for (int k = 0; k < u.lanes; ++k) p[k] = ground::clampf(p[k], lo, hi);
     }
 }

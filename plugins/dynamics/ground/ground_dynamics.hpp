@@ -35,6 +35,9 @@ class GroundDynamics : public Dynamics {
 
   void step(const BatchView<const float>& x, const BatchView<const float>& u, float dt,
             const BatchView<float>& x_next) const override;
+  /// The reference's speed limit scales the velocity bounds of the
+  /// projection (ground::speed_factor(); control_bounds() stays the YAML's).
+  void set_reference(const Reference& ref) override;
   void project_controls(const BatchView<float>& u) const override;
   void control_bounds(float* lo, float* hi) const override;
   void nominal_control(float* u) const override;
@@ -57,6 +60,8 @@ class GroundDynamics : public Dynamics {
   /// normalized = command / the larger magnitude of its bounds.
   bool command_to_actuators(const float* u, ActuatorsData* out, std::string* error) const override;
 
+  /// The factor the last reference's speed limit puts on the velocity bounds (1: none).
+  float speed_factor() const { return speed_factor_; }
   /// The model as the kernels see it (after init; defaults before).
   const ground::ModelParams& model_params() const { return params_; }
   /// Actuator time constant [s] (0: no lag).
@@ -85,6 +90,7 @@ class GroundDynamics : public Dynamics {
   VectorSpec state_spec_, control_spec_;
   ground::ModelParams params_;
   double dt_ = 0.0;  // controller step (delay steps, brake ramp)
+  float speed_factor_ = 1.f;  // the reference's speed limit on the velocity bounds (control thread)
 
   // declared parameters
   double vx_max_ = 0.5, vx_min_ = -0.35, vy_max_ = 0.5, wz_max_ = 1.9;

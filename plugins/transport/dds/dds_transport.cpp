@@ -155,6 +155,9 @@ class DdsTransport : public Transport {
   // A follow_path goal's path (ros2_node.hpp) first, then a path from Nav2's path topic (nav2_io.hpp).
   bool poll_path(std::vector<Pose>* path) override { return ros2_.poll_path(path) || nav2_.poll_path(path); }
 
+  // Nav2's speed_limit in m/s (nav2_io.hpp): the executive lowers the Reference's speed limit to it.
+  double speed_limit() const override { return nav2_.speed_limit_mps(); }
+
   void send_command(const CommandOut& cmd) override {
     const float* u = ros2_.command(cmd.u);  // lifecycle: null while not commanding
     if (!u) return;
@@ -415,7 +418,9 @@ class DdsTransport : public Transport {
     {
       std::vector<float> u0(nu_, 0.f);
       dyn_->nominal_control(u0.data());
-      ros2_.init(node_.get(), logger_, instance_name(), u0, frame_id_);
+      // follow_path: paths come into the states' frame (global_frame with TF) through the TF buffer.
+      ros2_.init(node_.get(), logger_, instance_name(), u0, nav2_.tf_enabled() ? nav2_.global_frame() : frame_id_,
+                 nav2_.tf_enabled() ? &nav2_.tf_buffer() : nullptr);
     }
     if (!node_->announce(&err)) throw PluginError(err);
     running_.store(true);

@@ -56,15 +56,6 @@ bool path_in_frame(const nav_msgs::msg::dds_::Path_& m, const tf::TfBuffer* tf, 
   }
   if (!stamp_valid(m.header().stamp())) { *why = "path refused: header.stamp.nanosec is not below 1e9"; return false; }
   if (frame.empty()) { *why = "path refused: header.frame_id is empty"; return false; }
-  tf::Transform T;
-  if (frame != global_frame) {
-    std::string tf_why;
-    if (!tf || !tf->lookup(global_frame, frame, 0.0, &T, &tf_why)) {
-      *why = "path refused: frame '" + log_text(frame) + "' cannot be brought into '" + global_frame + "'" +
-             (tf ? ": " + tf_why : std::string(" (tf is off: set tf: true or send paths in the controller's frame)"));
-      return false;
-    }
-  }
   out->clear();
   double last_stamp = -1e300;
   for (std::size_t k = 0; k < m.poses().size(); ++k) {
@@ -74,11 +65,6 @@ bool path_in_frame(const nav_msgs::msg::dds_::Path_& m, const tf::TfBuffer* tf, 
     if (!finite_bits(p.x()) || !finite_bits(p.y()) || !finite_bits(p.z()) || !finite_bits(q.x()) ||
         !finite_bits(q.y()) || !finite_bits(q.z()) || !finite_bits(q.w())) {
       *why = "path refused: pose " + std::to_string(k) + " has a NaN or infinite number";
-      return false;
-    }
-    if (!ps.header().frame_id().empty() && ps.header().frame_id() != frame) {
-      *why = "path refused: pose " + std::to_string(k) + " is in frame '" + log_text(ps.header().frame_id()) +
-             "', the path in '" + log_text(frame) + "'";
       return false;
     }
     if (!stamp_valid(ps.header().stamp())) {
@@ -94,14 +80,12 @@ bool path_in_frame(const nav_msgs::msg::dds_::Path_& m, const tf::TfBuffer* tf, 
       }
       last_stamp = st;
     }
-    tf::Transform P;
-    P.translation = {p.x(), p.y(), p.z()};
-    P.rotation = unit_quaternion(q.x(), q.y(), q.z(), q.w());
-    const tf::Transform G = T * P;
-    Pose pose;
-    pose.position = G.translation;
-    pose.orientation = G.rotation;
-    out->push_back(pose);
+  }
+  // Each pose from its frame (its own, else the path's) at its stamp (else the path's; 0: the latest).
+  if (!poses_in_frame(m, global_frame, tf, out, why)) {
+    out->clear();
+    *why = "path refused: " + *why;
+    return false;
   }
   return true;
 }
@@ -156,8 +140,9 @@ void Nav2Io::declare_parameters(ParameterDeclarer& p) {
   p.add("tf_topic", &tf_topic_, std::string("/tf")).describe("tf2_msgs/TFMessage, reliable, volatile, depth 100");
   p.add("tf_static_topic", &tf_static_topic_, std::string("/tf_static"))
       .describe("tf2_msgs/TFMessage, reliable, transient local, depth 100");
-  p.add("transform_tolerance", &transform_tolerance_, 0.1).at_least(0).unit("s")
-      .describe("a transform may be this much older than the odometry it resolves (Nav2 transform_tolerance)");
+  p.add("transform_tolerance", &transform_tolerance_, 0.1).range(0.0, 10.0).unit("s")
+      .describe("a transform may be this much older than the odometry, or the path pose, it resolves (Nav2 "
+                "transform_tolerance); an older one is stale");
   p.add("tf_cache_time", &tf_cache_time_, 10.0).positive().unit("s").describe("seconds of transforms kept per frame");
   p.add("path_topic", &path_topic_, std::string(""))
       .describe("path in (nav_msgs/Path, any frame TF knows; e.g. plan); empty: off");
@@ -317,6 +302,7 @@ std::vector<Metric> Nav2Io::metrics() const {
       {"nav2_speed_limits_received", static_cast<double>(limits_received_.load())},
       {"nav2_speed_limits_refused", static_cast<double>(limits_refused_.load())},
       {"nav2_speed_limit_ratio", ratio_.load()},
+      {"nav2_speed_limit", limit_mps_.load()},
       {"nav2_commands_limited", static_cast<double>(commands_limited_.load())},
       {"nav2_footprints_received", static_cast<double>(footprints_received_.load())},
       {"nav2_footprints_refused", static_cast<double>(footprints_refused_.load())},
@@ -388,23 +374,23 @@ void Nav2Io::on_speed_limit(bool percentage, double limit, std::uint32_t nanosec
     return;
   }
   // Nav2's meaning: 0 = no limit; percent of the maximum speed, or m/s
-  // (relative to the largest forward bound of the command).
+  // (relative to the largest forward bound of the command). The optimizer
+  // gets it in m/s (the Reference's speed limit, through speed_limit()).
+  const double vmax = layout_.vx >= 0 && !hi_.empty() ? hi_[layout_.vx] : 0.0;
+  const bool have_vmax = vmax > 0 && finite_bits(vmax);
   double r = 1.0;
   if (limit > 0) {
-    if (percentage) {
-      r = limit / 100.0;
-    } else {
-      const double vmax = layout_.vx >= 0 && !hi_.empty() ? hi_[layout_.vx] : 0.0;
-      if (!(vmax > 0) || !finite_bits(vmax)) {
-        limits_refused_.fetch_add(1);
-        warn(&limits_refused_, "speed limit refused: an absolute limit (m/s) needs a finite positive vx bound in the "
-                               "dynamics (send it as a percentage)");
-        return;
-      }
-      r = limit / vmax;
+    if (!have_vmax) {
+      limits_refused_.fetch_add(1);
+      warn(&limits_refused_, "speed limit refused: it needs a finite positive vx bound in the dynamics (the "
+                             "maximum speed a percentage or m/s is taken against; a twist command_type)");
+      return;
     }
+    r = percentage ? limit / 100.0 : limit / vmax;
   }
-  ratio_.store(std::min(1.0, r));
+  r = std::min(1.0, r);
+  ratio_.store(r);
+  limit_mps_.store(r < 1.0 ? r * vmax : 0.0);  // at or above the maximum: no limit
 }
 
 void Nav2Io::on_footprint(const geometry_msgs::msg::dds_::PolygonStamped_& m) {

@@ -28,6 +28,7 @@
 
 #include "mppi/dds/latest_slot.hpp"
 #include "mppi/dds/participant.hpp"
+#include "mppi/dds/ros2_follow_path.hpp"
 #include "mppi/dds/twist.hpp"
 #include "mppi/dynamics.hpp"
 #include "mppi/parameters.hpp"
@@ -42,12 +43,13 @@ namespace mppi {
 namespace dds {
 
 /// A received path in `global_frame`: refused (false + one line) when empty,
-/// longer than max_poses, with a bad stamp, a NaN or infinite pose, a pose in
-/// another frame than the path's, pose stamps that go back, or a frame that
-/// TF (null: none) cannot bring into global_frame. Positions and
-/// orientations are transformed (TF at the latest common time). A zero
-/// quaternion is taken as no rotation. Shared by the path topic and a
-/// FollowPath goal's path.
+/// longer than max_poses, with a bad stamp, a NaN or infinite pose, pose
+/// stamps that go back, or a pose whose frame (its own, else the path's) TF
+/// (null: none) cannot bring into global_frame at its stamp (else the path's;
+/// 0: the latest time), within the buffer's tolerance. Positions and
+/// orientations are transformed (poses_in_frame(), ros2_follow_path.hpp,
+/// which a FollowPath goal's path goes through too). A zero quaternion is
+/// taken as no rotation.
 bool path_in_frame(const nav_msgs::msg::dds_::Path_& path, const tf::TfBuffer* tf, const std::string& global_frame,
                    std::size_t max_poses, std::vector<Pose>* out, std::string* why);
 
@@ -91,6 +93,9 @@ class Nav2Io {
 
   /// Current speed-limit factor in (0, 1] (1: none).
   double speed_limit_ratio() const { return ratio_.load(); }
+  /// The same limit in m/s (the factor times the dynamics' vx bound; 0:
+  /// none), for the optimizer (Transport::speed_limit()). Any thread.
+  double speed_limit_mps() const { return limit_mps_.load(); }
 
   std::vector<Metric> metrics() const;
   /// The reason the last pose could not be resolved ("" when the last one was).
@@ -134,6 +139,7 @@ class Nav2Io {
 
   LatestSlot<PathBuf> path_slot_;
   std::atomic<double> ratio_{1.0};
+  std::atomic<double> limit_mps_{0.0};
   std::atomic<double> footprint_radius_{0.0};
   mutable std::mutex status_mu_;
   std::string tf_status_;

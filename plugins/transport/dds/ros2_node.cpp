@@ -38,7 +38,7 @@ void Ros2Node::declare(ParameterDeclarer& p) {
 }
 
 void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, const std::vector<float>& nominal_u,
-                    const std::string& frame_id) {
+                    const std::string& frame_id, const tf::TfBuffer* tf) {
   node_ = node;
   logger_ = logger;
   instance_ = instance;
@@ -71,6 +71,7 @@ void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, con
   }
   if (follow_path_) {
     fp_options_.frame_id = frame_id;
+    fp_options_.tf = tf;
     fp_ = std::make_unique<FollowPathServer>(
         fp_options_, [this] { return !lifecycle_ || lc_->state() == kStateActive; },
         [this](const std::vector<Pose>& path) {  // handler thread: the only producer

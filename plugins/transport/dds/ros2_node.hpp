@@ -36,9 +36,10 @@ class Ros2Node {
 
   void declare(ParameterDeclarer& p);
   /// Makes the service host and the lifecycle services (when configured).
-  /// Throws PluginError.
+  /// frame_id: the controller's frame (follow_path brings paths into it
+  /// through tf, the transport's TF buffer; null without TF). Throws PluginError.
   void init(Node* node, Logger* logger, const std::string& instance, const std::vector<float>& nominal_u,
-            const std::string& frame_id);
+            const std::string& frame_id, const tf::TfBuffer* tf);
   /// Serves the parameter services over `controls` (when configured).
   void attach_controls(ExecutiveControls* controls);
   void start();

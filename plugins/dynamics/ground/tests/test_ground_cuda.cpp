@@ -1,7 +1,8 @@
 // CPU vs CUDA parity of the ground dynamics: the projection and the rollout
 // of every model (plain, with acceleration limits and lag, with a command
 // delay whose commands in flight reach the kernel through the refresh
-// slice) give bit-identical floats on both backends. The tests that need a
+// slice, and under a reference's speed limit that the clamp kernel reads from
+// the iteration block) give bit-identical floats on both backends. The tests that need a
 // device skip with "no CUDA device: <reason>" where there is none.
 #include <cuda_runtime.h>
 #include <gtest/gtest.h>
@@ -159,6 +160,15 @@ TEST(GroundCuda, ProjectionAndRolloutAreBitIdenticalToTheCpu) {
     // the commands in flight of each.
     for (int replay = 0; replay < 2; ++replay) {
       if (replay == 1) observe_random();
+      // Replay 1 under a speed limit of 0.2 m/s (the reference the core writes into the iteration
+      // block): the velocity bounds scaled alike on both backends.
+      if (replay == 1) {
+        Reference ref;
+        ref.speed_limit = 0.2;
+        d->set_reference(ref);
+        it.reference = make_device_reference(ref);
+        EXPECT_LT(d->speed_factor(), 1.f);
+      }
       std::vector<float> v(nv);
       for (int t = 0; t < T; ++t)
         for (int j = 0; j < nu; ++j)
@@ -167,6 +177,9 @@ TEST(GroundCuda, ProjectionAndRolloutAreBitIdenticalToTheCpu) {
       // CPU
       std::vector<float> vc = v;
       d->project_controls(BatchView<float>{vc.data(), T, nu, K, S});
+      if (replay == 1 && d->model_params().model != ground::kWheels)
+        for (int t = 0; t < T; ++t)
+          for (int k = 0; k < K; ++k) ASSERT_LE(vc[size_t(t) * nu * S + k], 0.2f + 1e-6f) << "vx under the limit";
       std::vector<float> xc(nxs, 0.f);
       for (int i = 0; i < nx; ++i)
         for (int k = 0; k < K; ++k) xc[size_t(i) * S + k] = it.x0[i];

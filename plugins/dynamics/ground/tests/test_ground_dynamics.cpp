@@ -266,6 +266,49 @@ TEST(GroundDynamics, VelocityBoundsProjectTheControls) {
   EXPECT_EQ(u, want);
 }
 
+// The reference's speed limit scales every velocity bound of the projection
+// by limit / vx_max (Nav2's speed limit); a limit at or above vx_max, or none
+// (0), leaves the bounds as they are; the Ackermann steering is no velocity.
+TEST(GroundDynamics, SpeedLimitOfTheReferenceScalesTheVelocityBounds) {
+  auto d = make_ok<OmniDynamics>({{"vx_max", 0.8}, {"vx_min", -0.2}, {"vy_max", 0.4}, {"wz_max", 1.0}});
+  mppi::Reference ref;
+  ref.speed_limit = 0.2;  // a quarter of vx_max
+  d->set_reference(ref);
+  EXPECT_FLOAT_EQ(d->speed_factor(), 0.25f);
+  std::vector<float> u = {2.f, -2.f, 2.f, -2.f, 2.f, -2.f};  // one step, two lanes: vx, vy, wz
+  d->project_controls(BatchView<float>{u.data(), 1, 3, 2, 2});
+  EXPECT_EQ(u, (std::vector<float>{0.2f, -0.05f, 0.1f, -0.1f, 0.25f, -0.25f}));
+  float lo[3], hi[3];
+  d->control_bounds(lo, hi);
+  EXPECT_FLOAT_EQ(hi[0], 0.8f) << "the bounds the YAML gives stay what control_bounds() reports";
+  for (double lifted : {0.0, 0.8, 5.0}) {
+    ref.speed_limit = lifted;
+    d->set_reference(ref);
+    EXPECT_EQ(d->speed_factor(), 1.f) << lifted;
+    u = {2.f, -2.f, 2.f, -2.f, 2.f, -2.f};
+    d->project_controls(BatchView<float>{u.data(), 1, 3, 2, 2});
+    EXPECT_EQ(u, (std::vector<float>{0.8f, -0.2f, 0.4f, -0.4f, 1.f, -1.f})) << lifted;
+  }
+  auto a = make_ok<AckermannDynamics>({{"vx_max", 1.0}, {"vx_min", -0.5}, {"min_turning_radius", 1.0},
+                                       {"steering", std::string("curvature")}});
+  ref.speed_limit = 0.5;
+  a->set_reference(ref);
+  std::vector<float> ua = {3.f, 3.f};
+  a->project_controls(BatchView<float>{ua.data(), 1, 2, 1, 1});
+  EXPECT_FLOAT_EQ(ua[0], 0.5f);
+  EXPECT_FLOAT_EQ(ua[1], 1.0f) << "the curvature bound is not scaled";
+  // Wheels: the fastest forward speed is r * wheel_speed_max (2 m/s here).
+  auto w = make_ok<DiffDriveWheelsDynamics>({{"wheel_radius", 0.5}, {"wheel_speed_max", 4.0},
+                                             {"wheel_speed_min", -4.0}});
+  ref.speed_limit = 1.0;
+  w->set_reference(ref);
+  EXPECT_FLOAT_EQ(w->speed_factor(), 0.5f);
+  std::vector<float> uw = {9.f, 9.f};
+  w->project_controls(BatchView<float>{uw.data(), 1, 2, 1, 1});
+  EXPECT_FLOAT_EQ(uw[0], 2.f);
+  EXPECT_FLOAT_EQ(uw[1], 2.f);
+}
+
 TEST(GroundDynamics, AccelerationLimitedRampAndDecelerationBound) {
   auto d = make_ok<DiffDriveDynamics>(
       {{"acceleration_limits", true}, {"ax_max", 1.0}, {"ax_min", -0.5}, {"az_max", 2.0}, {"vx_max", 1.0}});

@@ -5,10 +5,14 @@
 // A goal is rejected while the node may not command (lifecycle not active).
 // An accepted goal first ends every other active goal (preemption: aborted,
 // error_code NONE, "preempted by a new goal"), then its path is checked: empty,
-// a non-finite pose or decreasing stamps end it at once with INVALID_PATH
-// (103), a frame other than the controller's with TF_ERROR (102), each with
-// error_msg saying why. A valid path goes to the controller's reference
-// (hand_path) and the goal executes: every `feedback_period` s feedback with
+// a non-finite pose, an invalid stamp or decreasing stamps end it at once with
+// INVALID_PATH (103). A path (or a pose) in another frame than the
+// controller's is brought into it through the node's TF buffer
+// (poses_in_frame()); when no transform is available (an unknown frame,
+// frames not connected, a transform older than the buffer's tolerance, no
+// buffer) the goal ends with TF_ERROR (102). error_msg says why in one line.
+// A valid path goes to the controller's reference (hand_path) and the goal
+// executes: every `feedback_period` s feedback with
 // the straight-line distance from the robot to the path's last pose and the
 // robot's speed; the goal SUCCEEDS (NONE) within `goal_tolerance` of the last
 // pose (xy), is ABORTED with FAILED_TO_MAKE_PROGRESS (105) when the robot
@@ -26,6 +30,7 @@
 #include <vector>
 
 #include "mppi/dds/action_server.hpp"
+#include "mppi/tf/tf_buffer.hpp"
 #include "mppi/types.hpp"
 #include "nav2_msgs/action/FollowPathPubSubTypes.h"
 
@@ -47,15 +52,33 @@ enum FollowPathError : std::uint16_t {
   kFollowPathNoValidControl = 106, kFollowPathTimedOut = 107,
 };
 
-/// Checks a goal path and converts it; false + code and one line.
+/// The poses of `path` in frame `target`: each pose from its own frame (its
+/// header.frame_id, else the path's) through `tf` (null: no TF, so only poses
+/// already in `target` pass), looked up at the pose's stamp, else the path's
+/// stamp, 0 meaning the latest time the buffer has for the chain; a dynamic
+/// transform may be at most the buffer's tolerance
+/// (tf::TfBufferOptions::tolerance) older than that time. Positions and
+/// orientations are transformed (a zero quaternion is no rotation). The poses
+/// must be checked first (finite numbers, valid stamps). False + one line
+/// naming both frames when a transform is not available.
+bool poses_in_frame(const nav_msgs::msg::dds_::Path_& path, const std::string& target, const tf::TfBuffer* tf,
+                    std::vector<Pose>* out, std::string* why);
+
+/// Checks a goal path and brings it into frame_id (empty: any frame, kept as
+/// it is) through tf (may be null); false + code (INVALID_PATH, TF_ERROR) and
+/// one line.
 bool follow_path_check(const nav_msgs::msg::dds_::Path_& path, const std::string& frame_id, std::vector<Pose>* out,
-                       std::uint16_t* code, std::string* why);
+                       std::uint16_t* code, std::string* why, const tf::TfBuffer* tf = nullptr);
 
 class FollowPathServer {
  public:
   struct Options {
     std::string name = "follow_path";
     std::string frame_id;          ///< the controller's frame; empty: any
+    /// The node's TF buffer (fed from /tf and /tf_static; must outlive the
+    /// server), through which paths in other frames are transformed; null:
+    /// a path must be in frame_id.
+    const tf::TfBuffer* tf = nullptr;
     double goal_tolerance = 0.25;  ///< m (xy)
     double progress_radius = 0.5;  ///< m
     double progress_time = 10.0;   ///< s

@@ -225,6 +225,23 @@ MPPI_HD void apply_in_flight(const ModelParams& P, const StepConstants& C, float
   for (int k = 0; k < P.delay_steps; ++k) step_lane(P, C, s, in_flight + k * P.channels);
 }
 
+/// The factor a speed limit [m/s] puts on the command bounds (Nav2's speed
+/// limit scales every velocity bound alike): limit / the fastest forward
+/// speed the bounds allow (hi[0]; kWheels: r/2 (hi[0] + hi[1])) when that is
+/// positive and above the limit; 1 otherwise (and for no limit: 0 or NaN).
+MPPI_HD float speed_factor(const ModelParams& P, float limit) {
+  const float top = P.model == kWheels ? P.half_radius * (P.hi[0] + P.hi[1]) : P.hi[0];
+  return (limit > 0.f && top > 0.f && limit < top) ? limit / top : 1.f;
+}
+
+/// The bounds of channel j under speed factor f: a velocity's scaled by f,
+/// the Ackermann steering's (channel 1) as they are.
+MPPI_HD void limited_bounds(const ModelParams& P, int j, float f, float* lo, float* hi) {
+  const float s = (P.model == kAckermann && j == 1) ? 1.f : f;
+  *lo = P.lo[j] * s;
+  *hi = P.hi[j] * s;
+}
+
 /// Box projection of one command in place.
 MPPI_HD void project(const ModelParams& P, float* u) {
   for (int j = 0; j < P.channels; ++j) u[j] = clampf(u[j], P.lo[j], P.hi[j]);
