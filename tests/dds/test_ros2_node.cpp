@@ -6,13 +6,19 @@
 // comes) and the bond heartbeat; parameters are read and set while the loop
 // runs (a good set takes effect, bad ones are refused with a reason and
 // change nothing); deactivate stops the bond; shutdown ends the run, whose
-// summary.json carries the node's counters. Then follow_path (domain 147).
+// summary.json carries the node's counters. Then follow_path (domain 147),
+// and follow_path with TF and Nav2's speed limit (domain 161).
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
 
 #include "bond/msg/StatusPubSubTypes.h"
+#include "geometry_msgs/msg/TwistPubSubTypes.h"
+#include "nav2_msgs/msg/SpeedLimitPubSubTypes.h"
+#include "nav_msgs/msg/PathPubSubTypes.h"
+#include "tf2_msgs/msg/TFMessagePubSubTypes.h"
 #include "dds_test_util.hpp"
 #include "mppi/dds/ros2_follow_path.hpp"
 #include "mppi/dds/ros2_lifecycle.hpp"
@@ -344,4 +350,253 @@ run: {duration: 60, plots: false, save_maps: false}
   EXPECT_GE(m.value("follow_path_goals_rejected", -1.0), 1.0);
   EXPECT_EQ(m.value("follow_path_goals_invalid", -1.0), 1.0);
   EXPECT_EQ(m.value("follow_path_goals_succeeded", -1.0), 1.0);
+}
+
+namespace {
+
+// The fastest vx of the cmd_vel Twists and the fastest speed along the
+// optimal trajectories (nav_msgs/Path, poses dt apart) received in the
+// current phase; phase -1 records nothing.
+struct SpeedRecorder {
+  std::atomic<int> phase{-1};
+  std::mutex mu;
+  double max_cmd[2] = {0, 0}, max_path[2] = {0, 0};
+  int cmds[2] = {0, 0}, paths[2] = {0, 0};
+  std::array<double, 2> first_pose{0, 0};  // of the last optimal trajectory
+  double dt = 0.05;
+  struct Cmd : eprosima::fastdds::dds::DataReaderListener {
+    SpeedRecorder* s = nullptr;
+    void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+      geometry_msgs::msg::dds_::Twist_ m;
+      eprosima::fastdds::dds::SampleInfo info;
+      while (r->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        const int ph = s->phase.load();
+        if (!info.valid_data || ph < 0) continue;
+        std::lock_guard<std::mutex> lk(s->mu);
+        s->max_cmd[ph] = std::max(s->max_cmd[ph], std::fabs(m.linear().x()));
+        ++s->cmds[ph];
+      }
+    }
+  } cmd;
+  struct Path : eprosima::fastdds::dds::DataReaderListener {
+    SpeedRecorder* s = nullptr;
+    void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+      nav_msgs::msg::dds_::Path_ m;
+      eprosima::fastdds::dds::SampleInfo info;
+      while (r->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data || m.poses().empty()) continue;
+        const int ph = s->phase.load();
+        std::lock_guard<std::mutex> lk(s->mu);
+        s->first_pose = {m.poses()[0].pose().position().x(), m.poses()[0].pose().position().y()};
+        if (ph < 0) continue;
+        for (std::size_t i = 1; i < m.poses().size(); ++i) {
+          const auto& a = m.poses()[i - 1].pose().position();
+          const auto& b = m.poses()[i].pose().position();
+          s->max_path[ph] = std::max(s->max_path[ph], std::hypot(b.x() - a.x(), b.y() - a.y()) / s->dt);
+        }
+        ++s->paths[ph];
+      }
+    }
+  } path;
+  SpeedRecorder() { cmd.s = path.s = this; }
+};
+
+}  // namespace
+
+// mppi_run as Nav2's controller_server with TF: odom is at map (1, 0) turned by
+// 90 degrees (/tf_static), the robot stands at the odom origin. A follow_path
+// goal in odom is transformed into map (feedback measures to its end there);
+// one in a frame TF does not know ends with TF_ERROR. Nav2's speed limit of
+// 0.3 m/s bounds both the published cmd_vel and the optimizer's trajectories
+// (published on the optimal path topic); lifted (0), the full 0.5 m/s returns.
+TEST(Ros2Node, MppiRunTransformsFollowPathAndHonoursTheSpeedLimit) {
+  const char* config = R"(
+controller: {rollouts: 64, horizon: 20, dt: 0.05, rate: 20, threads: 1, seed: 1}
+dynamics: {plugin: diff_drive}
+sampler: {plugin: gaussian, params: {sigma: [0.2, 0.4]}}
+smoother: {plugin: none}
+costs:
+  - {name: constraint, plugin: constraint}
+  - {name: goal, plugin: goal, params: {cost_weight: 20.0, threshold_to_consider: 1000.0}}
+transport:
+  plugin: dds
+  params: {domain_id: 161, node_name: controller_server, lifecycle: true, follow_path: true, progress_time: 100,
+           wait_for_state: 0, command_type: twist, tf: true, global_frame: map, frame_id: odom,
+           child_frame_id: base_link, speed_limit_topic: speed_limit, optimal_path_topic: optimal_trajectory,
+           path_rate: 20, rollouts_rate: 0, diagnostics_rate: 0}
+mission: {start: [0, 0, 0], goals: [[3, 0, 0]], timeout: 1000, max_speed: 1.0}
+reference: {plugin: path}
+run: {duration: 60, plots: false, save_maps: false}
+)";
+  namespace nav2 = nav2_msgs::action::dds_;
+  const std::string bin = MPPI_TEST_BINARY_DIR;
+  const fs::path out = fs::path(bin) / "tests" / "ros2_follow_path_tf";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  { std::ofstream(out / "node.yaml") << config; }
+
+  NodeOptions o;
+  o.domain_id = 161;
+  o.node_name = "nav2";
+  o.loopback_only = true;
+  std::string err;
+  auto node = Node::create(o, &err);
+  ASSERT_TRUE(node) << err;
+  SpeedRecorder rec;
+  Collector<nav2::FollowPath_FeedbackMessage_> feedback;
+  auto* cmd_r = node->make_reader<geometry_msgs::msg::dds_::Twist_PubSubType>("cmd_vel", QosSpec(), &rec.cmd, &err);
+  auto* path_r =
+      node->make_reader<nav_msgs::msg::dds_::Path_PubSubType>("optimal_trajectory", QosSpec(), &rec.path, &err);
+  ASSERT_TRUE(cmd_r && path_r) << err;
+  ASSERT_TRUE(node->make_reader<nav2::FollowPath_FeedbackMessage_PubSubType>("follow_path/_action/feedback",
+                                                                             services_qos(), &feedback, &err));
+  auto* odom = node->make_writer<nav_msgs::msg::dds_::Odometry_PubSubType>("odom", QosSpec(), &err);
+  auto* limit_w = node->make_writer<nav2_msgs::msg::dds_::SpeedLimit_PubSubType>("speed_limit", QosSpec(), &err);
+  QosSpec latched;
+  latched.depth = 100;
+  latched.transient_local = true;
+  auto* tfs = node->make_writer<tf2_msgs::msg::dds_::TFMessage_PubSubType>("/tf_static", latched, &err);
+  ASSERT_TRUE(odom && limit_w && tfs) << err;
+  {
+    tf2_msgs::msg::dds_::TFMessage_ m;
+    geometry_msgs::msg::dds_::TransformStamped_ ts;
+    ts.header().frame_id("map");
+    ts.child_frame_id("odom");
+    ts.transform().translation().x(1.0);
+    ts.transform().rotation().z(std::sin(M_PI / 4));
+    ts.transform().rotation().w(std::cos(M_PI / 4));
+    m.transforms().push_back(ts);
+    ASSERT_TRUE(tfs->write(&m));  // latched: the controller gets it when it joins
+  }
+  auto change = ServiceClient<lc_srv::ChangeState_Request_PubSubType, lc_srv::ChangeState_Response_PubSubType>::create(
+      node.get(), "/controller_server/change_state", &err);
+  auto send = ServiceClient<nav2::FollowPath_SendGoal_Request_PubSubType,
+                            nav2::FollowPath_SendGoal_Response_PubSubType>::create(
+      node.get(), "follow_path/_action/send_goal", &err);
+  auto result = ServiceClient<nav2::FollowPath_GetResult_Request_PubSubType,
+                              nav2::FollowPath_GetResult_Response_PubSubType>::create(
+      node.get(), "follow_path/_action/get_result", &err);
+  ASSERT_TRUE(change && send && result) << err;
+
+  Child run("timeout -k 5 90 " + bin + "/bin/mppi_run " + (out / "node.yaml").string() + " --output " +
+            (out / "run").string() + " --quiet --no-plots");
+  ASSERT_TRUE(run.started());
+  std::atomic<bool> publishing{true};
+  std::thread robot([&] {  // the robot stands at the odom origin
+    while (publishing.load()) {
+      nav_msgs::msg::dds_::Odometry_ m;
+      to_wire(mppi::Stamp::from_seconds(std::chrono::duration<double>(
+                                            std::chrono::system_clock::now().time_since_epoch()).count()),
+              &m.header().stamp());
+      m.header().frame_id("odom");
+      m.child_frame_id("base_link");
+      m.pose().pose().orientation().w(1.0);
+      odom->write(&m);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  struct Stop {
+    std::atomic<bool>* flag;
+    std::thread* t;
+    ~Stop() { flag->store(false); if (t->joinable()) t->join(); }
+  } stop{&publishing, &robot};
+
+  ASSERT_TRUE(send->wait_for_service(30) && result->wait_for_service(10) && change->wait_for_service(10))
+      << run.output();
+  for (std::uint8_t t : {kTransitionConfigure, kTransitionActivate}) {
+    lc_srv::ChangeState_Request_ rq;
+    rq.transition().id(t);
+    lc_srv::ChangeState_Response_ r;
+    ASSERT_TRUE(change->call_retry(rq, &r, 10, 1.0));
+    EXPECT_TRUE(r.success()) << static_cast<int>(t);
+  }
+  ASSERT_TRUE(wait_until([&] {
+    return matched_count(limit_w) >= 1 && matched_count(cmd_r) >= 1 && matched_count(path_r) >= 1;
+  })) << run.output();
+  nav2_msgs::msg::dds_::SpeedLimit_ lim;
+  lim.percentage(false);
+  lim.speed_limit(0.3);
+  ASSERT_TRUE(limit_w->write(&lim));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the limit is in before the goal
+
+  auto make_goal = [](std::uint8_t id, const std::string& frame, std::vector<std::array<double, 2>> xy) {
+    nav2::FollowPath_SendGoal_Request_ g;
+    g.goal_id().uuid().fill(0);
+    g.goal_id().uuid()[0] = id;
+    g.goal().path().header().frame_id(frame);
+    for (const auto& q : xy) {
+      geometry_msgs::msg::dds_::PoseStamped_ ps;
+      ps.pose().position().x(q[0]);
+      ps.pose().position().y(q[1]);
+      ps.pose().orientation().w(1.0);
+      g.goal().path().poses().push_back(ps);
+    }
+    return g;
+  };
+  auto result_of = [&](std::uint8_t id) {
+    nav2::FollowPath_GetResult_Request_ rq;
+    rq.goal_id().uuid().fill(0);
+    rq.goal_id().uuid()[0] = id;
+    nav2::FollowPath_GetResult_Response_ r;
+    EXPECT_TRUE(result->call_retry(rq, &r, 20, 1.0));
+    return r;
+  };
+  nav2::FollowPath_SendGoal_Response_ sr;
+  ASSERT_TRUE(send->call_retry(make_goal(1, "camera", {{1, 0}}), &sr, 10, 1.0));
+  EXPECT_TRUE(sr.accepted());
+  auto r = result_of(1);
+  EXPECT_EQ(r.result().error_code(), kFollowPathTfError);
+  EXPECT_NE(r.result().error_msg().find("'camera' cannot be brought into 'map'"), std::string::npos)
+      << r.result().error_msg();
+
+  // Straight ahead of the robot in odom: (4, 0) in odom is (1, 4) in map, 4 m from the robot
+  // (untransformed, (4, 0) in map would be 3 m away).
+  rec.phase = 0;
+  ASSERT_TRUE(send->call(make_goal(2, "odom", {{0.5, 0}, {2, 0}, {4, 0}}), &sr, 10));
+  EXPECT_TRUE(sr.accepted());
+  ASSERT_TRUE(wait_until([&] {
+    const auto f = feedback.get();
+    return f.goal_id().uuid()[0] == 2 && std::fabs(f.feedback().distance_to_goal() - 4.0f) < 0.05f;
+  }, 20)) << "feedback: 4 m to the path's end in map";
+  ASSERT_TRUE(wait_until([&] {
+    std::lock_guard<std::mutex> lk(rec.mu);
+    return rec.cmds[0] >= 30 && rec.paths[0] >= 30;
+  }, 30)) << run.output();
+  rec.phase = -1;
+  lim.speed_limit(0.0);  // lifted
+  ASSERT_TRUE(limit_w->write(&lim));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  rec.phase = 1;
+  ASSERT_TRUE(wait_until([&] {
+    std::lock_guard<std::mutex> lk(rec.mu);
+    return rec.cmds[1] >= 40 && rec.paths[1] >= 40;
+  }, 30)) << run.output();
+  rec.phase = -1;
+  {
+    std::lock_guard<std::mutex> lk(rec.mu);
+    std::printf("[ speed limit ] 0.3 m/s: cmd_vel max %.4f, trajectories max %.4f (%d, %d); lifted: %.4f, %.4f\n",
+                rec.max_cmd[0], rec.max_path[0], rec.cmds[0], rec.paths[0], rec.max_cmd[1], rec.max_path[1]);
+    EXPECT_LE(rec.max_cmd[0], 0.3 + 1e-6) << "cmd_vel under the limit";
+    EXPECT_GT(rec.max_cmd[0], 0.2) << "and moving";
+    EXPECT_LE(rec.max_path[0], 0.3 + 1e-4) << "the optimizer's trajectories under the limit";
+    EXPECT_GT(rec.max_cmd[1], 0.4) << "lifted: the full speed";
+    EXPECT_GT(rec.max_path[1], 0.4);
+    EXPECT_LE(rec.max_path[1], 0.5 + 1e-4);
+    EXPECT_NEAR(rec.first_pose[0], 1.0, 1e-4) << "the trajectory starts at the robot's pose in map";
+    EXPECT_NEAR(rec.first_pose[1], 0.0, 1e-4);
+  }
+
+  lc_srv::ChangeState_Request_ down;
+  down.transition().id(kTransitionActiveShutdown);
+  lc_srv::ChangeState_Response_ dr;
+  ASSERT_TRUE(change->call(down, &dr, 10));
+  EXPECT_TRUE(dr.success());
+  EXPECT_EQ(run.wait(), 0) << run.output();
+  std::ifstream in(out / "run" / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(s.is_discarded()) << run.output();
+  const auto& m = s["metrics"];
+  EXPECT_EQ(m.value("follow_path_goals_invalid", -1.0), 1.0);
+  EXPECT_EQ(m.value("nav2_speed_limits_received", -1.0), 2.0);
+  EXPECT_EQ(m.value("nav2_speed_limit", -1.0), 0.0);
 }

@@ -20,8 +20,9 @@
 //  * the lifecycle is always in a primary state and a refused transition
 //    leaves it where it was;
 //  * follow_path_check() accepts a path only when it is non-empty, every
-//    number finite and the stamps do not decrease, and then converts every pose
-//    with a unit quaternion.
+//    number finite, the stamps do not decrease and every pose's frame has a
+//    transform into the controller's, and then converts every pose (through
+//    TF where its frame is another) with a unit quaternion.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -242,7 +243,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       std::vector<mppi::Pose> path;
       std::uint16_t code = 0;
       std::string why;
-      const bool ok = mppi::dds::follow_path_check(rq.goal().path(), "map", &path, &code, &why);
+      // TF knows odom under map (turned, static) and base_link under odom (dynamic, at 5 s).
+      static const mppi::tf::TfBuffer* tf = [] {
+        auto* b = new mppi::tf::TfBuffer();
+        b->set_transform("map", "odom", 0.0, mppi::tf::Transform::planar(1.0, -2.0, 0.7), true, nullptr);
+        b->set_transform("odom", "base_link", 5.0, mppi::tf::Transform::planar(0.5, 0.0, -0.3), false, nullptr);
+        return b;
+      }();
+      const bool ok = mppi::dds::follow_path_check(rq.goal().path(), "map", &path, &code, &why, tf);
       check(ok == why.empty());
       if (ok) {
         check(path.size() == rq.goal().path().poses().size() && !path.empty());

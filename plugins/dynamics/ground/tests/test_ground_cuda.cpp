@@ -177,9 +177,12 @@ TEST(GroundCuda, ProjectionAndRolloutAreBitIdenticalToTheCpu) {
       // CPU
       std::vector<float> vc = v;
       d->project_controls(BatchView<float>{vc.data(), T, nu, K, S});
-      if (replay == 1 && d->model_params().model != ground::kWheels)
+      if (replay == 1 && d->model_params().model != ground::kWheels) {
         for (int t = 0; t < T; ++t)
-          for (int k = 0; k < K; ++k) ASSERT_LE(vc[size_t(t) * nu * S + k], 0.2f + 1e-6f) << "vx under the limit";
+          for (int k = 0; k < K; ++k) {
+            ASSERT_LE(vc[size_t(t) * nu * S + k], 0.2f + 1e-6f) << "vx under the limit";
+          }
+      }
       std::vector<float> xc(nxs, 0.f);
       for (int i = 0; i < nx; ++i)
         for (int k = 0; k < K; ++k) xc[size_t(i) * S + k] = it.x0[i];
