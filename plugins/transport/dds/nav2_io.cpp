@@ -148,7 +148,8 @@ void Nav2Io::declare_parameters(ParameterDeclarer& p) {
       .describe("path in (nav_msgs/Path, any frame TF knows; e.g. plan); empty: off");
   p.add("max_path_poses", &max_path_poses_, 100000).range(1, 10000000).describe("longer paths are refused");
   p.add("speed_limit_topic", &speed_limit_topic_, std::string(""))
-      .describe("nav2_msgs/SpeedLimit in (Nav2: speed_limit, depth 10): scales the command's bounds; empty: off");
+      .describe("nav2_msgs/SpeedLimit in (Nav2: speed_limit, depth 10): lowers the optimizer's speed limit "
+                "(Reference::speed_limit) and scales the command's bounds; empty: off");
   p.add("footprint_topic", &footprint_topic_, std::string(""))
       .describe("footprint in (geometry_msgs/PolygonStamped; Nav2: /local_costmap/published_footprint); empty: off");
   p.add("transformed_plan_topic", &transformed_plan_topic_, std::string(""))
