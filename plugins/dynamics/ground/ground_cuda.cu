@@ -7,7 +7,8 @@
 // with the same constants (ground::make_step_constants, on the host); this
 // file is compiled with --fmad=false, so the results are bit-identical to the
 // CPU's. The commands in flight (command_delay) reach the kernel through this
-// part's refresh slice, rewritten before every replay.
+// part's refresh slice, rewritten before every replay; the speed limit comes
+// with the reference in the core's iteration block.
 #include <cuda_runtime.h>
 
 #include <cstring>
@@ -22,13 +23,20 @@ namespace mppi::plugins {
 
 namespace {
 
+// The reference's speed limit (read at replay time from the iteration block)
+// scales the velocity bounds as GroundDynamics::project_controls() does.
 __global__ void ground_clamp(DeviceBatch b, ground::ModelParams P, float* __restrict__ v) {
   const int k = blockIdx.x * blockDim.x + threadIdx.x;
   const int t = blockIdx.y;
   if (k >= b.rollouts) return;
+  const float f = ground::speed_factor(P, b.iter->reference.speed_limit);
   const long long s = b.stride;
   float* vt = v + static_cast<long long>(t) * P.channels * s + k;
-  for (int j = 0; j < P.channels; ++j) vt[j * s] = ground::clampf(vt[j * s], P.lo[j], P.hi[j]);
+  for (int j = 0; j < P.channels; ++j) {
+    float lo, hi;
+    ground::limited_bounds(P, j, f, &lo, &hi);
+    vt[j * s] = ground::clampf(vt[j * s], lo, hi);
+  }
 }
 
 // The rollout of lane k, the state in registers: the model and whether the
@@ -59,6 +67,14 @@ __device__ __forceinline__ void rollout_lane(const DeviceBatch& b, const ground:
     if (VS && kThird) v2 = s[ground::kPoseDim + 2];
   }
   if (T <= 0) return;
+  // The projection's bounds under the reference's speed limit (as ground_clamp()).
+  float f = 1.f, lo0 = 0.f, hi0 = 0.f, lo1 = 0.f, hi1 = 0.f, lo2 = 0.f, hi2 = 0.f;
+  if (kProject) {
+    f = ground::speed_factor(P, b.iter->reference.speed_limit);
+    ground::limited_bounds(P, 0, f, &lo0, &hi0);
+    ground::limited_bounds(P, 1, f, &lo1, &hi1);
+    if (kThird) ground::limited_bounds(P, 2, f, &lo2, &hi2);
+  }
   auto load = [](const float* p) { return kProject ? *p : __ldg(p); };
   // The commands of the next kAhead steps are in flight while the current
   // kAhead steps are computed (registers: every index below is a constant).
@@ -92,15 +108,19 @@ __device__ __forceinline__ void rollout_lane(const DeviceBatch& b, const ground:
       if (t >= T) break;
       if (kProject) {
         float* vt = v + t * step_stride + k;
-        c0[d] = ground::clampf(c0[d], P.lo[0], P.hi[0]);
-        c1[d] = ground::clampf(c1[d], P.lo[1], P.hi[1]);
+        c0[d] = ground::clampf(c0[d], lo0, hi0);
+        c1[d] = ground::clampf(c1[d], lo1, hi1);
         vt[0] = c0[d];
         vt[S] = c1[d];
         if (kThird) {
-          c2[d] = ground::clampf(c2[d], P.lo[2], P.hi[2]);
+          c2[d] = ground::clampf(c2[d], lo2, hi2);
           vt[2 * S] = c2[d];
         }
-        for (int j = kThird ? 3 : 2; j < m; ++j) vt[j * S] = ground::clampf(vt[j * S], P.lo[j], P.hi[j]);
+        for (int j = kThird ? 3 : 2; j < m; ++j) {
+          float lo, hi;
+          ground::limited_bounds(P, j, f, &lo, &hi);
+          vt[j * S] = ground::clampf(vt[j * S], lo, hi);
+        }
       }
       ground::step_model<M, VS>(P, C, px, py, th, v0, v1, v2, c0[d], c1[d], c2[d]);
       float* xt = x + static_cast<long long>(t + 1) * nx * S + k;
