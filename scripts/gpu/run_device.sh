@@ -3,7 +3,7 @@
 # scripts/gpu/snapshot_build.sh built here (build-gpu, carried with .gpu; for
 # `ab` also .gpu/base, made by scripts/gpu/base_build.sh from an earlier commit).
 #   run (device tool): carry build-gpu and .gpu, command:
-#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_ab] [ground_profile] [samplers] [guidance_eval] [variants] [fusion] [profile] [stall] [mission]
+#     bash scripts/gpu/run_device.sh [tests] [ab] [cpu_ab] [table2] [bench] [ground_bench] [ground_ab] [ground_profile] [ground_ab] [parameterizations] [samplers] [guidance_eval] [variants] [fusion] [profile] [stall] [mission]
 #     (default: tests bench mission)
 #   e.g. the CUDA tests and the A/B at the paper's size and at K = 131072:
 #     AB_K=2700,131072 AB_T=150 bash scripts/gpu/run_device.sh tests ab
@@ -28,13 +28,14 @@ for phase in $phases; do
     [ -e /tmp/mppi-gpu-snapshot ] || ln -s "$ROOT" /tmp/mppi-gpu-snapshot 2>/dev/null
     [ -e /work/main/build-gpu ] || { mkdir -p /work/main 2>/dev/null && ln -s "$B" /work/main/build-gpu 2>/dev/null; }
     # The CUDA tests, then every other test binary of the build (the plugins' CPU/GPU parity tests).
-    { timeout 120 "$B/tests/test_cuda_spike"; echo "rc=$? (test_cuda_spike)";
-      timeout 180 "$B/tests/test_cuda_backend"; echo "rc=$? (test_cuda_backend)";
-      for t in "$B"/tests/test_* "$B"/plugins/*/*/tests/test_*; do
-        [ -x "$t" ] && [ -f "$t" ] || continue
-        case $(basename "$t") in test_cuda_spike|test_cuda_backend) continue ;; esac
-        timeout ${TESTS_TIMEOUT:-120} "$t" --gtest_brief=1; echo "rc=$? ($(basename "$t"))"
-      done; } >"$OUT/tests.log" 2>&1
+    # TESTS_JOBS binaries at a time (default 1), each in its own log, joined in name order.
+    TL=/tmp/mppi_tests_logs; rm -rf "$TL"; mkdir -p "$TL"
+    { for t in "$B"/tests/test_* "$B"/plugins/*/*/tests/test_*; do
+        [ -x "$t" ] && [ -f "$t" ] && echo "$t"
+      done; } | sort -u | xargs -r -P ${TESTS_JOBS:-1} -I{} bash -c \
+        'n=$(basename "$1"); case $n in test_cuda_spike|test_cuda_backend) tl=180 ;; *) tl='"${TESTS_TIMEOUT:-120}"' ;; esac
+         timeout $tl "$1" --gtest_brief=1 >"'"$TL"'/$n.log" 2>&1; echo "rc=$? ($n)" >>"'"$TL"'/$n.log"' _ {}
+    cat "$TL"/*.log >"$OUT/tests.log" 2>&1
     grep -E "^\[  (PASSED|FAILED|SKIPPED) |^\[ (sampler|dynamics|parity|closed)|rc=|Failure|Expected|Which is|error" \
       "$OUT/tests.log" | head -60
     ;;
@@ -96,6 +97,17 @@ for phase in $phases; do
       --warmup 2 >"$OUT/ncu_ground.csv" 2>"$OUT/ncu_ground.err"
     echo "rc=$?"; tail -3 "$OUT/ncu_ground.err"
     python3 "$ROOT/scripts/gpu/ncu_summary.py" "$OUT/ncu_ground.csv" | tee "$OUT/ncu_ground_summary.txt"
+    ;;
+  parameterizations)
+    # Every parameterisation, then every sampler with none / smooth / cubic spline, on the paper's
+    # problem (scripts/bench_parameterizations.sh), CUDA backend.
+    echo "== parameterisations and samplers, mppi_bench --backend cuda"
+    { BACKEND=cuda BENCH_OUT="$OUT/parameterizations" timeout 120 bash "$ROOT/scripts/bench_parameterizations.sh" "$B" 1 \
+        ${PAR_ITERS:-300}; echo "rc=$?"
+      BACKEND=cuda SAMPLERS="gaussian colored nln mixture" BENCH_OUT="$OUT/parameterizations" timeout 150 \
+        bash "$ROOT/scripts/bench_parameterizations.sh" "$B" 1 ${PAR_ITERS:-300} none smooth spline-cubic; echo "rc=$?"
+    } >"$OUT/parameterizations.txt" 2>&1
+    grep -E "^mppi_bench|^== |param|sampler|^  (sample|iteration) |rc=" "$OUT/parameterizations.txt" | head -80
     ;;
   samplers)
     # Every sampler plugin on the paper's problem (scripts/bench_samplers.sh), CUDA backend.
