@@ -26,6 +26,9 @@
 #include "manifest.hpp"
 #include "run_folder.hpp"
 #include "trials.hpp"
+#ifdef MPPI_RUN_MANAGED_NODE
+#include "managed_node.hpp"
+#endif
 
 #ifndef MPPI_BUILD_BIN_DIR
 #define MPPI_BUILD_BIN_DIR ""
@@ -203,6 +206,52 @@ int main(int argc, char** argv) {
   }
 
   const std::string out = !output.empty() ? output : cfg.run.output;  // relative to the working directory
+#ifdef MPPI_RUN_MANAGED_NODE
+  // A managed ROS 2 node (transport dds, lifecycle: true): configure builds the pipeline (managed_node.hpp).
+  if (!check && replay.empty()) {
+    bool managed = false;
+    try {
+      managed = mppi_run::is_managed_node(cfg, in_build_tree(self), &error);
+    } catch (const mppi::ConfigError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return ec::kConfig;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: transport: %s\n", config.c_str(), e.what());
+      return ec::kBuild;
+    }
+    if (!error.empty()) {
+      std::fprintf(stderr, "%s: transport: %s\n", config.c_str(), error.c_str());
+      return ec::kBuild;
+    }
+    if (managed) {
+      if (!out.empty() && !mppi::apps::prepare_output(out, force, &error)) {
+        std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
+        return ec::kConfig;
+      }
+      if (!mppi::crash::install("mppi_run", &error))
+        std::fprintf(stderr, "mppi_run: crash reporter not installed: %s\n", error.c_str());
+      if (!out.empty()) {
+        man.seed = cfg.controller.seed;
+        man.config_yaml = cfg.effective_yaml;
+        std::error_code e;
+        fs::create_directories(out, e);
+        if (!mppi::apps::write_manifest(out, man, &error)) std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
+      }
+      mppi_run::ManagedNodeOptions mo;
+      mo.config = config;
+      mo.sets = sets;
+      mo.executive.output_dir = output;
+      mo.executive.quiet = quiet;
+      mo.executive.faults = faults;
+      mo.executive.use_build_tree = in_build_tree(self);
+      if (cfg.run.record != "none")
+        mo.executive.observers.push_back(std::make_shared<mppi::run_record::McapRecorder>(cfg.run.record));
+      if (cfg.run.foxglove.enabled)
+        mo.executive.observers.push_back(std::make_shared<mppi::run_record::FoxgloveLive>(cfg.run.foxglove));
+      return mppi_run::run_managed_node(cfg, mo);
+    }
+  }
+#endif
   if (!check && !out.empty() && !mppi::apps::prepare_output(out, force, &error)) {
     std::fprintf(stderr, "mppi_run: %s\n", error.c_str());
     return ec::kConfig;

@@ -2,6 +2,8 @@
 #include "mppi/dds/ros2_lifecycle.hpp"
 
 #include <chrono>
+#include <map>
+#include <mutex>
 #include <random>
 
 #include <fmt/format.h>
@@ -101,18 +103,29 @@ bool Lifecycle::change(std::uint8_t transition, std::string* why) {
   publish_event(row->id, from, row->via);
   state_.store(row->via);
   auto run = [&](const std::function<bool(std::string*)>& hook) { return !hook || hook(why); };
-  bool ok = true;
-  switch (row->id) {
-    case kTransitionConfigure: ok = run(hooks_.configure); break;
-    case kTransitionCleanup: ok = run(hooks_.cleanup); break;
-    case kTransitionActivate: ok = run(hooks_.activate); break;
-    case kTransitionDeactivate: ok = run(hooks_.deactivate); break;
-    case kTransitionActiveShutdown: ok = run(hooks_.deactivate) && run(hooks_.shutdown); break;
-    default: ok = run(hooks_.shutdown); break;
+  bool ok = true, error = false;
+  try {
+    switch (row->id) {
+      case kTransitionConfigure: ok = run(hooks_.configure); break;
+      case kTransitionCleanup: ok = run(hooks_.cleanup); break;
+      case kTransitionActivate: ok = run(hooks_.activate); break;
+      case kTransitionDeactivate: ok = run(hooks_.deactivate); break;
+      case kTransitionActiveShutdown: ok = run(hooks_.deactivate) && run(hooks_.shutdown); break;
+      default: ok = run(hooks_.shutdown); break;
+    }
+  } catch (const std::exception& e) {
+    error = true;
+    *why = e.what();
+  }
+  // on_<x>_success = 10 * x, on_<x>_failure = 10 * x + 1, on_<x>_error = 10 * x + 2 (shutdowns: 50..52).
+  const std::uint8_t base = row->id >= kTransitionUnconfiguredShutdown ? 50 : static_cast<std::uint8_t>(10 * row->id);
+  if (error) {
+    refused_.fetch_add(1);
+    last_error_ = *why;
+    process_error(static_cast<std::uint8_t>(base + 2), row->via);
+    return false;
   }
   const std::uint8_t result = ok ? row->done : from;
-  // on_<x>_success = 10 * x, on_<x>_failure = 10 * x + 1 (shutdowns: 50/51).
-  const std::uint8_t base = row->id >= kTransitionUnconfiguredShutdown ? 50 : static_cast<std::uint8_t>(10 * row->id);
   publish_event(static_cast<std::uint8_t>(base + (ok ? 0 : 1)), row->via, result);
   state_.store(result);
   if (!ok) {
@@ -120,11 +133,40 @@ bool Lifecycle::change(std::uint8_t transition, std::string* why) {
     last_error_ = *why;
     return false;
   }
-  if (result == kStateActive) {
+  bond_follow_state();
+  return true;
+}
+
+void Lifecycle::bond_follow_state() {
+  if (state_.load() == kStateActive) {
     bonded_.store(bond_.heartbeat_period > 0);
   } else if (bonded_.exchange(false)) {
     heartbeat(false);  // the bond ends
   }
+}
+
+void Lifecycle::process_error(std::uint8_t transition, std::uint8_t from) {
+  publish_event(transition, from, kStateErrorProcessing);
+  state_.store(kStateErrorProcessing);
+  std::string why;
+  bool ok = false;
+  try {
+    ok = !hooks_.error || hooks_.error(&why);
+  } catch (const std::exception& e) {
+    why = e.what();
+  }
+  if (!ok && !why.empty()) last_error_ = why;
+  const std::uint8_t result = ok ? kStateUnconfigured : kStateFinalized;
+  publish_event(ok ? kTransitionOnErrorSuccess : kTransitionOnErrorFailure, kStateErrorProcessing, result);
+  state_.store(result);
+  bond_follow_state();
+}
+
+bool Lifecycle::raise_error(const std::string& why) {
+  const std::uint8_t from = state_.load();
+  if (from != kStateInactive && from != kStateActive) return false;
+  last_error_ = why;
+  process_error(kTransitionCallbackError, from);
   return true;
 }
 
@@ -226,6 +268,33 @@ bool Lifecycle::attach(ServiceHost* host, std::string* error) {
     });
   }
   return true;
+}
+
+namespace {
+std::mutex& managed_mutex() {
+  static std::mutex m;
+  return m;
+}
+std::map<std::string, ManagedNode*>& managed_nodes() {
+  static std::map<std::string, ManagedNode*> m;
+  return m;
+}
+}  // namespace
+
+std::string managed_node_key(int domain_id, const std::string& node_namespace, const std::string& node_name) {
+  return ros_name(node_namespace, node_name, "~/lifecycle") + "@" + std::to_string(domain_id);
+}
+
+void set_managed_node(const std::string& key, ManagedNode* node) {
+  std::lock_guard<std::mutex> lk(managed_mutex());
+  if (node) managed_nodes()[key] = node;
+  else managed_nodes().erase(key);
+}
+
+ManagedNode* find_managed_node(const std::string& key) {
+  std::lock_guard<std::mutex> lk(managed_mutex());
+  auto it = managed_nodes().find(key);
+  return it == managed_nodes().end() ? nullptr : it->second;
 }
 
 }  // namespace dds

@@ -45,7 +45,13 @@ void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, con
   nominal_ = nominal_u;
   if (!params_ && !lifecycle_ && !follow_path_) return;
   host_ = std::make_unique<ServiceHost>(node);
-  if (lifecycle_) {
+  if (lifecycle_) managed_ = find_managed_node(managed_node_key(node->options().domain_id,
+                                                                 node->options().node_namespace,
+                                                                 node->options().node_name));
+  if (managed_) {
+    lc_view_ = managed_->lifecycle;
+    if (logger_) logger_->info(instance_ + ": lifecycle run by the program (configure built this pipeline)");
+  } else if (lifecycle_) {
     Lifecycle::Hooks hooks;
     auto note = [this](const char* what) {
       return [this, what](std::string*) {
@@ -66,19 +72,25 @@ void Ros2Node::init(Node* node, Logger* logger, const std::string& instance, con
     bo.heartbeat_period = bond_period_;
     bo.heartbeat_timeout = bond_timeout_;
     lc_ = std::make_unique<Lifecycle>(hooks, bo);
+    lc_view_ = lc_.get();
     std::string err;
     if (!lc_->attach(host_.get(), &err)) throw PluginError("lifecycle services: " + err);
   }
   if (follow_path_) {
     fp_options_.frame_id = frame_id;
     fp_ = std::make_unique<FollowPathServer>(
-        fp_options_, [this] { return !lifecycle_ || lc_->state() == kStateActive; },
+        fp_options_, [this] { return !lifecycle_ || lc_view_->state() == kStateActive; },
         [this](const std::vector<Pose>& path) {  // handler thread: the only producer
           path_slot_.back() = path;
           path_slot_.publish();
         });
     std::string err;
     if (!fp_->attach(host_.get(), &err)) throw PluginError("follow_path action: " + err);
+    if (managed_)  // the program's lifecycle left active: the executing goal ends (this host's thread)
+      host_->add_periodic(0.02, [this] {
+        if (fp_->executing() && lc_view_->state() != kStateActive)
+          fp_->abort_all(kFollowPathUnknown, "the controller was deactivated");
+      });
   }
 }
 
@@ -110,6 +122,7 @@ void Ros2Node::stop() {
 }
 
 bool Ros2Node::finished(std::string* reason) const {
+  if (managed_) return managed_->end_run && managed_->end_run(reason);
   if (!lc_ || lc_->state() != kStateFinalized) return false;
   if (reason) *reason = "lifecycle shutdown";
   return true;
@@ -141,10 +154,10 @@ void Ros2Node::append_metrics(std::vector<Metric>* m) const {
     m->push_back({"follow_path_goals_invalid", static_cast<double>(fp_->goals_invalid())});
     m->push_back({"follow_path_goals_succeeded", static_cast<double>(fp_->goals_succeeded())});
   }
-  if (lc_) {
-    m->push_back({"ros2_lifecycle_state", static_cast<double>(lc_->state())});
-    m->push_back({"ros2_lifecycle_refused", static_cast<double>(lc_->transitions_refused())});
-    m->push_back({"ros2_bond_heartbeats", static_cast<double>(lc_->heartbeats())});
+  if (lc_view_) {
+    m->push_back({"ros2_lifecycle_state", static_cast<double>(lc_view_->state())});
+    m->push_back({"ros2_lifecycle_refused", static_cast<double>(lc_view_->transitions_refused())});
+    m->push_back({"ros2_bond_heartbeats", static_cast<double>(lc_view_->heartbeats())});
   }
 }
 

@@ -9,6 +9,11 @@
 // start()/stop(), and, on the control thread, command() (atomic loads: is
 // the node commanding?), poll_path() and finished(); on its I/O thread
 // on_pose() with the robot's position.
+//
+// Under a managed node (mppi/dds/ros2_lifecycle.hpp, ManagedNode: mppi_run
+// builds the pipeline on configure) the lifecycle services are the
+// program's; this node follows that lifecycle's state and serves the
+// parameter services and follow_path.
 #pragma once
 
 #include <atomic>
@@ -47,7 +52,7 @@ class Ros2Node {
   /// Control thread: the command to publish, or null when the node does not
   /// command now (lifecycle not active and inactive_command quiet).
   const float* command(const float* u) const {
-    const bool active = !lifecycle_ || lc_->state() == kStateActive;
+    const bool active = !lifecycle_ || lc_view_->state() == kStateActive;
     if (active && (!fp_ || fp_->executing())) return u;
     return inactive_ == Inactive::kNominal ? nominal_.data() : nullptr;
   }
@@ -61,7 +66,8 @@ class Ros2Node {
   void on_pose(double t, const std::array<double, 3>& p) {
     if (fp_) fp_->update_pose(t, p);
   }
-  /// True once the lifecycle reached finalized (shutdown).
+  /// True once the lifecycle reached finalized (shutdown), or, under a
+  /// managed node (ManagedNode), when it ends the run.
   bool finished(std::string* reason) const;
   void append_metrics(std::vector<Metric>* m) const;
 
@@ -77,7 +83,9 @@ class Ros2Node {
   std::string instance_;
   Node* node_ = nullptr;
   std::unique_ptr<ServiceHost> host_;
-  std::unique_ptr<Lifecycle> lc_;
+  std::unique_ptr<Lifecycle> lc_;  // a lifecycle of its own (no managed node)
+  ManagedNode* managed_ = nullptr;  // the program's lifecycle (mppi_run), which outlives this node
+  Lifecycle* lc_view_ = nullptr;    // lc_ or the managed node's
   std::unique_ptr<ParameterServices> parameters_;
   std::unique_ptr<FollowPathServer> fp_;
   LatestSlot<std::vector<Pose>> path_slot_;
