@@ -31,6 +31,11 @@ struct NodeSettings {
   mppi::dds::NodeOptions node;
   mppi::dds::Lifecycle::BondOptions bond;
   int service_queue = 64;
+  /// The registry that loaded the dds transport's library, kept for the node's life: the process's
+  /// participant keeps the type supports the transport registered (their code is in that library)
+  /// after each pipeline, and its own registry, goes.
+  std::shared_ptr<mppi::Registry> keep;
+  std::shared_ptr<mppi::Plugin> keep_plugin;  // holds the library (the registry keeps weak references)
 };
 
 bool read_settings(const mppi::PipelineConfig& cfg, bool use_build_tree, NodeSettings* s, std::string* error) {
@@ -39,9 +44,11 @@ bool read_settings(const mppi::PipelineConfig& cfg, bool use_build_tree, NodeSet
   mppi::RegistryOptions ro;
   ro.plugin_paths = cfg.plugin_paths;
   ro.use_build_tree = use_build_tree;
-  mppi::Registry registry(ro);
+  s->keep = std::make_shared<mppi::Registry>(ro);
+  mppi::Registry& registry = *s->keep;
   std::shared_ptr<mppi::Plugin> plugin = registry.create("dds", mppi::PluginKind::kTransport, error);
   if (!plugin) return false;
+  s->keep_plugin = plugin;
   mppi::ParameterDeclarer declared;
   plugin->declare_parameters(declared);
   mppi::apply_parameters(cfg.transport, declared);  // ConfigError with file:line:col
@@ -79,7 +86,6 @@ bool read_settings(const mppi::PipelineConfig& cfg, bool use_build_tree, NodeSet
   s->bond.heartbeat_period = std::get<double>(value("bond_heartbeat_period"));
   s->bond.heartbeat_timeout = std::get<double>(value("bond_heartbeat_timeout"));
   s->service_queue = static_cast<int>(std::get<std::int64_t>(value("service_queue")));
-  plugin.reset();  // before its library goes with the registry
   return true;
 }
 
@@ -231,12 +237,6 @@ class ManagedNode {
     }
     std::string err;
     if (why->empty()) {
-      NodeSettings now;
-      if (read_settings(cfg, o_.executive.use_build_tree, &now, &err) &&
-          (!now.managed || now.node.domain_id != s_.node.domain_id || now.node.node_name != s_.node.node_name ||
-           now.node.node_namespace != s_.node.node_namespace))
-        log_.warn(name() + ": the transport's node identity (lifecycle, domain_id, namespace, node_name) is the one "
-                  "the node started with; restart mppi_run to change it");
       end_.store(false);
       auto e = mppi::Executive::create(cfg, o_.executive, &err);
       if (!e) {

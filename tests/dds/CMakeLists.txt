@@ -100,6 +100,16 @@ if(TARGET mppi_sim AND TARGET mppi_run)
   add_dependencies(test_nav2_two_process mppi_sim mppi_run mppi_transport_dds mppi_map_source_nav2_costmap)
 endif()
 
+# mppi_run as a drop-in for controller_server: mppi_sim --nav2 and mppi_run as a managed node, this
+# test as lifecycle manager and behaviour tree (lifecycle, follow_path, parameters, rebuild).
+# RUN_SERIAL: two lock-step processes with a 256-rollout controller.
+if(TARGET mppi_sim AND TARGET mppi_run)
+  mppi_add_test(test_nav2_drop_in SOURCES test_nav2_drop_in.cpp
+                LIBRARIES mppi_dds nlohmann_json::nlohmann_json LABELS dds no_sanitizer
+                PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+  add_dependencies(test_nav2_drop_in mppi_sim mppi_run mppi_transport_dds mppi_map_source_nav2_costmap)
+endif()
+
 # A stale transform stops commanding: the executive with the dds transport's Nav2 interface in
 # lock-step, the test as robot and Nav2, map -> odom withheld.
 # RUN_SERIAL: beside other tests on 2 loaded cores a lock-step step can go unanswered (the

@@ -1,8 +1,9 @@
 // mppi_run as a ROS 2 managed node, this test as the other side (a
 // lifecycle manager and `ros2 param`, built from the official definitions
 // with the service layer), two processes over Fast DDS on loopback (domain
-// 145). The node starts unconfigured and publishes no command; configure and
-// activate start the commands (the failsafe's nominal input: no odometry
+// 145). The node starts unconfigured (no pipeline) and publishes no command;
+// configure builds the pipeline (its parameter services come up), activate
+// starts the commands (the failsafe's nominal input: no odometry
 // comes) and the bond heartbeat; parameters are read and set while the loop
 // runs (a good set takes effect, bad ones are refused with a reason and
 // change nothing); deactivate stops the bond; shutdown ends the run, whose
@@ -89,21 +90,12 @@ TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
             (out / "run").string() + " --quiet --no-plots");
   ASSERT_TRUE(run.started());
   ASSERT_TRUE(get_state->wait_for_service(30)) << run.output();
-  ASSERT_TRUE(change->wait_for_service(10) && get->wait_for_service(10) && set->wait_for_service(10));
+  ASSERT_TRUE(change->wait_for_service(10));
 
   // The first call of each client may be repeated (see ServiceClient::call_retry).
   lc_srv::GetState_Response_ first_state;
   ASSERT_TRUE(get_state->call_retry(lc_srv::GetState_Request_(), &first_state, 10, 1.0)) << run.output();
   EXPECT_EQ(first_state.current_state().id(), kStateUnconfigured);
-  srv::SetParameters_Response_ no_set;
-  ASSERT_TRUE(set->call_retry(srv::SetParameters_Request_(), &no_set, 10, 1.0)) << "an empty set changes nothing";
-  EXPECT_TRUE(no_set.results().empty());
-  srv::GetParameters_Request_ first_get;
-  first_get.names({"controller.rollouts"});
-  srv::GetParameters_Response_ first_value;
-  ASSERT_TRUE(get->call_retry(first_get, &first_value, 10, 1.0));
-  ASSERT_EQ(first_value.values().size(), 1u);
-  EXPECT_EQ(first_value.values()[0].integer_value(), 32);
   lc_srv::ChangeState_Request_ early;
   early.transition().id(kTransitionActivate);
   lc_srv::ChangeState_Response_ refused;
@@ -132,11 +124,20 @@ TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
   };
 
   EXPECT_EQ(state(), kStateUnconfigured);
-  // The loop has been running (its parameters are read between two cycles) and published nothing.
-  EXPECT_EQ(get_value("controller.rollouts").integer_value(), 32);
-  EXPECT_EQ(get_value("costs.goal.cost_weight").double_value(), 5.0);
   EXPECT_TRUE(transition(kTransitionConfigure));
   EXPECT_EQ(state(), kStateInactive);
+  // configure built the pipeline: its parameter services are up (the first call may be repeated).
+  ASSERT_TRUE(get->wait_for_service(10) && set->wait_for_service(10));
+  srv::SetParameters_Response_ no_set;
+  ASSERT_TRUE(set->call_retry(srv::SetParameters_Request_(), &no_set, 10, 1.0)) << "an empty set changes nothing";
+  EXPECT_TRUE(no_set.results().empty());
+  srv::GetParameters_Request_ first_get;
+  first_get.names({"controller.rollouts"});
+  srv::GetParameters_Response_ first_value;
+  ASSERT_TRUE(get->call_retry(first_get, &first_value, 10, 1.0));
+  ASSERT_EQ(first_value.values().size(), 1u);
+  EXPECT_EQ(first_value.values()[0].integer_value(), 32);
+  EXPECT_EQ(get_value("costs.goal.cost_weight").double_value(), 5.0);
   ASSERT_TRUE(wait_until([&] { return matched_count(command_reader) >= 1; }));
   EXPECT_EQ(state(), kStateInactive);  // one more round trip with the command writer matched
   EXPECT_EQ(commands.count.load(), 0) << "no command before activation";
@@ -177,7 +178,8 @@ TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
   EXPECT_EQ(m.value("ros2_parameter_sets_accepted", -1.0), 1.0);
   EXPECT_EQ(m.value("ros2_parameter_sets_refused", -1.0), 3.0);
   EXPECT_GE(m.value("ros2_lifecycle_refused", -1.0), 1.0);  // more if a refused call's reply was lost and repeated
-  EXPECT_EQ(m.value("ros2_lifecycle_state", -1.0), static_cast<double>(kStateFinalized));
+  // The run's summary is written while the node shuts down (the pipeline goes in on_shutdown).
+  EXPECT_EQ(m.value("ros2_lifecycle_state", -1.0), static_cast<double>(kStateShuttingDown));
   EXPECT_GE(m.value("ros2_bond_heartbeats", -1.0), 3.0);
   EXPECT_EQ(m.value("ros2_requests_dropped_queue_full", -1.0), 0.0);
 }
@@ -263,8 +265,17 @@ run: {duration: 60, plots: false, save_maps: false}
     ~Stop() { flag->store(false); if (t->joinable()) t->join(); }
   } stop{&publishing, &robot};
 
-  ASSERT_TRUE(send->wait_for_service(30) && result->wait_for_service(10) && cancel->wait_for_service(10) &&
-              change->wait_for_service(10)) << run.output();
+  ASSERT_TRUE(change->wait_for_service(30)) << run.output();
+  auto lifecycle = [&](std::uint8_t t) {
+    lc_srv::ChangeState_Request_ rq;
+    rq.transition().id(t);
+    lc_srv::ChangeState_Response_ r;
+    EXPECT_TRUE(change->call_retry(rq, &r, 10, 1.0));
+    return r.success();
+  };
+  ASSERT_TRUE(lifecycle(kTransitionConfigure)) << run.output();  // builds the pipeline: the action comes up
+  ASSERT_TRUE(send->wait_for_service(30) && result->wait_for_service(10) && cancel->wait_for_service(10))
+      << run.output();
   auto make_goal = [](std::uint8_t id, std::vector<std::array<double, 2>> xy) {
     nav2::FollowPath_SendGoal_Request_ g;
     g.goal_id().uuid().fill(0);
@@ -294,13 +305,7 @@ run: {duration: 60, plots: false, save_maps: false}
   EXPECT_FALSE(sr.accepted()) << "a goal while the node is inactive is rejected";
   am::CancelGoal_Response_ cr;
   ASSERT_TRUE(cancel->call_retry(am::CancelGoal_Request_(), &cr, 10, 1.0));
-  for (std::uint8_t t : {kTransitionConfigure, kTransitionActivate}) {
-    lc_srv::ChangeState_Request_ rq;
-    rq.transition().id(t);
-    lc_srv::ChangeState_Response_ r;
-    ASSERT_TRUE(change->call_retry(rq, &r, 10, 1.0));
-    EXPECT_TRUE(r.success()) << static_cast<int>(t);
-  }
+  ASSERT_TRUE(lifecycle(kTransitionActivate));
   ASSERT_TRUE(wait_until([&] { return matched_count(command_reader) >= 1; }));
   EXPECT_EQ(result_of(1).status(), kGoalUnknown) << "a rejected goal is not kept";
   EXPECT_EQ(commands.count.load(), 0) << "active, but no goal: no command";
@@ -344,4 +349,166 @@ run: {duration: 60, plots: false, save_maps: false}
   EXPECT_GE(m.value("follow_path_goals_rejected", -1.0), 1.0);
   EXPECT_EQ(m.value("follow_path_goals_invalid", -1.0), 1.0);
   EXPECT_EQ(m.value("follow_path_goals_succeeded", -1.0), 1.0);
+}
+
+// configure builds the pipeline from the YAML file as it is on disk (domain
+// 166): a value set through set_parameters is not kept across cleanup (the
+// file's value comes back); a YAML with an error fails configure (back to
+// unconfigured, on_configure_failure on transition_event, one line naming
+// file:line:col) and the process goes on; the fixed file builds the new
+// pipeline. Then the file turns on lock-step with no simulator on the domain:
+// the transport fails (no clock), the loop ends on its own, and the node goes
+// through errorprocessing (on_error) to unconfigured; configured again from a
+// good file it runs, and shutdown ends the process with exit code 0.
+namespace {
+struct Events : eprosima::fastdds::dds::DataReaderListener {
+  std::mutex mu;
+  std::vector<std::array<int, 3>> seen;  // transition id, start state, goal state
+  void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+    lc::TransitionEvent_ m;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (r->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::lock_guard<std::mutex> lk(mu);
+      seen.push_back({m.transition().id(), m.start_state().id(), m.goal_state().id()});
+    }
+  }
+  bool has(int id, int start, int goal) {
+    std::lock_guard<std::mutex> lk(mu);
+    for (const auto& e : seen)
+      if (e[0] == id && e[1] == start && e[2] == goal) return true;
+    return false;
+  }
+};
+std::string node_yaml(const std::string& controller, const std::string& transport_extra) {
+  return "controller: {" + controller + "}\n"
+         "dynamics: {plugin: diff_drive}\n"
+         "sampler: {plugin: gaussian, params: {sigma: [0.2, 0.2]}}\n"
+         "smoother: {plugin: none}\n"
+         "costs:\n"
+         "  - {name: goal, plugin: goal, params: {cost_weight: 5.0, threshold_to_consider: 1000.0}}\n"
+         "transport:\n"
+         "  plugin: dds\n"
+         "  params: {domain_id: 166, node_name: controller_server, lifecycle: true, wait_for_state: 0,\n"
+         "           path_rate: 0, rollouts_rate: 0, diagnostics_rate: 0" + transport_extra + "}\n"
+         "mission: {start: [0, 0, 0], goals: [[3, 0, 0]], timeout: 1000}\n"
+         "reference: {plugin: goal_sequence, params: {yaw_mode: goal, land: false}}\n"
+         "run: {duration: 0, plots: false, save_maps: false}\n";
+}
+}  // namespace
+
+TEST(Ros2Node, ConfigureRebuildsFromTheFileAndErrorsGoThroughErrorProcessing) {
+  const std::string bin = MPPI_TEST_BINARY_DIR;
+  const fs::path out = fs::path(bin) / "tests" / "ros2_node_rebuild";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const fs::path yaml = out / "node.yaml";
+  const std::string base = "rollouts: 32, horizon: 10, dt: 0.05, rate: 20, threads: 1, seed: 1";
+  auto write = [&](const std::string& text) { std::ofstream(yaml, std::ios::trunc) << text; };
+  write(node_yaml(base, ""));
+
+  NodeOptions o;
+  o.domain_id = 166;
+  o.node_name = "lifecycle_manager";
+  o.loopback_only = true;
+  std::string err;
+  auto node = Node::create(o, &err);
+  ASSERT_TRUE(node) << err;
+  Events events;
+  ASSERT_TRUE(node->make_reader<lc::TransitionEvent_PubSubType>("/controller_server/transition_event",
+                                                                services_qos(), &events, &err)) << err;
+  auto change = ServiceClient<lc_srv::ChangeState_Request_PubSubType, lc_srv::ChangeState_Response_PubSubType>::create(
+      node.get(), "/controller_server/change_state", &err);
+  auto get_state = ServiceClient<lc_srv::GetState_Request_PubSubType, lc_srv::GetState_Response_PubSubType>::create(
+      node.get(), "/controller_server/get_state", &err);
+  ASSERT_TRUE(change && get_state) << err;
+
+  Child run("timeout -k 5 120 " + bin + "/bin/mppi_run " + yaml.string() + " --output " + (out / "run").string() +
+            " --quiet --no-plots");
+  ASSERT_TRUE(run.started());
+  ASSERT_TRUE(change->wait_for_service(30) && get_state->wait_for_service(10)) << run.output();
+  auto state = [&] {
+    lc_srv::GetState_Response_ r;
+    EXPECT_TRUE(get_state->call_retry(lc_srv::GetState_Request_(), &r, 10, 1.0));
+    return r.current_state().id();
+  };
+  auto transition = [&](std::uint8_t id) {
+    lc_srv::ChangeState_Request_ rq;
+    rq.transition().id(id);
+    lc_srv::ChangeState_Response_ r;
+    EXPECT_TRUE(change->call_retry(rq, &r, 2, 60.0));  // configure builds a pipeline: seconds on a loaded machine
+    return r.success();
+  };
+  // Parameter clients of each pipeline's services (new servers: the first call may be repeated).
+  auto get_value = [&](const std::string& name) {
+    auto get = ServiceClient<srv::GetParameters_Request_PubSubType, srv::GetParameters_Response_PubSubType>::create(
+        node.get(), "/controller_server/get_parameters", &err, parameters_qos());
+    EXPECT_TRUE(get && get->wait_for_service(20));
+    srv::GetParameters_Request_ rq;
+    rq.names({name});
+    srv::GetParameters_Response_ r;
+    EXPECT_TRUE(get->call_retry(rq, &r, 10, 1.0));
+    return r.values().empty() ? rcl::ParameterValue_() : r.values()[0];
+  };
+
+  EXPECT_EQ(state(), kStateUnconfigured);
+  ASSERT_TRUE(transition(kTransitionConfigure)) << run.output();
+  EXPECT_EQ(get_value("controller.rollouts").integer_value(), 32);
+  {
+    auto set = ServiceClient<srv::SetParameters_Request_PubSubType, srv::SetParameters_Response_PubSubType>::create(
+        node.get(), "/controller_server/set_parameters", &err, parameters_qos());
+    ASSERT_TRUE(set && set->wait_for_service(20));
+    srv::SetParameters_Request_ sq;
+    sq.parameters({double_param("costs.goal.cost_weight", 7.5)});
+    srv::SetParameters_Response_ sr;
+    ASSERT_TRUE(set->call_retry(sq, &sr, 10, 1.0));
+    ASSERT_EQ(sr.results().size(), 1u);
+    EXPECT_TRUE(sr.results()[0].successful()) << sr.results()[0].reason();
+  }
+  EXPECT_EQ(get_value("costs.goal.cost_weight").double_value(), 7.5);
+  ASSERT_TRUE(transition(kTransitionCleanup));
+  EXPECT_EQ(state(), kStateUnconfigured);
+
+  // An error in the file: configure fails, back to unconfigured, the process goes on.
+  write(node_yaml("rollouts: -4, horizon: 10, dt: 0.05, rate: 20, threads: 1, seed: 1", ""));
+  EXPECT_FALSE(transition(kTransitionConfigure));
+  EXPECT_EQ(state(), kStateUnconfigured);
+  ASSERT_TRUE(wait_until([&] { return events.has(11, kStateConfiguring, kStateUnconfigured); }));
+  ASSERT_TRUE(wait_until([&] { return run.output_contains("node.yaml:1:"); })) << run.output();
+  EXPECT_NE(run.output().find("controller.rollouts"), std::string::npos) << run.output();
+
+  // The fixed file, with other values: the new pipeline (and the file's weight, not the one set before).
+  write(node_yaml("rollouts: 48, horizon: 10, dt: 0.05, rate: 20, threads: 1, seed: 1", ""));
+  ASSERT_TRUE(transition(kTransitionConfigure)) << run.output();
+  EXPECT_EQ(state(), kStateInactive);
+  EXPECT_EQ(get_value("controller.rollouts").integer_value(), 48);
+  EXPECT_EQ(get_value("costs.goal.cost_weight").double_value(), 5.0);
+  EXPECT_TRUE(run.output_contains("costs.goal.cost_weight = 7.5")) << run.output();
+  ASSERT_TRUE(transition(kTransitionCleanup));
+
+  // A transport that fails: lock-step, and no simulator on the domain. The loop ends on its own:
+  // errorprocessing, on_error, unconfigured (whether activate came before the failure or after).
+  write(node_yaml(base, ", lockstep: true, lockstep_timeout: 2"));
+  ASSERT_TRUE(transition(kTransitionConfigure)) << run.output();
+  transition(kTransitionActivate);
+  ASSERT_TRUE(wait_until([&] { return events.has(kTransitionOnErrorSuccess, kStateErrorProcessing,
+                                                 kStateUnconfigured); }, 30)) << run.output();
+  EXPECT_TRUE(events.has(kTransitionCallbackError, kStateActive, kStateErrorProcessing) ||
+              events.has(kTransitionCallbackError, kStateInactive, kStateErrorProcessing) ||
+              events.has(32, kStateActivating, kStateErrorProcessing)) << run.output();
+  EXPECT_EQ(state(), kStateUnconfigured);
+  EXPECT_TRUE(run.output_contains("lock-step")) << run.output();
+
+  // The node goes on: a good file configures and activates again, shutdown ends the process.
+  write(node_yaml(base, ""));
+  ASSERT_TRUE(transition(kTransitionConfigure)) << run.output();
+  ASSERT_TRUE(transition(kTransitionActivate)) << run.output();
+  EXPECT_EQ(state(), kStateActive);
+  ASSERT_TRUE(transition(kTransitionActiveShutdown));
+  EXPECT_EQ(run.wait(), 0) << run.output();
+  std::ifstream in(out / "run" / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(s.is_discarded()) << run.output();
+  EXPECT_EQ(s.value("stop_reason", ""), "lifecycle shutdown");
+  EXPECT_EQ(s["config"]["controller"].value("rollouts", 0), 32);
 }
