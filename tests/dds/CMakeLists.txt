@@ -107,7 +107,10 @@ if(TARGET mppi_sim AND TARGET mppi_run)
   mppi_add_test(test_nav2_drop_in SOURCES test_nav2_drop_in.cpp
                 LIBRARIES mppi_dds nlohmann_json::nlohmann_json LABELS dds no_sanitizer
                 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
-  add_dependencies(test_nav2_drop_in mppi_sim mppi_run mppi_transport_dds mppi_map_source_nav2_costmap)
+  add_dependencies(test_nav2_drop_in mppi_sim mppi_run mppi_transport_dds mppi_map_source_nav2_costmap
+                   mppi_cost_costmap_obstacles mppi_cost_ground_critics mppi_smoother_savitzky_golay mppi_reference_path
+                   mppi_transport_ground_sim mppi_map_source_basic mppi_map_source_ground mppi_dynamics_ground
+                   mppi_sampler_gaussian)
 endif()
 
 # A stale transform stops commanding: the executive with the dds transport's Nav2 interface in

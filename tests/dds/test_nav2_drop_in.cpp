@@ -185,8 +185,31 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
             (out / "ctl").string() + " --set transport.params.domain_id=" + d + " --set map.params.domain_id=" + d +
             " --set transport.params.lifecycle=true --set transport.params.follow_path=true" +
             " --set transport.params.inactive_command=nominal" +  // zero velocity without a goal, as Nav2
+            " --set transport.params.service_timeout=30" +        // parameters wait for a lock-step cycle
             " --set 'transport.params.path_topic=\"\"' --set mission.timeout=100000");
   ASSERT_TRUE(sim.started() && ctl.started());
+  // A failed assertion must not leave the children waiting (their destructors wait for them).
+  bool finished = false;
+  auto stop_sim = [&] {
+    std::ifstream pf(sim_pid);
+    int pid = 0;
+    pf >> pid;
+    if (pid > 0) ::kill(pid, SIGINT);
+    return pid;
+  };
+  struct AtExit {
+    std::function<void()> f;
+    ~AtExit() { f(); }
+  } at_exit{[&] {
+    if (finished) return;
+    for (std::uint8_t t : {kTransitionActiveShutdown, kTransitionInactiveShutdown, kTransitionUnconfiguredShutdown}) {
+      lc_srv::ChangeState_Request_ rq;
+      rq.transition().id(t);
+      lc_srv::ChangeState_Response_ r;
+      change->call(rq, &r, 5);
+    }
+    stop_sim();
+  }};
 
   ASSERT_TRUE(change->wait_for_service(30) && get_state->wait_for_service(10)) << ctl.output();
   auto state = [&] {
@@ -208,7 +231,8 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
     srv::GetParameters_Request_ rq;
     rq.names({name});
     srv::GetParameters_Response_ r;
-    EXPECT_TRUE(get->call_retry(rq, &r, 10, 2.0));
+    // Read between two control cycles: in lock-step a cycle waits for the simulator's step.
+    EXPECT_TRUE(get->call_retry(rq, &r, 3, 40.0)) << name;
     return r.values().empty() ? rcl::ParameterValue_() : r.values()[0];
   };
   // One goal: sent, its feedback, its result (each pipeline has its own action server).
@@ -251,7 +275,7 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
     srv::SetParameters_Request_ sq;
     sq.parameters({double_param("costs.path_follow.cost_weight", 8.0)});
     srv::SetParameters_Response_ sr;
-    ASSERT_TRUE(set->call_retry(sq, &sr, 10, 2.0));
+    ASSERT_TRUE(set->call_retry(sq, &sr, 3, 40.0));
     ASSERT_EQ(sr.results().size(), 1u);
     EXPECT_TRUE(sr.results()[0].successful()) << sr.results()[0].reason();
     EXPECT_EQ(get_value("costs.path_follow.cost_weight").double_value(), 8.0);
@@ -288,14 +312,9 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
   ASSERT_TRUE(transition(kTransitionActiveShutdown));
   EXPECT_EQ(ctl.wait(), 0) << ctl.output();
   // The simulator is stopped as a user stops it (SIGINT): it writes its outputs.
-  {
-    std::ifstream pf(sim_pid);
-    int pid = 0;
-    pf >> pid;
-    ASSERT_GT(pid, 0);
-    ::kill(pid, SIGINT);
-  }
+  ASSERT_GT(stop_sim(), 0);
   sim.wait();
+  finished = true;
   const auto c = read_json(out / "ctl" / "summary.json");
   const auto s = read_json(out / "sim" / "summary.json");
   ASSERT_FALSE(c.is_null()) << ctl.output();

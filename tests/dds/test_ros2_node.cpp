@@ -111,7 +111,7 @@ TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
     lc_srv::ChangeState_Request_ rq;
     rq.transition().id(id);
     lc_srv::ChangeState_Response_ r;
-    EXPECT_TRUE(change->call(rq, &r, 10));
+    EXPECT_TRUE(change->call(rq, &r, 60)) << int(id) << "\n" << run.output();  // configure builds the pipeline
     return r.success();
   };
   auto get_value = [&](const std::string& name) {
@@ -270,7 +270,7 @@ run: {duration: 60, plots: false, save_maps: false}
     lc_srv::ChangeState_Request_ rq;
     rq.transition().id(t);
     lc_srv::ChangeState_Response_ r;
-    EXPECT_TRUE(change->call_retry(rq, &r, 10, 1.0));
+    EXPECT_TRUE(change->call_retry(rq, &r, 2, 60.0));  // configure builds the pipeline
     return r.success();
   };
   ASSERT_TRUE(lifecycle(kTransitionConfigure)) << run.output();  // builds the pipeline: the action comes up
@@ -339,7 +339,7 @@ run: {duration: 60, plots: false, save_maps: false}
   lc_srv::ChangeState_Request_ down;
   down.transition().id(kTransitionActiveShutdown);
   lc_srv::ChangeState_Response_ dr;
-  ASSERT_TRUE(change->call(down, &dr, 10));
+  ASSERT_TRUE(change->call(down, &dr, 60));
   EXPECT_TRUE(dr.success());
   EXPECT_EQ(run.wait(), 0) << run.output();
   std::ifstream in(out / "run" / "summary.json");
@@ -436,7 +436,7 @@ TEST(Ros2Node, ConfigureRebuildsFromTheFileAndErrorsGoThroughErrorProcessing) {
     lc_srv::ChangeState_Request_ rq;
     rq.transition().id(id);
     lc_srv::ChangeState_Response_ r;
-    EXPECT_TRUE(change->call_retry(rq, &r, 2, 60.0));  // configure builds a pipeline: seconds on a loaded machine
+    EXPECT_TRUE(change->call_retry(rq, &r, 2, 60.0)) << int(id) << "\n" << run.output();  // configure builds a pipeline
     return r.success();
   };
   // Parameter clients of each pipeline's services (new servers: the first call may be repeated).

@@ -5,6 +5,7 @@
 // as rclcpp on rmw_fastrtps does it. Bad input: undecodable requests, a flood
 // beyond the queue, wrong types, out-of-range and read-only sets, unknown
 // names, refused transitions. Domains 140-144.
+#include <stdexcept>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
 #include "bond/msg/StatusPubSubTypes.h"
@@ -541,4 +542,54 @@ TEST(Ros2Lifecycle, TransitionsEventsAndBond) {
   EXPECT_EQ(events.get().goal_state().id(), kStateFinalized);
   std::lock_guard<std::mutex> lk(mu);
   EXPECT_EQ(calls, std::vector<std::string>({"configure", "activate", "deactivate", "cleanup", "shutdown"}));
+}
+
+// Error processing as rcl_lifecycle defines it, on the state machine alone (no
+// DDS: change() and raise_error() before attach): a hook that throws goes to
+// errorprocessing, on_error decides unconfigured or finalized; a refusal
+// returns to the start state; an error raised while active or inactive goes
+// the same way; in any other state raise_error() does nothing.
+TEST(Ros2Lifecycle, ErrorProcessingEndsInUnconfiguredOrFinalized) {
+  int errors = 0;
+  bool error_ok = true, activate_throws = true;
+  Lifecycle::Hooks hooks;
+  hooks.configure = [](std::string*) { return true; };
+  hooks.activate = [&](std::string* why) {
+    if (activate_throws) throw std::runtime_error("plugin 'x' failed on activate");
+    *why = "not now";
+    return false;
+  };
+  hooks.error = [&](std::string*) {
+    ++errors;
+    return error_ok;
+  };
+  Lifecycle lc(hooks, Lifecycle::BondOptions{0.0, 4.0});
+  std::string why;
+  ASSERT_TRUE(lc.change(kTransitionConfigure, &why)) << why;
+  EXPECT_FALSE(lc.change(kTransitionActivate, &why));
+  EXPECT_EQ(why, "plugin 'x' failed on activate");
+  EXPECT_EQ(errors, 1);
+  EXPECT_EQ(lc.state(), kStateUnconfigured) << "on_error succeeded";
+  EXPECT_EQ(lc.last_error(), "plugin 'x' failed on activate");
+
+  ASSERT_TRUE(lc.change(kTransitionConfigure, &why));
+  activate_throws = false;  // a refusal: back to inactive, no error processing
+  EXPECT_FALSE(lc.change(kTransitionActivate, &why));
+  EXPECT_EQ(lc.state(), kStateInactive);
+  EXPECT_EQ(errors, 1);
+
+  EXPECT_TRUE(lc.raise_error("the control loop ended"));  // from inactive
+  EXPECT_EQ(errors, 2);
+  EXPECT_EQ(lc.state(), kStateUnconfigured);
+  EXPECT_FALSE(lc.raise_error("again")) << "nothing to process while unconfigured";
+  EXPECT_EQ(errors, 2);
+
+  ASSERT_TRUE(lc.change(kTransitionConfigure, &why));
+  hooks.activate = nullptr;
+  error_ok = false;  // on_error fails: finalized
+  activate_throws = true;
+  EXPECT_FALSE(lc.change(kTransitionActivate, &why));
+  EXPECT_EQ(errors, 3);
+  EXPECT_EQ(lc.state(), kStateFinalized);
+  EXPECT_FALSE(lc.change(kTransitionConfigure, &why)) << "finalized is the end";
 }

@@ -175,6 +175,13 @@ void ServiceHost::stop() {
     for (auto& s : servers_) servers.push_back(s.get());
   }
   for (auto* s : servers) {  // outside the lock: a listener that runs now may wake() the host
+    // The last replies (a shutdown's: queued by the last handler, written by the thread's next
+    // round, which a stop right after it does not run) go out now and reach their clients
+    // (reliable: a bounded wait for the acknowledgements) before the writer goes.
+    if (s->writer_) {
+      s->retry_replies();
+      s->writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    }
     if (s->reader_) node_->remove(s->reader_);
     if (s->writer_) node_->remove(s->writer_);
     s->reader_ = nullptr;
