@@ -115,8 +115,5 @@ endif()
 
 # A stale transform stops commanding: the executive with the dds transport's Nav2 interface in
 # lock-step, the test as robot and Nav2, map -> odom withheld.
-# RUN_SERIAL: beside other tests on 2 loaded cores a lock-step step can go unanswered (the
-# executive then waits out its clock timeout; docs/nav2.md, "Limits"); alone it is reliable.
-mppi_add_test(test_dds_nav2_failsafe SOURCES test_dds_nav2_failsafe.cpp LIBRARIES mppi_dds LABELS dds
-              PROPERTIES RUN_SERIAL TRUE)
+mppi_add_test(test_dds_nav2_failsafe SOURCES test_dds_nav2_failsafe.cpp LIBRARIES mppi_dds LABELS dds)
 add_dependencies(test_dds_nav2_failsafe mppi_transport_dds)

@@ -97,8 +97,7 @@ TEST(DdsNav2Failsafe, StaleTransformStopsCommandingUntilItReturns) {
   const double period = 0.05, t0 = 10.0;
   const int steps = 140, gap_begin = 40, gap_end = 52;  // no map -> odom for 0.6 s
   int answered = 0;
-  for (int k = 0; k < steps; ++k) {
-    const double t = t0 + k * period;
+  auto publish_step = [&](int k, double t) {
     if (k < gap_begin || k >= gap_end) {
       geometry_msgs::msg::dds_::TransformStamped_ ts;
       mppi::dds::to_wire(mppi::Stamp::from_seconds(t), &ts.header().stamp());
@@ -120,7 +119,21 @@ TEST(DdsNav2Failsafe, StaleTransformStopsCommandingUntilItReturns) {
     rosgraph_msgs::msg::dds_::Clock_ ck;
     mppi::dds::to_wire(od.stamp, &ck.clock());
     clock->write(&ck);
-    if (cmds.wait_for(t)) ++answered;
+  };
+  for (int k = 0; k < steps; ++k) {
+    const double t = t0 + k * period;
+    publish_step(k, t);
+    bool got = cmds.wait_for(t, k == 0 ? 0.25 : 10.0);
+    // The first step is repeated until answered, as a lock-step simulator repeats a step
+    // (SimulatorLockstep::await_answer): our writers having matched the executive's readers does
+    // not mean that its readers have matched them yet (discovery is not symmetric), and its first
+    // odometry can overtake map -> odom on the other reader (dropped: no transform yet). Without
+    // the repeat the executive would wait for a state that never comes and the step go unanswered.
+    for (int r = 0; k == 0 && !got && r < 40; ++r) {
+      publish_step(k, t);
+      got = cmds.wait_for(t, 0.25);
+    }
+    if (got) ++answered;
   }
   rosgraph_msgs::msg::dds_::Clock_ ck;
   mppi::dds::to_wire(mppi::Stamp::from_seconds(t0 + steps * period), &ck.clock());
@@ -134,9 +147,10 @@ TEST(DdsNav2Failsafe, StaleTransformStopsCommandingUntilItReturns) {
   EXPECT_GE(cycles, 4.0);
   EXPECT_LE(cycles, 12.0);
   // One state per step of the gap dropped, after the tolerance (0.1 s = 2 steps) ran out.
+  // (Plus the first odometry when it overtook the first transform.)
   const double dropped = metric(result, "dds_dropped_tf");
   EXPECT_GE(dropped, gap_end - gap_begin - 3);
-  EXPECT_LE(dropped, gap_end - gap_begin);
+  EXPECT_LE(dropped, gap_end - gap_begin + 1);
   // Before: driving to the goal; in the failsafe: zero velocity; after: driving again.
   EXPECT_GT(cmds.at(t0 + 30 * period)[0], 0.05);
   const auto stop = cmds.at(t0 + 50 * period);
