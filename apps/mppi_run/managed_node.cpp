@@ -109,7 +109,8 @@ std::string value_text(const mppi::ParamValue& v) {
 
 class ManagedNode {
  public:
-  ManagedNode(const ManagedNodeOptions& o, const NodeSettings& s) : o_(o), s_(s), log_(mppi::Logger::Level::kInfo) {
+  ManagedNode(const ManagedNodeOptions& o, const NodeSettings& s)
+      : o_(o), s_(s), log_(o.executive.quiet ? mppi::Logger::Level::kWarn : mppi::Logger::Level::kInfo) {
     o_.executive.handle_signals = true;
   }
 
@@ -212,7 +213,8 @@ class ManagedNode {
       lk.unlock();
       log_.info(fmt::format("{}: the control loop ended: {} (status {})", name(), r.stop_reason,
                             mppi::run_status_name(r.status)));
-      if (g_signal.load()) return mppi::exit_code::kStopped;
+      // SIGINT/SIGTERM during the run reach the executive's handlers: the run ends "stopped".
+      if (g_signal.load() || r.status == mppi::RunStatus::kStopped) return mppi::exit_code::kStopped;
       if (!requested)  // the loop's own end is the node's error: errorprocessing, on_error (the host's thread)
         host_->post([this, generation, reason = r.stop_reason] {
           {

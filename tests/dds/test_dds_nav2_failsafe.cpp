@@ -139,6 +139,11 @@ TEST(DdsNav2Failsafe, StaleTransformStopsCommandingUntilItReturns) {
   mppi::dds::to_wire(mppi::Stamp::from_seconds(t0 + steps * period), &ck.clock());
   clock->write(&ck);
   runner.join();
+  // Odometry older than what this test sent, or a clock reset, came from another process on
+  // domain 85 (this test run at the same time from another checkout on the same machine):
+  // every later number is then that process's too.
+  const double foreign = metric(result, "dds_dropped_out_of_order") + metric(result, "dds_clock_resets");
+  ASSERT_EQ(foreign, 0.0) << "another process publishes odometry on domain 85; run this test alone on the machine";
   EXPECT_TRUE(result.ok) << result.error << " / " << result.stop_reason;
   EXPECT_EQ(answered, steps) << "every step got its command (zero velocity during the failsafe)";
   EXPECT_EQ(metric(result, "failsafe_engagements"), 1.0);
