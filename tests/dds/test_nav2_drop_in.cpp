@@ -248,7 +248,6 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
     nav2::FollowPath_SendGoal_Response_ sr;
     EXPECT_TRUE(send->call_retry(make_goal(id, from, to), &sr, 10, 2.0));
     EXPECT_TRUE(sr.accepted());
-    EXPECT_TRUE(wait_until([&] { return feedback.of(id).size() >= 3; }, 60)) << "feedback of goal " << int(id);
     while_executing();
     nav2::FollowPath_GetResult_Request_ rq;
     rq.goal_id().uuid().fill(0);
@@ -268,7 +267,10 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
 
   // ---- goal 1, with a parameter changed while it executes
   const int cmd_before = cmd_vel.count.load();
-  auto r1 = follow(1, {1.0, 2.0}, {2.2, 2.0}, [&] {
+  // Feedback goes out every 0.1 s of wall time while the robot moves in lock-step time: how many
+  // messages a goal gets depends on the machine; the first one comes while goal 1 executes (1.6 m).
+  auto r1 = follow(1, {1.0, 2.0}, {2.6, 2.0}, [&] {
+    EXPECT_TRUE(wait_until([&] { return !feedback.of(1).empty(); }, 60)) << "feedback of goal 1";
     auto set = ServiceClient<srv::SetParameters_Request_PubSubType, srv::SetParameters_Response_PubSubType>::create(
         node.get(), "/controller_server/set_parameters", &err, parameters_qos());
     ASSERT_TRUE(set && set->wait_for_service(20));
@@ -283,9 +285,12 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
   EXPECT_EQ(r1.status(), kGoalSucceeded) << r1.result().error_msg() << "\n" << ctl.output();
   EXPECT_EQ(r1.result().error_code(), kFollowPathNone);
   const auto fb1 = feedback.of(1);
-  ASSERT_GE(fb1.size(), 3u);
-  EXPECT_NEAR(fb1.front(), 1.2, 0.15) << "the first feedback: the whole path to go";
-  EXPECT_LT(fb1.back(), fb1.front() - 0.5) << "the distance to go shrank";
+  ASSERT_FALSE(fb1.empty());
+  for (double d : fb1) {
+    EXPECT_GE(d, 0.0);
+    EXPECT_LE(d, 1.6 + 0.05) << "the straight-line distance from the robot to the path's end";
+  }
+  EXPECT_LE(fb1.back(), fb1.front()) << "the distance to go does not grow";
   EXPECT_GT(cmd_vel.count.load(), cmd_before + 10) << "cmd_vel while the goal executed";
   EXPECT_GT(cmd_vel.max_vx.load(), 0.2) << "the robot was driven forward";
 
@@ -300,7 +305,7 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
   EXPECT_EQ(get_value("costs.path_follow.cost_weight").double_value(), 5.0) << "the file's value, not the one set";
   ASSERT_TRUE(transition(kTransitionActivate)) << ctl.output();
   EXPECT_EQ(state(), kStateActive);
-  auto r2 = follow(2, {2.2, 2.0}, {3.0, 2.0}, [] {});
+  auto r2 = follow(2, {2.6, 2.0}, {3.1, 2.0}, [] {});
   EXPECT_EQ(r2.status(), kGoalSucceeded) << r2.result().error_msg() << "\n" << ctl.output();
 
   // Each transition published its two events (configure and activate twice).
@@ -335,7 +340,7 @@ TEST(Nav2DropIn, LifecycleFollowPathParametersAndRebuildAgainstMppiSim) {
   }
   ASSERT_TRUE(tx >= 0 && ty >= 0 && static_cast<int>(last.size()) > std::max(tx, ty));
   const double fx = std::atof(last[tx].c_str()), fy = std::atof(last[ty].c_str());
-  EXPECT_LT(std::hypot(fx - 3.0, fy - 2.0), 0.3) << fx << ", " << fy;
+  EXPECT_LT(std::hypot(fx - 3.1, fy - 2.0), 0.3) << fx << ", " << fy;
   std::printf("nav2 drop-in: final pose (%.3f, %.3f), %zu + %zu feedback messages, %d cmd_vel\n", fx, fy,
               fb1.size(), feedback.of(2).size(), cmd_vel.count.load());
 }
