@@ -4,6 +4,8 @@
 //   q(x) = (x - x_des)' Q (x - x_des) + w_collision C1 + w_limits C2 [+ unknown penalty]
 //   C1 = (z < ground_height) or (the map cell at the position counts as occupied)
 //   C2 = (|v| > v_max) or (|cos phi| < min_cos) or (|cos theta| < min_cos) or (z > ceiling)
+//   [+ w_clearance * (share of the kClearancePoints points at clearance_radius around the
+//      position whose cells count as occupied)]
 //
 // The yaw error is wrapped to [-pi, pi] (quad::wrap_angle_fast; only its square counts). The map lookup happens outside this
 // function: the caller passes the cell value (free 0, occupied 1, unknown -1)
@@ -37,7 +39,22 @@ struct NavCostParams {
   /// distance (pseudo-Huber: 2 sqrt(p * pos_linear_sq) - pos_linear_sq; C1-continuous).
   /// 0 = off (the paper's quadratic goal term).
   float pos_linear_sq = 0.f;
+  /// Weight of the clearance term: w_clearance * (occupied share of the points
+  /// of clearance_offset() around the position); 0 = off.
+  float w_clearance = 0.f;
 };
+
+/// The clearance ring: kClearancePoints unit offsets (8 horizontal directions,
+/// axes and diagonals, then up and down), scaled by clearance_radius.
+inline constexpr int kClearancePoints = 10;
+MPPI_HD void clearance_offset(int i, float r, float* d) {
+  const float h = 0.70710678118654752f * r;
+  const float t[kClearancePoints][3] = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {h, h, 0},
+                                        {-h, h, 0}, {h, -h, 0}, {-h, -h, 0}, {0, 0, r}, {0, 0, -r}};
+  d[0] = t[i][0];
+  d[1] = t[i][1];
+  d[2] = t[i][2];
+}
 
 /// The goal term's position part after the optional linear tail.
 MPPI_HD float nav_position_tail(float p, float lin_sq) {

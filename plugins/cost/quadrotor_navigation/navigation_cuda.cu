@@ -91,6 +91,7 @@ class NavigationCuda final : public CostCuda {
     st.use_map = c_->map_ ? 1 : 0;
     st.collision_radius = static_cast<float>(c_->collision_radius_);
     st.terminal_weight = static_cast<float>(c_->terminal_weight_);
+    st.clearance_radius = static_cast<float>(c_->clearance_radius_);
     return st;
   }
   const QuadrotorNavigationCost* c_;

@@ -14,12 +14,13 @@
 namespace mppi::plugins::nav_device {
 
 /// The fusion key of this layout: NavStatic (frozen) + quad::NavCostParams (device).
-inline constexpr const char* kNavFusedKey = "mppi.quadrotor_navigation/1";
+inline constexpr const char* kNavFusedKey = "mppi.quadrotor_navigation/2";
 
 struct NavStatic {
   int use_map;
   float collision_radius;
   float terminal_weight;
+  float clearance_radius;
 };
 
 __device__ __forceinline__ int cell_at(const DeviceMap& m, float x, float y, float z) {
@@ -114,7 +115,24 @@ __device__ __forceinline__ float running_cost(const DeviceMap& map, const quad::
   float c, p;
   map_terms(map, P, st.collision_radius, x(quad::kX), x(quad::kY), z, &c, &p);
   const float c1 = ground != 0.f ? 1.f : c;
-  return __fadd_rn(__fadd_rn(part, __fmul_rn(P.w_collision, c1)), p);
+  const float o = __fadd_rn(__fadd_rn(part, __fmul_rn(P.w_collision, c1)), p);
+  if (P.w_clearance > 0.f && st.clearance_radius > 0.f) {
+    // The clearance ring (quad::clearance_offset), summed in the CPU's order.
+    float share = 0.f;
+#pragma unroll
+    for (int i = 0; i < quad::kClearancePoints; ++i) {
+      float d[3];
+      quad::clearance_offset(i, st.clearance_radius, d);
+      const float lim = 1e7f;
+      const float px = __fadd_rn(x(quad::kX), d[0]), py = __fadd_rn(x(quad::kY), d[1]), pz = __fadd_rn(z, d[2]);
+      const int sl = (fabsf(px) < lim && fabsf(py) < lim && fabsf(pz) < lim) ? cell_at(map, px, py, pz) + 1
+                                                                                : map.outside + 1;
+      share = __fadd_rn(share, P.cell_collides[sl]);
+    }
+    share = __fmul_rn(share, 1.f / quad::kClearancePoints);
+    return __fadd_rn(o, __fmul_rn(P.w_clearance, share));
+  }
+  return o;
 }
 
 /// The terminal cost phi(x[T]) (float, before the weight); only called when

@@ -128,6 +128,11 @@ MPPI_NAV_CLONES void combine_lanes(int n, float wc, const float* __restrict part
   }
 }
 
+// o[k] += w * share[k] (the clearance term).
+MPPI_NAV_CLONES void add_clearance_lanes(int n, float w, const float* __restrict share, float* __restrict o) {
+  for (int k = 0; k < n; ++k) o[k] = o[k] + w * share[k];
+}
+
 int cell_slot(Cell c) { return static_cast<int>(c) + 1; }  // -1,0,1 -> 0,1,2
 }  // namespace
 
@@ -159,6 +164,12 @@ void QuadrotorNavigationCost::on_declare_parameters(ParameterDeclarer& p) {
   p.add("collision_radius", &collision_radius_, 0.0).at_least(0.0).unit("m")
       .describe("0: look up the map at the centre only (the world source inflates obstacles); "
                 "> 0: also at +-radius along x, y, z");
+  p.add("clearance_radius", &clearance_radius_, 0.0).at_least(0.0).unit("m")
+      .describe("0: no clearance term; > 0: the map is also looked up at 10 points at this distance "
+                "around the position (8 horizontal directions, up, down), and w_clearance times the "
+                "share of them in cells that count as occupied is added (keeps rollouts off obstacles)");
+  p.add("w_clearance", &w_clearance_, 0.0).at_least(0.0).dynamic()
+      .describe("weight of the clearance term per step (all 10 points occupied), see clearance_radius");
   p.add("goal_linear_beyond", &goal_linear_beyond_, 0.0).at_least(0.0).unit("m").dynamic()
       .describe("0: the paper's quadratic goal term; D > 0: its horizontal part q_x e_x^2 + q_y e_y^2 "
                 "turns linear beyond q_x D^2 (pseudo-Huber), so that the spread of the "
@@ -226,6 +237,7 @@ void QuadrotorNavigationCost::rebuild() {
   nav_.x_des[quad::kPsi] = static_cast<float>(reference_.goal.yaw());
   nav_.pos_linear_sq = static_cast<float>(nav_.q[quad::kX] * goal_linear_beyond_ * goal_linear_beyond_);
   nav_.w_collision = static_cast<float>(w_collision_);
+  nav_.w_clearance = clearance_radius_ > 0.0 ? static_cast<float>(w_clearance_) : 0.f;
   nav_.w_limits = static_cast<float>(w_limits_);
   nav_.ground_height = static_cast<float>(ground_height_ + (landing() ? 0.0 : ground_clearance_));
   nav_.ceiling = static_cast<float>(ceiling_);
@@ -250,7 +262,7 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
                                            const BatchView<const float>&, float* out,
                                            int stride) const {
   alignas(32) float acc[kChunk], part[kChunk], ground[kChunk], bad[kChunk], col[kChunk],
-      pen[kChunk];
+      pen[kChunk], share[kChunk];
   alignas(32) int idx[kChunk];
   const LimitConsts lc{nav_.v_max_sq, nav_.acos_min_cos, nav_.ceiling, nav_.ground_height,
                        nav_.w_limits, nav_.w_collision};
@@ -321,6 +333,22 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
         }
       }
       combine_lanes(n, wc, part, ground, col, pen, bad, o);
+      if (nav_.w_clearance > 0.f) {
+        // The clearance ring: the share of its points in cells that count as occupied.
+        const float rc = static_cast<float>(clearance_radius_);
+        for (int s = 0; s < quad::kClearancePoints; ++s) {
+          float d[3];
+          quad::clearance_offset(s, rc, d);
+          grid_index_lanes(n, gc, d[0], d[1], d[2], X(quad::kX), X(quad::kY), X(quad::kZ), idx);
+          for (int k = 0; k < n; ++k) {
+            const int i = idx[k];
+            const float c = tab_c[i >= 0 ? cells[i] + 1 : out_slot];
+            share[k] = s == 0 ? c : share[k] + c;
+          }
+        }
+        for (int k = 0; k < n; ++k) share[k] = bad[k] != 0.f ? 0.f : share[k] * (1.f / quad::kClearancePoints);
+        add_clearance_lanes(n, nav_.w_clearance, share, o);
+      }
     }
   }
 }

@@ -97,6 +97,14 @@ void Guidance::on_declare_parameters(ParameterDeclarer& p) {
   p.add("climb_height", &climb_height_, 1.5).positive().unit("m").describe("climb: carrot this far above the vehicle");
   p.add("back_off_distance", &back_off_distance_, 2.0).positive().unit("m")
       .describe("back_off: carrot this far back from the vehicle, away from the path's carrot");
+  p.add("min_speed", &min_speed_, 0.5).positive().unit("m/s")
+      .describe("speed governor: the lowest speed limit it sets (at an obstacle, or with no known-free path ahead)");
+  p.add("slow_distance", &slow_distance_, 1.0).at_least(0.0).unit("m")
+      .describe("speed governor: nearer than this to an occupied cell the speed limit falls linearly to min_speed "
+                "(0: off)");
+  p.add("brake_deceleration", &brake_deceleration_, 1.0).at_least(0.0).unit("m/s^2")
+      .describe("speed governor: speed limit sqrt(2 a s), s the known-free length of the path ahead, so that the "
+                "vehicle can stop before space it has not seen (0: off)");
   p.add("path_capacity", &path_capacity_, 512).range(2, 1 << 20)
       .describe("most poses of Reference::path (a longer path is thinned evenly); at most "
                 "controller.reference_path_capacity for the CUDA backend");
@@ -209,6 +217,9 @@ void Guidance::reset() {
   plans_ = plans_found_ = budget_exhausted_ = plan_cycles_ = plan_cycles_max_ = 0;
   plan_ms_ = plan_ms_max_ = plan_ms_sum_ = cycle_ms_max_ = 0.0;
   expansions_max_ = 0;
+  governed_time_ = speed_limit_sum_ = 0.0;
+  speed_limit_min_ = std::numeric_limits<double>::infinity();
+  governed_cycles_ = 0;
   stall_since_ = 0.0;
   last_time_ = 0.0;
 }
@@ -342,6 +353,94 @@ bool Guidance::path_blocked_on_map() const {
     }
   }
   return false;
+}
+
+double Guidance::obstacle_distance(const std::array<double, 3>& p, double reach) const {
+  // The nearest occupied cell (its box) within `reach` of p; reach when none.
+  const GridGeometry& g = map_->geometry();
+  int lo[3], hi[3];
+  for (int i = 0; i < 3; ++i) {
+    lo[i] = std::max(0, static_cast<int>(std::floor((p[i] - reach - g.origin[i]) / g.resolution[i])));
+    hi[i] = std::min(g.size[i] - 1, static_cast<int>(std::floor((p[i] + reach - g.origin[i]) / g.resolution[i])));
+    if (lo[i] > hi[i]) return reach;
+  }
+  double best = reach * reach;
+  for (int iz = lo[2]; iz <= hi[2]; ++iz)
+    for (int iy = lo[1]; iy <= hi[1]; ++iy)
+      for (int ix = lo[0]; ix <= hi[0]; ++ix) {
+        if (map_->at(ix, iy, iz) != Cell::kOccupied) continue;
+        const int id[3] = {ix, iy, iz};
+        double d2 = 0.0;
+        for (int i = 0; i < 3; ++i) {
+          const double c0 = g.origin[i] + id[i] * g.resolution[i];
+          const double q = std::clamp(p[i], c0, c0 + g.resolution[i]);
+          d2 += (q - p[i]) * (q - p[i]);
+        }
+        best = std::min(best, d2);
+      }
+  return std::sqrt(best);
+}
+
+double Guidance::known_free_ahead(const std::array<double, 3>& p, double reach) const {
+  // From p to its projection on the path, then along the path: the length up to
+  // the first cell that is not known free (reach when all of it is).
+  const GridGeometry& g = map_->geometry();
+  const double h = 0.25 * std::min({g.resolution[0], g.resolution[1], g.resolution[2]});
+  double walked = 0.0;
+  auto free_at = [&](const std::array<double, 3>& q) {
+    return map_->at_point(static_cast<float>(q[0]), static_cast<float>(q[1]), static_cast<float>(q[2])) ==
+           Cell::kFree;
+  };
+  auto walk = [&](const std::array<double, 3>& a, const std::array<double, 3>& b) {
+    const double L = dist(a, b);
+    const int n = std::max(1, static_cast<int>(std::ceil(L / h)));
+    for (int k = 1; k <= n; ++k) {
+      const double t = static_cast<double>(k) / n;
+      if (!free_at({a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])})) {
+        walked += (t - 0.5 / n) * L;
+        return false;
+      }
+      if (walked + t * L >= reach) {
+        walked = reach;
+        return false;
+      }
+    }
+    walked += L;
+    return true;
+  };
+  if (!free_at(p)) return 0.0;
+  std::array<double, 3> from = p;
+  if (!have_path_ || path_.size() < 2) {
+    walk(from, seq_goal_);
+    return std::min(walked, reach);
+  }
+  // The vehicle's projection on its segment (project() set seg_ and s_vehicle_).
+  const double L = arc_[seg_ + 1] - arc_[seg_];
+  const double t = L > 0.0 ? std::clamp((s_vehicle_ - arc_[seg_]) / L, 0.0, 1.0) : 0.0;
+  std::array<double, 3> q{};
+  for (int i = 0; i < 3; ++i) q[i] = path_[seg_][i] + t * (path_[seg_ + 1][i] - path_[seg_][i]);
+  if (!walk(from, q)) return std::min(walked, reach);
+  from = q;
+  for (std::size_t i = seg_ + 1; i < path_.size(); ++i) {
+    if (!walk(from, path_[i])) return std::min(walked, reach);
+    from = path_[i];
+  }
+  return reach;  // known free up to the goal
+}
+
+double Guidance::governed_speed(const std::array<double, 3>& p, double v_max) {
+  double v = v_max;
+  if (slow_distance_ > 0.0) {
+    const double d = obstacle_distance(p, slow_distance_);
+    v = std::min(v, min_speed_ + (v_max - min_speed_) * std::clamp(d / slow_distance_, 0.0, 1.0));
+  }
+  if (brake_deceleration_ > 0.0) {
+    // Far enough to stop from v_max, plus a metre.
+    const double reach = v_max * v_max / (2.0 * brake_deceleration_) + 1.0;
+    const double s = known_free_ahead(p, reach);
+    v = std::min(v, std::max(min_speed_, std::sqrt(2.0 * brake_deceleration_ * std::max(0.0, s - 0.5))));
+  }
+  return std::max(std::min(v, v_max), std::min(min_speed_, v_max));
 }
 
 void Guidance::project(const std::array<double, 3>& p) {
@@ -518,6 +617,15 @@ const Reference& Guidance::update(const ReferenceInput& in) {
     }
   }
   compose(sr, p);
+  const double v_max = sr.speed_limit;
+  const double v = governed_speed(p, v_max);
+  ref_.speed_limit = v;
+  const double dt = now - gov_last_time_;
+  if (v < v_max - 1e-9 && dt > 0.0 && dt < 1.0) governed_time_ += dt;
+  gov_last_time_ = now;
+  speed_limit_min_ = std::min(speed_limit_min_, v);
+  speed_limit_sum_ += v;
+  ++governed_cycles_;
   return ref_;
 }
 
@@ -543,6 +651,10 @@ std::vector<Metric> Guidance::metrics() const {
   m.push_back({"guidance_longest_no_progress_s", std::max(longest_no_progress_, tracking ? open_gap : 0.0)});
   m.push_back({"guidance_no_progress_s", no_progress_time_ + (tracking && open_gap > stuck_time_ ? open_gap : 0.0)});
   m.push_back({"guidance_failed", failed_ ? 1.0 : 0.0});
+  m.push_back({"guidance_governed_s", governed_time_});
+  m.push_back({"guidance_speed_limit_min", governed_cycles_ > 0 ? speed_limit_min_ : 0.0});
+  m.push_back({"guidance_speed_limit_mean",
+               governed_cycles_ > 0 ? speed_limit_sum_ / static_cast<double>(governed_cycles_) : 0.0});
   return m;
 }
 

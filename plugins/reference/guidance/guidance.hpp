@@ -34,6 +34,13 @@
 // (mission_failed()). A goal the planner proves unreachable (outside the map,
 // inside an obstacle, or enclosed: the search ran out of cells, with unknown
 // space free) is given up at once. Counts and plan times are in metrics().
+//
+// Speed governor: the Reference's speed_limit (the costs' v_max) is lowered
+// near obstacles and where the path ahead runs into space not seen yet:
+//   v = min(v_max, min_speed + (v_max - min_speed) * d / slow_distance,
+//           max(min_speed, sqrt(2 brake_deceleration s)))
+// with d the distance from the vehicle to the nearest occupied cell of the map
+// and s the length of the path ahead of the vehicle that is known free.
 #pragma once
 
 #include <array>
@@ -88,6 +95,10 @@ class Guidance final : public ReferenceProvider {
   void project(const std::array<double, 3>& p);
   void compose(const Reference& seq_ref, const std::array<double, 3>& p);
   void give_up(const std::string& why);
+  /// The governor's speed limit at p (see above), at most v_max.
+  double governed_speed(const std::array<double, 3>& p, double v_max);
+  double obstacle_distance(const std::array<double, 3>& p, double reach) const;
+  double known_free_ahead(const std::array<double, 3>& p, double reach) const;
   guidance::VoxelPlannerParams planner_params(guidance::UnknownSpace unknown) const;
 
   // parameters
@@ -103,6 +114,7 @@ class Guidance final : public ReferenceProvider {
   double climb_height_ = 1.5, back_off_distance_ = 2.0;
   std::vector<std::string> recoveries_{"replan", "climb", "back_off", "replan_unknown_free"};
   int path_capacity_ = 512;
+  double min_speed_ = 0.5, slow_distance_ = 1.0, brake_deceleration_ = 1.0;
 
   // run state
   MissionSpec mission_;
@@ -135,6 +147,9 @@ class Guidance final : public ReferenceProvider {
   int plans_ = 0, plans_found_ = 0, budget_exhausted_ = 0, plan_cycles_ = 0, plan_cycles_max_ = 0;
   double plan_ms_ = 0.0, plan_ms_max_ = 0.0, plan_ms_sum_ = 0.0, cycle_ms_max_ = 0.0;
   std::size_t expansions_max_ = 0;
+  double governed_time_ = 0.0, speed_limit_min_ = 0.0, speed_limit_sum_ = 0.0;
+  std::size_t governed_cycles_ = 0;
+  double gov_last_time_ = 0.0;
   std::string why_;
   // carried between cycles
   std::array<double, 3> seq_goal_{};  ///< the current goal's position (GoalSequence's)

@@ -222,6 +222,39 @@ TEST(QuadCost, CollisionRadiusSamplesAroundTheCentre) {
   EXPECT_LT(f.eval(x), 1e3);
 }
 
+TEST(QuadCost, ClearanceRingAddsTheOccupiedShare) {
+  CostFixture f(true);
+  f.grid.set(6, 5, 4, Cell::kOccupied);  // x in [6,7), y in [5,6), z in [2,2.5)
+  auto x = f.at_goal();
+  x[0] = 5.5f; x[1] = 5.5f; x[2] = 2.2f;
+  const float base = f.eval(x);
+  EXPECT_LT(base, 1e3);
+  f.set("w_clearance", mppi::ParamValue(1000.0));
+  EXPECT_EQ(f.eval(x), base);  // clearance_radius 0: off
+  f.set("clearance_radius", mppi::ParamValue(0.6));
+  // Of the 10 points at 0.6 m only +x (6.1, 5.5) is in the occupied cell.
+  EXPECT_NEAR(f.eval(x), base + 100.f, 1e-2);
+  // Nearer: +x and the two diagonals ahead (6.12, 5.5 +- 0.42).
+  x[0] = 5.7f;
+  f.set("w_clearance", mppi::ParamValue(0.0));
+  const float base2 = f.eval(x);
+  f.set("w_clearance", mppi::ParamValue(1000.0));
+  EXPECT_NEAR(f.eval(x), base2 + 300.f, 1e-2);
+  // Further than the ring: nothing.
+  x[0] = 5.3f;
+  f.set("w_clearance", mppi::ParamValue(0.0));
+  const float base3 = f.eval(x);
+  f.set("w_clearance", mppi::ParamValue(1000.0));
+  EXPECT_EQ(f.eval(x), base3);
+  // Unknown cells count as the unknown policy says (free here: nothing; occupied: counted).
+  f.grid.set(6, 5, 4, Cell::kUnknown);
+  x[0] = 5.5f;
+  f.set("w_clearance", mppi::ParamValue(0.0));
+  const float base4 = f.eval(x);
+  f.set("w_clearance", mppi::ParamValue(1000.0));
+  EXPECT_EQ(f.eval(x), base4);
+}
+
 TEST(QuadCost, NonFiniteStatesGetAFiniteLargeCost) {
   CostFixture f(true);
   auto x = f.at_goal();

@@ -279,6 +279,36 @@ TEST(Guidance, PlansInSlicesThenTracksACarrotAlongThePath) {
   EXPECT_TRUE(w.log.errors.empty());
 }
 
+TEST(Guidance, SpeedGovernorSlowsNearObstaclesAndBeforeUnseenSpace) {
+  World w;
+  std::string err;
+  auto g = w.make(kParams, &err);
+  ASSERT_TRUE(g) << err;
+  g->update(at({2.5, 2.5, 1.25}, 0.0));
+  ASSERT_FALSE(g->planning());
+  // Far from the wall, the path known free to the goal: the mission's 1.5 m/s.
+  EXPECT_DOUBLE_EQ(g->update(at({2.5, 2.5, 1.25}, 0.02)).speed_limit, 1.5);
+  // 0.7 m from the wall's cells: min_speed + (1.5 - min_speed) * 0.7 / slow_distance.
+  EXPECT_NEAR(g->update(at({9.3, 2.5, 1.25}, 0.04)).speed_limit, 0.5 + 1.0 * 0.7, 1e-9);
+  // Unknown cells across the path 0.5-1.5 m ahead: at most sqrt(2 a (s - 0.5)) with s <= 1.5 m.
+  for (int iz = 0; iz < 10; ++iz)
+    for (int iy = 0; iy < 12; ++iy) w.map.set(3, iy, iz, Cell::kUnknown);
+  const double v = g->update(at({2.5, 2.5, 1.25}, 0.06)).speed_limit;
+  EXPECT_LE(v, std::sqrt(2.0 * 1.0 * 1.0) + 1e-9);
+  EXPECT_GE(v, 0.5);
+  // In an unknown cell: min_speed.
+  EXPECT_DOUBLE_EQ(g->update(at({3.5, 2.5, 1.25}, 0.08)).speed_limit, 0.5);
+  // Both parts off: the mission's limit again.
+  Params off = kParams;
+  off["slow_distance"] = 0.0;
+  off["brake_deceleration"] = 0.0;
+  auto g2 = w.make(off, &err);
+  ASSERT_TRUE(g2) << err;
+  g2->update(at({2.5, 2.5, 1.25}, 0.0));
+  EXPECT_DOUBLE_EQ(g2->update(at({3.5, 2.5, 1.25}, 0.02)).speed_limit, 1.5);
+  EXPECT_DOUBLE_EQ(g2->update(at({9.3, 2.5, 1.25}, 0.04)).speed_limit, 1.5);
+}
+
 TEST(Guidance, ReplansWhenThePathBecomesBlocked) {
   World w;
   std::string err;
