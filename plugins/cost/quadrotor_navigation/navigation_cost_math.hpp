@@ -1,7 +1,8 @@
 // The quadrotor navigation cost of the paper for one state, header-only and
 // MPPI_HD so that a CUDA kernel can evaluate exactly what the CPU path does.
 //
-//   q(x) = (x - x_des)' Q (x - x_des) + w_collision C1 + w_limits C2 [+ unknown penalty]
+//   q(x) = (x - x_des)' Q (x - x_des) + w_collision (1 + |v|^2 / v_c^2) C1 + w_limits C2 [+ unknown penalty]
+//   (v_c: collision_speed; 1/v_c^2 = 0 when off)
 //   C1 = (z < ground_height) or (the map cell at the position counts as occupied)
 //   C2 = (|v| > v_max) or (|cos phi| < min_cos) or (|cos theta| < min_cos) or (z > ceiling)
 //   [+ w_clearance * (share of the kClearancePoints points at clearance_radius around the
@@ -42,6 +43,8 @@ struct NavCostParams {
   /// Weight of the clearance term: w_clearance * (occupied share of the points
   /// of clearance_offset() around the position); 0 = off.
   float w_clearance = 0.f;
+  /// 1 / collision_speed^2: C1 weighs w_collision * (1 + |v|^2 * this); 0 = off.
+  float collision_speed_inv_sq = 0.f;
 };
 
 /// The clearance ring: kClearancePoints unit offsets (8 horizontal directions,
@@ -100,9 +103,10 @@ MPPI_HD float nav_state_cost(const NavCostParams& P, const float* x, int cell) {
                   cos_abs_below(x[kTheta], P.acos_min_cos) || z > P.ceiling;
   const int ci = cell < -1 ? 0 : (cell > 1 ? 2 : cell + 1);
   const float c1 = (z < P.ground_height) ? 1.f : P.cell_collides[ci];
+  const float cw = P.w_collision * (1.f + v2 * P.collision_speed_inv_sq);
   // Summation order matches the vectorised CPU path.
   float s = goal + (c2 ? P.w_limits : 0.f);
-  s = s + P.w_collision * c1;
+  s = s + cw * c1;
   return s + P.cell_penalty[ci];
 }
 

@@ -111,11 +111,12 @@ __device__ __forceinline__ float running_cost(const DeviceMap& map, const quad::
   const float part = finite ? __fadd_rn(acc, __fmul_rn(c2, P.w_limits)) : P.w_collision + P.w_limits;
   const float ground = z < P.ground_height ? 1.f : 0.f;
   if (!finite) return part;
-  if (!st.use_map) return __fadd_rn(part, __fmul_rn(P.w_collision, ground));
+  const float cw = __fmul_rn(P.w_collision, __fadd_rn(1.f, __fmul_rn(v2, P.collision_speed_inv_sq)));
+  if (!st.use_map) return __fadd_rn(part, __fmul_rn(cw, ground));
   float c, p;
   map_terms(map, P, st.collision_radius, x(quad::kX), x(quad::kY), z, &c, &p);
   const float c1 = ground != 0.f ? 1.f : c;
-  const float o = __fadd_rn(__fadd_rn(part, __fmul_rn(P.w_collision, c1)), p);
+  const float o = __fadd_rn(__fadd_rn(part, __fmul_rn(cw, c1)), p);
   if (P.w_clearance > 0.f && st.clearance_radius > 0.f) {
     // The clearance ring (quad::clearance_offset), summed in the CPU's order.
     float share = 0.f;

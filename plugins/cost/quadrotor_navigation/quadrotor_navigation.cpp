@@ -69,15 +69,17 @@ MPPI_NAV_CLONES void position_tail_lanes(int n, float lin_sq, float* __restrict 
 
 // part[k] = goal + w_limits * C2, ground[k] = (z < ground), bad[k] = non-finite goal.
 struct LimitConsts {
-  float v_max_sq, acos_min_cos, ceiling, ground, w_limits, w_collision;
+  float v_max_sq, acos_min_cos, ceiling, ground, w_limits, w_collision, collision_speed_inv_sq;
 };
 MPPI_NAV_CLONES void limits_lanes(int n, const LimitConsts c, const float* __restrict acc,
                   const float* __restrict z, const float* __restrict vx,
                   const float* __restrict vy, const float* __restrict vz,
                   const float* __restrict phi, const float* __restrict theta,
-                  float* __restrict part, float* __restrict ground, float* __restrict bad) {
+                  float* __restrict part, float* __restrict ground, float* __restrict bad,
+                  float* __restrict cw) {
   for (int k = 0; k < n; ++k) {
     const float v2 = vx[k] * vx[k] + vy[k] * vy[k] + vz[k] * vz[k];
+    cw[k] = c.w_collision * (1.f + v2 * c.collision_speed_inv_sq);
     // Flags as 0/1 floats combined with max: keeps the loop if-convertible.
     const float f_speed = v2 > c.v_max_sq ? 1.f : 0.f;
     const float f_phi = quad::cos_abs_below(phi[k], c.acos_min_cos) ? 1.f : 0.f;
@@ -116,14 +118,14 @@ MPPI_NAV_CLONES void grid_index_lanes(int n, const GridConsts g, float dx, float
   }
 }
 
-// out[k] = part + w_collision * max(ground, col) + pen (part alone for a bad state).
-MPPI_NAV_CLONES void combine_lanes(int n, float wc, const float* __restrict part,
+// out[k] = part + cw * max(ground, col) + pen (part alone for a bad state).
+MPPI_NAV_CLONES void combine_lanes(int n, const float* __restrict cw, const float* __restrict part,
                                    const float* __restrict ground, const float* __restrict col,
                                    const float* __restrict pen, const float* __restrict bad,
                                    float* __restrict o) {
   for (int k = 0; k < n; ++k) {
     const float c1 = std::max(ground[k], col[k]);
-    const float v = (part[k] + wc * c1) + pen[k];
+    const float v = (part[k] + cw[k] * c1) + pen[k];
     o[k] = bad[k] != 0.f ? part[k] : v;
   }
 }
@@ -164,6 +166,10 @@ void QuadrotorNavigationCost::on_declare_parameters(ParameterDeclarer& p) {
   p.add("collision_radius", &collision_radius_, 0.0).at_least(0.0).unit("m")
       .describe("0: look up the map at the centre only (the world source inflates obstacles); "
                 "> 0: also at +-radius along x, y, z");
+  p.add("collision_speed", &collision_speed_, 0.0).at_least(0.0).unit("m/s").dynamic()
+      .describe("0: C1 costs w_collision per step (the paper); v_c > 0: w_collision * (1 + |v|^2 / v_c^2), so that "
+                "a rollout that cannot avoid a collision does not cross the obstacle fast to spend fewer steps in it "
+                "(the least costly crossing is at v_c)");
   p.add("clearance_radius", &clearance_radius_, 0.0).at_least(0.0).unit("m")
       .describe("0: no clearance term; > 0: the map is also looked up at 10 points at this distance "
                 "around the position (8 horizontal directions, up, down), and w_clearance times the "
@@ -237,6 +243,8 @@ void QuadrotorNavigationCost::rebuild() {
   nav_.x_des[quad::kPsi] = static_cast<float>(reference_.goal.yaw());
   nav_.pos_linear_sq = static_cast<float>(nav_.q[quad::kX] * goal_linear_beyond_ * goal_linear_beyond_);
   nav_.w_collision = static_cast<float>(w_collision_);
+  nav_.collision_speed_inv_sq =
+      collision_speed_ > 0.0 ? static_cast<float>(1.0 / (collision_speed_ * collision_speed_)) : 0.f;
   nav_.w_clearance = clearance_radius_ > 0.0 ? static_cast<float>(w_clearance_) : 0.f;
   nav_.w_limits = static_cast<float>(w_limits_);
   nav_.ground_height = static_cast<float>(ground_height_ + (landing() ? 0.0 : ground_clearance_));
@@ -262,11 +270,10 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
                                            const BatchView<const float>&, float* out,
                                            int stride) const {
   alignas(32) float acc[kChunk], part[kChunk], ground[kChunk], bad[kChunk], col[kChunk],
-      pen[kChunk], share[kChunk];
+      pen[kChunk], share[kChunk], cw[kChunk];
   alignas(32) int idx[kChunk];
   const LimitConsts lc{nav_.v_max_sq, nav_.acos_min_cos, nav_.ceiling, nav_.ground_height,
-                       nav_.w_limits, nav_.w_collision};
-  const float wc = nav_.w_collision;
+                       nav_.w_limits, nav_.w_collision, nav_.collision_speed_inv_sq};
   for (int t = 0; t < x.steps; ++t) {
     float* out_t = out + static_cast<std::ptrdiff_t>(t) * stride;
     for (int l0 = 0; l0 < x.lanes; l0 += kChunk) {
@@ -290,11 +297,11 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
       }
       if (first) std::fill(acc, acc + n, 0.f);
       limits_lanes(n, lc, acc, X(quad::kZ), X(quad::kVx), X(quad::kVy), X(quad::kVz),
-                   X(quad::kPhi), X(quad::kTheta), part, ground, bad);
+                   X(quad::kPhi), X(quad::kTheta), part, ground, bad, cw);
       float* o = out_t + l0;
       if (!map_) {
         for (int k = 0; k < n; ++k) {
-          const float s = part[k] + wc * ground[k];
+          const float s = part[k] + cw[k] * ground[k];
           o[k] = bad[k] != 0.f ? part[k] : s;
         }
         continue;
@@ -332,7 +339,7 @@ void QuadrotorNavigationCost::running_cost(const BatchView<const float>& x,
           pen[k] = s == 0 ? p : std::max(pen[k], p);
         }
       }
-      combine_lanes(n, wc, part, ground, col, pen, bad, o);
+      combine_lanes(n, cw, part, ground, col, pen, bad, o);
       if (nav_.w_clearance > 0.f) {
         // The clearance ring: the share of its points in cells that count as occupied.
         const float rc = static_cast<float>(clearance_radius_);

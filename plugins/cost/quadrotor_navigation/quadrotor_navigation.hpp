@@ -4,7 +4,8 @@
 // formula, which is also the scalar/GPU reference):
 //   goal term with Q = q_slow when Reference::speed_limit <= speed_switch, else q_fast;
 //   C1: below ground_height, or the map cell at the position is occupied (with
-//       unknown_policy deciding how unknown cells count; no map -> ground only);
+//       unknown_policy deciding how unknown cells count; no map -> ground only),
+//       weighted w_collision * (1 + |v|^2 / collision_speed^2) when collision_speed > 0;
 //   clearance (clearance_radius > 0): w_clearance times the share of 10 points
 //       at clearance_radius around the position whose cells count as occupied;
 //   C2: speed above Reference::speed_limit, |cos phi| or |cos theta| below
@@ -73,7 +74,7 @@ class QuadrotorNavigationCost : public Cost {
   std::string unknown_policy_ = "free";
   double unknown_penalty_ = 1e4;
   double collision_radius_ = 0.0;
-  double clearance_radius_ = 0.0, w_clearance_ = 0.0;
+  double clearance_radius_ = 0.0, w_clearance_ = 0.0, collision_speed_ = 0.0;
   double terminal_weight_ = 0.0;
   double goal_linear_beyond_ = 0.0;
   double ground_clearance_ = 0.0;

@@ -255,6 +255,33 @@ TEST(QuadCost, ClearanceRingAddsTheOccupiedShare) {
   EXPECT_EQ(f.eval(x), base4);
 }
 
+TEST(QuadCost, CollisionSpeedMakesFastCrossingsCostMore) {
+  CostFixture f(true);
+  f.grid.set(5, 5, 4, Cell::kOccupied);  // the goal's cell
+  auto x = f.at_goal();
+  x[2] = 2.2f;
+  x[6] = 1.0f;  // vx
+  f.ref.speed_limit = 5.0;
+  f.cost.set_reference(f.ref);
+  const float slow = f.eval(x);
+  EXPECT_GE(slow, 1e8);
+  x[6] = 3.0f;
+  const float fast = f.eval(x);
+  EXPECT_NEAR(fast - slow, 0.f, 1e3);  // off: one w_collision whatever the speed (+ the velocity weight)
+  f.set("collision_speed", mppi::ParamValue(0.5));
+  x[6] = 1.0f;
+  EXPECT_NEAR(f.eval(x), slow + 1e8f * 4.f, 1e3 + 1e8 * 1e-6);
+  x[6] = 3.0f;
+  EXPECT_NEAR(f.eval(x), fast + 1e8f * 36.f, 1e3 + 4e9 * 1e-6);
+  // Crossing a 1 m cell: (1 + v^2 / v_c^2) / v is least at v = v_c, so crossing at 0.5 m/s costs less than at 3 m/s.
+  auto crossing = [&](float v) {
+    x[6] = v;
+    return f.eval(x) / v;
+  };
+  EXPECT_LT(crossing(0.5f), crossing(3.0f));
+  EXPECT_LT(crossing(0.5f), crossing(0.2f));
+}
+
 TEST(QuadCost, NonFiniteStatesGetAFiniteLargeCost) {
   CostFixture f(true);
   auto x = f.at_goal();
