@@ -90,18 +90,27 @@ for phase in $phases; do
     grep -E "^mppi_bench|sampler|^  (sample|iteration) " "$OUT/samplers.txt"
     ;;
   guidance_eval)
-    # scripts/eval_guidance.sh on this machine's cores: EVAL_SEEDS trials per case (default 16, one
-    # round), the cases of EVAL_CASES ("scenario:densities" pairs), EVAL_EXTRA for every run
-    # (default: the CUDA backend), at most EVAL_TIMEOUT s; the table and the summaries come back.
+    # scripts/eval_guidance.sh on this machine's cores: EVAL_SEEDS trials per case (default 20), the
+    # cases of EVAL_CASES ("scenario:densities" pairs, default 3D POC 0.0625 and 0.1, 2D POC 0.0625,
+    # 0.1 and 0.12), guidance EVAL_MODES (default "on"; "off on" adds goal_sequence), EVAL_EXTRA for
+    # every run (default: the CUDA backend). The cases run at the same time, EVAL_JOBS trials each
+    # (default: cores / cases, rounded up), for at most EVAL_TIMEOUT s; the table and the summaries
+    # come back.
     W=/tmp/guidance_eval
     rm -rf "$W"; mkdir -p "$W"
-    end=$((SECONDS + ${EVAL_TIMEOUT:-400}))
-    for c in ${EVAL_CASES:-3d_poc:0.0625,0.1 2d_poc:0.12}; do
-      left=$((end - SECONDS)); [ $left -gt 20 ] || break
-      (cd "$ROOT" && BIN="$B/bin/mppi_run" OUT="$W" SEEDS=${EVAL_SEEDS:-16} JOBS=$(nproc) SCENARIOS=${c%%:*} \
-        DENSITIES="$(echo ${c#*:} | tr , ' ')" EXTRA="${EVAL_EXTRA:---backend cuda}" timeout $left \
-        bash scripts/eval_guidance.sh >>"$OUT/guidance_eval.log" 2>&1)
+    cases=${EVAL_CASES:-3d_poc:0.0625,0.1 2d_poc:0.0625,0.1,0.12}
+    n=0; for c in $cases; do n=$((n + $(echo ${c#*:} | tr , ' ' | wc -w))); done
+    jobs=${EVAL_JOBS:-$(( ($(nproc) + n - 1) / n ))}
+    echo "== guidance_eval: $n cases x ${EVAL_SEEDS:-20} seeds, $jobs trials at a time each ($(date -u +%H:%M:%S))"
+    for c in $cases; do
+      for d in $(echo ${c#*:} | tr , ' '); do
+        (cd "$ROOT" && BIN="$B/bin/mppi_run" OUT="$W" SEEDS=${EVAL_SEEDS:-20} JOBS=$jobs SCENARIOS=${c%%:*} \
+          DENSITIES=$d MODES="${EVAL_MODES:-on}" EXTRA="${EVAL_EXTRA:---backend cuda}" NO_TABLE=1 \
+          timeout ${EVAL_TIMEOUT:-540} bash scripts/eval_guidance.sh >>"$OUT/guidance_eval_${c%%:*}_$d.log" 2>&1) &
+      done
     done
+    wait
+    echo "== guidance_eval done ($(date -u +%H:%M:%S))"
     python3 "$ROOT/scripts/guidance_table.py" "$W" | tee "$OUT/guidance_table.md"
     (cd "$W" && tar czf "$OUT/guidance_summaries.tgz" $(find . -name summary.json -o -name '*.log' | sort))
     ;;

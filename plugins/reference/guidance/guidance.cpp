@@ -99,7 +99,7 @@ void Guidance::on_declare_parameters(ParameterDeclarer& p) {
       .describe("back_off: carrot this far back from the vehicle, away from the path's carrot");
   p.add("min_speed", &min_speed_, 0.5).positive().unit("m/s")
       .describe("speed governor: the lowest speed limit it sets (at an obstacle, or with no known-free path ahead)");
-  p.add("slow_distance", &slow_distance_, 1.0).at_least(0.0).unit("m")
+  p.add("slow_distance", &slow_distance_, 0.0).at_least(0.0).unit("m")
       .describe("speed governor: nearer than this to an occupied cell the speed limit falls linearly to min_speed "
                 "(0: off)");
   p.add("brake_deceleration", &brake_deceleration_, 1.0).at_least(0.0).unit("m/s^2")

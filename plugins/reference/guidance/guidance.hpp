@@ -114,7 +114,7 @@ class Guidance final : public ReferenceProvider {
   double climb_height_ = 1.5, back_off_distance_ = 2.0;
   std::vector<std::string> recoveries_{"replan", "climb", "back_off", "replan_unknown_free"};
   int path_capacity_ = 512;
-  double min_speed_ = 0.5, slow_distance_ = 1.0, brake_deceleration_ = 1.0;
+  double min_speed_ = 0.5, slow_distance_ = 0.0, brake_deceleration_ = 1.0;
 
   // run state
   MissionSpec mission_;

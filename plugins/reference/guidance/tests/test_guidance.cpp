@@ -282,7 +282,9 @@ TEST(Guidance, PlansInSlicesThenTracksACarrotAlongThePath) {
 TEST(Guidance, SpeedGovernorSlowsNearObstaclesAndBeforeUnseenSpace) {
   World w;
   std::string err;
-  auto g = w.make(kParams, &err);
+  Params on = kParams;
+  on["slow_distance"] = 1.0;  // (default 0: off)
+  auto g = w.make(on, &err);
   ASSERT_TRUE(g) << err;
   g->update(at({2.5, 2.5, 1.25}, 0.0));
   ASSERT_FALSE(g->planning());
