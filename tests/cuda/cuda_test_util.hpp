@@ -140,9 +140,10 @@ inline int sg_window(int T) { return T >= 51 ? 51 : (T % 2 ? T : T - 1); }
 /// The paper's quadrotor problem on `map`: quadrotor dynamics, Gaussian noise
 /// with the paper's Sigma_u, Savitzky-Golay (window sg_window(T), order 3 or
 /// less, `sg_mode`) and the quadrotor_navigation cost, K rollouts of T steps of
-/// 0.02 s. On failure the pipeline has no dynamics and *error says why.
+/// 0.02 s (cost_params: the cost's parameters other than its defaults). On
+/// failure the pipeline has no dynamics and *error says why.
 inline Pipeline quadrotor_pipeline(mppi::Registry& registry, int K, int T, std::unique_ptr<mppi::VoxelGrid> map,
-                                   const std::string& sg_mode, std::string* error) {
+                                   const std::string& sg_mode, std::string* error, const Params& cost_params = {}) {
   using mppi::PluginKind;
   Pipeline p;
   p.map = std::move(map);
@@ -172,7 +173,8 @@ inline Pipeline quadrotor_pipeline(mppi::Registry& registry, int K, int T, std::
       error);
   if (!p.smoother) return failed();
   auto cost =
-      make_plugin<mppi::Cost>(registry, "quadrotor_navigation", PluginKind::kCost, {}, ctx, "costs.navigation", error);
+      make_plugin<mppi::Cost>(registry, "quadrotor_navigation", PluginKind::kCost, cost_params, ctx, "costs.navigation",
+                              error);
   if (!cost) return failed();
   p.costs.push_back({cost, 1.0});
   return p;

@@ -91,7 +91,7 @@ Pipeline double_integrator(int K, int T, bool smooth) {
 }
 
 // The paper's quadrotor with the navigation cost on a small forest-like map and SG smoothing.
-Pipeline quadrotor(int K, int T, const std::string& sg_mode) {
+Pipeline quadrotor(int K, int T, const std::string& sg_mode, const mppi_cuda_test::Params& cost_params = {}) {
   GridGeometry g;
   g.size = {20, 20, 20};
   g.resolution = {1.0, 1.0, 0.5};
@@ -100,7 +100,7 @@ Pipeline quadrotor(int K, int T, const std::string& sg_mode) {
   for (int iz = 0; iz < 20; ++iz)  // a wall of pillars ahead of the start
     for (int iy = 0; iy < 20; iy += 3) map->set(13, iy, iz, Cell::kOccupied);
   std::string err;
-  Pipeline p = mppi_cuda_test::quadrotor_pipeline(registry(), K, T, std::move(map), sg_mode, &err);
+  Pipeline p = mppi_cuda_test::quadrotor_pipeline(registry(), K, T, std::move(map), sg_mode, &err, cost_params);
   EXPECT_NE(p.dyn, nullptr) << err;
   return p;
 }
@@ -407,6 +407,62 @@ TEST(CudaBackend, IterationParityQuadrotorNavigation) {
       gpu->shift();
       x0[0] += 0.01f;
     }
+  }
+}
+
+// The clearance ring and the speed-weighted C1 of quadrotor_navigation
+// (clearance_radius, w_clearance, collision_speed): the same costs on both
+// backends, rollouts passing the wall of pillars.
+TEST(CudaBackend, IterationParityQuadrotorNavigationClearanceTerms) {
+  REQUIRE_DEVICE();
+  const int K = 2700, T = 150;
+  const mppi_cuda_test::Params cp = {
+      {"clearance_radius", 0.6}, {"w_clearance", 300.0}, {"collision_speed", 0.5}, {"collision_radius", 0.15}};
+  Pipeline pc = quadrotor(K, T, "mirror", cp), pg = quadrotor(K, T, "mirror", cp);
+  auto cpu = create(settings(BackendChoice::kCpu, K, T, 1000.0), pc);
+  auto gpu = create(settings(BackendChoice::kCuda, K, T, 1000.0), pg);
+  ASSERT_TRUE(cpu && gpu);
+  const Reference ref = goal_ref(8.0, 2.0, 3.0);
+  cpu->set_reference(ref);
+  gpu->set_reference(ref);
+  float x0[12] = {1.5f, 0, 2.0f, 0, 0, 0.1f, 1.0f, 0, 0, 0, 0, 0};
+  {
+    // The terms are active here: the same rollouts cost more than without them.
+    Pipeline p0 = quadrotor(K, T, "mirror", {{"collision_radius", 0.15}});
+    auto cpu0 = create(settings(BackendChoice::kCpu, K, T, 1000.0), p0);
+    ASSERT_TRUE(cpu0);
+    cpu0->set_reference(ref);
+    cpu0->iterate(x0);
+    float x1[12];
+    std::copy(x0, x0 + 12, x1);
+    Pipeline p1 = quadrotor(K, T, "mirror", cp);
+    auto cpu1 = create(settings(BackendChoice::kCpu, K, T, 1000.0), p1);
+    ASSERT_TRUE(cpu1);
+    cpu1->set_reference(ref);
+    cpu1->iterate(x1);
+    const std::vector<double> s0 = cpu0->costs(), s1 = cpu1->costs();
+    int raised = 0;
+    for (int k = 0; k < K; ++k) raised += s1[k] > s0[k] + 1.0;
+    EXPECT_GT(raised, K / 10);
+  }
+  for (int step = 0; step < 3; ++step) {
+    cpu->iterate(x0);
+    gpu->iterate(x0);
+    const std::vector<double> sc = cpu->costs(), sg = gpu->costs();
+    double worst_s = 0;
+    std::vector<double> rel(K);
+    for (int k = 0; k < K; ++k) {
+      rel[k] = std::abs(sc[k] - sg[k]) / (1.0 + std::abs(sc[k]));
+      if (sc[k] < 1e5) worst_s = std::max(worst_s, rel[k]);
+    }
+    std::nth_element(rel.begin(), rel.begin() + K / 2, rel.end());
+    std::printf("[ parity   ] quadrotor clearance terms step %d: |dS|/S %.3g, median %.3g\n", step, worst_s,
+                rel[K / 2]);
+    EXPECT_LT(rel[K / 2], 1e-4) << "step " << step << ": median";
+    EXPECT_LT(worst_s, 1e-3) << "step " << step;
+    cpu->shift();
+    gpu->shift();
+    x0[0] += 0.01f;
   }
 }
 
