@@ -220,6 +220,7 @@ void Guidance::reset() {
   governed_time_ = speed_limit_sum_ = 0.0;
   speed_limit_min_ = std::numeric_limits<double>::infinity();
   governed_cycles_ = 0;
+  gov_last_time_ = 0.0;
   stall_since_ = 0.0;
   last_time_ = 0.0;
 }
