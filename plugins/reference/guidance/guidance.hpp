@@ -38,9 +38,10 @@
 // Speed governor: the Reference's speed_limit (the costs' v_max) is lowered
 // near obstacles and where the path ahead runs into space not seen yet:
 //   v = min(v_max, min_speed + (v_max - min_speed) * d / slow_distance,
-//           max(min_speed, sqrt(2 brake_deceleration s)))
+//           max(min_speed, sqrt(2 brake_deceleration (s - 0.5 m))))
 // with d the distance from the vehicle to the nearest occupied cell of the map
-// and s the length of the path ahead of the vehicle that is known free.
+// (slow_distance 0: that part off) and s the length of the path ahead of the
+// vehicle that is known free (brake_deceleration 0: that part off).
 #pragma once
 
 #include <array>
