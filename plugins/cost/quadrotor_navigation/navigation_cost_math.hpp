@@ -1,9 +1,12 @@
 // The quadrotor navigation cost of the paper for one state, header-only and
 // MPPI_HD so that a CUDA kernel can evaluate exactly what the CPU path does.
 //
-//   q(x) = (x - x_des)' Q (x - x_des) + w_collision C1 + w_limits C2 [+ unknown penalty]
+//   q(x) = (x - x_des)' Q (x - x_des) + w_collision (1 + |v|^2 / v_c^2) C1 + w_limits C2 [+ unknown penalty]
+//   (v_c: collision_speed; 1/v_c^2 = 0 when off)
 //   C1 = (z < ground_height) or (the map cell at the position counts as occupied)
 //   C2 = (|v| > v_max) or (|cos phi| < min_cos) or (|cos theta| < min_cos) or (z > ceiling)
+//   [+ w_clearance * (share of the kClearancePoints points at clearance_radius around the
+//      position whose cells count as occupied)]
 //
 // The yaw error is wrapped to [-pi, pi] (quad::wrap_angle_fast; only its square counts). The map lookup happens outside this
 // function: the caller passes the cell value (free 0, occupied 1, unknown -1)
@@ -37,7 +40,24 @@ struct NavCostParams {
   /// distance (pseudo-Huber: 2 sqrt(p * pos_linear_sq) - pos_linear_sq; C1-continuous).
   /// 0 = off (the paper's quadratic goal term).
   float pos_linear_sq = 0.f;
+  /// Weight of the clearance term: w_clearance * (occupied share of the points
+  /// of clearance_offset() around the position); 0 = off.
+  float w_clearance = 0.f;
+  /// 1 / collision_speed^2: C1 weighs w_collision * (1 + |v|^2 * this); 0 = off.
+  float collision_speed_inv_sq = 0.f;
 };
+
+/// The clearance ring: kClearancePoints unit offsets (8 horizontal directions,
+/// axes and diagonals, then up and down), scaled by clearance_radius.
+inline constexpr int kClearancePoints = 10;
+MPPI_HD void clearance_offset(int i, float r, float* d) {
+  const float h = 0.70710678118654752f * r;
+  const float t[kClearancePoints][3] = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {h, h, 0},
+                                        {-h, h, 0}, {h, -h, 0}, {-h, -h, 0}, {0, 0, r}, {0, 0, -r}};
+  d[0] = t[i][0];
+  d[1] = t[i][1];
+  d[2] = t[i][2];
+}
 
 /// The goal term's position part after the optional linear tail.
 MPPI_HD float nav_position_tail(float p, float lin_sq) {
@@ -83,9 +103,10 @@ MPPI_HD float nav_state_cost(const NavCostParams& P, const float* x, int cell) {
                   cos_abs_below(x[kTheta], P.acos_min_cos) || z > P.ceiling;
   const int ci = cell < -1 ? 0 : (cell > 1 ? 2 : cell + 1);
   const float c1 = (z < P.ground_height) ? 1.f : P.cell_collides[ci];
+  const float cw = P.w_collision * (1.f + v2 * P.collision_speed_inv_sq);
   // Summation order matches the vectorised CPU path.
   float s = goal + (c2 ? P.w_limits : 0.f);
-  s = s + P.w_collision * c1;
+  s = s + cw * c1;
   return s + P.cell_penalty[ci];
 }
 

@@ -222,6 +222,66 @@ TEST(QuadCost, CollisionRadiusSamplesAroundTheCentre) {
   EXPECT_LT(f.eval(x), 1e3);
 }
 
+TEST(QuadCost, ClearanceRingAddsTheOccupiedShare) {
+  CostFixture f(true);
+  f.grid.set(6, 5, 4, Cell::kOccupied);  // x in [6,7), y in [5,6), z in [2,2.5)
+  auto x = f.at_goal();
+  x[0] = 5.5f; x[1] = 5.5f; x[2] = 2.2f;
+  const float base = f.eval(x);
+  EXPECT_LT(base, 1e3);
+  f.set("w_clearance", mppi::ParamValue(1000.0));
+  EXPECT_EQ(f.eval(x), base);  // clearance_radius 0: off
+  f.set("clearance_radius", mppi::ParamValue(0.6));
+  // Of the 10 points at 0.6 m only +x (6.1, 5.5) is in the occupied cell.
+  EXPECT_NEAR(f.eval(x), base + 100.f, 1e-2);
+  // Nearer: +x and the two diagonals ahead (6.12, 5.5 +- 0.42).
+  x[0] = 5.7f;
+  f.set("w_clearance", mppi::ParamValue(0.0));
+  const float base2 = f.eval(x);
+  f.set("w_clearance", mppi::ParamValue(1000.0));
+  EXPECT_NEAR(f.eval(x), base2 + 300.f, 1e-2);
+  // Further than the ring: nothing.
+  x[0] = 5.3f;
+  f.set("w_clearance", mppi::ParamValue(0.0));
+  const float base3 = f.eval(x);
+  f.set("w_clearance", mppi::ParamValue(1000.0));
+  EXPECT_EQ(f.eval(x), base3);
+  // Unknown cells count as the unknown policy says (free here: nothing; occupied: counted).
+  f.grid.set(6, 5, 4, Cell::kUnknown);
+  x[0] = 5.5f;
+  f.set("w_clearance", mppi::ParamValue(0.0));
+  const float base4 = f.eval(x);
+  f.set("w_clearance", mppi::ParamValue(1000.0));
+  EXPECT_EQ(f.eval(x), base4);
+}
+
+TEST(QuadCost, CollisionSpeedMakesFastCrossingsCostMore) {
+  CostFixture f(true);
+  f.grid.set(5, 5, 4, Cell::kOccupied);  // the goal's cell
+  auto x = f.at_goal();
+  x[2] = 2.2f;
+  x[6] = 1.0f;  // vx
+  f.ref.speed_limit = 5.0;
+  f.cost.set_reference(f.ref);
+  const float slow = f.eval(x);
+  EXPECT_GE(slow, 1e8);
+  x[6] = 3.0f;
+  const float fast = f.eval(x);
+  EXPECT_NEAR(fast - slow, 0.f, 1e3);  // off: one w_collision whatever the speed (+ the velocity weight)
+  f.set("collision_speed", mppi::ParamValue(0.5));
+  x[6] = 1.0f;
+  EXPECT_NEAR(f.eval(x), slow + 1e8f * 4.f, 1e3 + 1e8 * 1e-6);
+  x[6] = 3.0f;
+  EXPECT_NEAR(f.eval(x), fast + 1e8f * 36.f, 1e3 + 4e9 * 1e-6);
+  // Crossing a 1 m cell: (1 + v^2 / v_c^2) / v is least at v = v_c, so crossing at 0.5 m/s costs less than at 3 m/s.
+  auto crossing = [&](float v) {
+    x[6] = v;
+    return f.eval(x) / v;
+  };
+  EXPECT_LT(crossing(0.5f), crossing(3.0f));
+  EXPECT_LT(crossing(0.5f), crossing(0.2f));
+}
+
 TEST(QuadCost, NonFiniteStatesGetAFiniteLargeCost) {
   CostFixture f(true);
   auto x = f.at_goal();
