@@ -7,7 +7,7 @@
 # |du/dt| per control channel, MPPI time per iteration).
 # Environment: BIN (mppi_run), OUT, SEEDS (default 20), SEED0 (default 1), JOBS
 # (default: cores), SCENARIOS (default "quad ground"), VARIANTS (default: all of
-# the scenario's), BACKEND (default cuda; the parameterisations run on the CPU),
+# the scenario's), BACKEND (default cuda),
 # EXTRA (appended to every call).
 #   quad:   config/forest_3d_poc.yaml (3D partially observable, the paper's main job)
 #   ground: config/ground_diff_drive_forest.yaml (the diff-drive forest)
@@ -62,7 +62,6 @@ for sc in ${SCENARIOS:-quad ground}; do
     rm -rf "$OUT/$name"
     a=$(args_of "$sc" "$v") || continue
     be=$BACKEND
-    case $v in smooth|spline) be=cpu ;; esac  # the parameterisations have no CUDA half
     echo "$name: $SEEDS trials ($(date -u +%H:%M:%S))"
     # shellcheck disable=SC2086
     "$BIN" "$cfg" --trials "$SEEDS" --jobs "$JOBS" --seed "$SEED0" --no-plots -q --backend "$be" \
