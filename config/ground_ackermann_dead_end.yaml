@@ -67,7 +67,9 @@ mission:
   goals: [[4.0, 2.0, 0, -1.5708]]
   goal_tolerance: 0.3
   yaw_tolerance: 0.3
-  max_speed: 0.5
+  # The Reference speed limit: below vx_max it scales every velocity bound (Nav2's speed
+  # limit), reversing included; above it caps nothing and sets the path critics' lookahead.
+  max_speed: 1.0
   timeout: 90
 
 reference:

@@ -222,7 +222,7 @@ bool prepare_problem(const ControllerSettings& s, const PipelinePlugins& p, Prob
                   (s.cuda_fusion == CudaFusion::kAuto && s.rollouts >= kCudaFusionMinRollouts);
   o.cuda_graph = s.cuda_graph;
   o.cuda_presample = s.cuda_presample;
-  o.cuda_fuse_costs = s.cuda_fuse_costs;
+  o.cuda_fuse_costs = s.cuda_fuse_costs && s.rollouts <= s.cuda_fuse_costs_max_rollouts;
   o.cuda_stage_events = s.cuda_stage_events;
   o.path_capacity = s.reference_path_capacity;
   return true;

@@ -381,6 +381,13 @@ std::shared_ptr<Plugin> Registry::create(const std::string& name, PluginKind exp
         return fail(fmt::format("plugin '{}': cannot load library {}: {}", name, info->library,
                                 dlerror_text(e.what())));
       }
+      // A library with CUDA code stays loaded for the rest of the process
+      // (RTLD_NODELETE on the handle just made): the CUDA runtime registered
+      // its modules at load, and the kernels, graphs and device-function
+      // handles made from them are not safe to tear down and register again
+      // within one process, which a pipeline rebuilt from its YAML (a
+      // lifecycle configure after cleanup, a tool that builds twice) would do.
+      if (info->has_cuda()) ::dlopen(info->library.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
       slot = lib;
     }
   }

@@ -104,6 +104,10 @@ void ControllerSettings::declare(ParameterDeclarer& p) {
       .describe("backend cuda: where the dynamics offers it for every cost of the pipeline, project, roll out "
                 "and evaluate all the costs in one kernel; false launches each part's kernel (the same numbers "
                 "bit for bit)");
+  p.add("cuda_fuse_costs_max_rollouts", &cuda_fuse_costs_max_rollouts, cuda_fuse_costs_max_rollouts)
+      .range(0, 1 << 24)
+      .describe("backend cuda: cuda_fuse_costs applies up to this many rollouts; above, the separate kernels "
+                "run (the faster ones at large K)");
   p.add("cuda_stage_events", &cuda_stage_events, cuda_stage_events)
       .describe("backend cuda: record CUDA events between the stages inside the graph for per-stage times "
                 "(each event adds about a microsecond to the iteration)");

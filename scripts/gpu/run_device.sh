@@ -76,6 +76,7 @@ for phase in $phases; do
       for f in true false; do
         timeout 60 "$B/bin/mppi_bench" "$ROOT/config/bench_diff_drive_task.yaml" --backend cuda --rollouts $k \
           --iterations ${GROUND_ITERS:-500} --warmup 50 --set controller.cuda_fuse_costs=$f \
+          --set controller.cuda_fuse_costs_max_rollouts=16777216 \
           --json "$OUT/mission/ground_ab_${k}_$f.json" >"$OUT/mission/ground_ab_${k}_$f.txt" 2>&1
         echo "rc=$? K=$k cuda_fuse_costs=$f"
         grep -E "^  (iteration|total) " "$OUT/mission/ground_ab_${k}_$f.txt"

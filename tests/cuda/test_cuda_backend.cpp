@@ -669,6 +669,7 @@ TEST(CudaBackend, FusedCostsGiveTheSeparateKernelsResults) {
     ControllerSettings sa = diff_drive_settings(BackendChoice::kCuda, K, T);
     if (K == 9001) sa.visualize_rollouts = 7;  // the recorded states of the fused kernel
     ControllerSettings sb = sa;
+    sb.cuda_fuse_costs_max_rollouts = 1 << 20;  // the fused kernel at every K of the test
     sa.cuda_fuse_costs = false;
     CaptureLogger la, lb;
     auto plain = create(sa, pa, &la);

@@ -668,8 +668,8 @@ run: {duration: 60, plots: false, save_maps: false}
     ~Stop() { flag->store(false); if (t->joinable()) t->join(); }
   } stop{&publishing, &robot};
 
-  ASSERT_TRUE(send->wait_for_service(30) && result->wait_for_service(10) && change->wait_for_service(10))
-      << run.output();
+  // The lifecycle services come up with the process; follow_path with the pipeline (configure).
+  ASSERT_TRUE(change->wait_for_service(30)) << run.output();
   for (std::uint8_t t : {kTransitionConfigure, kTransitionActivate}) {
     lc_srv::ChangeState_Request_ rq;
     rq.transition().id(t);
@@ -677,6 +677,7 @@ run: {duration: 60, plots: false, save_maps: false}
     ASSERT_TRUE(change->call_retry(rq, &r, 10, 1.0));
     EXPECT_TRUE(r.success()) << static_cast<int>(t);
   }
+  ASSERT_TRUE(send->wait_for_service(30) && result->wait_for_service(10)) << run.output();
   ASSERT_TRUE(wait_until([&] {
     return matched_count(limit_w) >= 1 && matched_count(cmd_r) >= 1 && matched_count(path_r) >= 1;
   })) << run.output();
@@ -766,3 +767,4 @@ run: {duration: 60, plots: false, save_maps: false}
   EXPECT_EQ(m.value("follow_path_goals_invalid", -1.0), 1.0);
   EXPECT_EQ(m.value("nav2_speed_limits_received", -1.0), 2.0);
   EXPECT_EQ(m.value("nav2_speed_limit", -1.0), 0.0);
+}

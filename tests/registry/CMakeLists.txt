@@ -25,9 +25,13 @@ _reg_lib(test_reg_abi abi libs/abi_mismatch.cpp)
 _reg_lib(test_reg_eigen eigen libs/eigen_mismatch.cpp)
 _reg_lib(test_reg_factories factories libs/factories.cpp)
 _reg_lib(test_reg_lifetime lifetime libs/lifetime.cpp)
+# The same plugin with the manifest's CUDA flag (no CUDA code needed for the registry's rule).
+_reg_lib(test_reg_lifetime_cuda lifetime_cuda libs/lifetime.cpp)
+target_compile_definitions(test_reg_lifetime_cuda PRIVATE MPPI_PLUGIN_HAS_CUDA)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # Without STB_GNU_UNIQUE symbols dlclose() really unloads the library.
   target_compile_options(test_reg_lifetime PRIVATE -fno-gnu-unique)
+  target_compile_options(test_reg_lifetime_cuda PRIVATE -fno-gnu-unique)
 endif()
 
 # A shared library without a manifest, and a text file named like a library.

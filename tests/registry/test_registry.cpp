@@ -423,6 +423,26 @@ TEST(Registry, LibraryStaysLoadedWhileAnObjectLivesAndIsUnloadedAfter) {
   EXPECT_EQ(first_cost(*c), 7.f);
 }
 
+TEST(Registry, LibraryWithCudaCodeStaysLoadedAfterItsLastObject) {
+  const std::string lib = "lifetime_cuda/libtest_reg_lifetime_cuda.so";
+  ASSERT_FALSE(library_loaded(lib));
+  {
+    mppi::Registry r(only_paths({dir("lifetime_cuda")}));
+    std::string err;
+    auto a = r.create_as<mppi::Cost>("reg_lifetime", mppi::PluginKind::kCost, &err);
+    ASSERT_NE(a, nullptr) << err;
+    EXPECT_EQ(first_cost(*a), 7.f);
+  }
+  // Registry and object gone: the library flagged as holding CUDA code is still mapped
+  // (the lifetime library without the flag is unloaded at this point, test above).
+  EXPECT_TRUE(library_loaded(lib));
+  mppi::Registry r2(only_paths({dir("lifetime_cuda")}));
+  std::string err;
+  auto c = r2.create_as<mppi::Cost>("reg_lifetime", mppi::PluginKind::kCost, &err);
+  ASSERT_NE(c, nullptr) << err;
+  EXPECT_EQ(first_cost(*c), 7.f);
+}
+
 TEST(Registry, SearchLevelsIncludeBuildTreeAndInstallPrefix) {
   mppi::RegistryOptions o;
   o.use_environment = false;

@@ -110,6 +110,10 @@ struct ControllerSettings {
   /// all the costs in one kernel; false launches the dynamics' and each
   /// cost's kernels (the same numbers bit for bit).
   bool cuda_fuse_costs = true;
+  /// CUDA backend: cuda_fuse_costs applies up to this many rollouts; above,
+  /// the separate kernels run (on an H100 they are the faster ones at
+  /// K = 16384, the fused kernel at K <= 8192: docs/benchmarks.md).
+  int cuda_fuse_costs_max_rollouts = 8192;
   /// CUDA backend: capture events between the stages so that last_times()
   /// has per-stage times (each event adds about a microsecond).
   bool cuda_stage_events = false;

@@ -163,11 +163,13 @@ TEST(GroundCuda, ProjectionAndRolloutAreBitIdenticalToTheCpu) {
     // the commands in flight of each.
     for (int replay = 0; replay < 2; ++replay) {
       if (replay == 1) observe_random();
-      // Replay 1 under a speed limit of 0.2 m/s (the reference the core writes into the iteration
-      // block): the velocity bounds scaled alike on both backends.
+      // Replay 1 under a speed limit of 0.4 times the model's top speed (the reference the core
+      // writes into the iteration block): the velocity bounds scaled alike on both backends.
       if (replay == 1) {
+        const ground::ModelParams& P = d->model_params();
+        const float top = P.model == ground::kWheels ? P.half_radius * (P.hi[0] + P.hi[1]) : P.hi[0];
         Reference ref;
-        ref.speed_limit = 0.2;
+        ref.speed_limit = 0.4 * top;
         d->set_reference(ref);
         it.reference = make_device_reference(ref);
         EXPECT_LT(d->speed_factor(), 1.f);
