@@ -114,6 +114,8 @@ if(TARGET mppi_sim AND TARGET mppi_run)
 endif()
 
 # A stale transform stops commanding: the executive with the dds transport's Nav2 interface in
-# lock-step, the test as robot and Nav2, map -> odom withheld.
-mppi_add_test(test_dds_nav2_failsafe SOURCES test_dds_nav2_failsafe.cpp LIBRARIES mppi_dds LABELS dds)
+# lock-step, the test as robot and Nav2, map -> odom withheld. RUN_SERIAL: its lock-step
+# steps are timed against the wall clock, which a fully loaded 2-core machine stretches.
+mppi_add_test(test_dds_nav2_failsafe SOURCES test_dds_nav2_failsafe.cpp LIBRARIES mppi_dds LABELS dds
+              PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(test_dds_nav2_failsafe mppi_transport_dds)
