@@ -57,6 +57,37 @@ rcl::Parameter_ double_param(const std::string& name, double v) {
   return p;
 }
 
+// A robot standing at the origin of `frame`: odometry at 50 Hz on its own
+// thread, stopped and joined when the object goes.
+class StandingRobot {
+ public:
+  StandingRobot(eprosima::fastdds::dds::DataWriter* odom, std::string frame)
+      : odom_(odom), frame_(std::move(frame)), thread_([this] { run(); }) {}
+  ~StandingRobot() {
+    publishing_.store(false);
+    thread_.join();
+  }
+
+ private:
+  void run() {
+    while (publishing_.load()) {
+      nav_msgs::msg::dds_::Odometry_ m;
+      to_wire(mppi::Stamp::from_seconds(std::chrono::duration<double>(
+                                            std::chrono::system_clock::now().time_since_epoch()).count()),
+              &m.header().stamp());
+      m.header().frame_id(frame_);
+      m.child_frame_id("base_link");
+      m.pose().pose().orientation().w(1.0);
+      odom_->write(&m);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  eprosima::fastdds::dds::DataWriter* odom_;
+  std::string frame_;
+  std::atomic<bool> publishing_{true};
+  std::thread thread_;
+};
+
 }  // namespace
 
 TEST(Ros2Node, MppiRunServesLifecycleAndParametersOverDds) {
@@ -251,25 +282,7 @@ run: {duration: 60, plots: false, save_maps: false}
   Child run("timeout -k 5 90 " + bin + "/bin/mppi_run " + (out / "node.yaml").string() + " --output " +
             (out / "run").string() + " --quiet --no-plots");
   ASSERT_TRUE(run.started());
-  std::atomic<bool> publishing{true};
-  std::thread robot([&] {  // the robot stands at the origin
-    while (publishing.load()) {
-      nav_msgs::msg::dds_::Odometry_ m;
-      to_wire(mppi::Stamp::from_seconds(std::chrono::duration<double>(
-                                            std::chrono::system_clock::now().time_since_epoch()).count()),
-              &m.header().stamp());
-      m.header().frame_id("map");
-      m.child_frame_id("base_link");
-      m.pose().pose().orientation().w(1.0);
-      odom->write(&m);
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  });
-  struct Stop {
-    std::atomic<bool>* flag;
-    std::thread* t;
-    ~Stop() { flag->store(false); if (t->joinable()) t->join(); }
-  } stop{&publishing, &robot};
+  StandingRobot robot(odom, "map");
 
   ASSERT_TRUE(change->wait_for_service(30)) << run.output();
   auto lifecycle = [&](std::uint8_t t) {
@@ -648,25 +661,7 @@ run: {duration: 60, plots: false, save_maps: false}
   Child run("timeout -k 5 90 " + bin + "/bin/mppi_run " + (out / "node.yaml").string() + " --output " +
             (out / "run").string() + " --quiet --no-plots");
   ASSERT_TRUE(run.started());
-  std::atomic<bool> publishing{true};
-  std::thread robot([&] {  // the robot stands at the odom origin
-    while (publishing.load()) {
-      nav_msgs::msg::dds_::Odometry_ m;
-      to_wire(mppi::Stamp::from_seconds(std::chrono::duration<double>(
-                                            std::chrono::system_clock::now().time_since_epoch()).count()),
-              &m.header().stamp());
-      m.header().frame_id("odom");
-      m.child_frame_id("base_link");
-      m.pose().pose().orientation().w(1.0);
-      odom->write(&m);
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  });
-  struct Stop {
-    std::atomic<bool>* flag;
-    std::thread* t;
-    ~Stop() { flag->store(false); if (t->joinable()) t->join(); }
-  } stop{&publishing, &robot};
+  StandingRobot robot(odom, "odom");
 
   // The lifecycle services come up with the process; follow_path with the pipeline (configure).
   ASSERT_TRUE(change->wait_for_service(30)) << run.output();
