@@ -36,18 +36,12 @@ using namespace mppi;
 using mppi_cuda_test::Params;
 using mppi_cuda_test::Pipeline;
 
-Registry& registry() {
-  static Registry reg(mppi_test::only_paths({mppi_cuda_test::exe_dir() + "/../lib/mppi/plugins"}));
-  return reg;
-}
+Registry& registry() { return mppi_cuda_test::build_registry(); }
 
 template <class T>
 std::shared_ptr<T> make(const std::string& name, PluginKind kind, const Params& params, InitContext ctx,
                         const std::string& instance) {
-  std::string err;
-  auto p = mppi_cuda_test::make_plugin<T>(registry(), name, kind, params, ctx, instance, &err);
-  EXPECT_NE(p, nullptr) << err;
-  return p;
+  return mppi_cuda_test::make_checked<T>(name, kind, params, ctx, instance);
 }
 
 struct CaptureLogger : Logger {
