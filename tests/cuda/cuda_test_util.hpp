@@ -16,9 +16,6 @@
 #include <utility>
 #include <vector>
 
-#include <gtest/gtest.h>
-
-#include "common/registry_options.hpp"
 #include "mppi/cost.hpp"
 #include "mppi/cuda_refresh.hpp"
 #include "mppi/dynamics.hpp"
@@ -70,22 +67,6 @@ std::shared_ptr<T> make_plugin(mppi::Registry& registry, const std::string& name
   }
   ctx.instance = instance;
   if (!p->init(ctx, error)) return nullptr;
-  return p;
-}
-
-/// The plugins of this build tree: one registry for the whole test binary.
-inline mppi::Registry& build_registry() {
-  static mppi::Registry reg(mppi_test::only_paths({exe_dir() + "/../lib/mppi/plugins"}));
-  return reg;
-}
-
-/// make_plugin() from build_registry(); a null result fails the test with the reason.
-template <class T>
-std::shared_ptr<T> make_checked(const std::string& name, mppi::PluginKind kind, const Params& params,
-                                mppi::InitContext ctx, const std::string& instance) {
-  std::string err;
-  auto p = make_plugin<T>(build_registry(), name, kind, params, ctx, instance, &err);
-  EXPECT_NE(p, nullptr) << err;
   return p;
 }
 

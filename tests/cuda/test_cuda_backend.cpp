@@ -28,6 +28,7 @@
 #include "mppi/smoother.hpp"
 #include "mppi/voxel_grid.hpp"
 #include "common/registry_options.hpp"
+#include "cuda_test_plugins.hpp"
 #include "cuda_test_util.hpp"
 
 namespace {

@@ -18,6 +18,7 @@
 
 #include "common/cuda_device.hpp"
 #include "common/registry_options.hpp"
+#include "cuda_test_plugins.hpp"
 #include "cuda_test_util.hpp"
 #include "mppi/optimizer.hpp"
 #include "mppi/parameterization.hpp"
